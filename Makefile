@@ -1,0 +1,38 @@
+# defa-yade front door. All Python runs on Debian's interpreter, the one YADE is built for.
+PY := /usr/bin/python3
+export PYTHONPATH := $(CURDIR)
+export PYTHONDONTWRITEBYTECODE := 1
+
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law clean
+
+setup:
+	@./setup.sh
+
+test: setup
+	$(PY) -m pytest -q -p no:cacheprovider tests
+
+test-fast: setup      ## the unit tests that need no YADE
+	$(PY) -m pytest -q -p no:cacheprovider -m "not yade" tests
+
+materials: setup
+	$(PY) -m postprocess.materials_table
+
+calibrate: setup
+	$(PY) -m yade_scripts.calibrate
+
+study: setup materials calibrate
+	$(PY) -m yade_scripts.study configs/study.json
+
+study-quick: setup materials
+	$(PY) -m yade_scripts.study configs/study-quick.json
+
+check-law: setup
+	$(PY) -m yade_scripts.check_law configs/check-law.json
+
+bench: bench-law
+
+bench-law: setup
+	$(PY) -m yade_scripts.bench_law configs/bench-law.json
+
+clean:
+	rm -rf results/check-law results/bench

@@ -1,0 +1,1 @@
+"""Paper facts, empirical strength relations and the mapping to link parameters (pure Python)."""

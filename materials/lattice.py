@@ -1,0 +1,49 @@
+"""Closed-form elasticity of a regular triangular (hexagonal) lattice of touching disks.
+
+Each link has a normal spring kn and a tangential spring ks. For affine strain of the lattice
+(which is exact here: every node is a centre of symmetry, so disks do not rotate relative to the
+lattice), the strain energy gives the 2D Lame constants (force per length)
+
+    lambda = sqrt(3) (kn - ks) / 4,   mu = sqrt(3) (kn + ks) / 4,
+
+hence, in plane stress for thickness t,
+
+    E  = 2 sqrt(3) kn (kn + ks) / ((3 kn + ks) t),   nu = (kn - ks) / (3 kn + ks).
+
+Source: the standard result for spring lattices, e.g. Griffiths & Mustoe, Int. J. Numer. Meth.
+Eng. 50 (2001) 1759-1775, and Wang & Mora, J. Mech. Phys. Solids 56 (2008) (ks = 0 gives the
+central-force value nu = 1/3). Derivation in docs: sum over the three link directions of
+n_i n_j n_k n_l = 3/8 (d_ij d_kl + d_ik d_jl + d_il d_jk).
+
+Link area: the Voronoi edge between two neighbours of the lattice has length L0 / sqrt(3); under
+a uniform stress sigma a link then carries sigma * L0 t / sqrt(3) (hydrostatic case, exact). We use
+A = (R1 + R2) t / sqrt(3), which equals that for touching disks.
+"""
+import math
+
+NU_MAX = 1.0 / 3.0   # ks >= 0 requires nu <= 1/3
+NU_MIN = -1.0
+
+
+def stiffness_ratio(nu):
+    """ks / kn that gives Poisson's ratio nu: r = (1 - 3 nu) / (1 + nu)."""
+    return (1.0 - 3.0 * nu) / (1.0 + nu)
+
+
+def link_stiffness(E, nu, t):
+    """(kn, ks) in N/m for Young's modulus E (Pa), Poisson's ratio nu, thickness t (m)."""
+    r = stiffness_ratio(nu)
+    kn = E * t * (3.0 + r) / (2.0 * math.sqrt(3.0) * (1.0 + r))
+    return kn, r * kn
+
+
+def lattice_moduli(kn, ks, t):
+    """(E, nu) of the lattice in plane stress: the inverse of link_stiffness."""
+    E = 2.0 * math.sqrt(3.0) * kn * (kn + ks) / ((3.0 * kn + ks) * t)
+    nu = (kn - ks) / (3.0 * kn + ks)
+    return E, nu
+
+
+def link_area(r1, r2, t):
+    """Cross-section (m2) that turns a link stress into a link force: width (R1+R2)/sqrt(3) times t."""
+    return (r1 + r2) * t / math.sqrt(3.0)

@@ -1,0 +1,159 @@
+"""Material parameter sets (the paper's four), link parameters for the disk assembly, validation.
+
+A MaterialSet is in the paper's units (N/mm2); LinkParams are SI (N, m) for YADE.
+"""
+import json
+import math
+from dataclasses import dataclass, asdict
+from pathlib import Path
+
+from materials import lattice, strength
+from materials.errors import ConfigError, require_fields, require_number
+
+HERE = Path(__file__).resolve().parent
+PAPER_FILE = HERE / "paper.json"
+ASSUMED_FILE = HERE / "assumed.json"
+CALIBRATION_FILE = HERE / "calibration_factors.json"
+ROOT_CONFIGS = HERE.parent / "configs"
+MPA = 1.0e6  # Pa per N/mm2
+WC_VALUES = ("0.6", "0.9")
+SET_KINDS = ("test", "eq")
+
+
+def _load_json(path):
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(path, "<file>", "an existing JSON file") from None
+    except json.JSONDecodeError as e:
+        raise ConfigError(path, "<file>", f"valid JSON ({e.msg} at line {e.lineno})") from None
+
+
+def paper_facts():
+    return _load_json(PAPER_FILE)
+
+
+def assumed_facts():
+    return _load_json(ASSUMED_FILE)
+
+
+@dataclass(frozen=True)
+class MaterialSet:
+    """One parameter set of Table 2: stresses in N/mm2, E in N/mm2, density in kg/m3."""
+    name: str
+    wc: str
+    fc: float
+    E: float
+    nu: float
+    cohesion: float
+    friction: float
+    ft: float
+    tensile_strain: float
+    density: float
+
+    FIELDS = {  # field: (lo, hi, lo_open, hi_open, meaning)
+        "fc": (0.0, None, True, False, "compressive strength N/mm2"),
+        "E": (0.0, None, True, False, "Young's modulus N/mm2"),
+        "nu": (lattice.NU_MIN, lattice.NU_MAX, True, False, "Poisson's ratio the lattice can represent"),
+        "cohesion": (0.0, None, True, False, "cohesion N/mm2"),
+        "friction": (0.0, None, False, False, "friction coefficient"),
+        "ft": (0.0, None, True, False, "tensile strength N/mm2"),
+        "tensile_strain": (0.0, 1.0, True, True, "ultimate tensile strain (-)"),
+        "density": (0.0, None, True, False, "density kg/m3"),
+    }
+
+    @classmethod
+    def from_dict(cls, data, source):
+        require_fields(source, data, ["name", "wc"] + list(cls.FIELDS))
+        for f in ("name", "wc"):
+            if not isinstance(data[f], str) or not data[f]:
+                raise ConfigError(source, f, "a non-empty string", data[f])
+        vals = {f: require_number(source, f, data[f], lo, hi, lo_open, hi_open)
+                for f, (lo, hi, lo_open, hi_open, _) in cls.FIELDS.items()}
+        return cls(name=data["name"], wc=data["wc"], **vals)
+
+    def to_dict(self):
+        return asdict(self)
+
+
+def paper_set(wc, kind):
+    """Table 2 parameter set: kind 'test' (measured) or 'eq' (ft and C from Eqs. 1 and 4)."""
+    if wc not in WC_VALUES:
+        raise ConfigError(PAPER_FILE, "wc", f"one of {WC_VALUES}", wc)
+    if kind not in SET_KINDS:
+        raise ConfigError(PAPER_FILE, "set", f"one of {SET_KINDS}", kind)
+    c = paper_facts()["concrete"][wc]
+    fc = c["fc"]["value"]
+    if kind == "test":
+        ft, coh = c["ft_test"]["value"], c["cohesion_test"]["value"]
+    else:
+        ft = strength.ft_direct_tension(fc)
+        coh = strength.cohesion(ft, fc)
+    return MaterialSet(name=f"wc{wc}-{kind}", wc=wc, fc=fc, E=c["E"]["value"] * 1e4, nu=c["nu"]["value"],
+                       cohesion=coh, friction=c["friction"]["value"], ft=ft,
+                       tensile_strain=c["tensile_strain"]["value"] * 1e-6,
+                       density=assumed_facts()["concrete_density"]["value"])
+
+
+def material_set(spec):
+    """A set by name ('wc0.6-test', 'wc0.9-eq', ...) or from a JSON file path."""
+    if isinstance(spec, str) and spec.startswith("wc") and "-" in spec and not spec.endswith(".json"):
+        wc, kind = spec[2:].split("-", 1)
+        return paper_set(wc, kind)
+    return MaterialSet.from_dict(_load_json(spec), spec)
+
+
+def all_paper_sets():
+    return [paper_set(wc, k) for wc in WC_VALUES for k in SET_KINDS]
+
+
+def calibration_factors(assembly):
+    """Stiffness correction factors for an assembly type (1.0 = closed form exact)."""
+    data = _load_json(CALIBRATION_FILE)
+    if assembly not in data["assemblies"]:
+        raise ConfigError(CALIBRATION_FILE, "assemblies", f"an entry for '{assembly}' "
+                          f"(known: {sorted(data['assemblies'])})")
+    a = data["assemblies"][assembly]
+    return a["kn_factor"], a["ks_factor"]
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """Per-link parameters for equal disks of radius R in a lattice of thickness t (SI units)."""
+    kn: float        # N/m
+    ks: float        # N/m
+    area: float      # m2, link width (2R/sqrt 3) x t
+    T: float         # N, tension cut-off force ft * area
+    C: float         # N, cohesion force c * area
+    mu: float        # friction coefficient
+    L0: float        # m, initial centre distance of touching disks
+    L_ut: float      # m, separation length: L0 (1 + tensile_strain)
+    disk_mass: float     # kg, disk of thickness t
+    disk_inertia: float  # kg m2, 0.5 m R2
+
+    def validate(self, source="link parameters"):
+        for f in ("kn", "area", "L0", "disk_mass", "disk_inertia"):
+            require_number(source, f, getattr(self, f), 0.0, None, lo_open=True)
+        for f in ("ks", "T", "C", "mu"):
+            require_number(source, f, getattr(self, f), 0.0, None)
+        require_number(source, "L_ut", self.L_ut, self.L0, None, lo_open=True)
+        cutoff = self.L0 + self.T / self.kn
+        if self.L_ut <= cutoff:
+            raise ConfigError(source, "L_ut", f"beyond the opening at tension cut-off, L0 + T/kn = {cutoff:.6g} m",
+                              self.L_ut)
+        return self
+
+
+def link_params(mat: MaterialSet, radius, thickness, assembly="hex"):
+    """Map a MaterialSet to the link parameters of the chosen assembly (Section 3 and Table 2)."""
+    require_number("specimen", "radius", radius, 0.0, None, lo_open=True)
+    require_number("specimen", "thickness", thickness, 0.0, None, lo_open=True)
+    fkn, fks = calibration_factors(assembly)
+    kn, ks = lattice.link_stiffness(mat.E * MPA, mat.nu, thickness)
+    area = lattice.link_area(radius, radius, thickness)
+    L0 = 2.0 * radius
+    mass = mat.density * math.pi * radius ** 2 * thickness
+    return LinkParams(kn=kn * fkn, ks=ks * fks, area=area, T=mat.ft * MPA * area, C=mat.cohesion * MPA * area,
+                      mu=mat.friction, L0=L0, L_ut=L0 * (1.0 + mat.tensile_strain), disk_mass=mass,
+                      disk_inertia=0.5 * mass * radius ** 2).validate(f"material set {mat.name}")

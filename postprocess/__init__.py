@@ -1,0 +1,1 @@
+"""Figures, reports, reference replay and gap diagnosis; reads files only, never imports YADE."""

@@ -1,0 +1,36 @@
+"""Small helpers for writing results safely: atomic writes, never a silent overwrite."""
+import json
+import os
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = Path(os.environ.get("DEFA_RESULTS", ROOT / "results"))
+
+
+def write_atomic(path, text):
+    """Write through a temporary file and rename, so a crash never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_json(path, data):
+    write_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+def move_aside(path):
+    """Keep an existing result: rename it with a timestamp instead of overwriting it."""
+    path = Path(path)
+    if path.exists():
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        dest = path.with_name(f"{path.name}.old-{stamp}")
+        n = 1
+        while dest.exists():
+            dest = path.with_name(f"{path.name}.old-{stamp}-{n}")
+            n += 1
+        path.rename(dest)
+        return dest
+    return None

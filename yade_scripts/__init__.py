@@ -1,0 +1,1 @@
+"""Everything that runs inside YADE. Only this package imports YADE."""

@@ -1,0 +1,110 @@
+"""Virtual uniaxial compression test of a disk assembly: measured E and nu against the targets.
+
+Bottom row held vertically (one disk also horizontally), top row pushed down at constant speed to a
+small strain, then held until the assembly is at rest. E and nu come from the top force and an
+affine fit of the interior disks' displacements (free of boundary rows)."""
+import numpy as np
+
+from materials import params
+from yade_scripts import yadeenv
+from yade_scripts.geometry import hex_lattice
+from yade_scripts.scene import Assembly
+
+yade = yadeenv.load()
+from yade import O  # noqa: E402
+
+
+def lattice_box(x_min, y_min, width, height, radius, margin=0.2):
+    """Interior box holding whole lattice periods, its edges between link midpoints.
+
+    Link midpoints sit on a grid of R/2 in x and sqrt(3)R/2 in y; a box of whole periods (2R by
+    2 sqrt(3) R) offset by a quarter grid step counts every link exactly once per period, so the
+    mean stress carries no edge-counting error."""
+    gx, gy = radius / 2.0, np.sqrt(3.0) * radius / 2.0
+    x_a = x_min + gx / 2.0 + np.round(margin * width / gx) * gx
+    y_a = y_min + gy / 2.0 + np.round(margin * height / gy) * gy
+    nx = max(1, int(np.round((1 - 2 * margin) * width / (2 * radius))))
+    ny = max(1, int(np.round((1 - 2 * margin) * height / (2 * np.sqrt(3.0) * radius))))
+    return (x_a, x_a + nx * 2 * radius, y_a, y_a + ny * 2 * np.sqrt(3.0) * radius)
+
+
+def interior_stress(box, thickness):
+    """Love-Weber mean stress (Pa, tension > 0) of the links whose midpoint lies in box."""
+    s = np.zeros((2, 2))
+    for i in O.interactions:
+        p1, p2 = O.bodies[i.id1].state.pos, O.bodies[i.id2].state.pos
+        mx, my = 0.5 * (p1[0] + p2[0]), 0.5 * (p1[1] + p2[1])
+        if not (box[0] < mx < box[1] and box[2] < my < box[3]):
+            continue
+        f = i.phys.normalForce + i.phys.shearForce   # force on body 2
+        l = p2 - p1
+        s += np.array([[-f[0] * l[0], -f[0] * l[1]], [-f[1] * l[0], -f[1] * l[1]]])
+    return s / ((box[1] - box[0]) * (box[3] - box[2]) * thickness)
+
+
+def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, assembly="hex",
+                  load_steps=3000, settle_steps=6000, damping=0.6):
+    lp = params.link_params(mat, radius, thickness, assembly)
+    width, height = 2 * radius * n_cols, radius * (2 + np.sqrt(3) * (n_rows - 1))
+    xy = hex_lattice(width, height, radius)
+    # strong links: the elastic test must not crack
+    a = Assembly(xy, radius, lp, strength_factors=[1e6] * 10 ** 6, damping=damping, sweep_interval=10 ** 6)
+    y = a.xy[:, 1]
+    bottom = np.where(y < y.min() + 0.5 * radius)[0]
+    top = np.where(y > y.max() - 0.5 * radius)[0]
+    for k in bottom:
+        O.bodies[a.ids[k]].state.blockedDOFs = "yzXY"
+    O.bodies[a.ids[bottom[0]]].state.blockedDOFs = "xyzXY"
+    H = y.max() - y.min()
+    v = strain * H / (load_steps * O.dt)
+    for k in top:
+        b = O.bodies[a.ids[k]]
+        b.state.blockedDOFs = "yzXY"
+        b.state.vel = (0, -v, 0)
+    O.run(load_steps, True)
+    for k in top:
+        O.bodies[a.ids[k]].state.vel = (0, 0, 0)
+    O.run(settle_steps, True)
+    u = a.displacements()
+    x0, y0 = a.xy[:, 0], a.xy[:, 1]
+    box = lattice_box(x0.min(), y0.min(), width, H, radius)
+    inner = (x0 > box[0]) & (x0 < box[1]) & (y0 > box[2]) & (y0 < box[3])
+    sigma = -interior_stress(box, thickness)[1, 1]  # compression > 0
+    A = np.column_stack([np.ones(inner.sum()), x0[inner], y0[inner]])
+    gx = np.linalg.lstsq(A, u[inner, 0], rcond=None)[0]
+    gy = np.linalg.lstsq(A, u[inner, 1], rcond=None)[0]
+    eps_xx, eps_yy = gx[1], gy[2]
+    return {"E_target": mat.E * params.MPA, "E_measured": sigma / -eps_yy, "nu_target": mat.nu,
+            "nu_measured": -eps_xx / eps_yy, "disks": len(xy), "strain": -eps_yy, "assembly": assembly,
+            "material_set": mat.name, "kinetic_energy": yade.utils.kineticEnergy()}
+
+
+def main():
+    """make calibrate: every paper set's E and nu measured for every stored assembly type."""
+    import json
+    import sys
+    from postprocess.results_io import RESULTS, write_json
+    spec = json.loads((params.ROOT_CONFIGS / "calibration.json").read_text())
+    factors = json.loads(params.CALIBRATION_FILE.read_text())["assemblies"]
+    rows = []
+    for assembly in factors:
+        for wc in params.WC_VALUES:
+            mat = params.paper_set(wc, "test")
+            r = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"],
+                              spec["strain"], assembly)
+            r["E_error_pct"] = 100 * (r["E_measured"] / r["E_target"] - 1)
+            r["nu_error"] = r["nu_measured"] - r["nu_target"]
+            r["within_bounds"] = abs(r["E_error_pct"]) <= spec["E_tolerance_pct"] and \
+                abs(r["nu_error"]) <= spec["nu_tolerance"]
+            rows.append(r)
+            print(f"calibrate {assembly} w/c={wc}: E {r['E_measured'] / 1e9:.3f} GPa (target "
+                  f"{r['E_target'] / 1e9:.3f}, {r['E_error_pct']:+.2f}%), nu {r['nu_measured']:.4f} "
+                  f"(target {r['nu_target']:.2f})", flush=True)
+    write_json(RESULTS / "materials" / "calibration.json", {"spec": spec, "cases": rows})
+    print(f"wrote {RESULTS / 'materials' / 'calibration.json'}")
+    return 0 if all(r["within_bounds"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys_exit = main()
+    raise SystemExit(sys_exit)

@@ -1,0 +1,29 @@
+"""Disk positions of a regular triangular (hexagonal) packing, pure numpy (testable without YADE)."""
+import numpy as np
+
+
+def hex_lattice(width, height, radius, origin=(0.0, 0.0)):
+    """Centres of touching equal disks in horizontal rows filling [0,width] x [0,height]."""
+    dx, dy = 2.0 * radius, np.sqrt(3.0) * radius
+    rows = int(np.floor((height - 2.0 * radius) / dy)) + 1
+    pts = []
+    for j in range(rows):
+        shift = radius if j % 2 else 0.0
+        cols = int(np.floor((width - 2.0 * radius - shift) / dx + 1e-9)) + 1
+        y = radius + j * dy
+        for i in range(cols):
+            pts.append((radius + shift + i * dx, y))
+    return np.asarray(pts) + np.asarray(origin)
+
+
+def near_pairs(xy, radii, interaction_range):
+    """Index pairs (i<j) whose centre distance <= range * (Ri + Rj): the pore links."""
+    from scipy.spatial import cKDTree
+    tree = cKDTree(xy)
+    rmax = float(np.max(radii))
+    pairs = tree.query_pairs(2.0 * rmax * interaction_range * (1 + 1e-9), output_type="ndarray")
+    if len(pairs) == 0:
+        return pairs.reshape(0, 2)
+    d = np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1)
+    keep = d <= interaction_range * (radii[pairs[:, 0]] + radii[pairs[:, 1]]) * (1 + 1e-9)
+    return pairs[keep]

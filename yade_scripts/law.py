@@ -1,0 +1,231 @@
+"""The paper's Table 1 pore law, composed from YADE's JCFpm law and one Python engine.
+
+How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictionalPM.cpp):
+  * JCFpm computes Fn = kn (pen - initD) (> 0 compression) and an incremental Fs, breaks a bonded
+    link in pure tension when -Fn > FnMax (our tension cut-off T) and in shear when
+    |Fs| > FsMax + tanFrictionAngle * Fn. With neverErase=True a broken link stays, carries no force
+    while open and friction only (|Fs| <= tan * Fn) when closed: Table 1's after-failure rows.
+  * Table 1 differs in tension: an intact link in tension resists |Fs| <= C (no friction) while
+    JCFpm would give C + mu Fn < C. The sweep below sets tanFrictionAngle = mu on intact links in
+    compression and 0 on intact links in tension, so JCFpm's criterion is exactly Table 1's
+    (C + mu Fn, or C) - with the sign taken at the last sweep (at most `sweep_interval` steps old).
+  * Table 1 keeps a cracked link until its length passes L_ut; the sweep erases it there.
+  * At the step of a crack-slide JCFpm leaves Fs = C + mu Fn; Table 1 says Fs = mu Fn. When the
+    sweep runs every step it corrects that step's force; otherwise JCFpm caps it at mu Fn from the
+    next step on.
+Known, measured differences from Table 1 (see make check-law): the sign of Fn used for the
+friction switch lags by up to sweep_interval steps, and the event step is known to that
+resolution unless sweep_interval = 1.
+
+Steel links (the paper's double-pore reinforcement) act in parallel with the concrete link of the
+same pair: elastic to the yield force, then perfectly plastic, broken past the ultimate strain.
+They are few, so a per-step Python engine applies them.
+"""
+import math
+
+from yade_scripts import yadeenv
+
+yade = yadeenv.load()
+from yade import O, Vector3  # noqa: E402
+from yade.wrapper import (JCFpmMat, Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM,  # noqa: E402
+                          Ip2_JCFpmMat_JCFpmMat_JCFpmPhys, Ig2_Sphere_Sphere_ScGeom)
+
+INTACT, CRACKED, SEPARATED = 0, 1, 2
+STATE_NAMES = {INTACT: "intact", CRACKED: "cracked", SEPARATED: "separated"}
+# event modes, named after the Table 1 rows
+CRACK_SLIDE = "crack_slide"            # before failure, compression, Fs > C + mu Fn
+CRACK_SEPARATION = "crack_separation"  # before failure, tension, Fs > C
+TENSION_CUTOFF = "tension_cutoff"      # pure tension beyond T
+SEPARATION = "separation"              # after failure, L > L_ut
+STEEL_YIELD, STEEL_RUPTURE = "steel_yield", "steel_rupture"
+EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
+
+
+def concrete_material(lp, label="concrete"):
+    """A JCFpm material whose Ip2 gives new (unbonded) contacts the link's kn, ks and mu.
+
+    Ip2 sets kn = E R for equal radii and ks = kn * poisson; strengths only need to be > 0 so
+    that links form at the first step; each link's FnMax and FsMax are set afterwards."""
+    R = lp.L0 / 2.0
+    return JCFpmMat(young=lp.kn / R, poisson=lp.ks / lp.kn, frictionAngle=math.atan(lp.mu),
+                    residualFrictionAngle=math.atan(lp.mu), tensileStrength=1.0, cohesion=1.0,
+                    density=1.0, label=label)
+
+
+def interaction_functors(interaction_range):
+    ig2 = Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=interaction_range, label="ig2")
+    ip2 = Ip2_JCFpmMat_JCFpmMat_JCFpmPhys(cohesiveTresholdIteration=1, label="ip2")
+    law = Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM(neverErase=True, label="jcfpm")
+    return ig2, ip2, law
+
+
+def scalar_forces(i):
+    """(Fn > 0 compression, Fs along the 2D tangent t = (-ny, nx)) of one interaction."""
+    n = i.geom.normal
+    fn = i.phys.normalForce.dot(n)
+    fs = i.phys.shearForce.dot(Vector3(-n[1], n[0], 0.0))
+    return fn, fs
+
+
+class Table1Law:
+    """Keeps each pore link's Table 1 state and the event log; runs as a YADE PyRunner."""
+
+    def __init__(self, lp, links, strength_factors=None, sweep_interval=1, steel=None):
+        self.lp = lp
+        self.links = [tuple(sorted(map(int, ab))) for ab in links]
+        n = len(self.links)
+        f = strength_factors if strength_factors is not None else [1.0] * n
+        self.T = [lp.T * fi for fi in f]
+        self.C = [lp.C * fi for fi in f]
+        self.state = [INTACT] * n
+        self.tan = [None] * n
+        self.last = [(0.0, 0.0)] * n   # (Fn, Fs) at the last sweep: "just before" a change
+        self.sweep_interval = int(sweep_interval)
+        self.events = []
+        self.steel = steel or []       # list of SteelLink
+        self.tan_mu = lp.mu
+
+    # -- set-up -------------------------------------------------------------------------
+    def apply_link_parameters(self, area_override=True):
+        """After the first step created the links: set each one's stiffness and strengths."""
+        missing = []
+        for k, (a, b) in enumerate(self.links):
+            i = O.interactions[a, b]
+            if i is None or not i.isReal:
+                missing.append((a, b))
+                continue
+            p = i.phys
+            p.kn, p.ks = self.lp.kn, self.lp.ks
+            p.FnMax, p.FsMax = self.T[k], self.C[k]
+            if area_override:
+                p.crossSection = self.lp.area  # width x t, not JCFpm's pi Rmin^2
+            p.tanFrictionAngle = self.tan_mu
+            p.isCohesive = True
+            self.tan[k] = self.tan_mu
+        if missing:
+            raise RuntimeError(f"{len(missing)} pore links were not created by the collider, e.g. {missing[:3]}")
+
+    # -- the sweep ------------------------------------------------------------------------
+    def sweep(self):
+        it, t = O.iter, O.time
+        for k, (a, b) in enumerate(self.links):
+            s = self.state[k]
+            if s == SEPARATED:
+                continue
+            i = O.interactions[a, b]
+            if s == INTACT:
+                p = i.phys
+                fn, fs = scalar_forces(i)
+                if p.isCohesive:
+                    want = self.tan_mu if fn >= 0.0 else 0.0
+                    if want != self.tan[k]:
+                        p.tanFrictionAngle = want
+                        self.tan[k] = want
+                    self.last[k] = (fn, fs)
+                    continue
+                # JCFpm broke it since the last sweep: name the Table 1 row
+                D = i.geom.penetrationDepth - p.initD
+                fn0, fs0 = self.last[k]
+                if D < 0.0 and -D * p.kn > self.T[k]:
+                    mode = TENSION_CUTOFF
+                elif D < 0.0:
+                    mode = CRACK_SEPARATION
+                else:
+                    mode = CRACK_SLIDE
+                    if self.sweep_interval == 1:
+                        self._correct_crack_slide(i, a, b)
+                self.state[k] = CRACKED
+                p.tanFrictionAngle = self.tan_mu
+                self.tan[k] = self.tan_mu
+                self._event(it, t, i, a, b, fn0, fs0, mode)
+            else:  # CRACKED: friction only; gone beyond L_ut
+                L = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
+                if L > self.lp.L_ut:
+                    fn0, fs0 = self.last[k]
+                    self._event(it, t, i, a, b, fn0, fs0, SEPARATION, opening=L - self.lp.L0)
+                    O.interactions.erase(a, b)
+                    self.state[k] = SEPARATED
+                elif i is not None and i.isReal:
+                    self.last[k] = scalar_forces(i)
+
+    def _correct_crack_slide(self, i, a, b):
+        """Table 1: after a crack-slide Fs = mu Fn at once; JCFpm applied C + mu Fn this step."""
+        p, g = i.phys, i.geom
+        fn = p.normalForce.dot(g.normal)
+        fs_vec = p.shearForce
+        mag = fs_vec.norm()
+        if mag <= 0.0:
+            return
+        target = fs_vec * (max(fn, 0.0) * self.tan_mu / mag)
+        df = target - fs_vec
+        p.shearForce = target
+        O.forces.addF(a, -df)
+        O.forces.addF(b, df)
+        O.forces.addT(a, (g.refR1 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
+        O.forces.addT(b, (g.refR2 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
+
+    def _event(self, it, t, i, a, b, fn, fs, mode, opening=None, link_class="concrete"):
+        pa, pb = O.bodies[a].state.pos, O.bodies[b].state.pos
+        L = (pb - pa).norm()
+        self.events.append({"step": it, "time": t, "id1": a, "id2": b, "x": 0.5 * (pa[0] + pb[0]),
+                            "y": 0.5 * (pa[1] + pb[1]), "Fn": fn, "Fs": fs,
+                            "opening": L - self.lp.L0 if opening is None else opening,
+                            "link_class": link_class, "mode": mode})
+
+    # -- steel ----------------------------------------------------------------------------
+    def steel_step(self):
+        it, t = O.iter, O.time
+        for s in self.steel:
+            if s.broken:
+                continue
+            pa, pb = O.bodies[s.a].state.pos, O.bodies[s.b].state.pos
+            d = pb - pa
+            L = d.norm()
+            f, change = s.force(L)
+            if change:
+                self.events.append({"step": it, "time": t, "id1": s.a, "id2": s.b, "x": 0.5 * (pa[0] + pb[0]),
+                                    "y": 0.5 * (pa[1] + pb[1]), "Fn": -s.last_force, "Fs": 0.0,
+                                    "opening": L - s.L0, "link_class": "steel", "mode": change})
+            if f != 0.0:
+                fv = d * (f / L)   # f > 0 tension pulls the disks together
+                O.forces.addF(s.a, fv)
+                O.forces.addF(s.b, -fv)
+
+    def counts(self):
+        out = {m: 0 for m in (CRACK_SLIDE, CRACK_SEPARATION, TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE)}
+        for e in self.events:
+            out[e["mode"]] += 1
+        return out
+
+    def link_states(self):
+        return list(self.state)
+
+
+class SteelLink:
+    """Elastic - perfectly plastic bar segment between two disks; breaks past the ultimate strain."""
+
+    def __init__(self, a, b, L0, k, f_yield, strain_ult):
+        self.a, self.b, self.L0 = int(a), int(b), float(L0)
+        self.k, self.f_yield, self.strain_ult = float(k), float(f_yield), float(strain_ult)
+        self.plastic = 0.0   # plastic elongation
+        self.yielded = False
+        self.broken = False
+        self.last_force = 0.0
+
+    def force(self, L):
+        """Axial force (> 0 tension) at length L, and the event it causes (or None)."""
+        change = None
+        if (L - self.L0) / self.L0 > self.strain_ult:
+            self.broken = True
+            self.last_force, f = self.last_force, 0.0
+            return 0.0, STEEL_RUPTURE
+        f = self.k * (L - self.L0 - self.plastic)
+        if abs(f) > self.f_yield:
+            fy = math.copysign(self.f_yield, f)
+            self.plastic = L - self.L0 - fy / self.k
+            f = fy
+            if not self.yielded:
+                self.yielded = True
+                change = STEEL_YIELD
+        self.last_force = f
+        return f, change

@@ -1,0 +1,73 @@
+"""Build a 2D disk assembly in YADE: disks of thickness t, pore links, the Table 1 law, Newton."""
+import math
+
+import numpy as np
+
+from yade_scripts import yadeenv
+from yade_scripts.geometry import near_pairs
+from yade_scripts import law as table1
+
+yade = yadeenv.load()
+from yade import O, Vector3, utils  # noqa: E402
+from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,  # noqa: E402
+                          NewtonIntegrator, PyRunner)
+import __main__  # noqa: E402  PyRunner commands are evaluated in __main__'s namespace
+
+DT_SAFETY_DEFAULT = 0.8
+
+
+def critical_timestep(lp, links_per_disk=6):
+    """Stable explicit step from a Gershgorin bound of the lattice's largest eigenfrequency.
+
+    Translational rows: sum over links of 4 (kn + ks) / m; rotational: 8 ks / m per link
+    (I = m R2 / 2, shear spring lever R on both disks). dt_crit = 2 / omega_max."""
+    omega2 = links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / lp.disk_mass
+    return 2.0 / math.sqrt(omega2)
+
+
+class Assembly:
+    """A built scene: body ids, pore links and the Table 1 law object."""
+
+    def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, extra_engines=(), dt=None):
+        if interaction_range < 1.0:
+            raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
+        O.reset()
+        self.xy = np.asarray(xy, float)
+        self.radius, self.lp = float(radius), lp
+        mat = O.materials.append(table1.concrete_material(lp))
+        self.ids = []
+        for x, y in self.xy:
+            b = utils.sphere((float(x), float(y), 0.0), self.radius, material=mat)
+            b.state.mass = lp.disk_mass
+            b.state.inertia = Vector3(lp.disk_inertia, lp.disk_inertia, lp.disk_inertia)
+            b.state.blockedDOFs = "zXY"   # 2D: in-plane motion and rotation about z only
+            self.ids.append(O.bodies.append(b))
+        radii = np.full(len(self.xy), self.radius)
+        self.links = [tuple(int(self.ids[k]) for k in p) for p in near_pairs(self.xy, radii, interaction_range)]
+        ig2, ip2, law = table1.interaction_functors(interaction_range)
+        self.bo1 = Bo1_Sphere_Aabb(aabbEnlargeFactor=interaction_range, label="bo1")
+        self.ig2, self.law2 = ig2, law
+        self.newton = NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
+        O.engines = [ForceResetter(), InsertionSortCollider([self.bo1]), InteractionLoop([ig2], [ip2], [law]),
+                     self.newton]
+        self.dt_crit = critical_timestep(lp)
+        O.dt = dt if dt is not None else dt_safety * self.dt_crit
+        O.step()  # creates the links at their initial length: zero force
+        self.bo1.aabbEnlargeFactor = 1.0
+        self.ig2.interactionDetectionFactor = 1.0
+        self.law = table1.Table1Law(lp, self.links, strength_factors, sweep_interval, steel)
+        self.law.apply_link_parameters()
+        __main__._defa_table1_sweep = self.law.sweep
+        __main__._defa_steel_step = self.law.steel_step
+        engines = O.engines[:3] + [PyRunner(command="_defa_table1_sweep()", iterPeriod=int(sweep_interval),
+                                            label="table1")]
+        if steel:
+            engines.append(PyRunner(command="_defa_steel_step()", iterPeriod=1, label="steel"))
+        O.engines = engines + list(extra_engines) + [self.newton]
+
+    def positions(self):
+        return np.array([[O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]] for i in self.ids])
+
+    def displacements(self):
+        return self.positions() - self.xy
