@@ -30,14 +30,9 @@ from yade import O, Vector3  # noqa: E402
 from yade.wrapper import (JCFpmMat, Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM,  # noqa: E402
                           Ip2_JCFpmMat_JCFpmMat_JCFpmPhys, Ig2_Sphere_Sphere_ScGeom)
 
-INTACT, CRACKED, SEPARATED = 0, 1, 2
-STATE_NAMES = {INTACT: "intact", CRACKED: "cracked", SEPARATED: "separated"}
-# event modes, named after the Table 1 rows
-CRACK_SLIDE = "crack_slide"            # before failure, compression, Fs > C + mu Fn
-CRACK_SEPARATION = "crack_separation"  # before failure, tension, Fs > C
-TENSION_CUTOFF = "tension_cutoff"      # pure tension beyond T
-SEPARATION = "separation"              # after failure, L > L_ut
-STEEL_YIELD, STEEL_RUPTURE = "steel_yield", "steel_rupture"
+from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEPARATION,  # noqa: E402
+                              TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE, ALL_MODES)
+
 EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
 
 
@@ -192,7 +187,7 @@ class Table1Law:
                 O.forces.addF(s.b, -fv)
 
     def counts(self):
-        out = {m: 0 for m in (CRACK_SLIDE, CRACK_SEPARATION, TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE)}
+        out = {m: 0 for m in ALL_MODES}
         for e in self.events:
             out[e["mode"]] += 1
         return out

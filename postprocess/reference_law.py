@@ -1,0 +1,106 @@
+"""Standalone reference of the paper's Table 1 pore law: numpy only, vectorised over links.
+
+It never imports YADE or yade_scripts: it replays recorded link kinematics and returns forces,
+states and events, so that what YADE did can be checked by an independent implementation.
+
+Kinematics per step and link: D = L0 - L (normal approach, > 0 compression), ds = shear
+displacement increment along the link tangent, L = current length. Per step, in Table 1's order:
+  intact:  tension cut-off if -kn D > T; else in compression (Fn >= 0) crack-slide when
+           |Fs| > C + mu Fn, after which Fs = mu Fn; in tension crack separation when |Fs| > C,
+           after which Fn = Fs = 0.
+  cracked: separation (link gone) when L > L_ut; open (L > L0): Fn = Fs = 0 and the shear spring
+           resets; closed: Fn = kn D, friction only, slide at |Fs| = mu Fn.
+"""
+import numpy as np
+
+from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEPARATION, TENSION_CUTOFF,
+                              SEPARATION, STEEL_YIELD, STEEL_RUPTURE)
+
+
+def _per_link(x, n):
+    return np.broadcast_to(np.asarray(x, float), (n,)).copy()
+
+
+def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None):
+    """Run Table 1 over recorded kinematics (arrays of shape [steps, links]).
+
+    Returns dict with Fn, Fs, state ([steps, links]) and events (list of dicts: step index or
+    steps[k], link, mode, Fn, Fs just before the change)."""
+    D, ds, L = (np.atleast_2d(np.asarray(a, float)) for a in (D, ds, L))
+    n_steps, n = D.shape
+    kn, ks, T, C, mu, L_ut = (_per_link(v, n) for v in (kn, ks, T, C, mu, L_ut))
+    state = np.full(n, INTACT) if state0 is None else np.asarray(state0).copy()
+    fs = np.zeros(n) if fs0 is None else np.asarray(fs0, float).copy()
+    fn_prev = np.zeros(n)
+    out_fn, out_fs, out_state = np.zeros((n_steps, n)), np.zeros((n_steps, n)), np.zeros((n_steps, n), int)
+    events = []
+    step_ids = np.arange(n_steps) if steps is None else np.asarray(steps)
+
+    def log(k, mask, mode, fn_before, fs_before):
+        for j in np.flatnonzero(mask):
+            events.append({"step": int(step_ids[k]), "link": int(j), "mode": mode,
+                           "Fn": float(fn_before[j]), "Fs": float(fs_before[j])})
+
+    for k in range(n_steps):
+        d = D[k]
+        fn = kn * d
+        fs_trial = fs - ks * ds[k]
+        fs_before = fs.copy()
+        new_fs = fs_trial.copy()
+        new_fn = fn.copy()
+        intact = state == INTACT
+        cracked = state == CRACKED
+        # intact, pure tension beyond T
+        cut = intact & (d < 0) & (-fn > T)
+        # intact, compression: C + mu Fn; tension: C only (no friction)
+        cap = np.where(fn >= 0, C + mu * fn, C)
+        shear_fail = intact & ~cut & (np.abs(fs_trial) > cap)
+        slide = shear_fail & (fn >= 0)
+        sep_t = shear_fail & (fn < 0)
+        new_fs[slide] = np.sign(fs_trial[slide]) * mu[slide] * fn[slide]
+        broken_open = cut | sep_t
+        new_fn[broken_open], new_fs[broken_open] = 0.0, 0.0
+        log(k, cut, TENSION_CUTOFF, fn_prev, fs_before)
+        log(k, slide, CRACK_SLIDE, fn_prev, fs_before)
+        log(k, sep_t, CRACK_SEPARATION, fn_prev, fs_before)
+        # cracked: separation beyond L_ut, open, or friction only
+        gone = cracked & (L[k] > L_ut)
+        is_open = cracked & ~gone & (d < 0)
+        closed = cracked & ~gone & ~is_open
+        fcap = mu * np.maximum(fn, 0.0)
+        over = closed & (np.abs(fs_trial) > fcap)
+        new_fs[over] = np.sign(fs_trial[over]) * fcap[over]
+        new_fn[is_open | gone], new_fs[is_open | gone] = 0.0, 0.0
+        log(k, gone, SEPARATION, fn_prev, fs_before)
+        sepd = state == SEPARATED
+        new_fn[sepd], new_fs[sepd] = 0.0, 0.0
+        state = state.copy()
+        state[cut | shear_fail] = CRACKED
+        state[gone] = SEPARATED
+        fs, fn_prev = new_fs, new_fn
+        out_fn[k], out_fs[k], out_state[k] = new_fn, new_fs, state
+    return {"Fn": out_fn, "Fs": out_fs, "state": out_state, "events": events}
+
+
+def steel_replay(L, L0, k, f_yield, strain_ult):
+    """Axial force (> 0 tension) of one elastic-perfectly plastic steel link along lengths L."""
+    plastic, broken, yielded = 0.0, False, False
+    forces, events = [], []
+    for step, l in enumerate(np.asarray(L, float)):
+        if broken:
+            forces.append(0.0)
+            continue
+        if (l - L0) / L0 > strain_ult:
+            broken = True
+            events.append({"step": step, "mode": STEEL_RUPTURE})
+            forces.append(0.0)
+            continue
+        f = k * (l - L0 - plastic)
+        if abs(f) > f_yield:
+            f = np.copysign(f_yield, f)
+            plastic = l - L0 - f / k
+            if not yielded:
+                yielded = True
+                events.append({"step": step, "mode": STEEL_YIELD})
+        forces.append(f)
+    return np.asarray(forces), events

@@ -1,0 +1,21 @@
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+@pytest.fixture
+def results_dir(tmp_path, monkeypatch):
+    """Each test writes results into its own folder, never into the user's results/."""
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path / "results"))
+    return tmp_path / "results"
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if "yade" in item.nodeid.split("::")[0] or item.get_closest_marker("yade"):
+            item.add_marker(pytest.mark.yade)

@@ -1,0 +1,35 @@
+"""Closed-form hexagonal lattice elasticity and the link mapping (no YADE)."""
+import math
+
+import pytest
+
+from materials import lattice, params
+from materials.errors import ConfigError
+
+
+@pytest.mark.parametrize("nu", [-0.5, 0.0, 0.15, 0.3])
+def test_stiffness_mapping_inverts(nu):
+    kn, ks = lattice.link_stiffness(25.5e9, nu, 0.1)
+    E, nu2 = lattice.lattice_moduli(kn, ks, 0.1)
+    assert E == pytest.approx(25.5e9, rel=1e-12) and nu2 == pytest.approx(nu, abs=1e-12)
+
+
+def test_central_force_lattice():
+    # ks = 0: the triangular spring network has nu = 1/3 and E t = 2 kn / sqrt(3)
+    E, nu = lattice.lattice_moduli(1.0, 0.0, 1.0)
+    assert nu == pytest.approx(1 / 3) and E == pytest.approx(2 / math.sqrt(3))
+
+
+def test_link_params_units_and_L_ut():
+    m = params.paper_set("0.6", "test")
+    lp = params.link_params(m, 0.0025, 0.1)
+    assert lp.T == pytest.approx(2.65e6 * 0.005 * 0.1 / math.sqrt(3))
+    assert lp.L_ut == pytest.approx(0.005 * (1 + 400e-6))
+    assert lp.L_ut > lp.L0 + lp.T / lp.kn
+
+
+def test_L_ut_inside_cutoff_rejected():
+    m = params.paper_set("0.6", "test")
+    bad = params.MaterialSet(**{**m.to_dict(), "tensile_strain": 1e-5})
+    with pytest.raises(ConfigError, match="L_ut"):
+        params.link_params(bad, 0.0025, 0.1)

@@ -1,0 +1,79 @@
+"""YADE's Table 1 composition on one link, step by step against the numpy reference.
+
+Paths visit every row of Table 1: compression crack-slide and slide, tension with cohesion only,
+crack separation, tension cut-off, open within L_ut, re-loading after a crack, separation beyond
+L_ut; and a steel link through yield to rupture."""
+import numpy as np
+import pytest
+
+from materials import params
+from materials.table1 import INTACT, CRACKED, SEPARATED
+from postprocess import reference_law as ref
+
+sl = pytest.importorskip("yade_scripts.single_link")
+
+REL_TOL = 1e-6  # forces relative to the link's strength scale max(T, C)
+LP = params.link_params(params.paper_set("0.6", "test"), 0.0025, 0.1)
+GAP = LP.L_ut - LP.L0
+
+
+def compare(path, lp=LP):
+    y = sl.drive(lp, path)
+    r = ref.replay(y["D"][:, None], y["ds"][:, None], y["L"][:, None], lp.kn, lp.ks, lp.T, lp.C, lp.mu,
+                   lp.L_ut, steps=y["iter"])
+    scale = max(lp.T, lp.C)
+    assert np.max(np.abs(r["Fn"][:, 0] - y["Fn"])) <= REL_TOL * scale
+    assert np.max(np.abs(r["Fs"][:, 0] - y["Fs"])) <= REL_TOL * scale
+    assert (r["state"][:, 0] == y["state"]).all()
+    assert [(e["step"], e["mode"]) for e in r["events"]] == [(e["step"], e["mode"]) for e in y["events"]]
+    return y, r
+
+
+def test_compression_crack_slide_slide_open_reload_separate():
+    fn = 0.5 * LP.C / LP.mu
+    path = np.vstack([sl.ramp(-fn / LP.kn, 0, 20), sl.ramp(0, 3 * LP.C / LP.ks, 60),
+                      sl.ramp(0, -0.3 * LP.C / LP.ks, 10), sl.ramp(fn / LP.kn + 0.5 * GAP, 0, 20),
+                      sl.ramp(-0.5 * GAP - 0.2 * LP.C / LP.kn, 0, 20), sl.ramp(0, LP.C / LP.ks, 20),
+                      sl.ramp(2 * GAP, 0, 20)])
+    y, r = compare(path)
+    modes = [e["mode"] for e in y["events"]]
+    assert modes == ["crack_slide", "separation"]
+    # after the crack-slide the link slides at mu Fn
+    k = np.flatnonzero(y["state"] == CRACKED)[5]
+    assert abs(y["Fs"][k]) == pytest.approx(LP.mu * y["Fn"][k], rel=1e-9)
+    assert y["state"][-1] == SEPARATED and y["Fn"][-1] == 0.0
+
+
+def test_tension_cohesion_only_then_crack_separation_and_reload():
+    fn = -0.5 * LP.T
+    # shear to between C - mu |Fn| and C: Table 1 keeps the link (plain JCFpm would break it)
+    fs_mid = LP.C - 0.5 * LP.mu * abs(fn)
+    path = np.vstack([sl.ramp(-fn / LP.kn, 0, 20), sl.ramp(0, fs_mid / LP.ks, 30)])
+    y, _ = compare(path)
+    assert y["state"][-1] == INTACT and abs(y["Fs"][-1]) > LP.C + LP.mu * fn
+    path = np.vstack([path, sl.ramp(0, 0.2 * LP.C / LP.ks, 10), sl.ramp(fn / LP.kn - 0.3 * LP.C / LP.kn, 0, 20),
+                      sl.ramp(0, 0.5 * LP.C / LP.ks, 20)])
+    y, _ = compare(path)
+    assert [e["mode"] for e in y["events"]] == ["crack_separation"]
+    assert y["Fn"][-1] > 0 and abs(y["Fs"][-1]) == pytest.approx(LP.mu * y["Fn"][-1], rel=1e-9)
+
+
+def test_tension_cutoff():
+    path = sl.ramp(1.5 * LP.T / LP.kn, 0, 30)
+    y, _ = compare(path)
+    assert [e["mode"] for e in y["events"]] == ["tension_cutoff"]
+    k = np.flatnonzero(y["state"] == CRACKED)[0]
+    assert -y["Fn"][k - 1] <= LP.T < LP.kn * -y["D"][k]
+
+
+def test_steel_link_yield_and_rupture():
+    steel = {"k": 50 * LP.kn, "f_yield": 5 * LP.T, "strain_ult": 0.01}
+    path = sl.ramp(0.02 * LP.L0, 0, 200)
+    y = sl.drive(LP, path, steel=steel)
+    L = LP.L0 - y["D"]
+    f, ev = ref.steel_replay(L, LP.L0, **steel)
+    assert np.max(np.abs(f - y["steel_force"])) <= REL_TOL * steel["f_yield"]
+    modes = sorted((e["step"], e["mode"]) for e in y["events"])
+    assert [m for _, m in modes] == ["steel_yield", "tension_cutoff", "separation", "steel_rupture"]  # yield at 0.1 T/kn
+    steel_ev = [e for e in y["events"] if e["link_class"] == "steel"]
+    assert [e["step"] for e in ev] == [y["iter"].tolist().index(e["step"]) for e in steel_ev]
