@@ -19,3 +19,9 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "yade" in item.nodeid.split("::")[0] or item.get_closest_marker("yade"):
             item.add_marker(pytest.mark.yade)
+
+
+@pytest.fixture(autouse=True)
+def _work_in_tmp(tmp_path, monkeypatch):
+    """YADE's JCFpm writes its crack file into the working folder: keep it out of the repo."""
+    monkeypatch.chdir(tmp_path)

@@ -33,7 +33,8 @@ from yade.wrapper import (JCFpmMat, Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictio
 from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEPARATION,  # noqa: E402
                               TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE, ALL_MODES)
 
-EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
+# Fn and Fs are the link's forces at forces_step, the last step the sweep read them before the change
+EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode", "forces_step"]
 
 
 def concrete_material(lp, label="concrete"):
@@ -101,47 +102,155 @@ class Table1Law:
             raise RuntimeError(f"{len(missing)} pore links were not created by the collider, e.g. {missing[:3]}")
 
     # -- the sweep ------------------------------------------------------------------------
+    # Cost matters (a Python visit of every link costs ~5 us): breaks are found from JCFpm's
+    # crack file (exact step, position, type), a full pass over the links runs every
+    # full_sweep_interval steps, and in between only the intact links whose normal force could
+    # change sign before the next full pass (the watch list) and the cracked links are visited.
+    def attach(self, law2, full_sweep_interval, crack_file):
+        self.law2, self.full_interval, self.crack_file = law2, int(full_sweep_interval), crack_file
+        self.crack_offset, self.cracks_seen, self.last_full = 0, 0, -10 ** 9
+        self.index = {ab: k for k, ab in enumerate(self.links)}
+        self.D_last = [0.0] * len(self.links)
+        self.Fs_last = [0.0] * len(self.links)
+        self.watch = list(range(len(self.links)))
+        self.cracked = []
+        self.forces_step = [0] * len(self.links)
+
     def sweep(self):
-        it, t = O.iter, O.time
-        for k, (a, b) in enumerate(self.links):
-            s = self.state[k]
-            if s == SEPARATED:
+        it = O.iter
+        if self.law2.nbTensCracks + self.law2.nbShearCracks != self.cracks_seen:
+            self._new_cracks(it)
+        if it - self.last_full >= self.full_interval:
+            self._full_pass(it)
+        else:
+            self._watch_pass(it)
+        self._cracked_pass(it)
+
+    def _set_tan(self, k, p, D):
+        want = self.tan_mu if D >= 0.0 else 0.0   # Table 1: friction in compression only
+        if want != self.tan[k]:
+            p.tanFrictionAngle = want
+            self.tan[k] = want
+
+    def _full_pass(self, it):
+        dt_steps = max(it - self.last_full, 1) if self.last_full >= 0 else 1
+        floor = 1e-3 * self.lp.T / self.lp.kn
+        watch = []
+        idx, state = self.index, self.state
+        for i in O.interactions:
+            k = idx.get((i.id1, i.id2)) if i.id1 < i.id2 else idx.get((i.id2, i.id1))
+            if k is None or state[k] != INTACT:
                 continue
+            p = i.phys
+            if not p.isCohesive:
+                continue  # found by _new_cracks
+            D = i.geom.penetrationDepth - p.initD
+            self._set_tan(k, p, D)
+            rate = abs(D - self.D_last[k]) / dt_steps
+            self.D_last[k] = D
+            reach = abs(D) + 3.0 * rate * self.full_interval + floor
+            if abs(D) <= reach - abs(D):
+                # the sign may flip before the next pass; it matters only if the shear force can
+                # come within mu |Fn| of C (where the wrong friction switch would decide a break)
+                fs = p.shearForce.norm()
+                if fs + 3.0 * self.ks_rate(k, fs, dt_steps) * self.full_interval >= \
+                        self.C[k] - self.tan_mu * self.lp.kn * reach:
+                    watch.append(k)
+            self.Fs_last[k] = p.shearForce.norm()
+        self.watch, self.last_full = watch, it
+
+    def ks_rate(self, k, fs, dt_steps):
+        return abs(fs - self.Fs_last[k]) / dt_steps
+
+    def _watch_pass(self, it):
+        keep = []
+        for k in self.watch:
+            if self.state[k] != INTACT:
+                continue
+            a, b = self.links[k]
             i = O.interactions[a, b]
-            if s == INTACT:
-                p = i.phys
-                fn, fs = scalar_forces(i)
-                if p.isCohesive:
-                    want = self.tan_mu if fn >= 0.0 else 0.0
-                    if want != self.tan[k]:
-                        p.tanFrictionAngle = want
-                        self.tan[k] = want
-                    self.last[k] = (fn, fs)
-                    continue
-                # JCFpm broke it since the last sweep: name the Table 1 row
+            p = i.phys
+            if p.isCohesive:
                 D = i.geom.penetrationDepth - p.initD
-                fn0, fs0 = self.last[k]
-                if D < 0.0 and -D * p.kn > self.T[k]:
-                    mode = TENSION_CUTOFF
-                elif D < 0.0:
-                    mode = CRACK_SEPARATION
-                else:
-                    mode = CRACK_SLIDE
-                    if self.sweep_interval == 1:
-                        self._correct_crack_slide(i, a, b)
-                self.state[k] = CRACKED
-                p.tanFrictionAngle = self.tan_mu
-                self.tan[k] = self.tan_mu
-                self._event(it, t, i, a, b, fn0, fs0, mode)
-            else:  # CRACKED: friction only; gone beyond L_ut
-                L = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
-                if L > self.lp.L_ut:
-                    fn0, fs0 = self.last[k]
-                    self._event(it, t, i, a, b, fn0, fs0, SEPARATION, opening=L - self.lp.L0)
-                    O.interactions.erase(a, b)
-                    self.state[k] = SEPARATED
-                elif i is not None and i.isReal:
-                    self.last[k] = scalar_forces(i)
+                self._set_tan(k, p, D)
+                self.last[k] = scalar_forces(i)
+                self.forces_step[k] = it
+                keep.append(k)
+        self.watch = keep
+
+    def _new_cracks(self, it):
+        """Read JCFpm's new crack records and name each break after its Table 1 row."""
+        with open(self.crack_file) as f:
+            f.seek(self.crack_offset)
+            lines = f.readlines()
+            self.crack_offset = f.tell()
+        self.cracks_seen = self.law2.nbTensCracks + self.law2.nbShearCracks
+        for line in lines:
+            cols = line.split()
+            if not cols or cols[0] == "iter":
+                continue
+            step, ctype = int(cols[0]), int(cols[5])
+            x, y = float(cols[2]), float(cols[3])
+            k, i = self._link_at(x, y)
+            if k is None:
+                continue
+            p = i.phys
+            D = i.geom.penetrationDepth - p.initD
+            if ctype == 1:                       # 2023.02a: 1 = tensile, 2 = shear
+                mode = TENSION_CUTOFF
+            elif D < 0.0:
+                mode = CRACK_SEPARATION
+            else:
+                mode = CRACK_SLIDE
+                if step == it:
+                    self._correct_crack_slide(i, *self.links[k])
+            self.state[k] = CRACKED
+            self.cracked.append(k)
+            p.tanFrictionAngle = self.tan_mu       # after failure: friction only
+            self.tan[k] = self.tan_mu
+            fn0, fs0 = self.last[k]
+            self._event(step, O.time, i, *self.links[k], fn0, fs0, mode, forces_step=self.forces_step[k])
+
+    def _link_at(self, x, y):
+        """The intact link that JCFpm just broke at contact point (x, y)."""
+        best, best_d = (None, None), float("inf")
+        for k in self._candidates(x, y):
+            if self.state[k] != INTACT:
+                continue
+            a, b = self.links[k]
+            i = O.interactions[a, b]
+            if i is None or not i.isReal or i.phys.isCohesive:
+                continue
+            c = i.geom.contactPoint
+            d = (c[0] - x) ** 2 + (c[1] - y) ** 2
+            if d < best_d:
+                best, best_d = (k, i), d
+        return best
+
+    def _candidates(self, x, y):
+        if not hasattr(self, "_grid"):
+            self._cell = self.lp.L0
+            self._grid = {}
+            for k, (a, b) in enumerate(self.links):
+                pa, pb = O.bodies[a].state.refPos, O.bodies[b].state.refPos
+                key = (int((pa[0] + pb[0]) / 2 // self._cell), int((pa[1] + pb[1]) / 2 // self._cell))
+                self._grid.setdefault(key, []).append(k)
+        cx, cy = int(x // self._cell), int(y // self._cell)
+        return [k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self._grid.get((cx + dx, cy + dy), [])]
+
+    def _cracked_pass(self, it):
+        keep = []
+        for k in self.cracked:
+            a, b = self.links[k]
+            L = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
+            if L > self.lp.L_ut:   # Table 1: separation beyond L_ut, the link is gone
+                i = O.interactions[a, b]
+                self._event(it, O.time, i, a, b, 0.0, 0.0, SEPARATION, opening=L - self.lp.L0, forces_step=it)
+                O.interactions.erase(a, b)
+                self.state[k] = SEPARATED
+            else:
+                keep.append(k)
+        self.cracked = keep
 
     def _correct_crack_slide(self, i, a, b):
         """Table 1: after a crack-slide Fs = mu Fn at once; JCFpm applied C + mu Fn this step."""
@@ -159,13 +268,14 @@ class Table1Law:
         O.forces.addT(a, (g.refR1 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
         O.forces.addT(b, (g.refR2 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
 
-    def _event(self, it, t, i, a, b, fn, fs, mode, opening=None, link_class="concrete"):
+    def _event(self, it, t, i, a, b, fn, fs, mode, opening=None, link_class="concrete", forces_step=None):
         pa, pb = O.bodies[a].state.pos, O.bodies[b].state.pos
         L = (pb - pa).norm()
         self.events.append({"step": it, "time": t, "id1": a, "id2": b, "x": 0.5 * (pa[0] + pb[0]),
                             "y": 0.5 * (pa[1] + pb[1]), "Fn": fn, "Fs": fs,
                             "opening": L - self.lp.L0 if opening is None else opening,
-                            "link_class": link_class, "mode": mode})
+                            "link_class": link_class, "mode": mode,
+                            "forces_step": it if forces_step is None else forces_step})
 
     # -- steel ----------------------------------------------------------------------------
     def steel_step(self):
@@ -180,7 +290,8 @@ class Table1Law:
             if change:
                 self.events.append({"step": it, "time": t, "id1": s.a, "id2": s.b, "x": 0.5 * (pa[0] + pb[0]),
                                     "y": 0.5 * (pa[1] + pb[1]), "Fn": -s.last_force, "Fs": 0.0,
-                                    "opening": L - s.L0, "link_class": "steel", "mode": change})
+                                    "opening": L - s.L0, "link_class": "steel", "mode": change,
+                                    "forces_step": it})
             if f != 0.0:
                 fv = d * (f / L)   # f > 0 tension pulls the disks together
                 O.forces.addF(s.a, fv)

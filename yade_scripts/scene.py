@@ -1,5 +1,6 @@
 """Build a 2D disk assembly in YADE: disks of thickness t, pore links, the Table 1 law, Newton."""
 import math
+import os
 
 import numpy as np
 
@@ -29,7 +30,8 @@ class Assembly:
     """A built scene: body ids, pore links and the Table 1 law object."""
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
-                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, extra_engines=(), dt=None):
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, extra_engines=(), dt=None,
+                 full_sweep_interval=None, crack_key="defa"):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -46,6 +48,10 @@ class Assembly:
         radii = np.full(len(self.xy), self.radius)
         self.links = [tuple(int(self.ids[k]) for k in p) for p in near_pairs(self.xy, radii, interaction_range)]
         ig2, ip2, law = table1.interaction_functors(interaction_range)
+        law.recordCracks, law.Key = True, crack_key   # writes cracks_<key>.txt in the working folder
+        crack_file = f"cracks_{crack_key}.txt"
+        if os.path.exists(crack_file):
+            os.remove(crack_file)
         self.bo1 = Bo1_Sphere_Aabb(aabbEnlargeFactor=interaction_range, label="bo1")
         self.ig2, self.law2 = ig2, law
         self.newton = NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
@@ -58,6 +64,7 @@ class Assembly:
         self.ig2.interactionDetectionFactor = 1.0
         self.law = table1.Table1Law(lp, self.links, strength_factors, sweep_interval, steel)
         self.law.apply_link_parameters()
+        self.law.attach(law, full_sweep_interval or sweep_interval, crack_file)
         __main__._defa_table1_sweep = self.law.sweep
         __main__._defa_steel_step = self.law.steel_step
         engines = O.engines[:3] + [PyRunner(command="_defa_table1_sweep()", iterPeriod=int(sweep_interval),

@@ -1,0 +1,71 @@
+"""Expand a study config into fully resolved cases, each named by a hash of itself. Pure Python."""
+import hashlib
+import json
+from pathlib import Path
+
+from materials import params
+from materials.errors import ConfigError, require_number
+from yade_scripts.specimen import load_specimen
+
+ROOT = Path(__file__).resolve().parent.parent
+STUDY_FIELDS = ("name", "specimen", "loading", "material_sets", "friction_series", "workers", "scheduler")
+
+
+def _strip(d):
+    return {k: v for k, v in d.items() if not k.startswith("_")}
+
+
+def _read(path, source):
+    p = ROOT / path if not Path(path).is_absolute() else Path(path)
+    try:
+        return _strip(json.loads(p.read_text()))
+    except (OSError, json.JSONDecodeError) as e:
+        raise ConfigError(source, "path", f"a readable JSON file ({e})", str(path)) from None
+
+
+def case_key(case):
+    body = {k: v for k, v in case.items() if k not in ("case_id", "study")}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:10]
+
+
+def resolve_study(path):
+    """Validated study -> (study dict, list of cases). Any bad field stops here, before any run."""
+    from yade_scripts.shear_test import validate_loading  # noqa: F401  (imports YADE lazily below)
+    src = str(path)
+    study = _read(path, src)
+    for f in STUDY_FIELDS:
+        if f not in study:
+            raise ConfigError(src, f, "present (missing)")
+    if not isinstance(study["name"], str) or not study["name"].replace("-", "").isalnum():
+        raise ConfigError(src, "name", "a plain name (letters, digits, '-')", study["name"])
+    require_number(src, "workers", study["workers"], 1, 64)
+    spec = {**_read(study["specimen"], src), **study.get("specimen_overrides", {})}
+    load_specimen(spec, f"{src} (specimen {study['specimen']} + overrides)")
+    loading = {**_read(study["loading"], src), **study.get("loading_overrides", {})}
+    validate_loading(loading, f"{src} (loading {study['loading']} + overrides)")
+    if not isinstance(study["material_sets"], list) or not study["material_sets"]:
+        raise ConfigError(src, "material_sets", "a non-empty list of set names like 'wc0.6-test'")
+    mats = [params.material_set(m) for m in study["material_sets"]]
+    cases = []
+
+    def add(mat, lateral, series):
+        c = {"study": study["name"], "series": series, "material": mat.to_dict(),
+             "specimen": {**spec, "lateral_stress": lateral}, "loading": loading, "assembly": "hex"}
+        c["case_id"] = f"{mat.name}-sn{lateral:g}-{case_key(c)}"
+        cases.append(c)
+
+    for m in mats:
+        add(m, spec["lateral_stress"], "table2")
+    fs = study["friction_series"]
+    if fs:
+        if fs.get("material_kind") not in params.SET_KINDS:
+            raise ConfigError(src, "friction_series.material_kind", f"one of {params.SET_KINDS}", fs.get("material_kind"))
+        levels = fs.get("lateral_stress")
+        if not isinstance(levels, list) or not levels:
+            raise ConfigError(src, "friction_series.lateral_stress", "a non-empty list of stresses >= 0 N/mm2")
+        for lv in levels:
+            require_number(src, "friction_series.lateral_stress", lv, 0.0, 20.0)
+        for wc in params.WC_VALUES:
+            for lv in levels:
+                add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
+    return study, cases

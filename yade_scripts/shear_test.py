@@ -1,0 +1,231 @@
+"""Run one case of the one-plane shear test in YADE and write its result folder.
+
+Usage: /usr/bin/python3 -m yade_scripts.shear_test CASE.json OUT_DIR
+CASE.json is a fully resolved case (see yade_scripts/cases.py). OUT_DIR receives run.json,
+history.csv (appended while running), events.csv and snapshots/*.npz."""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from materials import params
+from materials.errors import ConfigError, require_number
+from materials.table1 import ALL_MODES
+from yade_scripts import yadeenv
+from yade_scripts.law import EVENT_FIELDS, SteelLink, scalar_forces
+from yade_scripts.scene import Assembly
+from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
+
+yade = yadeenv.load()
+from yade import O, Vector3, utils  # noqa: E402
+
+LOADING_FIELDS = {  # field: (lo, hi, lo_open)
+    "plate_velocity": (0.0, None, True), "max_displacement": (0.0, None, True), "stop_fraction": (0.0, 1.0, True),
+    "damping": (0.0, 0.99, False), "dt_safety": (0.0, 1.0, True), "sweep_interval": (1, 10 ** 6, False),
+    "history_interval": (1, 10 ** 7, False), "max_steps": (1, 10 ** 9, False),
+    "full_sweep_interval": (1, 10 ** 6, False)}
+HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "eps_0", "eps_45", "eps_90", "gamma",
+                  "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
+
+
+def validate_loading(d, source):
+    for f, (lo, hi, lo_open) in LOADING_FIELDS.items():
+        if f not in d:
+            raise ConfigError(source, f, "present (missing)")
+        require_number(source, f, d[f], lo, hi, lo_open)
+    return d
+
+
+def git_commit():
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent).stdout.strip() or None
+    except OSError:
+        return None
+
+
+def strength_factors(n, cov, seed):
+    """Physical randomness: one factor per link, normal with this CoV, truncated at 3 sigma."""
+    rng = np.random.default_rng(seed)
+    return np.clip(1.0 + cov * rng.standard_normal(n), max(1 - 3 * cov, 0.05), 1 + 3 * cov)
+
+
+class ShearTest:
+    def __init__(self, case, out_dir):
+        self.case, self.out = case, Path(out_dir).resolve()
+        self.spec = load_specimen(case["specimen"], "case specimen")
+        self.loading = validate_loading(case["loading"], "case loading")
+        self.mat = params.MaterialSet.from_dict(case["material"], "case material")
+        self.geo = SpecimenGeometry(self.spec)
+        t = self.spec.thickness * MM
+        self.lp = params.link_params(self.mat, self.geo.radius, t, case.get("assembly", "hex"))
+        self.steel = self._steel_links(t)
+        self.a = None
+
+    def _steel_links(self, t):
+        s = params.assumed_facts()["steel"]
+        As = math.pi * (s["bar_diameter"]["value"] * MM) ** 2 / 4
+        fy = s["yield_strength"]["value"] * params.MPA * As
+        out = []
+        for a, b in self.geo.bars:
+            L0 = float(np.linalg.norm(self.geo.xy[b] - self.geo.xy[a]))
+            out.append((a, b, L0, s["E"]["value"] * params.MPA * As / L0, fy, s["ultimate_strain"]["value"]))
+        return out
+
+    def build(self):
+        g, L = self.geo, self.loading
+        n_links_guess = 4 * len(g.xy)
+        factors = strength_factors(n_links_guess, self.spec.strength_cov, self.spec.seed)
+        steel = [SteelLink(a, b, L0, k, fy, eu) for a, b, L0, k, fy, eu in self.steel]
+        self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, factors,
+                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel,
+                          full_sweep_interval=int(L["full_sweep_interval"]))
+        ids = self.a.ids
+        for k in g.support:
+            O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
+        self.v = L["plate_velocity"] * MM
+        for k in g.load:
+            b = O.bodies[ids[k]]
+            b.state.blockedDOFs = "xyzXYZ"
+            b.state.vel = Vector3(0, -self.v, 0)
+        t = self.spec.thickness * MM
+        f_ps = self.spec.prestress * params.MPA * g.row_spacing * t   # per edge disk
+        f_lat = self.spec.lateral_stress * params.MPA * g.row_spacing * t
+        for group, f in ((g.prestress_left, f_ps), (g.lateral_left, f_lat)):
+            for k in group:
+                O.forces.setPermF(ids[k], Vector3(f, 0, 0))
+        for group, f in ((g.prestress_right, f_ps), (g.lateral_right, f_lat)):
+            for k in group:
+                O.forces.setPermF(ids[k], Vector3(-f, 0, 0))
+        self.gauges = g.gauge_points()
+
+    # -- measurements ---------------------------------------------------------------------
+    def load_force(self):
+        return sum(O.forces.f(self.a.ids[k])[1] for k in self.geo.load)
+
+    def gauge_strains(self):
+        out = {}
+        for name, (i, j, ang) in self.gauges.items():
+            pi0, pj0 = self.geo.xy[i], self.geo.xy[j]
+            bi, bj = O.bodies[self.a.ids[i]].state.pos, O.bodies[self.a.ids[j]].state.pos
+            d0 = pj0 - pi0
+            L0 = np.linalg.norm(d0)
+            du = np.array([bj[0] - bi[0], bj[1] - bi[1]]) - d0
+            out[name] = float(du @ (d0 / L0) / L0)
+        out["gamma"] = 2 * out["eps_45"] - out["eps_0"] - out["eps_90"]
+        return out
+
+    def elastic_energy(self):
+        e = 0.0
+        for i in O.interactions:
+            p = i.phys
+            e += 0.5 * (p.normalForce.squaredNorm() / p.kn + (p.shearForce.squaredNorm() / p.ks if p.ks > 0 else 0))
+        return e
+
+    def snapshot(self, name, stage_info):
+        law = self.a.law
+        links = np.array(law.links)
+        fn = np.zeros(len(links))
+        fs = np.zeros(len(links))
+        for k, (a, b) in enumerate(law.links):
+            i = O.interactions[a, b]
+            if i is not None and i.isReal:
+                fn[k], fs[k] = scalar_forces(i)
+        contacts = [(i.id1, i.id2) + scalar_forces(i) for i in O.interactions
+                    if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
+        d = self.out / "snapshots"
+        d.mkdir(exist_ok=True)
+        np.savez_compressed(d / f"{name}.npz", xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
+                            state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
+                            radius=self.geo.radius, step=O.iter, **stage_info)
+
+    # -- the run --------------------------------------------------------------------------
+    def run(self, progress=True):
+        self.out.mkdir(parents=True, exist_ok=True)
+        t0 = time.time()
+        run_info = {"case": self.case, "yade_version": yadeenv.version(), "git_commit": git_commit(),
+                    "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        (self.out / "run.json").write_text(json.dumps(run_info, indent=2))
+        os.chdir(self.out)   # JCFpm writes its crack file into the working folder
+        self.build()
+        self._link_set = set(self.a.links)
+        L = self.loading
+        hist_path = self.out / "history.csv"
+        hf = open(hist_path, "w", newline="")
+        hw = csv.DictWriter(hf, HISTORY_FIELDS)
+        hw.writeheader()
+        peak, peak_step, first_crack_done, stop_reason = 0.0, 0, False, "max_steps"
+        disp_limit = L["max_displacement"] * MM
+        step0 = O.iter
+        n_hist = int(L["history_interval"])
+        last_print = 0.0
+        while O.iter - step0 < L["max_steps"]:
+            O.run(n_hist, True)
+            disp = self.v * (O.iter - step0) * O.dt
+            P = self.load_force()  # the specimen pushes the plate up: > 0
+            tau = P / self.geo.shear_plane_area
+            row = {"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
+                   **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
+                   "elastic_energy": self.elastic_energy(),
+                   "intact_links": sum(1 for s in self.a.law.state if s == 0)}
+            counts = self.a.law.counts()
+            row.update({f"n_{m}": counts[m] for m in ALL_MODES})
+            hw.writerow(row)
+            hf.flush()
+            n_ev = sum(counts.values())
+            if not first_crack_done and n_ev > 0:
+                self.snapshot("first_crack", {"load": P, "tau": tau})
+                first_crack_done = True
+            if P > peak:
+                peak, peak_step = P, O.iter
+                self.snapshot("peak", {"load": P, "tau": tau})
+            if progress and time.time() - last_print > 5:
+                last_print = time.time()
+                print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
+                      f"N/mm2  peak {peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
+                      f"{time.time() - t0:5.0f} s", flush=True)
+            if peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
+                stop_reason = "post_peak_fraction"
+                break
+            if disp >= disp_limit:
+                stop_reason = "max_displacement"
+                break
+        hf.close()
+        self.snapshot("post_peak", {"load": P, "tau": tau})
+        with open(self.out / "events.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, EVENT_FIELDS)
+            w.writeheader()
+            w.writerows(self.a.law.events)
+        run_info.update({"completed": True, "wall_time_s": time.time() - t0, "steps": O.iter, "dt": O.dt,
+                         "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
+                         "steel_links": len(self.steel), "stop_reason": stop_reason,
+                         "peak_load": peak, "peak_tau": peak / self.geo.shear_plane_area,
+                         "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
+                         "support_x": self.geo.support_x, "link_params": self.lp.__dict__})
+        (self.out / "run.json").write_text(json.dumps(run_info, indent=2, default=float))
+        return run_info
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2:
+        print("usage: python3 -m yade_scripts.shear_test CASE.json OUT_DIR", file=sys.stderr)
+        return 2
+    case = json.loads(Path(argv[0]).read_text())
+    try:
+        info = ShearTest(case, argv[1]).run()
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"  [{case['case_id']}] done: peak tau {info['peak_tau'] / 1e6:.3f} N/mm2 in {info['wall_time_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
