@@ -94,8 +94,8 @@ def main():
                               spec["strain"], assembly)
             r["E_error_pct"] = 100 * (r["E_measured"] / r["E_target"] - 1)
             r["nu_error"] = r["nu_measured"] - r["nu_target"]
-            r["within_bounds"] = abs(r["E_error_pct"]) <= spec["E_tolerance_pct"] and \
-                abs(r["nu_error"]) <= spec["nu_tolerance"]
+            r["within_bounds"] = bool(abs(r["E_error_pct"]) <= spec["E_tolerance_pct"] and \
+                abs(r["nu_error"]) <= spec["nu_tolerance"])
             rows.append(r)
             print(f"calibrate {assembly} w/c={wc}: E {r['E_measured'] / 1e9:.3f} GPa (target "
                   f"{r['E_target'] / 1e9:.3f}, {r['E_error_pct']:+.2f}%), nu {r['nu_measured']:.4f} "

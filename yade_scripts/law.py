@@ -70,7 +70,7 @@ class Table1Law:
         self.lp = lp
         self.links = [tuple(sorted(map(int, ab))) for ab in links]
         n = len(self.links)
-        f = strength_factors if strength_factors is not None else [1.0] * n
+        f = list(strength_factors)[:n] if strength_factors is not None else [1.0] * n
         self.T = [lp.T * fi for fi in f]
         self.C = [lp.C * fi for fi in f]
         self.state = [INTACT] * n

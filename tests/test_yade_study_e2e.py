@@ -1,0 +1,58 @@
+"""End to end on a tiny specimen: study config -> cases -> YADE runs -> figures and report whose
+numbers match history.csv; reuse of finished cases; bad study configs stop before any run."""
+import json
+
+import pandas as pd
+import pytest
+
+pytest.importorskip("yade_scripts.yadeenv").load()
+
+
+def tiny_study(tmp_path, **over):
+    study = {"name": "e2e", "specimen": "configs/specimen.json", "loading": "configs/loading.json",
+             "specimen_overrides": {"radius": 10.0, "gauge_length": 60.0, "bar_link_span": 2},
+             "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 200.0},
+             "material_sets": ["wc0.6-test"], "friction_series": {"material_kind": "test", "lateral_stress": [2.0]},
+             "workers": 1, "scheduler": None}
+    study.update(over)
+    p = tmp_path / "study.json"
+    p.write_text(json.dumps(study))
+    return p
+
+
+def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
+    import importlib
+    from postprocess import results_io
+    importlib.reload(results_io)
+    from postprocess import report
+    from yade_scripts import study
+    importlib.reload(report)
+    importlib.reload(study)
+    p = tiny_study(tmp_path)
+    assert study.main([str(p)]) == 0
+    cases = [d for d in (results_dir / "e2e").iterdir() if d.is_dir()]
+    assert len(cases) == 3  # the set itself, and the friction series for both w/c
+    summary = json.loads((results_dir / "report-e2e" / "summary.json").read_text())
+    for d in cases:
+        run = json.loads((d / "run.json").read_text())
+        h = pd.read_csv(d / "history.csv")
+        assert run["completed"] and len(h) > 5
+        assert summary["cases"][run["case"]["case_id"]]["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
+    assert (results_dir / "report-e2e" / "index.html").exists()
+    assert list((results_dir / "report-e2e" / "figures").glob("photoelastic_*.png"))
+    capsys.readouterr()
+    assert study.main([str(p), "--no-report"]) == 0
+    assert capsys.readouterr().out.count("reuse") == 3
+
+
+@pytest.mark.parametrize("over,field", [({"material_sets": ["wc0.7-test"]}, "wc"),
+                                        ({"specimen_overrides": {"radius": -1}}, "radius"),
+                                        ({"loading_overrides": {"damping": 2}}, "damping"),
+                                        ({"specimen_overrides": {"interaction_range": 0.8}}, "interaction_range")])
+def test_bad_study_stops_before_running(tmp_path, results_dir, over, field, capsys):
+    from yade_scripts import study
+    p = tiny_study(tmp_path, **over)
+    assert study.main([str(p)]) == 2
+    err = capsys.readouterr().err
+    assert f"'{field}'" in err and "must be" in err
+    assert not (results_dir / "e2e").exists()
