@@ -148,19 +148,16 @@ class Table1Law:
             self._set_tan(k, p, D)
             rate = abs(D - self.D_last[k]) / dt_steps
             self.D_last[k] = D
-            reach = abs(D) + 3.0 * rate * self.full_interval + floor
-            if abs(D) <= reach - abs(D):
+            fs = p.shearForce.norm()
+            margin = 3.0 * rate * self.full_interval + floor
+            if abs(D) <= margin:
                 # the sign may flip before the next pass; it matters only if the shear force can
                 # come within mu |Fn| of C (where the wrong friction switch would decide a break)
-                fs = p.shearForce.norm()
-                if fs + 3.0 * self.ks_rate(k, fs, dt_steps) * self.full_interval >= \
-                        self.C[k] - self.tan_mu * self.lp.kn * reach:
+                fs_rate = abs(fs - self.Fs_last[k]) / dt_steps
+                if fs + 3.0 * fs_rate * self.full_interval >= self.C[k] - self.tan_mu * self.lp.kn * (abs(D) + margin):
                     watch.append(k)
-            self.Fs_last[k] = p.shearForce.norm()
+            self.Fs_last[k] = fs
         self.watch, self.last_full = watch, it
-
-    def ks_rate(self, k, fs, dt_steps):
-        return abs(fs - self.Fs_last[k]) / dt_steps
 
     def _watch_pass(self, it):
         keep = []
@@ -302,9 +299,6 @@ class Table1Law:
         for e in self.events:
             out[e["mode"]] += 1
         return out
-
-    def link_states(self):
-        return list(self.state)
 
 
 class SteelLink:
