@@ -31,8 +31,8 @@ check-law: setup
 
 bench: bench-law
 
-bench-law: setup
-	$(PY) -m yade_scripts.bench_law configs/bench-law.json
+bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json)
+	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.bench_law configs/bench-law.json
 
 clean:
 	rm -rf results/check-law results/bench

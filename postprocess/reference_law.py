@@ -10,6 +10,8 @@ displacement increment along the link tangent, L = current length. Per step, in 
            after which Fn = Fs = 0.
   cracked: separation (link gone) when L > L_ut; open (L > L0): Fn = Fs = 0 and the shear spring
            resets; closed: Fn = kn D, friction only, slide at |Fs| = mu Fn.
+  separated: the link is gone; if the two disks touch again (D > 0 in the recorded kinematics)
+           they meet as a new frictional contact, which obeys the closed-crack row.
 """
 import numpy as np
 
@@ -50,6 +52,7 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None):
         new_fn = fn.copy()
         intact = state == INTACT
         cracked = state == CRACKED
+        sepd = state == SEPARATED
         # intact, pure tension beyond T
         cut = intact & (d < 0) & (-fn > T)
         # intact, compression: C + mu Fn; tension: C only (no friction)
@@ -65,15 +68,14 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None):
         log(k, sep_t, CRACK_SEPARATION, fn_prev, fs_before)
         # cracked: separation beyond L_ut, open, or friction only
         gone = cracked & (L[k] > L_ut)
-        is_open = cracked & ~gone & (d < 0)
-        closed = cracked & ~gone & ~is_open
+        after = (cracked & ~gone) | sepd
+        is_open = after & (d < 0)
+        closed = after & ~is_open
         fcap = mu * np.maximum(fn, 0.0)
         over = closed & (np.abs(fs_trial) > fcap)
         new_fs[over] = np.sign(fs_trial[over]) * fcap[over]
         new_fn[is_open | gone], new_fs[is_open | gone] = 0.0, 0.0
         log(k, gone, SEPARATION, fn_prev, fs_before)
-        sepd = state == SEPARATED
-        new_fn[sepd], new_fs[sepd] = 0.0, 0.0
         state = state.copy()
         state[cut | shear_fail] = CRACKED
         state[gone] = SEPARATED

@@ -84,13 +84,21 @@ def main(argv=None):
         cap = np.where(fn >= 0, np.asarray(law.C) + law.lp.mu * fn, np.asarray(law.C))
         viol += int(np.sum(intact & ((fs > cap * (1 + 1e-9)) | (-fn > np.asarray(law.T) * (1 + 1e-9)))))
     scale = max(law.lp.T, law.lp.C)
+    mismatches = sorted(({"link": k[0], "yade_mode": y_ev[k]["mode"], "reference_mode": r_ev[k]["mode"],
+                          "yade_step": y_ev[k]["step"], "reference_step": r_ev[k]["step"]}
+                         for k in both if (y_ev[k]["mode"], y_ev[k]["step"]) != (r_ev[k]["mode"], r_ev[k]["step"])),
+                        key=lambda m: m["reference_step"])
+    dF = np.maximum(np.abs(r["Fn"] - rec["Fn"]), np.abs(r["Fs"] - rec["Fs"]))
+    worst_step, worst_link = np.unravel_index(int(np.argmax(dF)), dF.shape)
     summary = {"events": len(y_ev), "events_reference": len(r_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev.values())),
                "events_by_mode_reference": dict(Counter(e["mode"] for e in r_ev.values())),
                "mode_agreement": mode_ok / len(keys) if keys else 1.0,
                "step_agreement": step_ok / len(keys) if keys else 1.0,
                "events_only_in_yade": len(set(y_ev) - set(r_ev)), "events_only_in_reference": len(set(r_ev) - set(y_ev)),
                "snapshot_violations": viol,
-               "max_force_difference_rel": float(max(np.abs(r["Fn"] - rec["Fn"]).max(), np.abs(r["Fs"] - rec["Fs"]).max()) / scale),
+               "max_force_difference_rel": float(dF.max() / scale),
+               "max_force_difference_at": {"step": int(rec["iter"][worst_step]), "link": int(worst_link)},
+               "mismatches": mismatches, "separations_off_near_list": law.separations_off_near_list,
                "sweep_interval": loading["sweep_interval"], "full_sweep_interval": loading["full_sweep_interval"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "differences come from the sweep: the friction switch uses the sign of Fn from the last "

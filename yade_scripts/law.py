@@ -8,14 +8,14 @@ How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictiona
   * Table 1 differs in tension: an intact link in tension resists |Fs| <= C (no friction) while
     JCFpm would give C + mu Fn < C. The sweep below sets tanFrictionAngle = mu on intact links in
     compression and 0 on intact links in tension, so JCFpm's criterion is exactly Table 1's
-    (C + mu Fn, or C) - with the sign taken at the last sweep (at most `sweep_interval` steps old).
+    (C + mu Fn, or C) - with the sign of Fn of the previous step for the watched links.
   * Table 1 keeps a cracked link until its length passes L_ut; the sweep erases it there.
   * At the step of a crack-slide JCFpm leaves Fs = C + mu Fn; Table 1 says Fs = mu Fn. When the
     sweep runs every step it corrects that step's force; otherwise JCFpm caps it at mu Fn from the
     next step on.
-Known, measured differences from Table 1 (see make check-law): the sign of Fn used for the
-friction switch lags by up to sweep_interval steps, and the event step is known to that
-resolution unless sweep_interval = 1.
+Known differences from Table 1 (measured by make check-law): the friction switch acts one step
+late (and up to full_sweep_interval steps late for links off the watch list, whose shear force is
+too far from the cap for the switch to decide a break).
 
 Steel links (the paper's double-pore reinforcement) act in parallel with the concrete link of the
 same pair: elastic to the yield force, then perfectly plastic, broken past the ultimate strain.
@@ -102,19 +102,25 @@ class Table1Law:
             raise RuntimeError(f"{len(missing)} pore links were not created by the collider, e.g. {missing[:3]}")
 
     # -- the sweep ------------------------------------------------------------------------
-    # Cost matters (a Python visit of every link costs ~5 us): breaks are found from JCFpm's
-    # crack file (exact step, position, type), a full pass over the links runs every
-    # full_sweep_interval steps, and in between only the intact links whose normal force could
-    # change sign before the next full pass (the watch list) and the cracked links are visited.
+    # Cost matters (a Python visit of every link costs ~5 us), so the sweep runs every step but
+    # visits few links: breaks are found from JCFpm's crack file (exact step, position, type);
+    # the friction switch is updated every step for the watch list (intact links whose normal
+    # force may change sign before the next full pass while their shear force is near the cap)
+    # and every full_sweep_interval steps for all intact links; separation beyond L_ut is tested
+    # every step for the cracked links whose length may reach L_ut before the next pass over all
+    # cracked links (every sweep_interval steps). The margins come from each link's own rate.
     def attach(self, law2, full_sweep_interval, crack_file):
         self.law2, self.full_interval, self.crack_file = law2, int(full_sweep_interval), crack_file
-        self.crack_offset, self.cracks_seen, self.last_full = 0, 0, -10 ** 9
+        self.crack_offset, self.cracks_seen, self.last_full, self.last_cracked = 0, 0, -10 ** 9, -10 ** 9
         self.index = {ab: k for k, ab in enumerate(self.links)}
         self.D_last = [0.0] * len(self.links)
         self.Fs_last = [0.0] * len(self.links)
+        self.L_last = {}
         self.watch = list(range(len(self.links)))
-        self.cracked = []
+        self.cracked = []      # cracked links, not yet separated
+        self.near_ut = []      # cracked links that may pass L_ut before the next pass over `cracked`
         self.forces_step = [0] * len(self.links)
+        self.separations_off_near_list = 0   # found by a pass over `cracked`, not on near_ut
 
     def sweep(self):
         it = O.iter
@@ -124,7 +130,12 @@ class Table1Law:
             self._full_pass(it)
         else:
             self._watch_pass(it)
-        self._cracked_pass(it)
+        if it - self.last_cracked >= self.sweep_interval:
+            self._cracked_pass(it)
+        elif self.near_ut:
+            self.near_ut = [k for k in self.near_ut if not self._separate_if_beyond(k, it)]
+        if self.steel:
+            self.steel_step()
 
     def _set_tan(self, k, p, D):
         want = self.tan_mu if D >= 0.0 else 0.0   # Table 1: friction in compression only
@@ -203,6 +214,8 @@ class Table1Law:
                     self._correct_crack_slide(i, *self.links[k])
             self.state[k] = CRACKED
             self.cracked.append(k)
+            self.near_ut.append(k)       # until the next pass over `cracked` knows its rate
+            self.L_last[k] = (self._length(k), it)
             p.tanFrictionAngle = self.tan_mu       # after failure: friction only
             self.tan[k] = self.tan_mu
             fn0, fs0 = self.last[k]
@@ -235,19 +248,43 @@ class Table1Law:
         cx, cy = int(x // self._cell), int(y // self._cell)
         return [k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self._grid.get((cx + dx, cy + dy), [])]
 
+    def _length(self, k):
+        """Link length from this step's contact geometry (the length the law used this step)."""
+        g = O.interactions[self.links[k]].geom
+        return g.refR1 + g.refR2 - g.penetrationDepth
+
+    def _separate_if_beyond(self, k, it):
+        """Table 1: a cracked link longer than L_ut is gone (Fn = Fs = 0 for good)."""
+        L = self._length(k)
+        if L <= self.lp.L_ut:
+            return False
+        a, b = self.links[k]
+        self._event(it, O.time, O.interactions[a, b], a, b, 0.0, 0.0, SEPARATION, opening=L - self.lp.L0,
+                    forces_step=it)
+        O.interactions.erase(a, b)
+        self.state[k] = SEPARATED
+        return True
+
     def _cracked_pass(self, it):
-        keep = []
+        keep, near = [], []
         for k in self.cracked:
-            a, b = self.links[k]
-            L = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
-            if L > self.lp.L_ut:   # Table 1: separation beyond L_ut, the link is gone
-                i = O.interactions[a, b]
-                self._event(it, O.time, i, a, b, 0.0, 0.0, SEPARATION, opening=L - self.lp.L0, forces_step=it)
-                O.interactions.erase(a, b)
-                self.state[k] = SEPARATED
-            else:
-                keep.append(k)
-        self.cracked = keep
+            if self.state[k] != CRACKED:
+                continue   # separated from the near_ut list
+            if self._separate_if_beyond(k, it):
+                self.separations_off_near_list += 1   # exact step only if it crossed at this pass
+                continue
+            L = self._length(k)
+            L_prev, it_prev = self.L_last[k]
+            keep.append(k)
+            if it - it_prev < self.sweep_interval:   # cracked since the last pass: no rate yet
+                near.append(k)
+                continue
+            rate = abs(L - L_prev) / (it - it_prev)
+            self.L_last[k] = (L, it)
+            # openings accelerate right after a break: a rate margin plus half the L0..L_ut gap
+            if L + 5.0 * rate * self.sweep_interval + 0.5 * (self.lp.L_ut - self.lp.L0) >= self.lp.L_ut:
+                near.append(k)
+        self.cracked, self.near_ut, self.last_cracked = keep, near, it
 
     def _correct_crack_slide(self, i, a, b):
         """Table 1: after a crack-slide Fs = mu Fn at once; JCFpm applied C + mu Fn this step."""

@@ -66,11 +66,8 @@ class Assembly:
         self.law.apply_link_parameters()
         self.law.attach(law, full_sweep_interval or sweep_interval, crack_file)
         __main__._defa_table1_sweep = self.law.sweep
-        __main__._defa_steel_step = self.law.steel_step
-        engines = O.engines[:3] + [PyRunner(command="_defa_table1_sweep()", iterPeriod=int(sweep_interval),
-                                            label="table1")]
-        if steel:
-            engines.append(PyRunner(command="_defa_steel_step()", iterPeriod=1, label="steel"))
+        # one per-step runner: a Python call costs ~10 us, the sweep itself visits few links
+        engines = O.engines[:3] + [PyRunner(command="_defa_table1_sweep()", iterPeriod=1, label="table1")]
         O.engines = engines + list(extra_engines) + [self.newton]
 
     def positions(self):
