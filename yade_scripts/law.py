@@ -107,8 +107,8 @@ class Table1Law:
     # the friction switch is updated every step for the watch list (intact links whose normal
     # force may change sign before the next full pass while their shear force is near the cap)
     # and every full_sweep_interval steps for all intact links; separation beyond L_ut is tested
-    # every step for the cracked links whose length may reach L_ut before the next pass over all
-    # cracked links (every sweep_interval steps). The margins come from each link's own rate.
+    # every step for the open cracked links and the closed ones whose length may reach L_ut
+    # before the next pass over all cracked links (every sweep_interval steps).
     def attach(self, law2, full_sweep_interval, crack_file):
         self.law2, self.full_interval, self.crack_file = law2, int(full_sweep_interval), crack_file
         self.crack_offset, self.cracks_seen, self.last_full, self.last_cracked = 0, 0, -10 ** 9, -10 ** 9
@@ -281,8 +281,9 @@ class Table1Law:
                 continue
             rate = abs(L - L_prev) / (it - it_prev)
             self.L_last[k] = (L, it)
-            # openings accelerate right after a break: a rate margin plus half the L0..L_ut gap
-            if L + 5.0 * rate * self.sweep_interval + 0.5 * (self.lp.L_ut - self.lp.L0) >= self.lp.L_ut:
+            # an open crack can accelerate towards L_ut: watched every step; a closed one must
+            # first open, so a rate margin plus half the L0..L_ut gap is enough
+            if L > self.lp.L0 or L + 5.0 * rate * self.sweep_interval + 0.5 * (self.lp.L_ut - self.lp.L0) >= self.lp.L_ut:
                 near.append(k)
         self.cracked, self.near_ut, self.last_cracked = keep, near, it
 

@@ -1,0 +1,31 @@
+"""Assembly cross-check on a small specimen: YADE's Table 1 composition and the numpy reference
+replaying the recorded kinematics reach the same events at the same steps (make check-law in small)."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_assembly_events_agree_with_reference(tmp_path):
+    cfg = json.loads((ROOT / "configs/check-law.json").read_text())
+    cfg["specimen_overrides"].update({"radius": 20.0, "gauge_length": 80.0})
+    cfg["loading_overrides"].update({"max_steps": 2500, "plate_velocity": 400.0})
+    p = tmp_path / "check.json"
+    p.write_text(json.dumps(cfg))
+    env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    r = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.check_law", str(p)], env=env, cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads((tmp_path / "results/check-law/summary.json").read_text())
+    assert s["events"] >= 10, s            # the specimen must actually fail, or the check says nothing
+    assert {"tension_cutoff", "separation"} <= set(s["events_by_mode"]), s["events_by_mode"]
+    assert s["events_only_in_yade"] == 0 and s["events_only_in_reference"] == 0, s
+    assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
+    assert s["snapshot_violations"] == 0
+    # YADE turns the shear force with the contact by a first-order rotation (ScGeom::rotate), the
+    # reference keeps a scalar in the exact tangent frame: a drift of a few 1e-6 of the strength
+    # over 2500 fast steps (measured 2.7e-6); a wrong Table 1 branch would be of order 1.
+    assert s["max_force_difference_rel"] < 1e-5
