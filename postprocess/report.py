@@ -255,6 +255,55 @@ def fig_crack_sequence(c, out):
     return savefig(fig, out, f"crack_sequence_{c.id}")
 
 
+KE_FROM_PEAK_FRACTION = 0.1   # the plate starts at full speed: judge KE from 10 % of the peak displacement on
+
+
+def kinetic_ratio_before_peak(c):
+    """Largest kinetic / elastic energy between KE_FROM_PEAK_FRACTION of the peak displacement and the peak."""
+    h = c.hist
+    ip = int(h.tau.idxmax())
+    d_peak = h.displacement[ip]
+    sel = h.iloc[: ip + 1]
+    sel = sel[(sel.displacement >= KE_FROM_PEAK_FRACTION * d_peak) & (sel.elastic_energy > 0)]
+    return float((sel.kinetic_energy / sel.elastic_energy).max()) if len(sel) else float("nan")
+
+
+def quasi_static(cases):
+    """Each rate_check case against the Table 2 case it slows down."""
+    out = {}
+    for slow in (c for c in cases if c.series == "rate_check"):
+        fast = next((c for c in cases if c.series == "table2" and c.mat["name"] == slow.mat["name"]
+                     and c.sigma_n == slow.sigma_n), None)
+        if fast is None:
+            continue
+        out[slow.mat["name"]] = {
+            "velocity_mm_s": fast.case["loading"]["plate_velocity"], "velocity_slow_mm_s": slow.case["loading"]["plate_velocity"],
+            "peak_tau": fast.peak_tau, "peak_tau_slow": slow.peak_tau,
+            "peak_change_pct": pct(fast.peak_tau, slow.peak_tau),
+            "ke_ratio_max_before_peak": kinetic_ratio_before_peak(fast),
+            "ke_ratio_max_before_peak_slow": kinetic_ratio_before_peak(slow), "fast": fast, "slow": slow}
+    return out
+
+
+def fig_quasi_static(qs, cases, out):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for name, q in qs.items():
+        for c, ls in ((q["fast"], "-"), (q["slow"], "--")):
+            a1.plot(c.hist.gamma * 1e6, c.hist.tau / MPA, ls, label=f"{name}, {c.case['loading']['plate_velocity']:g} mm/s")
+    for c in cases:
+        h = c.hist[c.hist.elastic_energy > 0]
+        a2.semilogy(h.displacement * 1e3, h.kinetic_energy / h.elastic_energy, lw=0.8, label=c.id)
+    a1.set_xlabel("gamma (1e-6)")
+    a1.set_ylabel("tau (N/mm2)")
+    a1.legend(fontsize=7)
+    a1.set_title("Loading rate halved")
+    a2.set_xlabel("plate displacement (mm)")
+    a2.set_ylabel("kinetic / elastic energy")
+    a2.legend(fontsize=5)
+    a2.set_title("Kinetic against elastic energy")
+    return savefig(fig, out, "quasi_static")
+
+
 def pct(sim, ref):
     return 100.0 * (sim - ref) / ref
 
@@ -285,16 +334,21 @@ def build(study):
                              "experiment": ref, "difference_pct": pct(fit[key], ref)})
     table = pd.DataFrame(rows)
     write_atomic(out / "comparison.csv", table.to_csv(index=False))
+    qs = quasi_static(cases)
     sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)]),
+                ("Quasi-static check", [fig_quasi_static(qs, cases, figs)]),
                 ("Peak strength against lateral compression", [fig_friction(cases, figs)])]
     for c in main:
         sections.append((f"Case {c.id}", [fig_failure_mode(c, figs), fig_crack_pattern(c, figs), fig_forces(c, figs),
                                           fig_displacements(c, figs), fig_photoelastic(c, figs),
                                           fig_crack_sequence(c, figs)]))
-    write_atomic(out / "summary.json", json.dumps({"comparison": rows, "crack_sequence": seq,
+    qs_json = {k: {f: v for f, v in q.items() if f not in ("fast", "slow")} for k, q in qs.items()}
+    write_atomic(out / "summary.json", json.dumps({"comparison": rows, "crack_sequence": seq, "quasi_static": qs_json,
                                                    "cases": {c.id: {"peak_tau": c.peak_tau,
                                                                      "wall_time_s": c.run["wall_time_s"],
-                                                                     "disks": c.run["disks"]} for c in cases}},
+                                                                     "disks": c.run["disks"],
+                                                                     "ke_ratio_max_before_peak": kinetic_ratio_before_peak(c)}
+                                                             for c in cases}},
                                                   indent=2))
     md = [f"# defa-yade study '{study}'", "", "Every number below is computed from the case folders under "
           f"`results/{study}/`.", "", "## Simulation against experiment", "",
@@ -305,6 +359,14 @@ def build(study):
            "| case | first left | first right | first on shear plane | bending first |", "|---|---|---|---|---|"]
     md += [f"| {k} | {v.get('first_left')} | {v.get('first_right')} | {v.get('first_shear_plane')} | "
            f"{v.get('bending_before_shear')} |" for k, v in seq.items()]
+    md += ["", "## Quasi-static check", "",
+           f"Kinetic / elastic energy is judged from {KE_FROM_PEAK_FRACTION:.0%} of the peak displacement to the "
+           "peak (the plate starts at full speed). Target: peak change below 2 % when the rate is halved.", "",
+           "| set | rate (mm/s) | peak tau | half rate | peak tau | change % | max KE/E_el before peak |",
+           "|---|---|---|---|---|---|---|"]
+    md += [f"| {k} | {q['velocity_mm_s']:g} | {q['peak_tau']:.3f} | {q['velocity_slow_mm_s']:g} | "
+           f"{q['peak_tau_slow']:.3f} | {q['peak_change_pct']:+.2f} | {q['ke_ratio_max_before_peak']:.2e} |"
+           for k, q in qs.items()]
     for title, imgs in sections:
         md += ["", f"## {title}", ""] + [f"![]({p})" for p in imgs]
     write_atomic(out / "index.md", "\n".join(md) + "\n")

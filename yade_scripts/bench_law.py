@@ -31,6 +31,7 @@ def measure(n_disks, cfg):
     os.chdir(out)
     st = ShearTest(case, out)
     st.build()
+    st.start_loading()
     O.run(cfg["preload_steps"], True)   # load the specimen so the law has work to do
     full = list(O.engines)
     plain = [e for e in full if e.label not in ("table1", "steel")]

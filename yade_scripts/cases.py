@@ -4,7 +4,8 @@ import json
 from pathlib import Path
 
 from materials import params
-from materials.errors import ConfigError, require_number
+from materials.errors import ConfigError, require_fields, require_number
+from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import load_specimen
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,7 +31,6 @@ def case_key(case):
 
 def resolve_study(path):
     """Validated study -> (study dict, list of cases). Any bad field stops here, before any run."""
-    from yade_scripts.shear_test import validate_loading  # noqa: F401  (imports YADE lazily below)
     src = str(path)
     study = _read(path, src)
     for f in STUDY_FIELDS:
@@ -48,9 +48,9 @@ def resolve_study(path):
     mats = [params.material_set(m) for m in study["material_sets"]]
     cases = []
 
-    def add(mat, lateral, series):
+    def add(mat, lateral, series, load=loading):
         c = {"study": study["name"], "series": series, "material": mat.to_dict(),
-             "specimen": {**spec, "lateral_stress": lateral}, "loading": loading, "assembly": "hex"}
+             "specimen": {**spec, "lateral_stress": lateral}, "loading": load, "assembly": "hex"}
         c["case_id"] = f"{mat.name}-sn{lateral:g}-{case_key(c)}"
         cases.append(c)
 
@@ -68,4 +68,12 @@ def resolve_study(path):
         for wc in params.WC_VALUES:
             for lv in levels:
                 add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
+    rc = study.get("rate_check")
+    if rc:   # quasi-static proof: the same case at a lower plate velocity
+        require_fields(f"{src} (rate_check)", rc, ("material_set", "velocity_factor"))
+        require_number(src, "rate_check.velocity_factor", rc["velocity_factor"], 0.05, 1.0, lo_open=False)
+        m = params.material_set(rc["material_set"])
+        slow = {**loading, "plate_velocity": loading["plate_velocity"] * rc["velocity_factor"],
+                "max_steps": int(loading["max_steps"] / rc["velocity_factor"])}
+        add(m, spec["lateral_stress"], "rate_check", slow)
     return study, cases

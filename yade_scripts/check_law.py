@@ -63,6 +63,7 @@ def main(argv=None):
     os.chdir(out)
     st = ShearTest(case, out)
     st.build()
+    st.start_loading()   # preload_steps = 0: full edge forces at once, so every step from zero is recorded
     steps = int(loading["max_steps"])
     print(f"check-law: {len(st.geo.xy)} disks, {len(st.a.links)} links, {steps} steps recorded", flush=True)
     rec = record(st, steps)

@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from materials import params
-from materials.errors import ConfigError, require_number
+from materials.errors import ConfigError
 from materials.table1 import ALL_MODES
 from yade_scripts import yadeenv
+from yade_scripts.loading import validate_loading
 from yade_scripts.law import EVENT_FIELDS, SteelLink, scalar_forces
 from yade_scripts.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
@@ -25,21 +26,8 @@ from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
 
-LOADING_FIELDS = {  # field: (lo, hi, lo_open)
-    "plate_velocity": (0.0, None, True), "max_displacement": (0.0, None, True), "stop_fraction": (0.0, 1.0, True),
-    "damping": (0.0, 0.99, False), "dt_safety": (0.0, 1.0, True), "sweep_interval": (1, 10 ** 6, False),
-    "history_interval": (1, 10 ** 7, False), "max_steps": (1, 10 ** 9, False),
-    "full_sweep_interval": (1, 10 ** 6, False)}
 HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "eps_0", "eps_45", "eps_90", "gamma",
                   "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
-
-
-def validate_loading(d, source):
-    for f, (lo, hi, lo_open) in LOADING_FIELDS.items():
-        if f not in d:
-            raise ConfigError(source, f, "present (missing)")
-        require_number(source, f, d[f], lo, hi, lo_open)
-    return d
 
 
 def git_commit():
@@ -91,19 +79,48 @@ class ShearTest:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
         self.v = L["plate_velocity"] * MM
         for k in g.load:
-            b = O.bodies[ids[k]]
-            b.state.blockedDOFs = "xyzXYZ"
-            b.state.vel = Vector3(0, -self.v, 0)
+            O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
         t = self.spec.thickness * MM
         f_ps = self.spec.prestress * params.MPA * g.row_spacing * t   # per edge disk
         f_lat = self.spec.lateral_stress * params.MPA * g.row_spacing * t
-        for group, f in ((g.prestress_left, f_ps), (g.lateral_left, f_lat)):
-            for k in group:
-                O.forces.setPermF(ids[k], Vector3(f, 0, 0))
-        for group, f in ((g.prestress_right, f_ps), (g.lateral_right, f_lat)):
-            for k in group:
-                O.forces.setPermF(ids[k], Vector3(-f, 0, 0))
+        self.edge_forces = {}   # body id -> horizontal force (a disk can be in two groups)
+        for groups, f in (((g.prestress_left, g.prestress_right), f_ps), ((g.lateral_left, g.lateral_right), f_lat)):
+            for sign, group in zip((1.0, -1.0), groups):
+                for k in group:
+                    self.edge_forces[ids[k]] = self.edge_forces.get(ids[k], 0.0) + sign * f
+        self.plate_velocity(0.0)
         self.gauges = g.gauge_points()
+
+    def plate_velocity(self, v):
+        for k in self.geo.load:
+            O.bodies[self.a.ids[k]].state.vel = Vector3(0, -v, 0)
+
+    def preload(self):
+        """Ramp prestress and lateral stress up with the plates held, then let the specimen settle.
+
+        Returns the plate reaction there (the load cell's zero) and what the preload did."""
+        n = int(self.loading["preload_steps"])
+        ramps = 20 if n >= 20 else max(n, 1)
+        for j in range(1, ramps + 1):
+            for body, f in self.edge_forces.items():
+                O.forces.setPermF(body, Vector3(f * j / ramps, 0, 0))
+            if n:
+                O.run(max(n // ramps, 1), True)
+        held, ratio = 0, float("nan")
+        while n and held < n:
+            O.run(max(n // ramps, 1), True)
+            held += max(n // ramps, 1)
+            e = self.elastic_energy()
+            ratio = utils.kineticEnergy() / e if e > 0 else 0.0
+            if ratio < self.loading["preload_ke_ratio"]:
+                break
+        return self.load_force(), {"preload_steps": O.iter, "preload_ke_ratio": ratio,
+                                   "preload_events": len(self.a.law.events)}
+
+    def start_loading(self):
+        P0, info = self.preload()
+        self.plate_velocity(self.v)
+        return P0, info
 
     # -- measurements ---------------------------------------------------------------------
     def load_force(self):
@@ -128,7 +145,8 @@ class ShearTest:
             e += 0.5 * (p.normalForce.squaredNorm() / p.kn + (p.shearForce.squaredNorm() / p.ks if p.ks > 0 else 0))
         return e
 
-    def snapshot(self, name, stage_info):
+    def snapshot(self, stage_info):
+        """Positions, link forces and states, contacts now (in memory; write_snapshot saves it)."""
         law = self.a.law
         links = np.array(law.links)
         fn = np.zeros(len(links))
@@ -139,11 +157,22 @@ class ShearTest:
                 fn[k], fs[k] = scalar_forces(i)
         contacts = [(i.id1, i.id2) + scalar_forces(i) for i in O.interactions
                     if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
+        return dict(xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
+                    state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
+                    radius=self.geo.radius, step=O.iter, **stage_info)
+
+    def write_snapshot(self, name, snap):
         d = self.out / "snapshots"
         d.mkdir(exist_ok=True)
-        np.savez_compressed(d / f"{name}.npz", xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
-                            state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
-                            radius=self.geo.radius, step=O.iter, **stage_info)
+        tmp = d / f".{name}.tmp.npz"
+        np.savez_compressed(tmp, **snap)
+        tmp.replace(d / f"{name}.npz")
+
+    def write_events(self):
+        with open(self.out / "events.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, EVENT_FIELDS)
+            w.writeheader()
+            w.writerows(self.a.law.events)
 
     # -- the run --------------------------------------------------------------------------
     def run(self, progress=True):
@@ -160,52 +189,58 @@ class ShearTest:
         hf = open(hist_path, "w", newline="")
         hw = csv.DictWriter(hf, HISTORY_FIELDS)
         hw.writeheader()
+        P0, preload_info = self.start_loading()
         peak, peak_step, first_crack_done, stop_reason = 0.0, 0, False, "max_steps"
         disp_limit = L["max_displacement"] * MM
         step0 = O.iter
         n_hist = int(L["history_interval"])
         last_print = 0.0
-        while O.iter - step0 < L["max_steps"]:
-            O.run(n_hist, True)
-            disp = self.v * (O.iter - step0) * O.dt
-            P = self.load_force()  # the specimen pushes the plate up: > 0
-            tau = P / self.geo.shear_plane_area
-            row = {"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
-                   **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
-                   "elastic_energy": self.elastic_energy(),
-                   "intact_links": sum(1 for s in self.a.law.state if s == 0)}
-            counts = self.a.law.counts()
-            row.update({f"n_{m}": counts[m] for m in ALL_MODES})
-            hw.writerow(row)
-            hf.flush()
-            n_ev = sum(counts.values())
-            if not first_crack_done and n_ev > 0:
-                self.snapshot("first_crack", {"load": P, "tau": tau})
-                first_crack_done = True
-            if P > peak:
-                peak, peak_step = P, O.iter
-                self.snapshot("peak", {"load": P, "tau": tau})
-            if progress and time.time() - last_print > 5:
-                last_print = time.time()
-                print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
-                      f"N/mm2  peak {peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
-                      f"{time.time() - t0:5.0f} s", flush=True)
-            if peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
-                stop_reason = "post_peak_fraction"
-                break
-            if disp >= disp_limit:
-                stop_reason = "max_displacement"
-                break
-        hf.close()
-        self.snapshot("post_peak", {"load": P, "tau": tau})
-        with open(self.out / "events.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, EVENT_FIELDS)
-            w.writeheader()
-            w.writerows(self.a.law.events)
+        peak_snap, peak_written = None, True   # the peak snapshot is kept in memory while the load rises
+        try:
+            while O.iter - step0 < L["max_steps"]:
+                O.run(n_hist, True)
+                disp = self.v * (O.iter - step0) * O.dt
+                P = self.load_force() - P0  # the specimen pushes the plate up: > 0; zeroed after preload
+                tau = P / self.geo.shear_plane_area
+                row = {"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
+                       **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
+                       "elastic_energy": self.elastic_energy(),
+                       "intact_links": sum(1 for s in self.a.law.state if s == 0)}
+                counts = self.a.law.counts()
+                row.update({f"n_{m}": counts[m] for m in ALL_MODES})
+                hw.writerow(row)
+                hf.flush()
+                n_ev = sum(counts.values())
+                if not first_crack_done and n_ev > 0:
+                    self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}))
+                    first_crack_done = True
+                if P > peak:
+                    peak, peak_step = P, O.iter
+                    peak_snap, peak_written = self.snapshot({"load": P, "tau": tau}), False
+                elif not peak_written:   # the load fell: that was the peak so far
+                    self.write_snapshot("peak", peak_snap)
+                    peak_written = True
+                if progress and time.time() - last_print > 5:
+                    last_print = time.time()
+                    print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
+                          f"N/mm2  peak {peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
+                          f"{time.time() - t0:5.0f} s", flush=True)
+                if peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
+                    stop_reason = "post_peak_fraction"
+                    break
+                if disp >= disp_limit:
+                    stop_reason = "max_displacement"
+                    break
+        finally:   # an interrupted run keeps what it has measured (run.json stays completed = false)
+            hf.close()
+            if not peak_written:
+                self.write_snapshot("peak", peak_snap)
+            self.write_events()
+        self.write_snapshot("post_peak", self.snapshot({"load": P, "tau": tau}))
         run_info.update({"completed": True, "wall_time_s": time.time() - t0, "steps": O.iter, "dt": O.dt,
                          "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
                          "steel_links": len(self.steel), "stop_reason": stop_reason,
-                         "peak_load": peak, "peak_tau": peak / self.geo.shear_plane_area,
+                         "peak_load": peak, "load_zero": P0, **preload_info, "peak_tau": peak / self.geo.shear_plane_area,
                          "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
                          "support_x": self.geo.support_x, "link_params": self.lp.__dict__})
         (self.out / "run.json").write_text(json.dumps(run_info, indent=2, default=float))

@@ -17,6 +17,7 @@ from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts.cases import resolve_study
 
 PY = "/usr/bin/python3"
+PROGRESS_EVERY_S = 15   # how often the study terminal shows each running case's latest progress line
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -44,6 +45,18 @@ def run_case(case, folder):
         write_json(folder / "failed.json", {"returncode": p.returncode, "log": str(folder / "log.txt")})
         return {"case_id": case["case_id"], "status": "failed", "returncode": p.returncode}
     return {"case_id": case["case_id"], "status": "ran"}
+
+
+def running_progress(out, case_ids):
+    """The latest progress line of each case that is running now (from its log.txt)."""
+    lines = []
+    for cid in case_ids:
+        log = out / cid / "log.txt"
+        if log.exists() and not case_done(out / cid):
+            tail = [ln for ln in log.read_text(errors="replace").splitlines() if ln.startswith("  [")]
+            if tail:
+                lines.append(tail[-1])
+    return lines
 
 
 def main(argv=None):
@@ -74,7 +87,7 @@ def main(argv=None):
     print(f"study '{study['name']}': {len(cases)} cases, {len(todo)} to run", flush=True)
     results = []
     if todo:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, wait
         address = a.scheduler or study.get("scheduler")
         cluster = None if address else LocalCluster(n_workers=int(study["workers"]), threads_per_worker=1,
                                                     processes=True, dashboard_address=None)
@@ -82,15 +95,22 @@ def main(argv=None):
         try:
             futs = [client.submit(run_case, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
                     for c in todo]
-            for n, fut in enumerate(as_completed(futs), 1):
-                r = fut.result()
-                results.append(r)
-                extra = ""
-                if r["status"] != "failed":
-                    info = json.loads((out / r["case_id"] / "run.json").read_text())
-                    extra = f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
-                print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s)",
-                      flush=True)
+            pending, n = set(futs), 0
+            while pending:
+                done, pending = wait(pending, timeout=PROGRESS_EVERY_S, return_when="FIRST_COMPLETED")
+                for fut in done:
+                    n += 1
+                    r = fut.result()
+                    results.append(r)
+                    extra = ""
+                    if r["status"] != "failed":
+                        info = json.loads((out / r["case_id"] / "run.json").read_text())
+                        extra = f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
+                    print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s)",
+                          flush=True)
+                if not done:
+                    for line in running_progress(out, [f.key for f in pending]):
+                        print(line, flush=True)
         finally:
             client.close()
             if cluster:
