@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis clean
 
 setup:
 	@./setup.sh
@@ -33,6 +33,14 @@ bench: bench-law
 
 bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json)
 	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.bench_law configs/bench-law.json
+
+diagnose: setup materials     ## the paper's records against the model and the effect library
+	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json
+
+SEED ?= 1
+N ?= 12
+validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int>
+	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) configs/diagnosis-validation.json
 
 clean:
 	rm -rf results/check-law results/bench

@@ -29,6 +29,23 @@ def case_key(case):
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:10]
 
 
+def make_case(study_name, series, material, specimen, loading, assembly="hex"):
+    """A resolved case dict, named by its material set, lateral stress and a hash of itself."""
+    c = {"study": study_name, "series": series, "material": dict(material), "specimen": dict(specimen),
+         "loading": dict(loading), "assembly": assembly}
+    c["case_id"] = f"{material['name']}-sn{specimen['lateral_stress']:g}-{case_key(c)}"
+    return c
+
+
+def read_base(cfg, src):
+    """Specimen and loading of a study-like config (paths + overrides), validated."""
+    spec = {**_read(cfg["specimen"], src), **cfg.get("specimen_overrides", {})}
+    load_specimen(spec, f"{src} (specimen {cfg['specimen']} + overrides)")
+    loading = {**_read(cfg["loading"], src), **cfg.get("loading_overrides", {})}
+    validate_loading(loading, f"{src} (loading {cfg['loading']} + overrides)")
+    return spec, loading
+
+
 def resolve_study(path):
     """Validated study -> (study dict, list of cases). Any bad field stops here, before any run."""
     src = str(path)
@@ -39,20 +56,14 @@ def resolve_study(path):
     if not isinstance(study["name"], str) or not study["name"].replace("-", "").isalnum():
         raise ConfigError(src, "name", "a plain name (letters, digits, '-')", study["name"])
     require_number(src, "workers", study["workers"], 1, 64)
-    spec = {**_read(study["specimen"], src), **study.get("specimen_overrides", {})}
-    load_specimen(spec, f"{src} (specimen {study['specimen']} + overrides)")
-    loading = {**_read(study["loading"], src), **study.get("loading_overrides", {})}
-    validate_loading(loading, f"{src} (loading {study['loading']} + overrides)")
+    spec, loading = read_base(study, src)
     if not isinstance(study["material_sets"], list) or not study["material_sets"]:
         raise ConfigError(src, "material_sets", "a non-empty list of set names like 'wc0.6-test'")
     mats = [params.material_set(m) for m in study["material_sets"]]
     cases = []
 
     def add(mat, lateral, series, load=loading):
-        c = {"study": study["name"], "series": series, "material": mat.to_dict(),
-             "specimen": {**spec, "lateral_stress": lateral}, "loading": load, "assembly": "hex"}
-        c["case_id"] = f"{mat.name}-sn{lateral:g}-{case_key(c)}"
-        cases.append(c)
+        cases.append(make_case(study["name"], series, mat.to_dict(), {**spec, "lateral_stress": lateral}, load))
 
     for m in mats:
         add(m, spec["lateral_stress"], "table2")

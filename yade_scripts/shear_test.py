@@ -63,7 +63,8 @@ class ShearTest:
         out = []
         for a, b in self.geo.bars:
             L0 = float(np.linalg.norm(self.geo.xy[b] - self.geo.xy[a]))
-            out.append((a, b, L0, s["E"]["value"] * params.MPA * As / L0, fy, s["ultimate_strain"]["value"]))
+            k = s["E"]["value"] * params.MPA * As / L0 * self.spec.steel_stiffness_factor
+            out.append((a, b, L0, k, fy, s["ultimate_strain"]["value"]))
         return out
 
     def build(self):
@@ -75,6 +76,10 @@ class ShearTest:
                           int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel,
                           full_sweep_interval=int(L["full_sweep_interval"]))
         ids = self.a.ids
+        if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
+            rng = np.random.default_rng(self.spec.seed + 7919)
+            for k in np.flatnonzero(rng.random(len(ids)) < self.spec.rotation_locked_fraction):
+                O.bodies[ids[k]].state.blockedDOFs = "zXYZ"
         for k in g.support:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
         self.v = L["plate_velocity"] * MM
@@ -225,7 +230,8 @@ class ShearTest:
                     print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
                           f"N/mm2  peak {peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
                           f"{time.time() - t0:5.0f} s", flush=True)
-                if peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
+                # post-peak means fracture: a load drop before any crack is the plate's start-up transient
+                if n_ev > 0 and peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
                     stop_reason = "post_peak_fraction"
                     break
                 if disp >= disp_limit:

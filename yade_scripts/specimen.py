@@ -34,6 +34,8 @@ class SpecimenConfig:
     interaction_range: float
     strength_cov: float
     seed: int
+    rotation_locked_fraction: float
+    steel_stiffness_factor: float
 
     @classmethod
     def from_dict(cls, d, source):
@@ -51,6 +53,8 @@ class SpecimenConfig:
         require_number(source, "lateral_stress", d["lateral_stress"], 0.0, None)
         require_number(source, "interaction_range", d["interaction_range"], 1.0, np.sqrt(3.0), False, True)
         require_number(source, "strength_cov", d["strength_cov"], 0.0, 0.33)
+        require_number(source, "rotation_locked_fraction", d["rotation_locked_fraction"], 0.0, 1.0)
+        require_number(source, "steel_stiffness_factor", d["steel_stiffness_factor"], 0.0, 10.0, lo_open=True)
         if d["radius"] * 8 > min(W, H):
             raise ConfigError(source, "radius", f"small enough for 8 disks across (<= {min(W, H) / 8} mm)",
                               d["radius"])

@@ -59,45 +59,36 @@ def running_progress(out, case_ids):
     return lines
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study")
-    ap.add_argument("--rerun", action="store_true", help="move finished cases aside and run them again")
-    ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
-    ap.add_argument("--no-report", action="store_true")
-    a = ap.parse_args(argv)
-    try:
-        study, cases = resolve_study(a.study)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    out = RESULTS / study["name"]
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "study.json", {"study": study, "cases": [c["case_id"] for c in cases]})
+def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", runner=run_case):
+    """Run every case not finished yet on a Dask cluster; print progress; return (results, todo).
+
+    A case whose worker dies is retried (retries=2) on another worker; the others are kept."""
     todo = []
     for c in cases:
         f = out / c["case_id"]
-        if a.rerun and case_done(f):
+        if rerun and case_done(f):
             move_aside(f)
         if case_done(f):
             print(f"reuse  {c['case_id']}")
         else:
             todo.append(c)
     t0 = time.time()
-    print(f"study '{study['name']}': {len(cases)} cases, {len(todo)} to run", flush=True)
+    print(f"{label}: {len(cases)} cases, {len(todo)} to run", flush=True)
     results = []
     if todo:
         from distributed import Client, LocalCluster, wait
-        address = a.scheduler or study.get("scheduler")
-        cluster = None if address else LocalCluster(n_workers=int(study["workers"]), threads_per_worker=1,
-                                                    processes=True, dashboard_address=None)
-        client = Client(address or cluster)
+        cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                      processes=True, dashboard_address=None)
+        client = Client(scheduler or cluster)
         try:
-            futs = [client.submit(run_case, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
+            futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
                     for c in todo]
             pending, n = set(futs), 0
             while pending:
-                done, pending = wait(pending, timeout=PROGRESS_EVERY_S, return_when="FIRST_COMPLETED")
+                try:
+                    done, pending = wait(pending, timeout=PROGRESS_EVERY_S, return_when="FIRST_COMPLETED")
+                except TimeoutError:   # distributed raises instead of returning on a timeout
+                    done = set()
                 for fut in done:
                     n += 1
                     r = fut.result()
@@ -115,6 +106,27 @@ def main(argv=None):
             client.close()
             if cluster:
                 cluster.close()
+    return results, todo
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("study")
+    ap.add_argument("--rerun", action="store_true", help="move finished cases aside and run them again")
+    ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    ap.add_argument("--no-report", action="store_true")
+    a = ap.parse_args(argv)
+    try:
+        study, cases = resolve_study(a.study)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = RESULTS / study["name"]
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "study.json", {"study": study, "cases": [c["case_id"] for c in cases]})
+    t0 = time.time()
+    results, todo = run_sweep(cases, out, int(study["workers"]), a.scheduler or study.get("scheduler"),
+                              rerun=a.rerun, label=f"study '{study['name']}'")
     failed = [r for r in results if r["status"] == "failed"]
     write_json(out / "timing.json", {"wall_time_s": time.time() - t0, "cases_run": len(todo)})
     if not a.no_report:

@@ -1,0 +1,115 @@
+"""Sim-to-real gap diagnosis on feature tables: pure numpy / SciPy, never imports YADE.
+
+* gap_table: experiment against the simulated baseline over seeds, feature by feature; a gap
+  inside the combined seed scatter and measurement noise (|z| < Z_GAP) is reported as no gap.
+* rank_effects: each library effect's signature (features against magnitude, from sensitivity
+  runs) is fitted to the experiment by its magnitude (scipy.optimize.minimize_scalar); the misfit
+  is a chi-square over the features, its p-value (scipy.stats.chi2) says whether the effect
+  explains the gap, and Akaike weights over the effects give the confidence.
+SciPy is used because the bounded scalar fit and the chi-square law are exactly what it does well."""
+import numpy as np
+from scipy import optimize, stats
+
+Z_GAP = 2.0            # |gap| / scatter below this: no gap
+P_NULL = 0.01          # the baseline explains the experiment if its chi-square p-value is above this
+P_EXPLAINS = 0.01      # an effect explains the gap if its chi-square p-value is above this
+MIN_CONFIDENCE = 0.5   # Akaike weight of the best effect needed for an attribution
+SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
+
+
+def _mean_sd(rows, features):
+    a = np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
+    return np.nanmean(a, 0), (np.nanstd(a, 0, ddof=1) if len(a) > 1 else np.zeros(len(features)))
+
+
+def pooled_sd(groups, features):
+    """Within-group seed scatter pooled over groups (each group: runs differing only by seed)."""
+    ss, dof = np.zeros(len(features)), np.zeros(len(features))
+    for rows in groups:
+        a = np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
+        if len(a) < 2:
+            continue
+        ok = ~np.isnan(a)
+        m = np.nanmean(a, 0)
+        ss += np.nansum((a - m) ** 2, 0)
+        dof += np.maximum(ok.sum(0) - 1, 0)
+    return np.sqrt(np.where(dof > 0, ss / np.maximum(dof, 1), 0.0))
+
+
+def scatter(base_mean, sd, noise):
+    floor = SD_FLOOR_REL * np.maximum(np.abs(base_mean), 1e-9)
+    return np.sqrt(np.maximum(sd, floor) ** 2 + np.asarray(noise, float) ** 2)
+
+
+def gap_table(exp_values, exp_noise, base_mean, sd, features):
+    rows = []
+    s = scatter(base_mean, sd, [exp_noise.get(f, 0.0) for f in features])
+    for j, f in enumerate(features):
+        x = exp_values[f]
+        gap = x - base_mean[j]
+        z = gap / s[j]
+        rows.append({"feature": f, "experiment": x, "simulation": base_mean[j], "seed_sd": sd[j],
+                     "noise": exp_noise.get(f, 0.0), "gap": gap, "gap_pct": 100 * gap / base_mean[j] if base_mean[j] else np.nan,
+                     "z": z, "verdict": "gap" if abs(z) >= Z_GAP else "no gap"})
+    return rows
+
+
+def signature(u_points, means):
+    """Piecewise-linear features against magnitude through the sensitivity means (u sorted)."""
+    u = np.asarray(u_points, float)
+    m = np.asarray(means, float)
+    order = np.argsort(u)
+    u, m = u[order], m[order]
+    return lambda uu: np.array([np.interp(uu, u, m[:, j]) for j in range(m.shape[1])])
+
+
+def fit_effect(x, s, sig):
+    chi = lambda uu: float(np.sum(((x - sig(uu)) / s) ** 2))  # noqa: E731
+    r = optimize.minimize_scalar(chi, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-3})
+    grid = np.linspace(0, 1, 21)   # the bounded search is local: keep the better of it and a coarse grid
+    g = min(grid, key=chi)
+    u = r.x if chi(r.x) <= chi(g) else g
+    return float(u), chi(u)
+
+
+def rank_effects(x, s, base_mean, signatures):
+    """-> (chi2 of the baseline, list of {effect, magnitude, chi2, p, weight} best first)."""
+    n = len(x)
+    chi0 = float(np.sum(((x - base_mean) / s) ** 2))
+    out = []
+    for name, sig in signatures.items():
+        u, chi = fit_effect(x, s, sig)
+        out.append({"effect": name, "magnitude": u, "chi2": chi,
+                    "p": float(stats.chi2.sf(chi, max(n - 1, 1)))})
+    out.sort(key=lambda r: r["chi2"])
+    if out:
+        best = out[0]["chi2"]
+        w = np.exp(-0.5 * (np.array([r["chi2"] for r in out]) - best))
+        for r, wi in zip(out, w / w.sum()):
+            r["weight"] = float(wi)
+    return chi0, out
+
+
+def decide(x, s, base_mean, signatures):
+    """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'."""
+    chi0, ranking = rank_effects(x, s, base_mean, signatures)
+    p0 = float(stats.chi2.sf(chi0, len(x)))
+    d = {"chi2_baseline": chi0, "p_baseline": p0, "ranking": ranking, "effect": None, "magnitude": None,
+         "confidence": 0.0}
+    if p0 > P_NULL:
+        d["verdict"] = "no gap"
+    elif ranking and ranking[0]["p"] > P_EXPLAINS and ranking[0]["weight"] >= MIN_CONFIDENCE:
+        b = ranking[0]
+        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=b["weight"])
+    else:
+        d["verdict"] = "unexplained"
+        if ranking:
+            d["confidence"] = ranking[0]["weight"]
+    return d
+
+
+def shrink(z_before, z_after):
+    """1 - |gap after| / |gap before| (root mean square of z over the features)."""
+    b = float(np.sqrt(np.mean(np.square(z_before))))
+    a = float(np.sqrt(np.mean(np.square(z_after))))
+    return 1.0 - a / b if b > 0 else 0.0

@@ -1,0 +1,67 @@
+"""The paper's diagnosis as a page: gap per regime, effect ranking, the gap once the effect is added."""
+import html
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from postprocess.diagnosis import Z_GAP  # noqa: E402
+from postprocess.features import FEATURES  # noqa: E402
+from postprocess.results_io import write_atomic  # noqa: E402
+
+
+def fig_gaps(r, path):
+    feats = r["features"]
+    z = [g["z"] for g in r["gap_table"]]
+    y = np.arange(len(feats))
+    fig, ax = plt.subplots(figsize=(6, 0.5 * len(feats) + 1.5))
+    ax.axvspan(-Z_GAP, Z_GAP, color="0.9", label=f"inside scatter (|z| < {Z_GAP:g})")
+    ax.barh(y - 0.18, z, 0.35, color=["tab:red" if abs(v) >= Z_GAP else "tab:gray" for v in z], label="baseline")
+    if "after" in r:
+        ax.barh(y + 0.18, [a["z"] for a in r["after"]], 0.35, color="tab:green", label=f"with {r['effect']}")
+    ax.set_yticks(y, feats)
+    ax.set_xlabel("gap / scatter (z): experiment - simulation")
+    ax.set_title(f"Where the gap lies: {r['record']}")
+    ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def write_paper_report(out, summary):
+    figs = out / "figures"
+    figs.mkdir(parents=True, exist_ok=True)
+    parts = ["<h1>defa-yade: sim-to-real gap diagnosis of the paper</h1>",
+             f"<p>Reduced specimen: {summary['specimen']['radius_mm']:g} mm disks (the study uses the "
+             "configs/specimen.json radius); the effect library is materials/effects.json; computed in "
+             f"{summary['wall_time_s'] / 60:.1f} min. A gap inside the combined seed scatter and measurement "
+             f"noise (|z| &lt; {Z_GAP:g}) is reported as no gap.</p>"]
+    for r in summary["records"]:
+        fig_gaps(r, figs / f"gaps_{r['record']}.png")
+        parts.append(f"<h2>{html.escape(r['record'])}</h2>")
+        verdict = r["verdict"]
+        if verdict == "attributed":
+            verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} (confidence "
+                        f"{r['confidence']:.2f}); the gap shrinks by {100 * r['shrink']:.0f} % once it is added")
+        parts.append(f"<p>Verdict: {verdict} (baseline chi2 {r['chi2_baseline']:.1f}, p = {r['p_baseline']:.3g})</p>")
+        parts.append("<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
+                     "<th>gap %</th><th>z</th><th>verdict</th><th>with effect</th></tr>")
+        after = {a["feature"]: a for a in r.get("after", [])}
+        for g in r["gap_table"]:
+            a = after.get(g["feature"])
+            with_effect = "" if a is None else f"{a['simulation']:.3g} (z {a['z']:+.2f})"
+            parts.append(f"<tr><td>{g['feature']} ({FEATURES[g['feature']][0]})</td><td>{g['experiment']:.3g}</td>"
+                         f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
+                         f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
+                         f"<td>{with_effect}</td></tr>")
+        parts.append("</table>")
+        parts.append("<table><tr><th>effect</th><th>fitted magnitude</th><th>chi2</th><th>p</th><th>weight</th></tr>")
+        for k in r["ranking"]:
+            parts.append(f"<tr><td>{k['effect']}</td><td>{k['magnitude']:.2f}</td><td>{k['chi2']:.2f}</td>"
+                         f"<td>{k['p']:.3g}</td><td>{k['weight']:.2f}</td></tr>")
+        parts.append("</table>")
+        parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
+    page = ("<html><head><meta charset='utf-8'><title>defa-yade diagnosis</title><style>body{font-family:sans-serif;"
+            "max-width:1100px;margin:auto} td,th{border:1px solid #ccc;padding:3px 6px}</style></head><body>"
+            + "\n".join(parts) + "<p><a href='../report/index.html'>the study report</a></p></body></html>")
+    write_atomic(out / "report.html", page)

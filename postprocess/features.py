@@ -1,0 +1,91 @@
+"""Regime-by-regime measures of one shear-test run, the quantities the gap diagnosis compares.
+
+Pure pandas/numpy on a case folder (history.csv, events.csv, run.json); never imports YADE."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+MPA = 1e6
+INITIAL_FIT_FRACTION = 0.3   # initial stiffness: fit of tau-gamma below this fraction of the peak
+SOFTENING_LEVEL = 0.75       # softening: plate travel from the peak until tau falls to this fraction
+BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
+
+FEATURES = {   # name: (unit, what it measures)
+    "initial_stiffness": ("N/mm2", "slope of tau against gamma below 30 % of the peak"),
+    "onset_tau": ("N/mm2", "tau at the first concrete crack"),
+    "peak_tau": ("N/mm2", "peak of tau = P / shear-plane area"),
+    "gamma_peak": ("1e-6", "gauge shear strain at the peak"),
+    "softening_disp": ("mm", "plate travel from the peak to 75 % of it"),
+    "residual": ("-", "final tau over peak tau"),
+    "outside_fraction": ("-", "fraction of the concrete cracks before the peak that lie off the shear plane"),
+    "bending_first": ("1 = yes", "cracks on both sides of the shear plane before the first crack on it"),
+    "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane"),
+    "band_angle": ("deg", "inclination of the shear-part crack band from vertical"),
+}
+
+
+def read_case(folder):
+    folder = Path(folder)
+    run = json.loads((folder / "run.json").read_text())
+    hist = pd.read_csv(folder / "history.csv")
+    ev = folder / "events.csv"
+    events = pd.read_csv(ev) if ev.exists() and ev.stat().st_size > 0 else pd.DataFrame(
+        columns=["step", "x", "y", "link_class", "mode"])
+    return run, hist, events
+
+
+def initial_stiffness(hist):
+    h = hist
+    sel = (h.tau > 0) & (h.tau < INITIAL_FIT_FRACTION * h.tau.max()) & (h.gamma.abs() > 0)
+    if sel.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(h.gamma[sel], h.tau[sel], 1)[0]) / MPA
+
+
+def crack_sequence(spec, events):
+    """Steps of the first concrete crack left of, right of and on the shear plane."""
+    xs = spec["shear_plane_x"] * 1e-3
+    band = BAND_RADII * spec["radius"] * 1e-3
+    e = events[(events.link_class == "concrete") & (events["mode"] != "separation")] if len(events) else events
+    on, left, right = e[np.abs(e.x - xs) <= band], e[e.x < xs - band], e[e.x > xs + band]
+    first = lambda g: int(g.step.min()) if len(g) else None  # noqa: E731
+    r = {"first_shear_plane": first(on), "first_left": first(left), "first_right": first(right),
+         "n_shear_plane": int(len(on)), "n_outside": int(len(left) + len(right))}
+    r["bending_before_shear"] = bool(r["first_left"] is not None and r["first_right"] is not None and
+                                     (r["first_shear_plane"] is None or
+                                      max(r["first_left"], r["first_right"]) < r["first_shear_plane"]))
+    return r
+
+
+def case_features(folder):
+    run, h, ev = read_case(folder)
+    spec = run["case"]["specimen"]
+    ip = int(h.tau.idxmax())
+    peak = float(h.tau[ip]) / MPA
+    cracks = ev[(ev.link_class == "concrete") & (ev["mode"] != "separation")] if len(ev) else ev
+    f = {"initial_stiffness": initial_stiffness(h), "peak_tau": peak, "gamma_peak": float(h.gamma[ip]) * 1e6}
+    f["onset_tau"] = float("nan")
+    if len(cracks):   # the history row at or just after the first crack
+        after = h[h.step >= int(cracks.step.min())]
+        f["onset_tau"] = float((after.iloc[0] if len(after) else h.iloc[-1]).tau) / MPA
+    post = h.iloc[ip:]
+    below = post[post.tau < SOFTENING_LEVEL * h.tau[ip]]
+    f["softening_disp"] = float((below.displacement.iloc[0] if len(below) else post.displacement.iloc[-1])
+                                - h.displacement[ip]) * 1e3
+    f["residual"] = float(h.tau.iloc[-1] / h.tau[ip])
+    peak_step = int(h.step[ip])
+    pre = cracks[cracks.step <= peak_step] if len(cracks) else cracks
+    xs, band = spec["shear_plane_x"] * 1e-3, BAND_RADII * spec["radius"] * 1e-3
+    f["outside_fraction"] = float((np.abs(pre.x - xs) > band).mean()) if len(pre) else 0.0
+    f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
+    lo, hi = spec["shear_part_bottom"] * 1e-3, spec["shear_part_top"] * 1e-3
+    sp = cracks[(cracks.y >= lo) & (cracks.y <= hi) & (np.abs(cracks.x - xs) <= 4 * band)] if len(cracks) else cracks
+    f["band_offset"] = float((sp.x - xs).mean() * 1e3) if len(sp) else 0.0
+    if len(sp) >= 3 and np.ptp(sp.y) > 0:
+        slope = np.polyfit(sp.y, sp.x, 1)[0]   # dx/dy: 0 for a vertical band
+        f["band_angle"] = float(np.degrees(np.arctan(slope)))
+    else:
+        f["band_angle"] = 0.0
+    return f

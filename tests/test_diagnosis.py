@@ -1,0 +1,110 @@
+"""Gap diagnosis without YADE: experiment records, the effect library, and the statistics on
+feature tables built so that the right answer is known."""
+import json
+
+import numpy as np
+import pytest
+
+from materials.errors import ConfigError
+from postprocess import diagnosis as dg
+from postprocess.experiments import load_record, paper_records
+from yade_scripts import effects
+
+
+def test_paper_records_carry_table2_values():
+    recs = {r["name"]: r for r in paper_records()}
+    assert recs["paper-wc0.6"]["values"]["peak_tau"] == 5.40
+    assert recs["paper-wc0.9"]["values"]["peak_tau"] == 4.10
+    assert recs["paper-wc0.6"]["values"]["friction"] == 0.43 and recs["paper-wc0.9"]["values"]["friction"] == 0.57
+    assert recs["paper-wc0.6"]["values"]["bending_first"] == 1.0
+
+
+def _record(tmp_path, **over):
+    d = {"name": "mine", "specimen": "configs/specimen.json", "material_set": "wc0.6-test", "sigma_n": 0.0,
+         "measured": {"peak_tau": {"value": 5.0, "noise": 0.2}}, "curves": []}
+    d.update(over)
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps(d))
+    return p
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"sigma_n": -1.0}, "sigma_n"),
+    ({"measured": {"peak_strength": {"value": 1.0}}}, "measured.peak_strength"),
+    ({"measured": {"peak_tau": {"noise": 1.0}}}, "measured.peak_tau"),
+    ({"measured": {"peak_tau": {"ref": "concrete/0.7/fc"}}}, "measured.peak_tau.ref"),
+    ({"curves": [{"file": "none.csv", "x": "gamma", "y": "tau"}]}, "curves[0].file"),
+])
+def test_bad_records_name_the_field(tmp_path, over, field):
+    with pytest.raises(ConfigError) as e:
+        load_record(_record(tmp_path, **over))
+    assert e.value.field == field and "mine.json" in e.value.source
+
+
+def test_curve_gives_peak_and_strain(tmp_path):
+    g = np.linspace(0, 400e-6, 41)
+    tau = np.where(g < 300e-6, g * 2e4, 6.0 - (g - 300e-6) * 1e4)
+    (tmp_path / "c.csv").write_text("gamma,tau\n" + "\n".join(f"{a},{b}" for a, b in zip(g, tau)))
+    r = load_record(_record(tmp_path, measured={}, curves=[{"file": "c.csv", "x": "gamma", "y": "tau"}]))
+    assert r["values"]["peak_tau"] == pytest.approx(6.0)
+    assert r["values"]["gamma_peak"] == pytest.approx(300.0)
+    assert r["values"]["initial_stiffness"] == pytest.approx(2e4)
+
+
+def test_effects_move_the_target_field_only():
+    case = {"specimen": {"radius": 5.0, "eccentricity": 1.0, "gauge_length": 40.0}, "material": {"E": 25500.0, "nu": 0.15},
+            "loading": {"plate_velocity": 10.0, "max_steps": 1000}}
+    c = effects.apply(case, "eccentricity", 0.5)
+    assert c["specimen"]["eccentricity"] == pytest.approx(1.0 + 0.5 * (10.0 - 1.0)) and case["specimen"]["eccentricity"] == 1.0
+    assert effects.apply(case, "particle_size", 1.0)["specimen"]["radius"] == pytest.approx(8.0)
+    ps = effects.apply(case, "plane_strain", 1.0)["material"]
+    assert ps["E"] == pytest.approx(25500.0 / (1 - 0.15 ** 2)) and ps["nu"] == pytest.approx(0.15 / 0.85)
+    fast = effects.apply(case, "loading_rate", 1.0)["loading"]
+    assert fast["plate_velocity"] == 100.0 and fast["max_steps"] == 101   # same plate travel
+    with pytest.raises(ConfigError):
+        effects.apply(case, "moon_phase", 0.5)
+    with pytest.raises(ConfigError):
+        effects.apply(case, "eccentricity", 1.5)
+    assert len([n for n in effects.library()["effects"] if not n.startswith("_")]) >= 10
+
+
+def _synthetic_library(rng, n_seeds=4):
+    """Three effects with distinct linear signatures on four features, plus seed noise."""
+    feats = ["a", "b", "c", "d"]
+    base = np.array([10.0, 5.0, 1.0, 2.0])
+    slopes = {"e1": np.array([-3.0, 0.0, 0.0, 0.5]), "e2": np.array([0.0, 2.0, 0.0, 0.0]),
+              "e3": np.array([-3.0, 0.0, 0.6, 0.0])}
+    sd = np.array([0.1, 0.05, 0.02, 0.05])
+    draw = lambda m: [dict(zip(feats, m + sd * rng.standard_normal(4))) for _ in range(n_seeds)]  # noqa: E731
+    base_rows = draw(base)
+    sens = {(e, u): draw(base + u * s) for e, s in slopes.items() for u in (0.5, 1.0)}
+    mean, _ = dg._mean_sd(base_rows, feats)
+    sdp = dg.pooled_sd([base_rows] + list(sens.values()), feats)
+    sigs = {e: dg.signature([0, 0.5, 1.0], [mean] + [dg._mean_sd(sens[(e, u)], feats)[0] for u in (0.5, 1.0)])
+            for e in slopes}
+    return feats, base, slopes, sd, mean, sdp, sigs
+
+
+def test_diagnosis_finds_the_effect_and_its_magnitude():
+    rng = np.random.default_rng(5)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+    x = base + 0.7 * slopes["e3"] + sd * rng.standard_normal(4)
+    d = dg.decide(x, dg.scatter(mean, sdp, np.zeros(4)), mean, sigs)
+    assert d["verdict"] == "attributed" and d["effect"] == "e3"   # e1 shares the first feature's shift
+    assert d["magnitude"] == pytest.approx(0.7, abs=0.15)
+
+
+def test_no_gap_and_unexplained_are_not_attributed():
+    rng = np.random.default_rng(6)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+    s = dg.scatter(mean, sdp, np.zeros(4))
+    null = dg.decide(base + sd * rng.standard_normal(4), s, mean, sigs)
+    assert null["verdict"] == "no gap" and null["effect"] is None
+    odd = dg.decide(base + np.array([0.0, -1.0, -0.5, 1.0]), s, mean, sigs)   # no effect moves b down
+    assert odd["verdict"] == "unexplained"
+
+
+def test_gap_inside_scatter_is_no_gap():
+    rows = dg.gap_table({"a": 10.1, "b": 7.0}, {"a": 0.0, "b": 0.0}, np.array([10.0, 5.0]), np.array([0.1, 0.1]), ["a", "b"])
+    assert [r["verdict"] for r in rows] == ["no gap", "gap"]
+    assert dg.shrink(np.array([4.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(0.75)

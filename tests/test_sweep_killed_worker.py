@@ -1,0 +1,31 @@
+"""The sweep runner survives a killed Dask worker: the lost run is retried, the others are kept."""
+import json
+from pathlib import Path
+
+from yade_scripts.study import run_sweep
+
+
+def test_killed_worker_runs_are_retried_and_finished_ones_kept(tmp_path):
+    def runner(case, folder):
+        import os
+        import time
+        folder = Path(folder)
+        if (folder / "run.json").exists():   # as run_case: a result lost with its worker is not redone
+            return {"case_id": case["case_id"], "status": "done"}
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / "attempts.txt", "a") as f:
+            f.write("x")
+        if case["kill"] and len((folder / "attempts.txt").read_text()) == 1:
+            os._exit(1)   # the worker process dies mid-run, as under `kill -9`
+        time.sleep(0.2)
+        (folder / "run.json").write_text(json.dumps({"completed": True, "peak_tau": 1e6, "wall_time_s": 0.2}))
+        return {"case_id": case["case_id"], "status": "ran"}
+
+    cases = [{"case_id": f"c{i}", "kill": i == 2} for i in range(5)]
+    results, todo = run_sweep(cases, tmp_path, workers=2, label="chaos", runner=runner)
+    assert len(todo) == 5 and sorted(r["case_id"] for r in results) == [f"c{i}" for i in range(5)]
+    attempts = {c["case_id"]: len((tmp_path / c["case_id"] / "attempts.txt").read_text()) for c in cases}
+    assert attempts["c2"] == 2                                       # lost once, retried once
+    assert all(n == 1 for k, n in attempts.items() if k != "c2")    # nothing finished was redone
+    again, todo2 = run_sweep(cases, tmp_path, workers=1, label="again", runner=runner)
+    assert todo2 == [] and again == []                               # a rerun reuses every finished case

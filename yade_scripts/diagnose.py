@@ -1,0 +1,259 @@
+"""Sim-to-real gap diagnosis: `make diagnose` (the paper) and `make validate-diagnosis` (blind).
+
+  /usr/bin/python3 -m yade_scripts.diagnose paper [configs/diagnosis.json]
+  /usr/bin/python3 -m yade_scripts.diagnose validate SEED N [configs/diagnosis-validation.json]
+
+Both build the effect library's signatures from sensitivity runs (baseline over seeds, every
+effect at a few magnitudes), run on the Dask sweep runner and reused by config hash. The numbers
+are computed by postprocess.diagnosis; this module only decides what to run."""
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from materials import params
+from materials.errors import ConfigError, require_fields, require_number
+from postprocess import diagnosis as dg
+from postprocess.experiments import load_record
+from postprocess.features import FEATURES, case_features
+from postprocess.results_io import RESULTS, write_json
+from yade_scripts import effects
+from yade_scripts.cases import ROOT, _read, make_case, read_base
+from yade_scripts.study import run_sweep
+
+CONFIG_FIELDS = ("name", "specimen", "loading", "seeds", "sensitivity", "workers")
+
+
+def load_config(path):
+    src = str(path)
+    cfg = _read(path, src)
+    require_fields(src, cfg, CONFIG_FIELDS)
+    if not isinstance(cfg["seeds"], list) or len(cfg["seeds"]) < 2:
+        raise ConfigError(src, "seeds", "a list of at least 2 integer seeds (the scatter needs them)", cfg["seeds"])
+    mags = cfg["sensitivity"].get("magnitudes")
+    if not isinstance(mags, list) or not mags:
+        raise ConfigError(src, "sensitivity.magnitudes", "a non-empty list of magnitudes in (0, 1]", mags)
+    for m in mags:
+        require_number(src, "sensitivity.magnitudes", m, 0.0, 1.0, lo_open=True)
+    require_number(src, "workers", cfg["workers"], 1, 64)
+    return cfg, read_base(cfg, src)
+
+
+class Library:
+    """Baseline and sensitivity runs of one material set, and the signatures they give."""
+
+    def __init__(self, cfg, spec, loading, material_set, runs_dir):
+        self.cfg, self.runs = cfg, runs_dir
+        self.lib = effects.library()
+        self.names = [n for n in self.lib["effects"] if not n.startswith("_")]
+        self.mat = params.material_set(material_set).to_dict()
+        self.spec, self.loading = spec, loading
+
+    def base_case(self, seed, series="baseline"):
+        return make_case(self.cfg["name"], series, self.mat, {**self.spec, "seed": int(seed)}, self.loading)
+
+    def with_effect(self, name, u, seed, series):
+        c = self.base_case(seed, series)
+        if not name:
+            return c
+        c = effects.apply(c, name, u, self.lib)
+        c = make_case(c["study"], series, c["material"], c["specimen"], c["loading"])   # id of the changed case
+        c["effect"] = {"name": name, "magnitude": u}
+        return c
+
+    def cases(self):
+        base = [self.base_case(s) for s in self.cfg["seeds"]]
+        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["sensitivity"]["seeds"]]
+                for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
+        return base, sens
+
+    def build(self):
+        base, sens = self.cases()
+        run_all(self.cfg, base + [c for g in sens.values() for c in g], self.runs, "library")
+        self.base_rows = [features_of(self.runs, c) for c in base]
+        self.sens_rows = {k: [features_of(self.runs, c) for c in g] for k, g in sens.items()}
+        return self
+
+    def model(self, features):
+        """Baseline mean, pooled seed scatter and one signature per effect over these features."""
+        mean, _ = dg._mean_sd(self.base_rows, features)
+        sd = dg.pooled_sd([self.base_rows] + list(self.sens_rows.values()), features)
+        sigs = {}
+        for e in self.names:
+            us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
+            means = [mean] + [dg._mean_sd(self.sens_rows[(e, u)], features)[0] for u in us[1:]]
+            sigs[e] = dg.signature(us, np.where(np.isnan(means), mean, means))
+        return mean, sd, sigs
+
+
+def features_of(runs, case):
+    return case_features(runs / case["case_id"])
+
+
+def run_all(cfg, cases, runs, label):
+    runs.mkdir(parents=True, exist_ok=True)
+    results, _ = run_sweep(cases, runs, int(cfg["workers"]), cfg.get("scheduler"), label=label)
+    failed = [r["case_id"] for r in results if r["status"] == "failed"]
+    if failed:
+        raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
+
+
+def diagnose_record(lib, rec, features=None):
+    """Gap table, verdict, and the gap once the chosen effect is added (rerun over the seeds)."""
+    feats = [f for f in (features or FEATURES) if f in rec["values"]]
+    mean, sd, sigs = lib.model(feats)
+    keep = [j for j, f in enumerate(feats) if not np.isnan(mean[j])]
+    feats = [feats[j] for j in keep]
+    mean, sd = mean[keep], sd[keep]
+    sigs = {k: (lambda u, g=g: g(u)[keep]) for k, g in sigs.items()}
+    x = np.array([rec["values"][f] for f in feats])
+    s = dg.scatter(mean, sd, [rec["noise"].get(f, 0.0) for f in feats])
+    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
+    d = dg.decide(x, s, mean, sigs)
+    out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d}
+    if d["verdict"] == "attributed":
+        rerun = [lib.with_effect(d["effect"], d["magnitude"], sd_, "rerun") for sd_ in lib.cfg["seeds"]]
+        run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
+        after, _ = dg._mean_sd([features_of(lib.runs, c) for c in rerun], feats)
+        z_before = (x - mean) / s
+        z_after = (x - after) / s
+        out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
+        out["shrink"] = dg.shrink(z_before, z_after)
+    return out
+
+
+# -- the paper ---------------------------------------------------------------------------------
+def paper(cfg_path="configs/diagnosis.json"):
+    t0 = time.time()
+    cfg, (spec, loading) = load_config(ROOT / cfg_path)
+    out = RESULTS / "diagnosis"
+    results = []
+    for name in cfg["records"]:
+        rec = load_record(name)
+        lib = Library(cfg, {**spec, "lateral_stress": rec["sigma_n"]}, loading, rec["material_set"], out / "runs").build()
+        results.append(diagnose_record(lib, rec))
+    summary = {"records": results, "specimen": {"radius_mm": spec["radius"], "reduced": True},
+               "wall_time_s": time.time() - t0}
+    write_json(out / "summary.json", summary)
+    from postprocess.diagnosis_report import write_paper_report
+    write_paper_report(out, summary)
+    print(f"diagnosis: {out / 'report.html'} ({time.time() - t0:.0f} s)")
+    return 0
+
+
+# -- blind validation --------------------------------------------------------------------------
+def draw_experiments(cfg, lib, seed, n):
+    """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads."""
+    rng = np.random.default_rng(seed)
+    ool = [k for k in lib.lib["out_of_library"] if not k.startswith("_")]
+    n_ool = max(1, int(round(cfg["fractions"]["out_of_library"] * n)))
+    n_null = max(1, int(round(cfg["fractions"]["null"] * n)))
+    kinds = ["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0)
+    rng.shuffle(kinds)
+    lo_noise, hi_noise = cfg["noise_rel"]
+    drawn = []
+    for i, kind in enumerate(kinds):
+        effect = None if kind == "null" else str(rng.choice(lib.names if kind == "library" else ool))
+        u = float(rng.uniform(lib.lib["draw_min"], 1.0)) if effect else 0.0
+        sim_seed = int(rng.integers(10 ** 5, 10 ** 6))   # never one of the library's seeds
+        case = lib.with_effect(effect, u, sim_seed, "synthetic")
+        drawn.append((case, {"name": f"blind-{seed}-{i:02d}", "kind": kind, "effect": effect, "magnitude": u,
+                             "seed": sim_seed, "noise_rel": float(rng.uniform(lo_noise, hi_noise)),
+                             "noise_seed": int(rng.integers(2 ** 31))}))
+    return drawn
+
+
+def write_blind_record(folder, features, answer, material_set, sigma_n):
+    """The experiment as a user would record it: measured values with noise, no hint of the cause."""
+    rng = np.random.default_rng(answer["noise_seed"])
+    measured = {}
+    for f, v in features.items():
+        if np.isnan(v):
+            continue
+        if f == "bending_first":
+            measured[f] = {"value": v, "noise": 0.3, "how": "observed crack sequence"}
+            continue
+        sd = answer["noise_rel"] * max(abs(v), 1e-9)
+        measured[f] = {"value": float(v + sd * rng.standard_normal()), "noise": sd, "how": "synthetic measurement"}
+    rec = {"name": answer["name"], "specimen": "configs/specimen.json", "material_set": material_set,
+           "sigma_n": sigma_n, "measured": measured, "curves": []}
+    folder.mkdir(parents=True, exist_ok=True)
+    p = folder / f"{answer['name']}.json"
+    p.write_text(json.dumps(rec, indent=2))
+    return p
+
+
+def score(key, verdicts):
+    lib_cases = [k for k in key if k["kind"] == "library"]
+    hits = [k for k in lib_cases if verdicts[k["name"]]["effect"] == k["effect"]]
+    mag_err = [abs(verdicts[k["name"]]["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits]
+    shrinks = [verdicts[k["name"]]["shrink"] for k in lib_cases if "shrink" in verdicts[k["name"]]]
+    false = lambda kind: sum(1 for k in key if k["kind"] == kind and verdicts[k["name"]]["verdict"] == "attributed")  # noqa: E731
+    return {"cases": len(key), "library_cases": len(lib_cases),
+            "null_cases": sum(1 for k in key if k["kind"] == "null"),
+            "out_of_library_cases": sum(1 for k in key if k["kind"] == "out_of_library"),
+            "top1_accuracy": len(hits) / len(lib_cases) if lib_cases else float("nan"),
+            "magnitude_rel_error_median": float(np.median(mag_err)) if mag_err else float("nan"),
+            "null_false_attributions": false("null"),
+            "out_of_library_false_attributions": false("out_of_library"),
+            "median_shrink": float(np.median(shrinks)) if shrinks else float("nan")}
+
+
+def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
+    t0 = time.time()
+    cfg, (spec, loading) = load_config(ROOT / cfg_path)
+    if n < 1:
+        raise ConfigError("make validate-diagnosis", "N", "an integer >= 1", n)
+    top = RESULTS / "diagnosis-validation"
+    out = top / str(seed)
+    if (out / "scores.json").exists():
+        raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
+                         f"(move it aside to redo it)")
+    runs = top / "runs"
+    lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
+    drawn = draw_experiments(cfg, lib, seed, n)
+    run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
+    for case, ans in drawn:
+        write_blind_record(out / "experiments", features_of(runs, case), ans, lib.mat["name"], spec["lateral_stress"])
+    write_json(out / "answers" / "key.json", [a for _, a in drawn])   # written after, read only by the scorer
+    verdicts = {}
+    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
+        rec = load_record(p)
+        verdicts[rec["name"]] = diagnose_record(lib, rec)
+    write_json(out / "diagnosis.json", verdicts)
+    key = json.loads((out / "answers" / "key.json").read_text())
+    scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
+              "specimen": {"radius_mm": spec["radius"], "reduced": True},
+              "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
+                            "found_magnitude": verdicts[k["name"]]["magnitude"],
+                            "confidence": verdicts[k["name"]]["confidence"],
+                            "shrink": verdicts[k["name"]].get("shrink")} for k in key]}
+    write_json(out / "scores.json", scores)
+    print(json.dumps({k: scores[k] for k in ("cases", "top1_accuracy", "magnitude_rel_error_median",
+                                             "null_false_attributions", "out_of_library_false_attributions",
+                                             "median_shrink", "wall_time_s")}))
+    return 0
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        if argv[:1] == ["paper"]:
+            return paper(*argv[1:2])
+        if argv[:1] == ["validate"] and len(argv) >= 3:
+            try:
+                seed, n = int(argv[1]), int(argv[2])
+            except ValueError:
+                raise ConfigError("make validate-diagnosis", "SEED/N", "integers", argv[1:3]) from None
+            return validate(seed, n, *argv[3:4])
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(__doc__, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

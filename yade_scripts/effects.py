@@ -1,0 +1,67 @@
+"""The effect library (materials/effects.json): apply a named effect with a magnitude to a case.
+
+Pure Python: a case dict in, a new case dict out. Magnitude u in [0, 1] moves the target field
+linearly from its baseline value to the effect's alternative (or baseline x factor)."""
+import copy
+import json
+from pathlib import Path
+
+from materials.errors import ConfigError, require_number
+
+ROOT = Path(__file__).resolve().parent.parent
+LIBRARY = ROOT / "materials" / "effects.json"
+SECTIONS = ("specimen", "loading", "material")
+
+
+def library(path=LIBRARY):
+    d = json.loads(Path(path).read_text())
+    src = str(path)
+    for group in ("effects", "out_of_library"):
+        for name, e in d[group].items():
+            if name.startswith("_"):
+                continue
+            sec, _, field = e.get("target", "").partition(".")
+            if sec not in SECTIONS or not field:
+                raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e.get("target"))
+            if ("alternative" in e) == ("factor" in e):
+                raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative' or 'factor'")
+    require_number(src, "draw_min", d["draw_min"], 0.0, 1.0)
+    return d
+
+
+def effect_spec(name, lib=None):
+    lib = lib or library()
+    for group in ("effects", "out_of_library"):
+        if name in lib[group] and not name.startswith("_"):
+            return lib[group][name]
+    known = [n for g in ("effects", "out_of_library") for n in lib[g] if not n.startswith("_")]
+    raise ConfigError(str(LIBRARY), "effect", f"one of {known}", name)
+
+
+def _plane_strain(material, u):
+    nu = material["nu"]
+    m = dict(material)
+    m["E"] = material["E"] * (1 + u * (1 / (1 - nu ** 2) - 1))
+    m["nu"] = nu * (1 + u * (1 / (1 - nu) - 1))
+    return m
+
+
+def target_value(e, baseline, u):
+    end = e["alternative"] if "alternative" in e else baseline * e["factor"]
+    return baseline + u * (end - baseline)
+
+
+def apply(case, name, u, lib=None):
+    """A copy of case with effect `name` at magnitude u (0 = baseline)."""
+    require_number("effect magnitude", name, u, 0.0, 1.0)
+    e = effect_spec(name, lib)
+    sec, _, field = e["target"].partition(".")
+    c = copy.deepcopy(case)
+    if e["target"] == "material.plane_strain":
+        c["material"] = _plane_strain(c["material"], u)
+    else:
+        c[sec][field] = target_value(e, c[sec][field], u)
+    if e["target"] == "loading.plate_velocity":   # the same plate travel at the new speed
+        c["loading"]["max_steps"] = int(case["loading"]["max_steps"] * case["loading"]["plate_velocity"]
+                                        / c["loading"]["plate_velocity"]) + 1
+    return c
