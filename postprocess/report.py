@@ -350,8 +350,12 @@ def build(study):
                                                                      "ke_ratio_max_before_peak": kinetic_ratio_before_peak(c)}
                                                              for c in cases}},
                                                   indent=2))
+    diag = RESULTS / "diagnosis" / "report.html"
     md = [f"# defa-yade study '{study}'", "", "Every number below is computed from the case folders under "
-          f"`results/{study}/`.", "", "## Simulation against experiment", "",
+          f"`results/{study}/`.", ""]
+    if diag.exists():
+        md += ["[Sim-to-real gap diagnosis of this study against the paper (make diagnose)](../diagnosis/report.html)", ""]
+    md += ["## Simulation against experiment", "",
           "| case | quantity | simulation | experiment | difference % |", "|---|---|---|---|---|"]
     md += [f"| {r['case']} | {r['quantity']} | {r['simulation']:.3f} | {r['experiment']:.3f} | "
            f"{r['difference_pct']:+.1f} |" for r in rows]
@@ -378,6 +382,9 @@ def build(study):
             body.append(f"<h2>{html.escape(line[3:])}</h2>")
         elif line.startswith("![]("):
             body.append(f'<img src="{line[4:-1]}" style="max-width:48%;margin:4px">')
+        elif line.startswith("[") and "](" in line:
+            text, href = line[1:-1].split("](")
+            body.append(f'<p><a href="{html.escape(href)}">{html.escape(text)}</a></p>')
         elif line.startswith("|") and not line.startswith("|---"):
             cells = [html.escape(x.strip()) for x in line.strip("|").split("|")]
             body.append("<tr>" + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
