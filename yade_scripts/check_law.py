@@ -18,7 +18,7 @@ from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts import yadeenv
 from yade_scripts.cases import _read
-from yade_scripts.law import scalar_forces
+from yade_scripts.law import real_interaction, scalar_forces
 from yade_scripts.shear_test import ShearTest
 
 yade = yadeenv.load()
@@ -36,8 +36,8 @@ def record(st, steps):
         it[k] = O.iter
         O.step()
         for j, (a, b) in enumerate(links):
-            i = O.interactions[a, b]
-            if i is not None and i.isReal:
+            i = real_interaction(a, b)
+            if i is not None:
                 g = i.geom
                 nrm = g.normal
                 D[k, j] = g.penetrationDepth - i.phys.initD

@@ -55,6 +55,15 @@ def interaction_functors(interaction_range):
     return ig2, ip2, law
 
 
+def real_interaction(a, b):
+    """The real interaction of disks a and b, or None (YADE raises IndexError when there is none)."""
+    try:
+        i = O.interactions[a, b]
+    except IndexError:
+        return None
+    return i if i is not None and i.isReal else None
+
+
 def scalar_forces(i):
     """(Fn > 0 compression, Fs along the 2D tangent t = (-ny, nx)) of one interaction."""
     n = i.geom.normal

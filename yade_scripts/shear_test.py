@@ -19,7 +19,7 @@ from materials.errors import ConfigError
 from materials.table1 import ALL_MODES
 from yade_scripts import yadeenv
 from yade_scripts.loading import validate_loading
-from yade_scripts.law import EVENT_FIELDS, SteelLink, scalar_forces
+from yade_scripts.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
 from yade_scripts.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 
@@ -157,8 +157,8 @@ class ShearTest:
         fn = np.zeros(len(links))
         fs = np.zeros(len(links))
         for k, (a, b) in enumerate(law.links):
-            i = O.interactions[a, b]
-            if i is not None and i.isReal:
+            i = real_interaction(a, b)
+            if i is not None:
                 fn[k], fs[k] = scalar_forces(i)
         contacts = [(i.id1, i.id2) + scalar_forces(i) for i in O.interactions
                     if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
