@@ -78,7 +78,7 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
     if todo:
         from distributed import Client, LocalCluster, wait
         cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                      processes=True, dashboard_address=None)
+                                                      processes=True, dashboard_address=":0")   # any free port: no clash warning
         client = Client(scheduler or cluster)
         try:
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
