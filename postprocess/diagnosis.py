@@ -3,7 +3,7 @@
 * gap_table: experiment against the simulated baseline over seeds, feature by feature; a gap
   inside the combined seed scatter and measurement noise (|z| < Z_GAP) is reported as no gap.
 * rank_effects: each library effect's signature (features against magnitude, from sensitivity
-  runs) is fitted to the experiment by its magnitude (scipy.optimize.minimize_scalar); the misfit
+  runs paired seed by seed with the baseline) is fitted to the experiment by its magnitude (scipy.optimize.minimize_scalar); the misfit
   is a chi-square over the features, its p-value (scipy.stats.chi2) says whether the effect
   explains the gap, and Akaike weights over the effects give the confidence.
 SciPy is used because the bounded scalar fit and the chi-square law are exactly what it does well."""
@@ -23,17 +23,21 @@ def _mean_sd(rows, features):
 
 
 def pooled_sd(groups, features):
-    """Within-group seed scatter pooled over groups (each group: runs differing only by seed)."""
-    ss, dof = np.zeros(len(features)), np.zeros(len(features))
+    """Seed scatter pooled over groups of runs that differ only by seed, robustly.
+
+    Residuals about each group's mean (scaled by sqrt(n / (n - 1)) for the fitted mean), then
+    1.4826 x their median absolute value: a group whose features jump (a discrete crack path)
+    cannot inflate the scatter of all features."""
+    res = [[] for _ in features]
     for rows in groups:
         a = np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
         if len(a) < 2:
             continue
-        ok = ~np.isnan(a)
-        m = np.nanmean(a, 0)
-        ss += np.nansum((a - m) ** 2, 0)
-        dof += np.maximum(ok.sum(0) - 1, 0)
-    return np.sqrt(np.where(dof > 0, ss / np.maximum(dof, 1), 0.0))
+        for j in range(len(features)):
+            col = a[:, j][~np.isnan(a[:, j])]
+            if len(col) >= 2:
+                res[j].extend((col - col.mean()) * np.sqrt(len(col) / (len(col) - 1)))
+    return np.array([1.4826 * np.median(np.abs(r)) if r else 0.0 for r in res])
 
 
 def scatter(base_mean, sd, noise):
@@ -91,12 +95,20 @@ def rank_effects(x, s, base_mean, signatures):
 
 
 def decide(x, s, base_mean, signatures):
-    """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'."""
+    """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'.
+
+    A gap exists when the baseline misfits (chi-square p < P_NULL) or when some effect's fitted
+    magnitude lowers the chi-square by more than a one-parameter likelihood-ratio test allows
+    by chance over all effects (Bonferroni). It is attributed when the best effect leaves a misfit
+    consistent with scatter (p > P_EXPLAINS) and carries MIN_CONFIDENCE of the Akaike weight."""
     chi0, ranking = rank_effects(x, s, base_mean, signatures)
     p0 = float(stats.chi2.sf(chi0, len(x)))
-    d = {"chi2_baseline": chi0, "p_baseline": p0, "ranking": ranking, "effect": None, "magnitude": None,
-         "confidence": 0.0}
-    if p0 > P_NULL:
+    for r in ranking:
+        r["delta_chi2"] = chi0 - r["chi2"]
+    lr_limit = float(stats.chi2.isf(P_NULL / max(len(ranking), 1), 1))
+    d = {"chi2_baseline": chi0, "p_baseline": p0, "lr_limit": lr_limit, "ranking": ranking, "effect": None,
+         "magnitude": None, "confidence": 0.0}
+    if p0 > P_NULL and not (ranking and ranking[0]["delta_chi2"] > lr_limit):
         d["verdict"] = "no gap"
     elif ranking and ranking[0]["p"] > P_EXPLAINS and ranking[0]["weight"] >= MIN_CONFIDENCE:
         b = ranking[0]

@@ -54,9 +54,11 @@ def test_curve_gives_peak_and_strain(tmp_path):
 def test_effects_move_the_target_field_only():
     case = {"specimen": {"radius": 5.0, "eccentricity": 1.0, "gauge_length": 40.0}, "material": {"E": 25500.0, "nu": 0.15},
             "loading": {"plate_velocity": 10.0, "max_steps": 1000}}
+    alt = effects.library()["effects"]["eccentricity"]["alternative"]
     c = effects.apply(case, "eccentricity", 0.5)
-    assert c["specimen"]["eccentricity"] == pytest.approx(1.0 + 0.5 * (10.0 - 1.0)) and case["specimen"]["eccentricity"] == 1.0
-    assert effects.apply(case, "particle_size", 1.0)["specimen"]["radius"] == pytest.approx(8.0)
+    assert c["specimen"]["eccentricity"] == pytest.approx(1.0 + 0.5 * (alt - 1.0)) and case["specimen"]["eccentricity"] == 1.0
+    f = effects.library()["effects"]["particle_size"]["factor"]
+    assert effects.apply(case, "particle_size", 1.0)["specimen"]["radius"] == pytest.approx(5.0 * f)
     ps = effects.apply(case, "plane_strain", 1.0)["material"]
     assert ps["E"] == pytest.approx(25500.0 / (1 - 0.15 ** 2)) and ps["nu"] == pytest.approx(0.15 / 0.85)
     fast = effects.apply(case, "loading_rate", 1.0)["loading"]

@@ -11,7 +11,8 @@ pytest.importorskip("yade_scripts.yadeenv").load()
 def tiny_study(tmp_path, **over):
     study = {"name": "e2e", "specimen": "configs/specimen.json", "loading": "configs/loading.json",
              "specimen_overrides": {"radius": 10.0, "gauge_length": 60.0, "bar_link_span": 2},
-             "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 200.0},
+             "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 200.0,
+                                   "vtk_interval": 1000},
              "material_sets": ["wc0.6-test"], "friction_series": {"material_kind": "test", "lateral_stress": [2.0]},
              "workers": 1, "scheduler": None}
     study.update(over)
@@ -37,6 +38,7 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
         run = json.loads((d / "run.json").read_text())
         h = pd.read_csv(d / "history.csv")
         assert run["completed"] and len(h) > 5
+        assert list((d / "vtk").glob("*.vtu")), "vtk_interval set: ParaView files expected"
         assert summary["cases"][run["case"]["case_id"]]["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
     assert (results_dir / "report-e2e" / "index.html").exists()
     assert list((results_dir / "report-e2e" / "figures").glob("photoelastic_*.png"))

@@ -32,7 +32,7 @@ def load_config(path):
     require_fields(src, cfg, CONFIG_FIELDS)
     if not isinstance(cfg["seeds"], list) or len(cfg["seeds"]) < 2:
         raise ConfigError(src, "seeds", "a list of at least 2 integer seeds (the scatter needs them)", cfg["seeds"])
-    mags = cfg["sensitivity"].get("magnitudes")
+    mags = cfg["sensitivity"].get("magnitudes") if isinstance(cfg["sensitivity"], dict) else None
     if not isinstance(mags, list) or not mags:
         raise ConfigError(src, "sensitivity.magnitudes", "a non-empty list of magnitudes in (0, 1]", mags)
     for m in mags:
@@ -64,8 +64,9 @@ class Library:
         return c
 
     def cases(self):
+        """Baseline over the seeds, and every effect at each magnitude over the same seeds (paired)."""
         base = [self.base_case(s) for s in self.cfg["seeds"]]
-        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["sensitivity"]["seeds"]]
+        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["seeds"]]
                 for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
         return base, sens
 
@@ -77,14 +78,22 @@ class Library:
         return self
 
     def model(self, features):
-        """Baseline mean, pooled seed scatter and one signature per effect over these features."""
+        """Baseline mean, seed scatter and one signature per effect over these features.
+
+        A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
+        so the seeds' own scatter cancels out of it."""
         mean, _ = dg._mean_sd(self.base_rows, features)
         sd = dg.pooled_sd([self.base_rows] + list(self.sens_rows.values()), features)
+        b = np.array([[r.get(f, np.nan) for f in features] for r in self.base_rows], float)
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
-            means = [mean] + [dg._mean_sd(self.sens_rows[(e, u)], features)[0] for u in us[1:]]
-            sigs[e] = dg.signature(us, np.where(np.isnan(means), mean, means))
+            means = [mean]
+            for u in us[1:]:
+                a = np.array([[r.get(f, np.nan) for f in features] for r in self.sens_rows[(e, u)]], float)
+                delta = np.nanmean(a - b, 0) if np.isfinite(a - b).any() else np.zeros(len(features))
+                means.append(mean + np.where(np.isnan(delta), 0.0, delta))
+            sigs[e] = dg.signature(us, means)
         return mean, sd, sigs
 
 

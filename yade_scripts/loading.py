@@ -9,9 +9,15 @@ LOADING_FIELDS = {  # field: (lo, hi, lo_open)
     "preload_ke_ratio": (0.0, 1.0, True)}
 
 
+OPTIONAL_FIELDS = {"vtk_interval": (0, 10 ** 7, False)}   # 0 or absent: no VTK output
+
+
 def validate_loading(d, source):
     for f, (lo, hi, lo_open) in LOADING_FIELDS.items():
         if f not in d:
             raise ConfigError(source, f, "present (missing)")
         require_number(source, f, d[f], lo, hi, lo_open)
+    for f, (lo, hi, lo_open) in OPTIONAL_FIELDS.items():
+        if f in d:
+            require_number(source, f, d[f], lo, hi, lo_open)
     return d

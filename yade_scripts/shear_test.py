@@ -25,6 +25,7 @@ from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 
 yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
+from yade.wrapper import VTKRecorder  # noqa: E402
 
 HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "eps_0", "eps_45", "eps_90", "gamma",
                   "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
@@ -189,6 +190,11 @@ class ShearTest:
         os.chdir(self.out)   # JCFpm writes its crack file into the working folder
         self.build()
         self._link_set = set(self.a.links)
+        vtk = int(self.loading.get("vtk_interval", 0))
+        if vtk:   # ParaView: the disks every vtk steps ("intr" crashes YADE 2023.02a here: link forces are in the snapshots)
+            (self.out / "vtk").mkdir(exist_ok=True)
+            O.engines = O.engines + [VTKRecorder(fileName=str(self.out / "vtk" / "defa-"), iterPeriod=vtk,
+                                                 recorders=["spheres"], label="vtk")]
         L = self.loading
         hist_path = self.out / "history.csv"
         hf = open(hist_path, "w", newline="")
