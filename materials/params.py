@@ -145,11 +145,13 @@ class LinkParams:
         return self
 
 
-def link_params(mat: MaterialSet, radius, thickness, assembly="hex"):
-    """Map a MaterialSet to the link parameters of the chosen assembly (Section 3 and Table 2)."""
+def link_params(mat: MaterialSet, radius, thickness, assembly="hex", factors=None):
+    """Map a MaterialSet to the link parameters of the chosen assembly (Section 3 and Table 2).
+
+    factors (kn, ks) override the stored calibration (used only while fitting it)."""
     require_number("specimen", "radius", radius, 0.0, None, lo_open=True)
     require_number("specimen", "thickness", thickness, 0.0, None, lo_open=True)
-    fkn, fks = calibration_factors(assembly)
+    fkn, fks = factors or calibration_factors(assembly)
     kn, ks = lattice.link_stiffness(mat.E * MPA, mat.nu, thickness)
     area = lattice.link_area(radius, radius, thickness)
     L0 = 2.0 * radius

@@ -23,14 +23,17 @@ def _per_link(x, n):
     return np.broadcast_to(np.asarray(x, float), (n,)).copy()
 
 
-def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None):
+def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, contact_factor=1.0):
     """Run Table 1 over recorded kinematics (arrays of shape [steps, links]).
+
+    contact_factor scales kn and ks of the new frictional contact two separated disks make when
+    they touch again (YADE's Ip2 gives it 2 R1 R2 / ((R1 + R2) R) of the link's stiffness).
 
     Returns dict with Fn, Fs, state ([steps, links]) and events (list of dicts: step index or
     steps[k], link, mode, Fn, Fs just before the change)."""
     D, ds, L = (np.atleast_2d(np.asarray(a, float)) for a in (D, ds, L))
     n_steps, n = D.shape
-    kn, ks, T, C, mu, L_ut = (_per_link(v, n) for v in (kn, ks, T, C, mu, L_ut))
+    kn, ks, T, C, mu, L_ut, cf = (_per_link(v, n) for v in (kn, ks, T, C, mu, L_ut, contact_factor))
     state = np.full(n, INTACT) if state0 is None else np.asarray(state0).copy()
     fs = np.zeros(n) if fs0 is None else np.asarray(fs0, float).copy()
     fn_prev = np.zeros(n)
@@ -45,14 +48,15 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None):
 
     for k in range(n_steps):
         d = D[k]
-        fn = kn * d
-        fs_trial = fs - ks * ds[k]
+        sepd = state == SEPARATED
+        kn_k, ks_k = np.where(sepd, kn * cf, kn), np.where(sepd, ks * cf, ks)
+        fn = kn_k * d
+        fs_trial = fs - ks_k * ds[k]
         fs_before = fs.copy()
         new_fs = fs_trial.copy()
         new_fn = fn.copy()
         intact = state == INTACT
         cracked = state == CRACKED
-        sepd = state == SEPARATED
         # intact, pure tension beyond T
         cut = intact & (d < 0) & (-fn > T)
         # intact, compression: C + mu Fn; tension: C only (no friction)

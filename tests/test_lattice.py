@@ -33,3 +33,20 @@ def test_L_ut_inside_cutoff_rejected():
     bad = params.MaterialSet(**{**m.to_dict(), "tensile_strain": 1e-5})
     with pytest.raises(ConfigError, match="L_ut"):
         params.link_params(bad, 0.0025, 0.1)
+
+
+def test_disordered_lattice_keeps_disks_apart_and_reduces_to_hex():
+    import numpy as np
+    from scipy.spatial.distance import pdist, squareform
+    from yade_scripts.geometry import disordered_lattice, hex_lattice, near_pairs
+    R = 1.0
+    xy0, r0 = disordered_lattice(30.0, 30.0, R, 0.0, seed=3)
+    assert np.array_equal(xy0, hex_lattice(30.0, 30.0, R)) and np.all(r0 == R)
+    xy, r = disordered_lattice(30.0, 30.0, R, 0.1, seed=3)
+    d = squareform(pdist(xy))
+    gap = d - (r[:, None] + r[None, :])
+    np.fill_diagonal(gap, np.inf)
+    assert gap.min() >= -1e-12                      # no overlaps
+    assert r.min() >= 0.8 * R - 1e-12 and r.max() <= 0.9 * R + 1e-12
+    nominal = np.full(len(xy), R)                   # pore links between lattice neighbours only
+    assert len(near_pairs(xy, nominal, 1.2)) == len(near_pairs(xy0, nominal, 1.2))

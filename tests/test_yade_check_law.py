@@ -9,10 +9,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_assembly_events_agree_with_reference(tmp_path):
+import pytest
+
+
+@pytest.mark.parametrize("disorder", [0.0, 0.1])   # regular lattice, and random radii (links of unequal L0)
+def test_assembly_events_agree_with_reference(tmp_path, disorder):
     cfg = json.loads((ROOT / "configs/check-law.json").read_text())
-    cfg["specimen_overrides"].update({"radius": 20.0, "gauge_length": 80.0})
-    cfg["loading_overrides"].update({"max_steps": 2500, "plate_velocity": 400.0})
+    cfg["specimen_overrides"].update({"radius": 20.0, "gauge_length": 80.0, "packing_disorder": disorder})
+    # fast enough to break the specimen in a few thousand steps, slow enough that no impact flips
+    # a link from tension to compression between two looks of the friction switch (switch_lag_breaks)
+    cfg["loading_overrides"].update({"max_steps": 5000 if disorder else 2500, "plate_velocity": 100.0 if disorder else 400.0})
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))
     env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
@@ -26,6 +32,7 @@ def test_assembly_events_agree_with_reference(tmp_path):
     assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
     assert s["snapshot_violations"] == 0
     # YADE turns the shear force with the contact by a first-order rotation (ScGeom::rotate), the
-    # reference keeps a scalar in the exact tangent frame: a drift of a few 1e-6 of the strength
-    # over 2500 fast steps (measured 2.7e-6); a wrong Table 1 branch would be of order 1.
-    assert s["max_force_difference_rel"] < 1e-5
+    # reference keeps a scalar in the exact tangent frame: |Fs| / (ks sum ds) drifts slowly with the
+    # contact's rotation (measured: 2.7e-6 of the strength on the lattice, 1.3e-4 on the disordered
+    # packing whose links turn more); a wrong Table 1 branch would be of order 1.
+    assert s["max_force_difference_rel"] < 1e-3

@@ -7,7 +7,7 @@ import numpy as np
 
 from materials import params
 from yade_scripts import yadeenv
-from yade_scripts.geometry import hex_lattice
+from yade_scripts.geometry import disordered_lattice
 from yade_scripts.scene import Assembly
 
 yade = yadeenv.load()
@@ -42,13 +42,19 @@ def interior_stress(box, thickness):
     return s / ((box[1] - box[0]) * (box[3] - box[2]) * thickness)
 
 
+def disorder_of(assembly):
+    """'hex' -> 0, 'disordered-0.1' -> 0.1 (the calibration entries' naming)."""
+    return 0.0 if assembly == "hex" else float(assembly.split("-", 1)[1])
+
+
 def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, assembly="hex",
-                  load_steps=3000, settle_steps=6000, damping=0.6):
-    lp = params.link_params(mat, radius, thickness, assembly)
+                  load_steps=3000, settle_steps=6000, damping=0.6, factors=None):
+    lp = params.link_params(mat, radius, thickness, assembly, factors)
     width, height = 2 * radius * n_cols, radius * (2 + np.sqrt(3) * (n_rows - 1))
-    xy = hex_lattice(width, height, radius)
+    xy, radii = disordered_lattice(width, height, radius, disorder_of(assembly), seed=1)
     # strong links: the elastic test must not crack
-    a = Assembly(xy, radius, lp, strength_factors=[1e6] * 10 ** 6, damping=damping, sweep_interval=10 ** 6)
+    a = Assembly(xy, radius, lp, strength_factors=[1e6] * 10 ** 6, damping=damping, sweep_interval=10 ** 6,
+                 radii=radii)
     y = a.xy[:, 1]
     bottom = np.where(y < y.min() + 0.5 * radius)[0]
     top = np.where(y > y.max() - 0.5 * radius)[0]
@@ -79,12 +85,43 @@ def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, ass
             "material_set": mat.name, "kinetic_energy": yade.utils.kineticEnergy()}
 
 
+def fit_factors(assembly, spec):
+    """Stiffness factors that make a packing hit E and nu: one test at factors 1, then the
+    closed-form lattice relations solved for the measured offsets (the disorder is taken to scale
+    E and shift nu), then a check run with the fitted factors."""
+    mat = params.paper_set("0.6", "test")
+    r0 = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"], spec["strain"],
+                       assembly, factors=(1.0, 1.0))
+    kn0, ks0 = params.lattice.link_stiffness(mat.E * params.MPA, mat.nu, spec["thickness_m"])
+    rho0 = ks0 / kn0
+    g = lambda rho: (1 + rho) / (3 + rho)                     # E = 2 sqrt(3) kn g(rho) / t  # noqa: E731
+    nu_shift = r0["nu_measured"] - (1 - rho0) / (3 + rho0)
+    nu_want = mat.nu - nu_shift
+    rho1 = (1 - 3 * nu_want) / (1 + nu_want)
+    fkn = (r0["E_target"] / r0["E_measured"]) * g(rho0) / g(rho1)
+    fks = fkn * rho1 / rho0
+    r1 = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"], spec["strain"],
+                       assembly, factors=(fkn, fks))
+    return {"kn_factor": fkn, "ks_factor": fks, "first": r0, "check": r1}
+
+
 def main():
-    """make calibrate: every paper set's E and nu measured for every stored assembly type."""
+    """make calibrate: every paper set's E and nu measured for every stored assembly type.
+
+    `python3 -m yade_scripts.calibrate --fit ASSEMBLY` fits the factors of a packing instead."""
     import json
     import sys
     from postprocess.results_io import RESULTS, write_json
     spec = json.loads((params.ROOT_CONFIGS / "calibration.json").read_text())
+    if sys.argv[1:2] == ["--fit"]:
+        r = fit_factors(sys.argv[2], spec)
+        write_json(RESULTS / "materials" / f"calibration-fit-{sys.argv[2]}.json", r)
+        print(json.dumps({"kn_factor": r["kn_factor"], "ks_factor": r["ks_factor"],
+                          "E_error_pct_first": 100 * (r["first"]["E_measured"] / r["first"]["E_target"] - 1),
+                          "nu_first": r["first"]["nu_measured"],
+                          "E_error_pct_check": 100 * (r["check"]["E_measured"] / r["check"]["E_target"] - 1),
+                          "nu_check": r["check"]["nu_measured"]}))
+        return 0
     factors = json.loads(params.CALIBRATION_FILE.read_text())["assemblies"]
     rows = []
     for assembly in factors:

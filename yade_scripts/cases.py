@@ -29,10 +29,11 @@ def case_key(case):
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:10]
 
 
-def make_case(study_name, series, material, specimen, loading, assembly="hex"):
+def make_case(study_name, series, material, specimen, loading):
     """A resolved case dict, named by its material set, lateral stress and a hash of itself."""
+    d = specimen.get("packing_disorder", 0.0)
     c = {"study": study_name, "series": series, "material": dict(material), "specimen": dict(specimen),
-         "loading": dict(loading), "assembly": assembly}
+         "loading": dict(loading), "assembly": "hex" if d == 0 else f"disordered-{d:g}"}
     c["case_id"] = f"{material['name']}-sn{specimen['lateral_stress']:g}-{case_key(c)}"
     return c
 

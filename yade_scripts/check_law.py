@@ -30,7 +30,7 @@ def record(st, steps):
     n = len(links)
     D, ds, L, Fn, Fs, S = (np.zeros((steps, n)) for _ in range(6))
     it = np.zeros(steps, int)
-    pos0 = {}
+    radii = [O.bodies[a].shape.radius + O.bodies[b].shape.radius for a, b in links]
     for k in range(steps):
         pre = [(O.bodies[b].state.pos - O.bodies[a].state.pos).norm() for a, b in links]
         it[k] = O.iter
@@ -44,11 +44,14 @@ def record(st, steps):
                 ds[k, j] = g.shearInc.dot(Vector3(-nrm[1], nrm[0], 0.0))
                 L[k, j] = g.refR1 + g.refR2 - g.penetrationDepth
                 Fn[k, j], Fs[k, j] = scalar_forces(i)
-            else:
+            else:   # no interaction: a separated pair that is not touching (its approach is negative)
                 L[k, j] = pre[j]
-                D[k, j] = law.lp.L0 - pre[j]
+                D[k, j] = radii[j] - pre[j]
         S[k] = law.state
-    return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S}
+    R = law.lp.L0 / 2
+    cf = [2 * O.bodies[a].shape.radius * O.bodies[b].shape.radius / ((O.bodies[a].shape.radius + O.bodies[b].shape.radius) * R)
+          for a, b in links]
+    return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S, "contact_factor": np.array(cf)}
 
 
 def main(argv=None):
@@ -68,8 +71,8 @@ def main(argv=None):
     print(f"check-law: {len(st.geo.xy)} disks, {len(st.a.links)} links, {steps} steps recorded", flush=True)
     rec = record(st, steps)
     law = st.a.law
-    r = ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu, law.lp.L_ut,
-                   steps=rec["iter"])
+    r = ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu, law.L_ut,
+                   steps=rec["iter"], contact_factor=rec["contact_factor"])
     y_ev = {(law.links.index((e["id1"], e["id2"])) if (e["id1"], e["id2"]) in law.links else -1, e["mode"] != "separation"): e
             for e in law.events if e["link_class"] == "concrete"}
     r_ev = {(e["link"], e["mode"] != "separation"): e for e in r["events"]}
@@ -100,6 +103,7 @@ def main(argv=None):
                "max_force_difference_rel": float(dF.max() / scale),
                "max_force_difference_at": {"step": int(rec["iter"][worst_step]), "link": int(worst_link)},
                "mismatches": mismatches, "separations_off_near_list": law.separations_off_near_list,
+               "switch_lag_breaks": law.switch_lag_breaks,
                "sweep_interval": loading["sweep_interval"], "full_sweep_interval": loading["full_sweep_interval"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "differences come from the sweep: the friction switch uses the sign of Fn from the last "

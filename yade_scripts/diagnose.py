@@ -18,7 +18,7 @@ from materials.errors import ConfigError, require_fields, require_number
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.features import FEATURES, case_features
-from postprocess.results_io import RESULTS, write_json
+from postprocess.results_io import RESULTS, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, _read, make_case, read_base
 from yade_scripts.study import run_sweep
@@ -210,6 +210,25 @@ def score(key, verdicts):
             "median_shrink": float(np.median(shrinks)) if shrinks else float("nan")}
 
 
+def scores_markdown(s):
+    lines = [f"# Blind validation, SEED={s['seed']} ({s['cases']} cases, {s['specimen']['radius_mm']:g} mm disks, "
+             f"{s['wall_time_s'] / 60:.1f} min)", "",
+             "| score | value | target |", "|---|---|---|",
+             f"| top-1 accuracy (library cases) | {s['top1_accuracy']:.2f} | >= 0.8 |",
+             f"| median relative magnitude error | {s['magnitude_rel_error_median']:.2f} | - |",
+             f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
+             f"| out-of-library cases attributed | {s['out_of_library_false_attributions']} of "
+             f"{s['out_of_library_cases']} | 0 |",
+             f"| median shrink | {s['median_shrink']:.2f} | >= 0.5 |", "",
+             "| case | kind | hidden effect | magnitude | verdict | found | magnitude | confidence | shrink |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    f = lambda v: "" if v is None else f"{v:.2f}"  # noqa: E731
+    for c in s["per_case"]:
+        lines.append(f"| {c['name']} | {c['kind']} | {c['effect'] or ''} | {f(c['magnitude'])} | {c['verdict']} | "
+                     f"{c['found'] or ''} | {f(c['found_magnitude'])} | {f(c['confidence'])} | {f(c['shrink'])} |")
+    return "\n".join(lines) + "\n"
+
+
 def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(ROOT / cfg_path)
@@ -240,6 +259,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
                             "confidence": verdicts[k["name"]]["confidence"],
                             "shrink": verdicts[k["name"]].get("shrink")} for k in key]}
     write_json(out / "scores.json", scores)
+    write_atomic(out / "scores.md", scores_markdown(scores))
     print(json.dumps({k: scores[k] for k in ("cases", "top1_accuracy", "magnitude_rel_error_median",
                                              "null_false_attributions", "out_of_library_false_attributions",
                                              "median_shrink", "wall_time_s")}))

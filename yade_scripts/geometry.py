@@ -1,4 +1,4 @@
-"""Disk positions of a regular triangular (hexagonal) packing, pure numpy (testable without YADE)."""
+"""Disk positions of a triangular (hexagonal) packing, regular or disordered: pure numpy (no YADE)."""
 import numpy as np
 
 
@@ -14,6 +14,22 @@ def hex_lattice(width, height, radius, origin=(0.0, 0.0)):
         for i in range(cols):
             pts.append((radius + shift + i * dx, y))
     return np.asarray(pts) + np.asarray(origin)
+
+
+def disordered_lattice(width, height, radius, disorder, seed):
+    """The hex lattice with physical disorder d: each centre moved by up to d R in a random
+    direction and each radius drawn uniformly in [R (1 - 2d), R (1 - d)], so no two disks overlap
+    (neighbours stay >= 2 R (1 - d) apart). d = 0 gives the regular lattice of touching disks."""
+    xy = hex_lattice(width, height, radius)
+    radii = np.full(len(xy), float(radius))
+    if disorder <= 0:
+        return xy, radii
+    rng = np.random.default_rng(seed)
+    r = disorder * radius * np.sqrt(rng.random(len(xy)))
+    a = 2 * np.pi * rng.random(len(xy))
+    xy = xy + np.column_stack([r * np.cos(a), r * np.sin(a)])
+    radii = radius * (1 - disorder - disorder * rng.random(len(xy)))
+    return xy, radii
 
 
 def near_pairs(xy, radii, interaction_range):

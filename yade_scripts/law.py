@@ -94,12 +94,16 @@ class Table1Law:
     def apply_link_parameters(self, area_override=True):
         """After the first step created the links: set each one's stiffness and strengths."""
         missing = []
+        self.L0 = [self.lp.L0] * len(self.links)     # initial length of each link (a disordered packing varies)
+        self.L_ut = [self.lp.L_ut] * len(self.links)
         for k, (a, b) in enumerate(self.links):
             i = O.interactions[a, b]
             if i is None or not i.isReal:
                 missing.append((a, b))
                 continue
             p = i.phys
+            self.L0[k] = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
+            self.L_ut[k] = self.L0[k] + (self.lp.L_ut - self.lp.L0)   # the same separation opening for every link
             p.kn, p.ks = self.lp.kn, self.lp.ks
             p.FnMax, p.FsMax = self.T[k], self.C[k]
             if area_override:
@@ -130,6 +134,7 @@ class Table1Law:
         self.near_ut = []      # cracked links that may pass L_ut before the next pass over `cracked`
         self.forces_step = [0] * len(self.links)
         self.separations_off_near_list = 0   # found by a pass over `cracked`, not on near_ut
+        self.switch_lag_breaks = 0   # shear breaks judged by the row of the other sign of Fn (known difference)
 
     def sweep(self):
         it = O.iter
@@ -169,12 +174,12 @@ class Table1Law:
             rate = abs(D - self.D_last[k]) / dt_steps
             self.D_last[k] = D
             fs = p.shearForce.norm()
-            margin = 3.0 * rate * self.full_interval + floor
+            margin = 6.0 * rate * self.full_interval + floor   # rates change: a wide look-ahead
             if abs(D) <= margin:
                 # the sign may flip before the next pass; it matters only if the shear force can
                 # come within mu |Fn| of C (where the wrong friction switch would decide a break)
                 fs_rate = abs(fs - self.Fs_last[k]) / dt_steps
-                if fs + 3.0 * fs_rate * self.full_interval >= self.C[k] - self.tan_mu * self.lp.kn * (abs(D) + margin):
+                if fs + 6.0 * fs_rate * self.full_interval >= self.C[k] - self.tan_mu * self.lp.kn * (abs(D) + margin):
                     watch.append(k)
             self.Fs_last[k] = fs
         self.watch, self.last_full = watch, it
@@ -215,11 +220,11 @@ class Table1Law:
             D = i.geom.penetrationDepth - p.initD
             if ctype == 1:                       # 2023.02a: 1 = tensile, 2 = shear
                 mode = TENSION_CUTOFF
-            elif D < 0.0:
-                mode = CRACK_SEPARATION
             else:
-                mode = CRACK_SLIDE
-                if step == it:
+                mode = CRACK_SEPARATION if D < 0.0 else CRACK_SLIDE
+                if (D < 0.0) != (self.tan[k] == 0.0):   # judged by the other sign's row: the switch lagged a flip
+                    self.switch_lag_breaks += 1
+                if mode == CRACK_SLIDE and step == it:
                     self._correct_crack_slide(i, *self.links[k])
             self.state[k] = CRACKED
             self.cracked.append(k)
@@ -265,10 +270,10 @@ class Table1Law:
     def _separate_if_beyond(self, k, it):
         """Table 1: a cracked link longer than L_ut is gone (Fn = Fs = 0 for good)."""
         L = self._length(k)
-        if L <= self.lp.L_ut:
+        if L <= self.L_ut[k]:
             return False
         a, b = self.links[k]
-        self._event(it, O.time, O.interactions[a, b], a, b, 0.0, 0.0, SEPARATION, opening=L - self.lp.L0,
+        self._event(it, O.time, O.interactions[a, b], a, b, 0.0, 0.0, SEPARATION, opening=L - self.L0[k],
                     forces_step=it)
         O.interactions.erase(a, b)
         self.state[k] = SEPARATED
@@ -290,9 +295,10 @@ class Table1Law:
                 continue
             rate = abs(L - L_prev) / (it - it_prev)
             self.L_last[k] = (L, it)
-            # an open crack can accelerate towards L_ut: watched every step; a closed one must
-            # first open, so a rate margin plus half the L0..L_ut gap is enough
-            if L > self.lp.L0 or L + 5.0 * rate * self.sweep_interval + 0.5 * (self.lp.L_ut - self.lp.L0) >= self.lp.L_ut:
+            # an open crack, or a closed one within one L0..L_ut gap of opening, can reach L_ut
+            # within a few steps: watched every step; the others only if their rate could take them there
+            gap = self.L_ut[k] - self.L0[k]
+            if L > self.L0[k] - gap or L + 5.0 * rate * self.sweep_interval >= self.L0[k] - gap:
                 near.append(k)
         self.cracked, self.near_ut, self.last_cracked = keep, near, it
 
@@ -317,7 +323,7 @@ class Table1Law:
         L = (pb - pa).norm()
         self.events.append({"step": it, "time": t, "id1": a, "id2": b, "x": 0.5 * (pa[0] + pb[0]),
                             "y": 0.5 * (pa[1] + pb[1]), "Fn": fn, "Fs": fs,
-                            "opening": L - self.lp.L0 if opening is None else opening,
+                            "opening": L - self.L0[self.index[(a, b)]] if opening is None else opening,
                             "link_class": link_class, "mode": mode,
                             "forces_step": it if forces_step is None else forces_step})
 

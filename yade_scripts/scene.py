@@ -17,12 +17,12 @@ import __main__  # noqa: E402  PyRunner commands are evaluated in __main__'s nam
 DT_SAFETY_DEFAULT = 0.8
 
 
-def critical_timestep(lp, links_per_disk=6):
+def critical_timestep(lp, links_per_disk=6, mass=None):
     """Stable explicit step from a Gershgorin bound of the lattice's largest eigenfrequency.
 
     Translational rows: sum over links of 4 (kn + ks) / m; rotational: 8 ks / m per link
     (I = m R2 / 2, shear spring lever R on both disks). dt_crit = 2 / omega_max."""
-    omega2 = links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / lp.disk_mass
+    omega2 = links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / (mass or lp.disk_mass)
     return 2.0 / math.sqrt(omega2)
 
 
@@ -31,35 +31,45 @@ class Assembly:
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
                  damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, extra_engines=(), dt=None,
-                 full_sweep_interval=None, crack_key="defa"):
+                 full_sweep_interval=None, crack_key="defa", radii=None):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
         self.xy = np.asarray(xy, float)
         self.radius, self.lp = float(radius), lp
+        radii = np.full(len(self.xy), self.radius) if radii is None else np.asarray(radii, float)
         mat = O.materials.append(table1.concrete_material(lp))
         self.ids = []
-        for x, y in self.xy:
-            b = utils.sphere((float(x), float(y), 0.0), self.radius, material=mat)
-            b.state.mass = lp.disk_mass
-            b.state.inertia = Vector3(lp.disk_inertia, lp.disk_inertia, lp.disk_inertia)
+        for (x, y), r in zip(self.xy, radii):
+            b = utils.sphere((float(x), float(y), 0.0), float(r), material=mat)
+            m = lp.disk_mass * (r / self.radius) ** 2   # a disk of thickness t and radius r
+            b.state.mass = m
+            b.state.inertia = Vector3(*(3 * [0.5 * m * r ** 2]))
             b.state.blockedDOFs = "zXY"   # 2D: in-plane motion and rotation about z only
             self.ids.append(O.bodies.append(b))
-        radii = np.full(len(self.xy), self.radius)
-        self.links = [tuple(int(self.ids[k]) for k in p) for p in near_pairs(self.xy, radii, interaction_range)]
-        ig2, ip2, law = table1.interaction_functors(interaction_range)
+        # pore links join lattice neighbours: the range applies to the nominal spacing 2 R, so a
+        # disordered packing (smaller, shifted disks) keeps the regular lattice's topology
+        nominal = np.full(len(self.xy), self.radius)
+        self.links = [tuple(int(self.ids[k]) for k in p) for p in near_pairs(self.xy, nominal, interaction_range)]
+        reach = interaction_range * 2 * self.radius / (2 * radii.min())   # YADE's factor applies to R1 + R2
+        ig2, ip2, law = table1.interaction_functors(reach)
         law.recordCracks, law.Key = True, crack_key   # writes cracks_<key>.txt in the working folder
         crack_file = f"cracks_{crack_key}.txt"
         if os.path.exists(crack_file):
             os.remove(crack_file)
-        self.bo1 = Bo1_Sphere_Aabb(aabbEnlargeFactor=interaction_range, label="bo1")
+        self.bo1 = Bo1_Sphere_Aabb(aabbEnlargeFactor=reach, label="bo1")
         self.ig2, self.law2 = ig2, law
         self.newton = NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
         O.engines = [ForceResetter(), InsertionSortCollider([self.bo1]), InteractionLoop([ig2], [ip2], [law]),
                      self.newton]
-        self.dt_crit = critical_timestep(lp)
+        self.dt_crit = critical_timestep(lp, mass=lp.disk_mass * float((radii.min() / self.radius) ** 2))
         O.dt = dt if dt is not None else dt_safety * self.dt_crit
         O.step()  # creates the links at their initial length: zero force
+        if reach > interaction_range:   # the wider first-step reach also bonded some non-neighbours
+            wanted = set(self.links)
+            for i in list(O.interactions):
+                if (min(i.id1, i.id2), max(i.id1, i.id2)) not in wanted:
+                    O.interactions.erase(i.id1, i.id2)
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
         self.law = table1.Table1Law(lp, self.links, strength_factors, sweep_interval, steel)

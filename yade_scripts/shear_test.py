@@ -53,7 +53,7 @@ class ShearTest:
         self.mat = params.MaterialSet.from_dict(case["material"], "case material")
         self.geo = SpecimenGeometry(self.spec)
         t = self.spec.thickness * MM
-        self.lp = params.link_params(self.mat, self.geo.radius, t, case.get("assembly", "hex"))
+        self.lp = params.link_params(self.mat, self.geo.radius, t, self.spec.assembly)
         self.steel = self._steel_links(t)
         self.a = None
 
@@ -75,7 +75,7 @@ class ShearTest:
         steel = [SteelLink(a, b, L0, k, fy, eu) for a, b, L0, k, fy, eu in self.steel]
         self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, factors,
                           int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel,
-                          full_sweep_interval=int(L["full_sweep_interval"]))
+                          full_sweep_interval=int(L["full_sweep_interval"]), radii=g.radii)
         ids = self.a.ids
         if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
             rng = np.random.default_rng(self.spec.seed + 7919)
@@ -165,7 +165,7 @@ class ShearTest:
                     if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
         return dict(xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
                     state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
-                    radius=self.geo.radius, step=O.iter, **stage_info)
+                    radius=self.geo.radius, radii=self.geo.radii, step=O.iter, **stage_info)
 
     def write_snapshot(self, name, snap):
         d = self.out / "snapshots"
@@ -252,6 +252,7 @@ class ShearTest:
         run_info.update({"completed": True, "wall_time_s": time.time() - t0, "steps": O.iter, "dt": O.dt,
                          "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
                          "steel_links": len(self.steel), "stop_reason": stop_reason,
+                         "switch_lag_breaks": self.a.law.switch_lag_breaks,
                          "peak_load": peak, "load_zero": P0, **preload_info, "peak_tau": peak / self.geo.shear_plane_area,
                          "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
                          "support_x": self.geo.support_x, "link_params": self.lp.__dict__})

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from materials.errors import ConfigError, require_fields, require_number
-from yade_scripts.geometry import hex_lattice
+from yade_scripts.geometry import disordered_lattice
 
 MM = 1e-3
 
@@ -36,9 +36,16 @@ class SpecimenConfig:
     seed: int
     rotation_locked_fraction: float
     steel_stiffness_factor: float
+    packing_disorder: float
+
+    @property
+    def assembly(self):
+        """The calibration entry (materials/calibration_factors.json) this packing needs."""
+        return "hex" if self.packing_disorder == 0 else f"disordered-{self.packing_disorder:g}"
 
     @classmethod
     def from_dict(cls, d, source):
+        d = {"packing_disorder": 0.0, **d}   # cases written before the option existed
         names = [f.name for f in fields(cls)]
         require_fields(source, d, names)
         pos = lambda f, hi=None: require_number(source, f, d[f], 0.0, hi, lo_open=True)
@@ -55,6 +62,7 @@ class SpecimenConfig:
         require_number(source, "strength_cov", d["strength_cov"], 0.0, 0.33)
         require_number(source, "rotation_locked_fraction", d["rotation_locked_fraction"], 0.0, 1.0)
         require_number(source, "steel_stiffness_factor", d["steel_stiffness_factor"], 0.0, 10.0, lo_open=True)
+        require_number(source, "packing_disorder", d["packing_disorder"], 0.0, 0.25)
         if d["radius"] * 8 > min(W, H):
             raise ConfigError(source, "radius", f"small enough for 8 disks across (<= {min(W, H) / 8} mm)",
                               d["radius"])
@@ -91,15 +99,15 @@ class SpecimenGeometry:
     def __init__(self, cfg: SpecimenConfig):
         self.cfg = cfg
         R = cfg.radius * MM
-        xy = hex_lattice(cfg.width * MM, cfg.height * MM, R)
+        xy, radii = disordered_lattice(cfg.width * MM, cfg.height * MM, R, cfg.packing_disorder, cfg.seed + 104729)
         xs, yb, yt, g = cfg.shear_plane_x * MM, cfg.shear_part_bottom * MM, cfg.shear_part_top * MM, cfg.slot_width * MM
         x, y = xy[:, 0], xy[:, 1]
         # slots: from the right face down to the shear plane above the shear part, from the left below it
         top_slot = (x >= xs) & (y > yt) & (y < yt + g)
         bottom_slot = (x <= xs) & (y > yb - g) & (y < yb)
         keep = ~(top_slot | bottom_slot)
-        self.xy = xy[keep]
-        self.radius = R
+        self.xy, self.radii = xy[keep], radii[keep]
+        self.radius = R   # nominal: the lattice spacing is 2 R
         x, y = self.xy[:, 0], self.xy[:, 1]
         ymin, ymax, xmin, xmax = y.min(), y.max(), x.min(), x.max()
         half = 0.5 * cfg.plate_width * MM
