@@ -44,6 +44,13 @@ def write_paper_report(out, summary):
             verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} (confidence "
                         f"{r['confidence']:.2f}); the gap shrinks by {100 * r['shrink']:.0f} % once it is added")
         parts.append(f"<p>Verdict: {verdict} (baseline chi2 {r['chi2_baseline']:.1f}, p = {r['p_baseline']:.3g})</p>")
+        sp = r.get("study_peak_tau")
+        if sp and "peak_tau" in r["features"]:
+            red = next(g for g in r["gap_table"] if g["feature"] == "peak_tau")
+            parts.append(f"<p>Disk size matters: the study's full-size case ({sp['radius_mm']:g} mm disks, "
+                         f"{html.escape(sp['case'])}) peaks at {sp['peak_tau']:.2f} N/mm2, this reduced specimen at "
+                         f"{red['simulation']:.2f} N/mm2, the experiment at {red['experiment']:.2f} N/mm2. The "
+                         "diagnosis here is of the reduced model's gap.</p>")
         parts.append("<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
                      "<th>gap %</th><th>z</th><th>verdict</th><th>with effect</th></tr>")
         after = {a["feature"]: a for a in r.get("after", [])}

@@ -110,3 +110,33 @@ def test_gap_inside_scatter_is_no_gap():
     rows = dg.gap_table({"a": 10.1, "b": 7.0}, {"a": 0.0, "b": 0.0}, np.array([10.0, 5.0]), np.array([0.1, 0.1]), ["a", "b"])
     assert [r["verdict"] for r in rows] == ["no gap", "gap"]
     assert dg.shrink(np.array([4.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(0.75)
+
+
+def test_blind_record_round_trip_carries_no_answer(tmp_path):
+    from yade_scripts.diagnose import write_blind_record
+    ans = {"name": "blind-7-00", "kind": "library", "effect": "eccentricity", "magnitude": 0.6, "seed": 123456,
+           "noise_rel": 0.02, "noise_seed": 99}
+    feats = {"peak_tau": 4.0, "bending_first": 1.0, "band_angle": float("nan")}
+    p = write_blind_record(tmp_path, feats, ans, "wc0.6-test", 0.0)
+    text = p.read_text()
+    assert "eccentricity" not in text and "123456" not in text and "library" not in text
+    r = load_record(p)
+    assert set(r["values"]) == {"peak_tau", "bending_first"}              # NaN features are not measured
+    assert r["noise"]["peak_tau"] == pytest.approx(0.02 * 4.0)
+    assert abs(r["values"]["peak_tau"] - 4.0) < 5 * 0.08                   # noise of the stated size
+
+
+def test_score_counts_what_the_issue_asks():
+    from yade_scripts.diagnose import score
+    key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5},
+           {"name": "b", "kind": "library", "effect": "e2", "magnitude": 0.8},
+           {"name": "c", "kind": "null", "effect": None, "magnitude": 0.0},
+           {"name": "d", "kind": "out_of_library", "effect": "x", "magnitude": 0.7}]
+    v = {"a": {"verdict": "attributed", "effect": "e1", "magnitude": 0.6, "shrink": 0.8},
+         "b": {"verdict": "attributed", "effect": "e3", "magnitude": 0.2, "shrink": 0.1},
+         "c": {"verdict": "no gap", "effect": None, "magnitude": None},
+         "d": {"verdict": "attributed", "effect": "e1", "magnitude": 0.9, "shrink": 0.3}}
+    s = score(key, v)
+    assert s["top1_accuracy"] == 0.5 and s["magnitude_rel_error_median"] == pytest.approx(0.2)
+    assert s["null_false_attributions"] == 0 and s["out_of_library_false_attributions"] == 1
+    assert s["median_shrink"] == pytest.approx(0.45)

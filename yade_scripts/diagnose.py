@@ -133,6 +133,18 @@ def diagnose_record(lib, rec, features=None):
     return out
 
 
+def study_peak(material_set, sigma_n, study="default"):
+    """Peak tau (N/mm2) of the full-size study case with this set, if `make study` has run."""
+    d = RESULTS / study
+    for f in sorted(d.glob("*/run.json")) if d.exists() else []:
+        run = json.loads(f.read_text())
+        c = run.get("case", {})
+        if (run.get("completed") and c.get("series") == "table2" and c["material"]["name"] == material_set
+                and c["specimen"]["lateral_stress"] == sigma_n):
+            return {"peak_tau": run["peak_tau"] / 1e6, "radius_mm": c["specimen"]["radius"], "case": c["case_id"]}
+    return None
+
+
 # -- the paper ---------------------------------------------------------------------------------
 def paper(cfg_path="configs/diagnosis.json"):
     t0 = time.time()
@@ -142,7 +154,9 @@ def paper(cfg_path="configs/diagnosis.json"):
     for name in cfg["records"]:
         rec = load_record(name)
         lib = Library(cfg, {**spec, "lateral_stress": rec["sigma_n"]}, loading, rec["material_set"], out / "runs").build()
-        results.append(diagnose_record(lib, rec))
+        r = diagnose_record(lib, rec)
+        r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
+        results.append(r)
     summary = {"records": results, "specimen": {"radius_mm": spec["radius"], "reduced": True},
                "wall_time_s": time.time() - t0}
     write_json(out / "summary.json", summary)
