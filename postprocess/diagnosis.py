@@ -58,37 +58,51 @@ def gap_table(exp_values, exp_noise, base_mean, sd, features):
     return rows
 
 
-def signature(u_points, means):
-    """Piecewise-linear features against magnitude through the sensitivity means (u sorted)."""
+def signature(u_points, means, sds=None):
+    """Features against magnitude through the sensitivity points (piecewise linear in u), with
+    the seed-to-seed spread of the effect's own response (0 at the baseline) -> f(u) = (mean, sd)."""
     u = np.asarray(u_points, float)
     m = np.asarray(means, float)
+    sd = np.zeros_like(m) if sds is None else np.asarray(sds, float)
     order = np.argsort(u)
-    u, m = u[order], m[order]
-    return lambda uu: np.array([np.interp(uu, u, m[:, j]) for j in range(m.shape[1])])
+    u, m, sd = u[order], m[order], sd[order]
+    return lambda uu: (np.array([np.interp(uu, u, m[:, j]) for j in range(m.shape[1])]),
+                       np.array([np.interp(uu, u, sd[:, j]) for j in range(sd.shape[1])]))
+
+
+def misfit(x, s, sig, u):
+    """(chi-square, Gaussian -2 log-likelihood relative to the baseline's scatter) at magnitude u."""
+    m, sd = sig(u)
+    ss = np.sqrt(s ** 2 + sd ** 2)
+    chi = float(np.sum(((x - m) / ss) ** 2))
+    return chi, chi + 2.0 * float(np.sum(np.log(ss / s)))
 
 
 def fit_effect(x, s, sig):
-    chi = lambda uu: float(np.sum(((x - sig(uu)) / s) ** 2))  # noqa: E731
-    r = optimize.minimize_scalar(chi, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-3})
-    grid = np.linspace(0, 1, 21)   # the bounded search is local: keep the better of it and a coarse grid
-    g = min(grid, key=chi)
-    u = r.x if chi(r.x) <= chi(g) else g
-    return float(u), chi(u)
+    """Magnitude of best likelihood in [0, 1]: a bounded scalar search refined from a coarse grid."""
+    nll = lambda uu: misfit(x, s, sig, uu)[1]  # noqa: E731
+    grid = np.linspace(0, 1, 21)
+    g = min(grid, key=nll)
+    lo, hi = max(g - 0.05, 0.0), min(g + 0.05, 1.0)
+    r = optimize.minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
+    u = float(r.x) if nll(r.x) <= nll(g) else float(g)
+    chi, n2 = misfit(x, s, sig, u)
+    return u, chi, n2
 
 
 def rank_effects(x, s, base_mean, signatures):
-    """-> (chi2 of the baseline, list of {effect, magnitude, chi2, p, weight} best first)."""
+    """-> (chi2 of the baseline, list of {effect, magnitude, chi2, nll, p, weight} best first)."""
     n = len(x)
     chi0 = float(np.sum(((x - base_mean) / s) ** 2))
     out = []
     for name, sig in signatures.items():
-        u, chi = fit_effect(x, s, sig)
-        out.append({"effect": name, "magnitude": u, "chi2": chi,
+        u, chi, nll = fit_effect(x, s, sig)
+        out.append({"effect": name, "magnitude": u, "chi2": chi, "nll": nll,
                     "p": float(stats.chi2.sf(chi, max(n - 1, 1)))})
-    out.sort(key=lambda r: r["chi2"])
+    out.sort(key=lambda r: r["nll"])
     if out:
-        best = out[0]["chi2"]
-        w = np.exp(-0.5 * (np.array([r["chi2"] for r in out]) - best))
+        best = out[0]["nll"]
+        w = np.exp(-0.5 * (np.array([r["nll"] for r in out]) - best))
         for r, wi in zip(out, w / w.sum()):
             r["weight"] = float(wi)
     return chi0, out
@@ -104,7 +118,7 @@ def decide(x, s, base_mean, signatures):
     chi0, ranking = rank_effects(x, s, base_mean, signatures)
     p0 = float(stats.chi2.sf(chi0, len(x)))
     for r in ranking:
-        r["delta_chi2"] = chi0 - r["chi2"]
+        r["delta_chi2"] = chi0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
     lr_limit = float(stats.chi2.isf(P_NULL / max(len(ranking), 1), 1))
     d = {"chi2_baseline": chi0, "p_baseline": p0, "lr_limit": lr_limit, "ranking": ranking, "effect": None,
          "magnitude": None, "confidence": 0.0}

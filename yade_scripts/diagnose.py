@@ -9,6 +9,7 @@ are computed by postprocess.diagnosis; this module only decides what to run."""
 import json
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ from yade_scripts import effects
 from yade_scripts.cases import ROOT, _read, make_case, read_base
 from yade_scripts.study import run_sweep
 
+RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
 CONFIG_FIELDS = ("name", "specimen", "loading", "seeds", "sensitivity", "workers")
 
 
@@ -88,12 +90,15 @@ class Library:
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
-            means = [mean]
+            means, sds = [mean], [np.zeros(len(features))]
             for u in us[1:]:
                 a = np.array([[r.get(f, np.nan) for f in features] for r in self.sens_rows[(e, u)]], float)
-                delta = np.nanmean(a - b, 0) if np.isfinite(a - b).any() else np.zeros(len(features))
-                means.append(mean + np.where(np.isnan(delta), 0.0, delta))
-            sigs[e] = dg.signature(us, means)
+                with warnings.catch_warnings():   # a feature missing in every run of the group: no change known
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
+                means.append(mean + np.nan_to_num(delta))
+                sds.append(np.nan_to_num(spread))
+            sigs[e] = dg.signature(us, means, sds)
         return mean, sd, sigs
 
 
@@ -116,7 +121,7 @@ def diagnose_record(lib, rec, features=None):
     keep = [j for j, f in enumerate(feats) if not np.isnan(mean[j])]
     feats = [feats[j] for j in keep]
     mean, sd = mean[keep], sd[keep]
-    sigs = {k: (lambda u, g=g: g(u)[keep]) for k, g in sigs.items()}
+    sigs = {k: (lambda u, g=g: tuple(v[keep] for v in g(u))) for k, g in sigs.items()}
     x = np.array([rec["values"][f] for f in feats])
     s = dg.scatter(mean, sd, [rec["noise"].get(f, 0.0) for f in feats])
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
@@ -153,7 +158,7 @@ def paper(cfg_path="configs/diagnosis.json"):
     results = []
     for name in cfg["records"]:
         rec = load_record(name)
-        lib = Library(cfg, {**spec, "lateral_stress": rec["sigma_n"]}, loading, rec["material_set"], out / "runs").build()
+        lib = Library(cfg, {**spec, "lateral_stress": rec["sigma_n"]}, loading, rec["material_set"], RUNS).build()
         r = diagnose_record(lib, rec)
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
         results.append(r)
@@ -253,7 +258,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
                          f"(move it aside to redo it)")
-    runs = top / "runs"
+    runs = RUNS
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
     drawn = draw_experiments(cfg, lib, seed, n)
     run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
