@@ -128,7 +128,7 @@ def diagnose_record(lib, rec, features=None):
     d = dg.decide(x, s, mean, sigs)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d}
     if d["verdict"] == "attributed":
-        rerun = [lib.with_effect(d["effect"], d["magnitude"], sd_, "rerun") for sd_ in lib.cfg["seeds"]]
+        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["seeds"]]
         run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
         after, _ = dg._mean_sd([features_of(lib.runs, c) for c in rerun], feats)
         z_before = (x - mean) / s
