@@ -1,0 +1,37 @@
+"""Study configs resolve into cases before anything runs (pure Python, no YADE)."""
+import json
+
+import pytest
+
+from materials.errors import ConfigError
+from yade_scripts.cases import ROOT, resolve_study
+
+
+def test_default_study_cases():
+    study, cases = resolve_study(ROOT / "configs/study.json")
+    series = [c["series"] for c in cases]
+    assert series.count("table2") == 4 and series.count("friction") == 6 and series.count("rate_check") == 1
+    fast = next(c for c in cases if c["series"] == "table2" and c["material"]["name"] == "wc0.6-test")
+    slow = next(c for c in cases if c["series"] == "rate_check")
+    f = json.loads((ROOT / "configs/study.json").read_text())["rate_check"]["velocity_factor"]
+    assert slow["loading"]["plate_velocity"] == pytest.approx(f * fast["loading"]["plate_velocity"])
+    assert slow["loading"]["max_steps"] >= fast["loading"]["max_steps"] / f - 1   # same plate travel
+    assert len({c["case_id"] for c in cases}) == len(cases)
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
+    ({"rate_check": {"material_set": "wc0.6-test"}}, "velocity_factor"),
+    ({"loading_overrides": {"preload_ke_ratio": 0.0}}, "preload_ke_ratio"),
+    ({"loading_overrides": {"vtk_interval": -5}}, "vtk_interval"),
+    ({"specimen_overrides": {"packing_disorder": 0.5}}, "packing_disorder"),
+])
+def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
+    d = json.loads((ROOT / "configs/study.json").read_text())
+    for k, v in over.items():
+        d[k] = {**d.get(k, {}), **v} if k.endswith("_overrides") else v
+    p = tmp_path / "study.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(p)
+    assert e.value.field == field
