@@ -34,7 +34,8 @@ def write_paper_report(out, summary):
     parts = ["<h1>defa-yade: sim-to-real gap diagnosis of the paper</h1>",
              f"<p>Reduced specimen: {summary['specimen']['radius_mm']:g} mm disks (the study uses the "
              "configs/specimen.json radius); the effect library is materials/effects.json; computed in "
-             f"{summary['wall_time_s'] / 60:.1f} min. A gap inside the combined seed scatter and measurement "
+             f"{summary['wall_time_s'] / 60:.1f} min this time (runs already in results/diagnosis-runs/ are "
+             "reused). A gap inside the combined seed scatter and measurement "
              f"noise (|z| &lt; {Z_GAP:g}) is reported as no gap.</p>"]
     for r in summary["records"]:
         fig_gaps(r, figs / f"gaps_{r['record']}.png")
