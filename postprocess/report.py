@@ -15,12 +15,12 @@ import pandas as pd  # noqa: E402
 
 from materials import params  # noqa: E402
 from materials.table1 import CONCRETE_MODES  # noqa: E402
+from postprocess import features  # noqa: E402
 from postprocess.results_io import RESULTS, write_atomic  # noqa: E402
 
 MODE_COLORS = {"crack_slide": "tab:blue", "crack_separation": "tab:orange", "tension_cutoff": "tab:red",
                "separation": "tab:gray", "steel_yield": "tab:green", "steel_rupture": "black"}
 MPA = params.MPA
-INITIAL_FIT_FRACTION = 0.3   # initial shear stiffness: fit of tau-gamma below this fraction of the peak
 
 
 class Case:
@@ -45,12 +45,8 @@ class Case:
         return float(self.hist["tau"].max()) / MPA
 
     def initial_shear_modulus(self):
-        """Slope of tau against gamma below INITIAL_FIT_FRACTION of the peak (N/mm2)."""
-        h = self.hist
-        sel = (h.tau > 0) & (h.tau < INITIAL_FIT_FRACTION * h.tau.max()) & (h.gamma.abs() > 0)
-        if sel.sum() < 3:
-            return float("nan")
-        return float(np.polyfit(h.gamma[sel], h.tau[sel], 1)[0]) / MPA
+        """Slope of tau against gamma below 30 % of the peak (N/mm2), as the diagnosis measures it."""
+        return features.initial_stiffness(self.hist)
 
 
 def load_cases(study):
@@ -224,22 +220,8 @@ def fig_friction(cases, out):
 
 
 def crack_sequence(c):
-    """Steps of the first crack off the shear plane (left / right) and on it."""
-    if not len(c.events):
-        return {}
-    xs = c.case["specimen"]["shear_plane_x"] * 1e-3
-    band = 2.5 * c.case["specimen"]["radius"] * 1e-3
-    e = c.events[c.events.link_class == "concrete"]
-    on = e[np.abs(e.x - xs) <= band]
-    left = e[e.x < xs - band]
-    right = e[e.x > xs + band]
-    first = lambda g: int(g.step.min()) if len(g) else None
-    r = {"first_shear_plane": first(on), "first_left": first(left), "first_right": first(right),
-         "n_shear_plane": int(len(on)), "n_outside": int(len(left) + len(right))}
-    r["bending_before_shear"] = bool(r["first_left"] is not None and r["first_right"] is not None and
-                                     r["first_shear_plane"] is not None and
-                                     max(r["first_left"], r["first_right"]) < r["first_shear_plane"])
-    return r
+    """Steps of the first crack off the shear plane (left / right) and on it (postprocess.features)."""
+    return features.crack_sequence(c.case["specimen"], c.events) if len(c.events) else {}
 
 
 def fig_crack_sequence(c, out):
