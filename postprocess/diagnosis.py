@@ -17,8 +17,13 @@ MIN_CONFIDENCE = 0.5   # Akaike weight of the best effect needed for an attribut
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
 
+def feature_matrix(rows, features):
+    """Runs x features (NaN where a run lacks a feature)."""
+    return np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
+
+
 def _mean_sd(rows, features):
-    a = np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
+    a = feature_matrix(rows, features)
     return np.nanmean(a, 0), (np.nanstd(a, 0, ddof=1) if len(a) > 1 else np.zeros(len(features)))
 
 
@@ -30,7 +35,7 @@ def pooled_sd(groups, features):
     cannot inflate the scatter of all features."""
     res = [[] for _ in features]
     for rows in groups:
-        a = np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
+        a = feature_matrix(rows, features)
         if len(a) < 2:
             continue
         for j in range(len(features)):

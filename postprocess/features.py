@@ -44,11 +44,20 @@ def initial_stiffness(hist):
     return float(np.polyfit(h.gamma[sel], h.tau[sel], 1)[0]) / MPA
 
 
+def concrete_cracks(events):
+    """Breaks of concrete links (a separation beyond L_ut is not a new crack)."""
+    return events[(events.link_class == "concrete") & (events["mode"] != "separation")] if len(events) else events
+
+
+def shear_plane_band(spec):
+    """(x of the shear plane, half-width of the band counted as on it), in metres."""
+    return spec["shear_plane_x"] * 1e-3, BAND_RADII * spec["radius"] * 1e-3
+
+
 def crack_sequence(spec, events):
     """Steps of the first concrete crack left of, right of and on the shear plane."""
-    xs = spec["shear_plane_x"] * 1e-3
-    band = BAND_RADII * spec["radius"] * 1e-3
-    e = events[(events.link_class == "concrete") & (events["mode"] != "separation")] if len(events) else events
+    xs, band = shear_plane_band(spec)
+    e = concrete_cracks(events)
     on, left, right = e[np.abs(e.x - xs) <= band], e[e.x < xs - band], e[e.x > xs + band]
     first = lambda g: int(g.step.min()) if len(g) else None  # noqa: E731
     r = {"first_shear_plane": first(on), "first_left": first(left), "first_right": first(right),
@@ -64,7 +73,7 @@ def case_features(folder):
     spec = run["case"]["specimen"]
     ip = int(h.tau.idxmax())
     peak = float(h.tau[ip]) / MPA
-    cracks = ev[(ev.link_class == "concrete") & (ev["mode"] != "separation")] if len(ev) else ev
+    cracks = concrete_cracks(ev)
     f = {"initial_stiffness": initial_stiffness(h), "peak_tau": peak, "gamma_peak": float(h.gamma[ip]) * 1e6}
     f["onset_tau"] = float("nan")
     if len(cracks):   # the history row at or just after the first crack
@@ -77,7 +86,7 @@ def case_features(folder):
     f["residual"] = float(h.tau.iloc[-1] / h.tau[ip])
     peak_step = int(h.step[ip])
     pre = cracks[cracks.step <= peak_step] if len(cracks) else cracks
-    xs, band = spec["shear_plane_x"] * 1e-3, BAND_RADII * spec["radius"] * 1e-3
+    xs, band = shear_plane_band(spec)
     f["outside_fraction"] = float((np.abs(pre.x - xs) > band).mean()) if len(pre) else 0.0
     f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
     lo, hi = spec["shear_part_bottom"] * 1e-3, spec["shear_part_top"] * 1e-3

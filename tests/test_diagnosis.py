@@ -67,7 +67,7 @@ def test_effects_move_the_target_field_only():
         effects.apply(case, "moon_phase", 0.5)
     with pytest.raises(ConfigError):
         effects.apply(case, "eccentricity", 1.5)
-    assert len([n for n in effects.library()["effects"] if not n.startswith("_")]) >= 10
+    assert len(effects.names(effects.library(), "effects")) >= 10
 
 
 def _synthetic_library(rng, n_seeds=4):

@@ -73,7 +73,7 @@ def main(argv=None):
     law = st.a.law
     r = ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu, law.L_ut,
                    steps=rec["iter"], contact_factor=rec["contact_factor"])
-    y_ev = {(law.links.index((e["id1"], e["id2"])) if (e["id1"], e["id2"]) in law.links else -1, e["mode"] != "separation"): e
+    y_ev = {(law.index.get((e["id1"], e["id2"]), -1), e["mode"] != "separation"): e
             for e in law.events if e["link_class"] == "concrete"}
     r_ev = {(e["link"], e["mode"] != "separation"): e for e in r["events"]}
     keys = set(y_ev) | set(r_ev)

@@ -49,7 +49,7 @@ class Library:
     def __init__(self, cfg, spec, loading, material_set, runs_dir):
         self.cfg, self.runs = cfg, runs_dir
         self.lib = effects.library()
-        self.names = [n for n in self.lib["effects"] if not n.startswith("_")]
+        self.names = effects.names(self.lib, "effects")
         self.mat = params.material_set(material_set).to_dict()
         self.spec, self.loading = spec, loading
 
@@ -86,13 +86,13 @@ class Library:
         so the seeds' own scatter cancels out of it."""
         mean, _ = dg._mean_sd(self.base_rows, features)
         sd = dg.pooled_sd([self.base_rows] + list(self.sens_rows.values()), features)
-        b = np.array([[r.get(f, np.nan) for f in features] for r in self.base_rows], float)
+        b = dg.feature_matrix(self.base_rows, features)
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
             means, sds = [mean], [np.zeros(len(features))]
             for u in us[1:]:
-                a = np.array([[r.get(f, np.nan) for f in features] for r in self.sens_rows[(e, u)]], float)
+                a = dg.feature_matrix(self.sens_rows[(e, u)], features)
                 with warnings.catch_warnings():   # a feature missing in every run of the group: no change known
                     warnings.simplefilter("ignore", RuntimeWarning)
                     delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
@@ -114,9 +114,9 @@ def run_all(cfg, cases, runs, label):
         raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
 
 
-def diagnose_record(lib, rec, features=None):
+def diagnose_record(lib, rec):
     """Gap table, verdict, and the gap once the chosen effect is added (rerun over the seeds)."""
-    feats = [f for f in (features or FEATURES) if f in rec["values"]]
+    feats = [f for f in FEATURES if f in rec["values"]]
     mean, sd, sigs = lib.model(feats)
     keep = [j for j, f in enumerate(feats) if not np.isnan(mean[j])]
     feats = [feats[j] for j in keep]
@@ -175,7 +175,7 @@ def paper(cfg_path="configs/diagnosis.json"):
 def draw_experiments(cfg, lib, seed, n):
     """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads."""
     rng = np.random.default_rng(seed)
-    ool = [k for k in lib.lib["out_of_library"] if not k.startswith("_")]
+    ool = effects.names(lib.lib, "out_of_library")
     n_ool = max(1, int(round(cfg["fractions"]["out_of_library"] * n)))
     n_null = max(1, int(round(cfg["fractions"]["null"] * n)))
     kinds = ["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0)

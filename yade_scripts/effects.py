@@ -13,13 +13,17 @@ LIBRARY = ROOT / "materials" / "effects.json"
 SECTIONS = ("specimen", "loading", "material")
 
 
+def names(lib, group):
+    """The effect names of one group ('effects' or 'out_of_library'); '_' keys are notes."""
+    return [n for n in lib[group] if not n.startswith("_")]
+
+
 def library(path=LIBRARY):
     d = json.loads(Path(path).read_text())
     src = str(path)
     for group in ("effects", "out_of_library"):
-        for name, e in d[group].items():
-            if name.startswith("_"):
-                continue
+        for name in names(d, group):
+            e = d[group][name]
             sec, _, field = e.get("target", "").partition(".")
             if sec not in SECTIONS or not field:
                 raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e.get("target"))
@@ -32,9 +36,9 @@ def library(path=LIBRARY):
 def effect_spec(name, lib=None):
     lib = lib or library()
     for group in ("effects", "out_of_library"):
-        if name in lib[group] and not name.startswith("_"):
+        if name in names(lib, group):
             return lib[group][name]
-    known = [n for g in ("effects", "out_of_library") for n in lib[g] if not n.startswith("_")]
+    known = [n for g in ("effects", "out_of_library") for n in names(lib, g)]
     raise ConfigError(str(LIBRARY), "effect", f"one of {known}", name)
 
 
