@@ -188,9 +188,9 @@ def fig_tau_gamma(cases, out):
 
 
 def friction_fit(cases, wc):
-    pts = sorted((c.sigma_n, c.peak_tau) for c in cases
-                 if c.mat["wc"] == wc and (c.series == "friction" or c.mat["name"].endswith("test")))
-    pts = sorted(set(pts))
+    # the series plus its sigma_n = 0 point, the Table 2 test-set case (not the half-rate rate_check case)
+    pts = sorted({(c.sigma_n, c.peak_tau) for c in cases if c.mat["wc"] == wc and
+                  (c.series == "friction" or (c.series == "table2" and c.mat["name"].endswith("test")))})
     if len({p[0] for p in pts}) < 2:
         return None
     sn, tp = np.array(pts).T
