@@ -63,6 +63,8 @@ def test_effects_move_the_target_field_only():
     assert ps["E"] == pytest.approx(25500.0 / (1 - 0.15 ** 2)) and ps["nu"] == pytest.approx(0.15 / 0.85)
     fast = effects.apply(case, "loading_rate", 1.0)["loading"]
     assert fast["plate_velocity"] == 100.0 and fast["max_steps"] == 101   # same plate travel
+    half = effects.apply(case, "loading_rate", 0.5)["loading"]["plate_velocity"]   # log scale: the same ratio per step in u
+    assert half == pytest.approx(10.0 * 10.0 ** 0.5) and half / 10.0 == pytest.approx(100.0 / half)
     with pytest.raises(ConfigError):
         effects.apply(case, "moon_phase", 0.5)
     with pytest.raises(ConfigError):

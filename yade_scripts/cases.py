@@ -24,8 +24,14 @@ def _read(path, source):
         raise ConfigError(source, "path", f"a readable JSON file ({e})", str(path)) from None
 
 
+# Bumped when a code change alters what a case computes, so cached runs of the old code are not reused.
+# 2: a slot narrower than the row pitch cuts the nearest row (5 mm disks had an uncut lower slot).
+MODEL_VERSION = 2
+
+
 def case_key(case):
     body = {k: v for k, v in case.items() if k not in ("case_id", "study")}
+    body["model_version"] = MODEL_VERSION
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:10]
 
 

@@ -39,6 +39,9 @@ def load_config(path):
         raise ConfigError(src, "sensitivity.magnitudes", "a non-empty list of magnitudes in (0, 1]", mags)
     for m in mags:
         require_number(src, "sensitivity.magnitudes", m, 0.0, 1.0, lo_open=True)
+    extra = cfg.setdefault("baseline_seeds", [])
+    if not isinstance(extra, list) or set(extra) & set(cfg["seeds"]):
+        raise ConfigError(src, "baseline_seeds", "a list of further seeds for the baseline only, none of 'seeds'", extra)
     require_number(src, "workers", cfg["workers"], 1, 64)
     return cfg, read_base(cfg, src)
 
@@ -66,8 +69,9 @@ class Library:
         return c
 
     def cases(self):
-        """Baseline over the seeds, and every effect at each magnitude over the same seeds (paired)."""
-        base = [self.base_case(s) for s in self.cfg["seeds"]]
+        """Baseline over the seeds (and the baseline-only seeds), every effect at each magnitude over
+        the same seeds (paired): the first len(seeds) baseline cases pair with the sensitivity runs."""
+        base = [self.base_case(s) for s in self.cfg["seeds"] + self.cfg["baseline_seeds"]]
         sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["seeds"]]
                 for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
         return base, sens
@@ -86,7 +90,7 @@ class Library:
         so the seeds' own scatter cancels out of it."""
         mean, _ = dg._mean_sd(self.base_rows, features)
         sd = dg.pooled_sd([self.base_rows] + list(self.sens_rows.values()), features)
-        b = dg.feature_matrix(self.base_rows, features)
+        b = dg.feature_matrix(self.base_rows[:len(self.cfg["seeds"])], features)
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])

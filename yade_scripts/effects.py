@@ -1,7 +1,8 @@
 """The effect library (materials/effects.json): apply a named effect with a magnitude to a case.
 
 Pure Python: a case dict in, a new case dict out. Magnitude u in [0, 1] moves the target field
-linearly from its baseline value to the effect's alternative (or baseline x factor)."""
+from its baseline value to the effect's alternative (or baseline x factor), linearly or, with
+"scale": "log", geometrically."""
 import copy
 import json
 from pathlib import Path
@@ -11,6 +12,7 @@ from materials.errors import ConfigError, require_number
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
 SECTIONS = ("specimen", "loading", "material")
+SCALES = ("linear", "log")
 
 
 def names(lib, group):
@@ -29,6 +31,10 @@ def library(path=LIBRARY):
                 raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e.get("target"))
             if ("alternative" in e) == ("factor" in e):
                 raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative' or 'factor'")
+            if e.get("scale", "linear") not in SCALES:
+                raise ConfigError(src, f"{group}.{name}.scale", f"one of {SCALES}", e.get("scale"))
+            if e.get("scale") == "log" and (e.get("factor", 1.0) <= 0 or e.get("alternative", 1.0) <= 0):
+                raise ConfigError(src, f"{group}.{name}", "a positive 'factor' or 'alternative' on a log scale")
     require_number(src, "draw_min", d["draw_min"], 0.0, 1.0)
     return d
 
@@ -52,6 +58,8 @@ def _plane_strain(material, u):
 
 def target_value(e, baseline, u):
     end = e["alternative"] if "alternative" in e else baseline * e["factor"]
+    if e.get("scale") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x
+        return baseline * (end / baseline) ** u
     return baseline + u * (end - baseline)
 
 

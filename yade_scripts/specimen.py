@@ -102,9 +102,12 @@ class SpecimenGeometry:
         xy, radii = disordered_lattice(cfg.width * MM, cfg.height * MM, R, cfg.packing_disorder, cfg.seed + 104729)
         xs, yb, yt, g = cfg.shear_plane_x * MM, cfg.shear_part_bottom * MM, cfg.shear_part_top * MM, cfg.slot_width * MM
         x, y = xy[:, 0], xy[:, 1]
-        # slots: from the right face down to the shear plane above the shear part, from the left below it
-        top_slot = (x >= xs) & (y > yt) & (y < yt + g)
-        bottom_slot = (x <= xs) & (y > yb - g) & (y < yb)
+        # slots: from the right face down to the shear plane above the shear part, from the left below it.
+        # A slot narrower than the row pitch still cuts the row nearest its centre line: without that,
+        # 5 mm disks (pitch 8.7 mm) left the lower 5 mm slot uncut and the shear part bonded to the block.
+        half = max(0.5 * g, 0.5 * np.sqrt(3.0) * R * (1 + 1e-6))
+        top_slot = (x >= xs) & (np.abs(y - (yt + 0.5 * g)) < half)
+        bottom_slot = (x <= xs) & (np.abs(y - (yb - 0.5 * g)) < half)
         keep = ~(top_slot | bottom_slot)
         self.xy, self.radii = xy[keep], radii[keep]
         self.radius = R   # nominal: the lattice spacing is 2 R
@@ -115,8 +118,8 @@ class SpecimenGeometry:
         # plates: inner edge at `eccentricity` from the shear plane, each on its own block's side
         self.load = np.flatnonzero((y > ymax - 0.5 * R) & (x <= xs - e) & (x >= xs - e - 2 * half))
         self.support = np.flatnonzero((y < ymin + 0.5 * R) & (x >= xs + e) & (x <= xs + e + 2 * half))
-        self.upper = y > yt + g
-        self.lower = y < yb - g
+        self.upper = y > yt + 0.5 * g   # the blocks begin at the slots' centre lines
+        self.lower = y < yb - 0.5 * g
         self.middle = ~self.upper & ~self.lower
         edge_l, edge_r = x < xmin + 0.5 * R, x > xmax - 0.5 * R
         self.prestress_left = np.flatnonzero(edge_l & (self.upper | self.lower))
