@@ -12,7 +12,10 @@ from scipy import optimize, stats
 
 Z_GAP = 2.0            # |gap| / scatter below this: no gap
 P_NULL = 0.01          # the baseline explains the experiment if its chi-square p-value is above this
-P_EXPLAINS = 0.01      # an effect explains the gap if its chi-square p-value is above this
+P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if its chi-square p-value is above this
+NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
+Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
+Q_EXPLAINS = 0.95      # an effect explains a gap if its misfit is within this quantile of true effects' misfits
 MIN_CONFIDENCE = 0.5   # Akaike weight of the best effect needed for an attribution
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
@@ -31,8 +34,9 @@ def pooled_sd(groups, features):
     """Seed scatter pooled over groups of runs that differ only by seed, robustly.
 
     Residuals about each group's mean (scaled by sqrt(n / (n - 1)) for the fitted mean), then
-    1.4826 x their median absolute value: a group whose features jump (a discrete crack path)
-    cannot inflate the scatter of all features."""
+    the 90th percentile of their absolute values / 1.645: sigma for normal scatter, but a feature
+    whose runs jump (between crack paths, a post-peak plateau or not) in more than one run in ten
+    keeps those jumps in its scatter, where a median-based scale hid them."""
     res = [[] for _ in features]
     for rows in groups:
         a = feature_matrix(rows, features)
@@ -42,7 +46,7 @@ def pooled_sd(groups, features):
             col = a[:, j][~np.isnan(a[:, j])]
             if len(col) >= 2:
                 res[j].extend((col - col.mean()) * np.sqrt(len(col) / (len(col) - 1)))
-    return np.array([1.4826 * np.median(np.abs(r)) if r else 0.0 for r in res])
+    return np.array([np.quantile(np.abs(r), 0.9) / 1.645 if r else 0.0 for r in res])
 
 
 def scatter(base_mean, sd, noise):
@@ -75,33 +79,46 @@ def signature(u_points, means, sds=None):
                        np.array([np.interp(uu, u, sd[:, j]) for j in range(sd.shape[1])]))
 
 
+def t_nll(r):
+    """-2 log of a Student-t density (NU_T degrees of freedom) at standardised residuals r, up to a
+    constant: near r^2 for small r, only logarithmic for the jumps of crack-path features."""
+    r = np.nan_to_num(np.asarray(r, float))   # a feature the run lacks carries no information
+    return (NU_T + 1.0) * np.log1p(r ** 2 / NU_T)
+
+
 def misfit(x, s, sig, u):
-    """(chi-square, Gaussian -2 log-likelihood relative to the baseline's scatter) at magnitude u."""
+    """(chi-square, Student-t -2 log-likelihood relative to the baseline's scatter) at magnitude u."""
     m, sd = sig(u)
     ss = np.sqrt(s ** 2 + sd ** 2)
-    chi = float(np.sum(((x - m) / ss) ** 2))
-    return chi, chi + 2.0 * float(np.sum(np.log(ss / s)))
+    r = (x - m) / ss
+    return float(np.nansum(r ** 2)), float(np.sum(t_nll(r)) + 2.0 * float(np.sum(np.log(ss / s))))
 
 
-def fit_effect(x, s, sig):
+def baseline_nll(x, s, base_mean):
+    return float(np.sum(t_nll((x - base_mean) / s)))
+
+
+def fit_effect(x, s, sig, refine=True):
     """Magnitude of best likelihood in [0, 1]: a bounded scalar search refined from a coarse grid."""
     nll = lambda uu: misfit(x, s, sig, uu)[1]  # noqa: E731
     grid = np.linspace(0, 1, 21)
     g = min(grid, key=nll)
-    lo, hi = max(g - 0.05, 0.0), min(g + 0.05, 1.0)
-    r = optimize.minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
-    u = float(r.x) if nll(r.x) <= nll(g) else float(g)
+    u = float(g)
+    if refine:
+        lo, hi = max(g - 0.05, 0.0), min(g + 0.05, 1.0)
+        r = optimize.minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
+        u = float(r.x) if nll(r.x) <= nll(g) else float(g)
     chi, n2 = misfit(x, s, sig, u)
     return u, chi, n2
 
 
-def rank_effects(x, s, base_mean, signatures):
-    """-> (chi2 of the baseline, list of {effect, magnitude, chi2, nll, p, weight} best first)."""
+def rank_effects(x, s, base_mean, signatures, refine=True):
+    """-> list of {effect, magnitude, chi2, nll, p, weight}, best (lowest nll) first; weight is the
+    Akaike weight (one fitted magnitude each, so the same penalty for all)."""
     n = len(x)
-    chi0 = float(np.sum(((x - base_mean) / s) ** 2))
     out = []
     for name, sig in signatures.items():
-        u, chi, nll = fit_effect(x, s, sig)
+        u, chi, nll = fit_effect(x, s, sig, refine)
         out.append({"effect": name, "magnitude": u, "chi2": chi, "nll": nll,
                     "p": float(stats.chi2.sf(chi, max(n - 1, 1)))})
     out.sort(key=lambda r: r["nll"])
@@ -110,26 +127,54 @@ def rank_effects(x, s, base_mean, signatures):
         w = np.exp(-0.5 * (np.array([r["nll"] for r in out]) - best))
         for r, wi in zip(out, w / w.sum()):
             r["weight"] = float(wi)
-    return chi0, out
+    return out
 
 
-def decide(x, s, base_mean, signatures):
+def detection_statistic(sig, base_mean, s, u):
+    """The likelihood-ratio statistic an experiment exactly on the effect's mean at magnitude u
+    would give (no scatter of its own): how far the effect stands out of the scatter."""
+    m, _ = sig(u)
+    return baseline_nll(m, s, base_mean) - misfit(m, s, sig, u)[1]
+
+
+def detectable_from(sig, base_mean, s, limit, margin):
+    """Smallest magnitude from which the effect's detection statistic stays >= margin x limit
+    (None: not detectable at any magnitude in [0, 1] on this specimen)."""
+    grid = np.linspace(0.0, 1.0, 101)
+    ok = np.array([detection_statistic(sig, base_mean, s, u) >= margin * limit for u in grid])
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return float(grid[bad[-1] + 1]) if len(bad) else 0.0
+
+
+def default_limits(n_features, n_effects):
+    """Limits from the chi-square law, scaled to the Student-t loss (used when no calibration is
+    given; the diagnosis proper calibrates them on the library's own runs, see calibrate)."""
+    k = (NU_T + 1.0) / NU_T
+    return {"nll_baseline": k * float(stats.chi2.isf(P_NULL, n_features)),
+            "lr": k * float(stats.chi2.isf(P_NULL / max(n_effects, 1), 1)),
+            "nll_explains": k * float(stats.chi2.isf(P_EXPLAINS, max(n_features - 1, 1))), "source": "chi-square"}
+
+
+def decide(x, s, base_mean, signatures, limits=None):
     """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'.
 
-    A gap exists when the baseline misfits (chi-square p < P_NULL) or when some effect's fitted
-    magnitude lowers the chi-square by more than a one-parameter likelihood-ratio test allows
-    by chance over all effects (Bonferroni). It is attributed when the best effect leaves a misfit
-    consistent with scatter (p > P_EXPLAINS) and carries MIN_CONFIDENCE of the Akaike weight."""
-    chi0, ranking = rank_effects(x, s, base_mean, signatures)
-    p0 = float(stats.chi2.sf(chi0, len(x)))
+    A gap exists when the baseline misfits (its -2 log-likelihood beyond limits['nll_baseline']) or
+    when the best effect's fitted magnitude lowers it by more than limits['lr'] (a likelihood
+    ratio). It is attributed when the best effect's misfit stays within limits['nll_explains'] (what
+    true effects show) and the effect carries MIN_CONFIDENCE of the Akaike weight."""
+    limits = limits or default_limits(len(x), len(signatures))
+    ranking = rank_effects(x, s, base_mean, signatures)
+    nll0 = baseline_nll(x, s, base_mean)
+    chi0 = float(np.nansum(((x - base_mean) / s) ** 2))
     for r in ranking:
-        r["delta_chi2"] = chi0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
-    lr_limit = float(stats.chi2.isf(P_NULL / max(len(ranking), 1), 1))
-    d = {"chi2_baseline": chi0, "p_baseline": p0, "lr_limit": lr_limit, "ranking": ranking, "effect": None,
-         "magnitude": None, "confidence": 0.0}
-    if p0 > P_NULL and not (ranking and ranking[0]["delta_chi2"] > lr_limit):
+        r["delta_nll"] = nll0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
+    d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,
+         "limits": limits, "ranking": ranking, "effect": None, "magnitude": None, "confidence": 0.0}
+    if nll0 <= limits["nll_baseline"] and not (ranking and ranking[0]["delta_nll"] > limits["lr"]):
         d["verdict"] = "no gap"
-    elif ranking and ranking[0]["p"] > P_EXPLAINS and ranking[0]["weight"] >= MIN_CONFIDENCE:
+    elif ranking and ranking[0]["nll"] <= limits["nll_explains"] and ranking[0]["weight"] >= MIN_CONFIDENCE:
         b = ranking[0]
         d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=b["weight"])
     else:
@@ -139,8 +184,58 @@ def decide(x, s, base_mean, signatures):
     return d
 
 
+def calibrate(folds, noise, rng, n_noise=10):
+    """Limits of decide() measured on the library's own runs, leave-one-seed-out.
+
+    folds: one per held-out seed, (base_mean, sd, signatures, null_xs, true_xs) built without that
+    seed: null_xs its no-effect runs, true_xs its (x, effect, magnitude) runs of known effect.
+    The null runs get n_noise draws of the record's measurement noise, the others one. The gap limits are the
+    Q_NULL quantiles of the null statistics (at least the chi-square ones), the explains limit the
+    Q_EXPLAINS quantile of the true effects' misfits. Also returns how the rule does on the
+    pseudo-experiments (leave-one-seed-out accuracy), for the report."""
+    noise = np.asarray(noise, float)
+    null_nll, null_lr, true_nll, hits, trials = [], [], [], 0, 0
+    for base_mean, sd, sigs, null_xs, true_xs in folds:
+        s = scatter(base_mean, sd, noise)
+        for x0 in null_xs:
+            for _ in range(n_noise):
+                x = x0 + noise * rng.standard_normal(len(noise))
+                ranking = rank_effects(x, s, base_mean, sigs, refine=False)
+                nll0 = baseline_nll(x, s, base_mean)
+                null_nll.append(nll0)
+                null_lr.append(nll0 - ranking[0]["nll"])
+        for x0, effect, _u in true_xs:
+            x = x0 + noise * rng.standard_normal(len(noise))
+            true_nll.append(fit_effect(x, s, sigs[effect], refine=False)[2])
+            trials += 1
+            hits += rank_effects(x, s, base_mean, sigs, refine=False)[0]["effect"] == effect
+    lim = default_limits(len(noise), len(folds[0][2]))
+    out = {"nll_baseline": max(lim["nll_baseline"], float(np.quantile(null_nll, Q_NULL))),
+           "lr": max(lim["lr"], float(np.quantile(null_lr, Q_NULL))),
+           "nll_explains": float(np.quantile(true_nll, Q_EXPLAINS)), "source": "leave-one-seed-out",
+           "n_null": len(null_nll), "n_true": len(true_nll), "loo_top1": hits / trials if trials else float("nan")}
+    return out
+
+
+def _gap_features(z_before):
+    zb = np.asarray(z_before, float)
+    sel = np.abs(zb) >= Z_GAP
+    return sel if sel.any() else np.ones(len(zb), bool)
+
+
 def shrink(z_before, z_after):
-    """1 - |gap after| / |gap before| (root mean square of z over the features)."""
-    b = float(np.sqrt(np.mean(np.square(z_before))))
-    a = float(np.sqrt(np.mean(np.square(z_after))))
-    return 1.0 - a / b if b > 0 else 0.0
+    """Share of the gap beyond scatter that the effect removes, over the features with a gap
+    (|z| >= Z_GAP before): 1 - G_after / G_before with G = sqrt(max(mean z^2 - 1, 0)). The
+    experiment's own seed scatter and noise (E z^2 = 1) cannot shrink, so they are not counted."""
+    sel = _gap_features(z_before)
+    g = lambda z: np.sqrt(max(float(np.mean(np.square(np.asarray(z, float)[sel]))) - 1.0, 0.0))  # noqa: E731
+    b = g(z_before)
+    return 1.0 - g(z_after) / b if b > 0 else 0.0
+
+
+def shrink_raw(z_before, z_after):
+    """1 - rms z after / rms z before over the same features, scatter included."""
+    sel = _gap_features(z_before)
+    rms = lambda z: float(np.sqrt(np.mean(np.square(np.asarray(z, float)[sel]))))  # noqa: E731
+    b = rms(z_before)
+    return 1.0 - rms(z_after) / b if b > 0 else 0.0

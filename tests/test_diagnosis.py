@@ -111,7 +111,45 @@ def test_no_gap_and_unexplained_are_not_attributed():
 def test_gap_inside_scatter_is_no_gap():
     rows = dg.gap_table({"a": 10.1, "b": 7.0}, {"a": 0.0, "b": 0.0}, np.array([10.0, 5.0]), np.array([0.1, 0.1]), ["a", "b"])
     assert [r["verdict"] for r in rows] == ["no gap", "gap"]
-    assert dg.shrink(np.array([4.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(0.75)
+    # shrink counts the gap beyond scatter (E z^2 = 1) on the features with a gap: by hand,
+    # before sqrt(16 - 1), after sqrt(4 - 1); the scatter-included ratio is 1 - 2 / 4
+    assert dg.shrink(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - np.sqrt(3 / 15))
+    assert dg.shrink_raw(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(0.5)
+    assert dg.shrink(np.array([4.0]), np.array([0.8])) == pytest.approx(1.0)   # inside scatter: all of it closed
+
+
+def _folds(rng, n_folds=6):
+    """Leave-one-seed-out folds of the synthetic library, as diagnose.Library.folds builds them."""
+    out = []
+    for _ in range(n_folds):
+        feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng, n_seeds=3)
+        null = [base + sd * rng.standard_normal(4)]
+        true = [(base + u * sl + sd * rng.standard_normal(4), e, u) for e, sl in slopes.items() for u in (0.5, 1.0)]
+        out.append((mean, sdp, sigs, null, true))
+    return out
+
+
+def test_calibrated_limits_separate_null_from_true_effects():
+    rng = np.random.default_rng(8)
+    lim = dg.calibrate(_folds(rng), np.zeros(4), rng)
+    ref = dg.default_limits(4, 3)
+    assert lim["lr"] >= ref["lr"] and lim["nll_baseline"] >= ref["nll_baseline"]   # never below the chi-square ones
+    assert lim["loo_top1"] > 0.8           # distinct signatures 10-60 sd apart: the rule finds them
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+    s = dg.scatter(mean, sdp, np.zeros(4))
+    d = dg.decide(base + 0.8 * slopes["e2"] + sd * rng.standard_normal(4), s, mean, sigs, lim)
+    assert d["effect"] == "e2" and d["limits"]["source"] == "leave-one-seed-out"
+    nulls = [dg.decide(base + sd * rng.standard_normal(4), s, mean, sigs, lim)["verdict"] for _ in range(20)]
+    assert nulls.count("attributed") <= 1
+
+
+def test_detectability_is_the_magnitude_where_the_effect_leaves_the_scatter():
+    base, s = np.array([1.0, 1.0]), np.array([0.1, 0.1])
+    sig = dg.signature([0.0, 1.0], [base, base + np.array([2.0, 0.0])])   # feature a moves 20 sd at u = 1
+    # noise-free statistic (NU_T + 1) log(1 + (20 u)^2 / NU_T) reaches 10 at u = sqrt(3 (e^2.5 - 1)) / 20
+    u = dg.detectable_from(sig, base, s, limit=10.0, margin=1.0)
+    assert u == pytest.approx(np.sqrt(dg.NU_T * (np.exp(10.0 / (dg.NU_T + 1)) - 1)) / 20, abs=0.011)
+    assert dg.detectable_from(sig, base, s, limit=1e3, margin=1.0) is None
 
 
 def test_blind_record_round_trip_carries_no_answer(tmp_path):

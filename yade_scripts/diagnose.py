@@ -25,6 +25,9 @@ from yade_scripts.cases import ROOT, _read, make_case, read_base
 from yade_scripts.study import run_sweep
 
 RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
+CRACK_SEQUENCE_NOISE = 0.3   # an observed crack sequence (0 / 1) is misread this often (the paper records' value)
+DETECT_MARGIN = 1.5   # a drawn effect must stand out by this x the gap limit (yade_scripts.diagnose.detectability)
+CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
 CONFIG_FIELDS = ("name", "specimen", "loading", "seeds", "sensitivity", "workers")
 
 
@@ -79,24 +82,30 @@ class Library:
     def build(self):
         base, sens = self.cases()
         run_all(self.cfg, base + [c for g in sens.values() for c in g], self.runs, "library")
+        self.base_seeds = self.cfg["seeds"] + self.cfg["baseline_seeds"]
         self.base_rows = [features_of(self.runs, c) for c in base]
         self.sens_rows = {k: [features_of(self.runs, c) for c in g] for k, g in sens.items()}
         return self
 
-    def model(self, features):
-        """Baseline mean, seed scatter and one signature per effect over these features.
+    def model(self, features, exclude=None):
+        """Baseline mean, seed scatter and one signature per effect over these features, from every
+        seed but `exclude`.
 
         A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
         so the seeds' own scatter cancels out of it."""
-        mean, _ = dg._mean_sd(self.base_rows, features)
-        sd = dg.pooled_sd([self.base_rows] + list(self.sens_rows.values()), features)
-        b = dg.feature_matrix(self.base_rows[:len(self.cfg["seeds"])], features)
+        keep = [i for i, sd in enumerate(self.base_seeds) if sd != exclude]
+        paired = [i for i, sd in enumerate(self.cfg["seeds"]) if sd != exclude]
+        base = [self.base_rows[i] for i in keep]
+        sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
+        mean, _ = dg._mean_sd(base, features)
+        sd = dg.pooled_sd([base] + list(sens.values()), features)
+        b = dg.feature_matrix([self.base_rows[i] for i in paired], features)
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
             means, sds = [mean], [np.zeros(len(features))]
             for u in us[1:]:
-                a = dg.feature_matrix(self.sens_rows[(e, u)], features)
+                a = dg.feature_matrix(sens[(e, u)], features)
                 with warnings.catch_warnings():   # a feature missing in every run of the group: no change known
                     warnings.simplefilter("ignore", RuntimeWarning)
                     delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
@@ -104,6 +113,22 @@ class Library:
                 sds.append(np.nan_to_num(spread))
             sigs[e] = dg.signature(us, means, sds)
         return mean, sd, sigs
+
+    def folds(self, features):
+        """Leave-one-seed-out pseudo-experiments for dg.calibrate: per held-out seed the model
+        without it, its baseline run (no effect) and its runs of known effect. (Seed deviations of
+        the sensitivity groups are not used as no-effect runs: some effects change the scatter.)"""
+        out = []
+        for i, seed in enumerate(self.base_seeds):
+            mean, sd, sigs = self.model(features, exclude=seed)
+            fill = lambda v: np.where(np.isnan(v), mean, v)  # noqa: E731  (a feature the run lacks: no information)
+            null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0])]
+            true = []
+            if seed in self.cfg["seeds"]:
+                j = self.cfg["seeds"].index(seed)
+                true = [(fill(dg.feature_matrix([g[j]], features)[0]), e, u) for (e, u), g in self.sens_rows.items()]
+            out.append((mean, sd, sigs, null, true))
+        return out
 
 
 def features_of(runs, case):
@@ -119,17 +144,17 @@ def run_all(cfg, cases, runs, label):
 
 
 def diagnose_record(lib, rec):
-    """Gap table, verdict, and the gap once the chosen effect is added (rerun over the seeds)."""
-    feats = [f for f in FEATURES if f in rec["values"]]
+    """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
+    and the gap once the chosen effect is added (rerun over the seeds)."""
+    mean_all, _, _ = lib.model([f for f in FEATURES if f in rec["values"]])
+    feats = [f for f, m in zip([f for f in FEATURES if f in rec["values"]], mean_all) if not np.isnan(m)]
     mean, sd, sigs = lib.model(feats)
-    keep = [j for j, f in enumerate(feats) if not np.isnan(mean[j])]
-    feats = [feats[j] for j in keep]
-    mean, sd = mean[keep], sd[keep]
-    sigs = {k: (lambda u, g=g: tuple(v[keep] for v in g(u))) for k, g in sigs.items()}
     x = np.array([rec["values"][f] for f in feats])
-    s = dg.scatter(mean, sd, [rec["noise"].get(f, 0.0) for f in feats])
+    noise = [rec["noise"].get(f, 0.0) for f in feats]
+    s = dg.scatter(mean, sd, noise)
+    limits = dg.calibrate(lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED))
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
-    d = dg.decide(x, s, mean, sigs)
+    d = dg.decide(x, s, mean, sigs, limits)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d}
     if d["verdict"] == "attributed":
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["seeds"]]
@@ -139,6 +164,7 @@ def diagnose_record(lib, rec):
         z_after = (x - after) / s
         out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
         out["shrink"] = dg.shrink(z_before, z_after)
+        out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
     return out
 
 
@@ -176,10 +202,30 @@ def paper(cfg_path="configs/diagnosis.json"):
 
 
 # -- blind validation --------------------------------------------------------------------------
-def draw_experiments(cfg, lib, seed, n):
-    """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads."""
+def detectability(cfg, lib):
+    """Per library effect, the smallest magnitude the diagnosis specimen can reveal (None: none):
+    where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
+    measurement noise at the middle of the validation's noise range. Measured on the library."""
+    feats = [f for f in FEATURES]
+    mean, _, _ = lib.model(feats)
+    feats = [f for f, m in zip(feats, mean) if not np.isnan(m)]
+    mean, sd, sigs = lib.model(feats)
+    rel = float(np.mean(cfg["noise_rel"]))
+    noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
+    s = dg.scatter(mean, sd, noise)
+    limit = dg.default_limits(len(feats), len(sigs))["lr"]
+    return {e: dg.detectable_from(sigs[e], mean, s, limit, DETECT_MARGIN) for e in lib.names}
+
+
+def draw_experiments(cfg, lib, seed, n, detectable):
+    """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads.
+    Library effects are drawn among those the specimen can reveal, each from the larger of
+    draw_min and its detectable magnitude up to 1."""
     rng = np.random.default_rng(seed)
     ool = effects.names(lib.lib, "out_of_library")
+    drawable = [e for e in lib.names if detectable.get(e) is not None]
+    if not drawable:
+        raise SystemExit("no library effect is detectable on the diagnosis specimen: nothing to validate")
     n_ool = max(1, int(round(cfg["fractions"]["out_of_library"] * n)))
     n_null = max(1, int(round(cfg["fractions"]["null"] * n)))
     kinds = ["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0)
@@ -187,8 +233,9 @@ def draw_experiments(cfg, lib, seed, n):
     lo_noise, hi_noise = cfg["noise_rel"]
     drawn = []
     for i, kind in enumerate(kinds):
-        effect = None if kind == "null" else str(rng.choice(lib.names if kind == "library" else ool))
-        u = float(rng.uniform(lib.lib["draw_min"], 1.0)) if effect else 0.0
+        effect = None if kind == "null" else str(rng.choice(drawable if kind == "library" else ool))
+        u_lo = max(lib.lib["draw_min"], detectable.get(effect) or 0.0)
+        u = float(rng.uniform(u_lo, 1.0)) if effect else 0.0
         sim_seed = int(rng.integers(10 ** 5, 10 ** 6))   # never one of the library's seeds
         case = lib.with_effect(effect, u, sim_seed, "synthetic")
         drawn.append((case, {"name": f"blind-{seed}-{i:02d}", "kind": kind, "effect": effect, "magnitude": u,
@@ -205,7 +252,7 @@ def write_blind_record(folder, features, answer, material_set, sigma_n):
         if np.isnan(v):
             continue
         if f == "bending_first":
-            measured[f] = {"value": v, "noise": 0.3, "how": "observed crack sequence"}
+            measured[f] = {"value": v, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
             continue
         sd = answer["noise_rel"] * max(abs(v), 1e-9)
         measured[f] = {"value": float(v + sd * rng.standard_normal()), "noise": sd, "how": "synthetic measurement"}
@@ -222,6 +269,7 @@ def score(key, verdicts):
     hits = [k for k in lib_cases if verdicts[k["name"]]["effect"] == k["effect"]]
     mag_err = [abs(verdicts[k["name"]]["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits]
     shrinks = [verdicts[k["name"]]["shrink"] for k in lib_cases if "shrink" in verdicts[k["name"]]]
+    raw = [verdicts[k["name"]]["shrink_raw"] for k in lib_cases if "shrink_raw" in verdicts[k["name"]]]
     false = lambda kind: sum(1 for k in key if k["kind"] == kind and verdicts[k["name"]]["verdict"] == "attributed")  # noqa: E731
     return {"cases": len(key), "library_cases": len(lib_cases),
             "null_cases": sum(1 for k in key if k["kind"] == "null"),
@@ -230,7 +278,8 @@ def score(key, verdicts):
             "magnitude_rel_error_median": float(np.median(mag_err)) if mag_err else float("nan"),
             "null_false_attributions": false("null"),
             "out_of_library_false_attributions": false("out_of_library"),
-            "median_shrink": float(np.median(shrinks)) if shrinks else float("nan")}
+            "median_shrink": float(np.median(shrinks)) if shrinks else float("nan"),
+            "median_shrink_raw": float(np.median(raw)) if raw else float("nan")}
 
 
 def scores_markdown(s):
@@ -242,7 +291,11 @@ def scores_markdown(s):
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| out-of-library cases attributed | {s['out_of_library_false_attributions']} of "
              f"{s['out_of_library_cases']} | 0 |",
-             f"| median shrink | {s['median_shrink']:.2f} | >= 0.5 |", "",
+             f"| median shrink (gap beyond scatter) | {s['median_shrink']:.2f} | >= 0.5 |",
+             f"| median shrink, scatter included | {s['median_shrink_raw']:.2f} | - |", "",
+             "Effects drawn from the magnitude the library shows detectable (statistic >= "
+             f"{s['detect_margin']:g} x the gap limit): " + ", ".join(
+                 f"{e} {'not detectable' if u is None else f'from {u:.2f}'}" for e, u in s["detectable_from"].items()), "",
              "| case | kind | hidden effect | magnitude | verdict | found | magnitude | confidence | shrink |",
              "|---|---|---|---|---|---|---|---|---|"]
     f = lambda v: "" if v is None else f"{v:.2f}"  # noqa: E731
@@ -264,7 +317,8 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
                          f"(move it aside to redo it)")
     runs = RUNS
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
-    drawn = draw_experiments(cfg, lib, seed, n)
+    detectable = detectability(cfg, lib)
+    drawn = draw_experiments(cfg, lib, seed, n, detectable)
     run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
     for case, ans in drawn:
         write_blind_record(out / "experiments", features_of(runs, case), ans, lib.mat["name"], spec["lateral_stress"])
@@ -276,6 +330,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     write_json(out / "diagnosis.json", verdicts)
     key = json.loads((out / "answers" / "key.json").read_text())
     scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
+              "detectable_from": detectable, "detect_margin": DETECT_MARGIN,
               "specimen": {"radius_mm": spec["radius"], "reduced": True},
               "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
                             "found_magnitude": verdicts[k["name"]]["magnitude"],
