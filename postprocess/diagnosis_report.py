@@ -43,8 +43,19 @@ def write_paper_report(out, summary):
         verdict = r["verdict"]
         if verdict == "attributed":
             verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} (confidence "
-                        f"{r['confidence']:.2f}); the gap shrinks by {100 * r['shrink']:.0f} % once it is added")
-        parts.append(f"<p>Verdict: {verdict} (baseline chi2 {r['chi2_baseline']:.1f}, p = {r['p_baseline']:.3g})</p>")
+                        f"{r['confidence']:.2f}); once it is added, the gap beyond scatter shrinks by {100 * r['shrink']:.0f} % "
+                        f"({100 * r['shrink_raw']:.0f} % with the scatter counted)")
+        lim = r["limits"]
+        best = r["ranking"][0] if r["ranking"] else None
+        parts.append(f"<p>Verdict: {verdict}.</p><p>Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
+                     f"the gap limit {lim['nll_baseline']:.1f}"
+                     + (f"; the best effect ({best['effect']}) improves it by {best['delta_nll']:.1f} (limit "
+                        f"{lim['lr']:.1f}) and leaves {best['nll']:.1f} (an effect explains up to "
+                        f"{lim['nll_explains']:.1f})" if best else "")
+                     + f". Limits from {lim['source']}"
+                     + (f" pseudo-experiments of the library's own runs ({lim['n_null']} without effect, "
+                        f"{lim['n_true']} of known effect; the rule picks the right effect in "
+                        f"{100 * lim['loo_top1']:.0f} % of the latter)" if "n_null" in lim else "") + ".</p>")
         sp = r.get("study_peak_tau")
         if sp and "peak_tau" in r["features"]:
             red = next(g for g in r["gap_table"] if g["feature"] == "peak_tau")
@@ -63,10 +74,11 @@ def write_paper_report(out, summary):
                          f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
                          f"<td>{with_effect}</td></tr>")
         parts.append("</table>")
-        parts.append("<table><tr><th>effect</th><th>fitted magnitude</th><th>chi2</th><th>p</th><th>weight</th></tr>")
+        parts.append("<table><tr><th>effect</th><th>fitted magnitude</th><th>-2 log L</th><th>improvement</th>"
+                     "<th>chi2</th><th>Akaike weight</th></tr>")
         for k in r["ranking"]:
-            parts.append(f"<tr><td>{k['effect']}</td><td>{k['magnitude']:.2f}</td><td>{k['chi2']:.2f}</td>"
-                         f"<td>{k['p']:.3g}</td><td>{k['weight']:.2f}</td></tr>")
+            parts.append(f"<tr><td>{k['effect']}</td><td>{k['magnitude']:.2f}</td><td>{k['nll']:.1f}</td>"
+                         f"<td>{k['delta_nll']:+.1f}</td><td>{k['chi2']:.1f}</td><td>{k['weight']:.2f}</td></tr>")
         parts.append("</table>")
         parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
     page = ("<html><head><meta charset='utf-8'><title>defa-yade diagnosis</title><style>body{font-family:sans-serif;"

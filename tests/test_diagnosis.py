@@ -180,3 +180,22 @@ def test_score_counts_what_the_issue_asks():
     assert s["top1_accuracy"] == 0.5 and s["magnitude_rel_error_median"] == pytest.approx(0.2)
     assert s["null_false_attributions"] == 0 and s["out_of_library_false_attributions"] == 1
     assert s["median_shrink"] == pytest.approx(0.45)
+
+
+def test_library_folds_hold_each_seed_out_of_its_own_model():
+    from yade_scripts.diagnose import Library
+    rng = np.random.default_rng(3)
+    lib = Library.__new__(Library)
+    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.names = ["e1"]
+    lib.base_seeds = [1, 2, 3, 4, 5]
+    lib.base_rows = [{"a": float(v)} for v in rng.normal(10, 1, 5)]
+    lib.sens_rows = {("e1", 1.0): [{"a": r["a"] + 5.0} for r in lib.base_rows[:3]]}   # exact paired shift
+    folds = lib.folds(["a"])
+    assert len(folds) == 5
+    for i, (mean, sd, sigs, null, true) in enumerate(folds):
+        others = [r["a"] for j, r in enumerate(lib.base_rows) if j != i]
+        assert mean[0] == pytest.approx(np.mean(others))          # the held-out run is not in its model
+        assert null[0][0] == pytest.approx(lib.base_rows[i]["a"])
+        assert sigs["e1"](1.0)[0][0] == pytest.approx(mean[0] + 5.0)
+        assert len(true) == (1 if i < 3 else 0)                      # baseline-only seeds have no effect runs
