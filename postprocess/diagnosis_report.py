@@ -59,10 +59,11 @@ def write_paper_report(out, summary):
         sp = r.get("study_peak_tau")
         if sp and "peak_tau" in r["features"]:
             red = next(g for g in r["gap_table"] if g["feature"] == "peak_tau")
-            parts.append(f"<p>Disk size matters: the study's full-size case ({sp['radius_mm']:g} mm disks, "
+            rel = 100 * (red["simulation"] - sp["peak_tau"]) / sp["peak_tau"]
+            parts.append(f"<p>Reduced against full size: the study's full-size case ({sp['radius_mm']:g} mm disks, "
                          f"{html.escape(sp['case'])}) peaks at {sp['peak_tau']:.2f} N/mm2, this reduced specimen at "
-                         f"{red['simulation']:.2f} N/mm2, the experiment at {red['experiment']:.2f} N/mm2. The "
-                         "diagnosis here is of the reduced model's gap.</p>")
+                         f"{red['simulation']:.2f} N/mm2 (mean over the seeds, {rel:+.0f} %), the experiment at "
+                         f"{red['experiment']:.2f} N/mm2. The diagnosis here is of the reduced model's gap.</p>")
         parts.append("<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
                      "<th>gap %</th><th>z</th><th>verdict</th><th>with effect</th></tr>")
         after = {a["feature"]: a for a in r.get("after", [])}

@@ -199,3 +199,23 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
         assert null[0][0] == pytest.approx(lib.base_rows[i]["a"])
         assert sigs["e1"](1.0)[0][0] == pytest.approx(mean[0] + 5.0)
         assert len(true) == (1 if i < 3 else 0)                      # baseline-only seeds have no effect runs
+
+
+def test_blind_draws_give_n_cases_of_detectable_effects_above_their_detectable_magnitude():
+    from types import SimpleNamespace
+    from yade_scripts.diagnose import draw_experiments
+    lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"draw_min": 0.4, "out_of_library": {"x": {}}},
+                          with_effect=lambda e, u, seed, series: {"effect": e, "u": u, "seed": seed})
+    cfg = {"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]}
+    detectable = {"e1": 0.7, "e2": None, "e3": 0.1}
+    for n in (1, 2, 12, 13):
+        drawn = draw_experiments(cfg, lib, seed=n, n=n, detectable=detectable)
+        kinds = [a["kind"] for _, a in drawn]
+        assert len(drawn) == n
+        if n >= 12:
+            assert kinds.count("null") == 2 and kinds.count("out_of_library") == 2
+        for _, a in drawn:
+            if a["kind"] == "library":
+                assert a["effect"] in ("e1", "e3")                       # e2 is never detectable
+                assert a["magnitude"] >= max(0.4, detectable[a["effect"]])
+            assert a["seed"] >= 10 ** 5                                     # not a library seed

@@ -226,9 +226,10 @@ def draw_experiments(cfg, lib, seed, n, detectable):
     drawable = [e for e in lib.names if detectable.get(e) is not None]
     if not drawable:
         raise SystemExit("no library effect is detectable on the diagnosis specimen: nothing to validate")
-    n_ool = max(1, int(round(cfg["fractions"]["out_of_library"] * n)))
-    n_null = max(1, int(round(cfg["fractions"]["null"] * n)))
-    kinds = ["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0)
+    least = 1 if n >= 3 else 0   # from N = 3 on, at least one null and one out-of-library case
+    n_ool = max(least, int(round(cfg["fractions"]["out_of_library"] * n)))
+    n_null = max(least, int(round(cfg["fractions"]["null"] * n)))
+    kinds = (["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0))[:n]
     rng.shuffle(kinds)
     lo_noise, hi_noise = cfg["noise_rel"]
     drawn = []
