@@ -219,3 +219,19 @@ def test_blind_draws_give_n_cases_of_detectable_effects_above_their_detectable_m
                 assert a["effect"] in ("e1", "e3")                       # e2 is never detectable
                 assert a["magnitude"] >= max(0.4, detectable[a["effect"]])
             assert a["seed"] >= 10 ** 5                                     # not a library seed
+
+
+@pytest.mark.parametrize("cfg_name", ["diagnosis.json", "diagnosis-validation.json"])
+def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
+    """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
+    (a range beyond a field's limits once failed 8 runs after the library had started)."""
+    from yade_scripts import diagnose
+    from yade_scripts.loading import validate_loading
+    from yade_scripts.specimen import load_specimen
+    cfg, (spec, loading) = diagnose.load_config(diagnose.ROOT / "configs" / cfg_name)
+    lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
+    for name in lib.names + effects.names(lib.lib, "out_of_library"):
+        for u in (0.0, lib.lib["draw_min"], 0.5, 1.0):
+            c = lib.with_effect(name, u, 11, "check")
+            load_specimen(c["specimen"], name)
+            validate_loading(c["loading"], name)

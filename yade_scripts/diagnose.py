@@ -22,6 +22,8 @@ from postprocess.features import FEATURES, case_features
 from postprocess.results_io import RESULTS, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, _read, make_case, read_base
+from yade_scripts.loading import validate_loading
+from yade_scripts.specimen import load_specimen
 from yade_scripts.study import run_sweep
 
 RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
@@ -136,6 +138,11 @@ def features_of(runs, case):
 
 
 def run_all(cfg, cases, runs, label):
+    for c in cases:   # a bad effect range stops here, before any run
+        where = f"{label} case {c['case_id']}" + (f" (effect {c['effect']['name']} at {c['effect']['magnitude']:.3g}, "
+                                                  f"materials/effects.json)" if c.get("effect") else "")
+        load_specimen(c["specimen"], where)
+        validate_loading(c["loading"], where)
     runs.mkdir(parents=True, exist_ok=True)
     results, _ = run_sweep(cases, runs, int(cfg["workers"]), cfg.get("scheduler"), label=label)
     failed = [r["case_id"] for r in results if r["status"] == "failed"]

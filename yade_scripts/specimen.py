@@ -55,7 +55,9 @@ class SpecimenConfig:
         require_number(source, "shear_plane_x", d["shear_plane_x"], 0.0, W, True, True)
         require_number(source, "shear_part_bottom", d["shear_part_bottom"], 0.0, H, True, True)
         require_number(source, "shear_part_top", d["shear_part_top"], d["shear_part_bottom"], H, True, True)
-        require_number(source, "eccentricity", d["eccentricity"], 0.0, d["plate_width"] / 2)
+        # each plate (inner edge at the eccentricity from the shear plane) must fit on its block's top or bottom
+        room = min(d["shear_plane_x"], W - d["shear_plane_x"]) - d["plate_width"]
+        require_number(source, "eccentricity", d["eccentricity"], 0.0, max(room, 0.0))
         require_number(source, "prestress", d["prestress"], 0.0, None)
         require_number(source, "lateral_stress", d["lateral_stress"], 0.0, None)
         require_number(source, "interaction_range", d["interaction_range"], 1.0, np.sqrt(3.0), False, True)
