@@ -44,7 +44,7 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
     assert list((results_dir / "report-e2e" / "figures").glob("photoelastic_*.png"))
     capsys.readouterr()
     assert study.main([str(p), "--no-report"]) == 0
-    assert capsys.readouterr().out.count("reuse") == 3
+    assert "3 cases, 0 to run (3 finished before, reused)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("over,field", [({"material_sets": ["wc0.7-test"]}, "wc"),

@@ -68,12 +68,10 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
         f = out / c["case_id"]
         if rerun and case_done(f):
             move_aside(f)
-        if case_done(f):
-            print(f"reuse  {c['case_id']}")
-        else:
+        if not case_done(f):
             todo.append(c)
     t0 = time.time()
-    print(f"{label}: {len(cases)} cases, {len(todo)} to run", flush=True)
+    print(f"{label}: {len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} finished before, reused)", flush=True)
     results = []
     if todo:
         from distributed import Client, LocalCluster, wait
