@@ -223,10 +223,23 @@ def _gap_features(z_before):
     return sel if sel.any() else np.ones(len(zb), bool)
 
 
+def gap_loss(z):
+    """Per feature, the diagnosis' Student-t loss beyond what scatter alone gives (|z| = 1)."""
+    return np.maximum(t_nll(z) - t_nll(1.0), 0.0)
+
+
 def shrink(z_before, z_after):
     """Share of the gap beyond scatter that the effect removes, over the features with a gap
-    (|z| >= Z_GAP before): 1 - G_after / G_before with G = sqrt(max(mean z^2 - 1, 0)). The
-    experiment's own seed scatter and noise (E z^2 = 1) cannot shrink, so they are not counted."""
+    (|z| >= Z_GAP before), measured with the loss the verdict uses: 1 - sum gap_loss(after) /
+    sum gap_loss(before). A squared measure would let one crack-path feature that jumped in the
+    experiment (and that no effect's mean reproduces) decide the shrink alone."""
+    sel = _gap_features(z_before)
+    b = float(np.sum(gap_loss(np.asarray(z_before, float)[sel])))
+    return 1.0 - float(np.sum(gap_loss(np.asarray(z_after, float)[sel]))) / b if b > 0 else 0.0
+
+
+def shrink_squared(z_before, z_after):
+    """1 - G_after / G_before with G = sqrt(max(mean z^2 - 1, 0)) over the same features."""
     sel = _gap_features(z_before)
     g = lambda z: np.sqrt(max(float(np.mean(np.square(np.asarray(z, float)[sel]))) - 1.0, 0.0))  # noqa: E731
     b = g(z_before)

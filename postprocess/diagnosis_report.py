@@ -44,7 +44,8 @@ def write_paper_report(out, summary):
         if verdict == "attributed":
             verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} (confidence "
                         f"{r['confidence']:.2f}); once it is added, the gap beyond scatter shrinks by {100 * r['shrink']:.0f} % "
-                        f"({100 * r['shrink_raw']:.0f} % with the scatter counted)")
+                        f"(Student-t loss; {100 * r['shrink_squared']:.0f} % in squared z, "
+                        f"{100 * r['shrink_raw']:.0f} % in rms z with the scatter counted)")
         lim = r["limits"]
         best = r["ranking"][0] if r["ranking"] else None
         parts.append(f"<p>Verdict: {verdict}.</p><p>Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "

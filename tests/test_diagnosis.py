@@ -113,9 +113,16 @@ def test_gap_inside_scatter_is_no_gap():
     assert [r["verdict"] for r in rows] == ["no gap", "gap"]
     # shrink counts the gap beyond scatter (E z^2 = 1) on the features with a gap: by hand,
     # before sqrt(16 - 1), after sqrt(4 - 1); the scatter-included ratio is 1 - 2 / 4
-    assert dg.shrink(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - np.sqrt(3 / 15))
+    assert dg.shrink_squared(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - np.sqrt(3 / 15))
     assert dg.shrink_raw(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(0.5)
+    # the verdict's loss: (NU_T + 1) log(1 + z^2 / NU_T) beyond its value at |z| = 1, by hand
+    loss = lambda z: 4 * np.log(1 + z * z / 3) - 4 * np.log(1 + 1 / 3)  # noqa: E731
+    assert dg.NU_T == 3.0
+    assert dg.shrink(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - loss(2.0) / loss(4.0))
     assert dg.shrink(np.array([4.0]), np.array([0.8])) == pytest.approx(1.0)   # inside scatter: all of it closed
+    # one jumped feature left open: the t-loss still credits the three that closed
+    before, after = np.array([6.0, 6.0, 6.0, 6.0]), np.array([0.5, 0.5, 0.5, 9.0])
+    assert dg.shrink(before, after) > 0.5 > dg.shrink_squared(before, after)
 
 
 def _folds(rng, n_folds=6):

@@ -171,6 +171,7 @@ def diagnose_record(lib, rec):
         z_after = (x - after) / s
         out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
         out["shrink"] = dg.shrink(z_before, z_after)
+        out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
         out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
     return out
 
@@ -277,7 +278,8 @@ def score(key, verdicts):
     hits = [k for k in lib_cases if verdicts[k["name"]]["effect"] == k["effect"]]
     mag_err = [abs(verdicts[k["name"]]["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits]
     shrinks = [verdicts[k["name"]]["shrink"] for k in lib_cases if "shrink" in verdicts[k["name"]]]
-    raw = [verdicts[k["name"]]["shrink_raw"] for k in lib_cases if "shrink_raw" in verdicts[k["name"]]]
+    other = {m: [verdicts[k["name"]][m] for k in lib_cases if m in verdicts[k["name"]]]
+             for m in ("shrink_squared", "shrink_raw")}
     false = lambda kind: sum(1 for k in key if k["kind"] == kind and verdicts[k["name"]]["verdict"] == "attributed")  # noqa: E731
     return {"cases": len(key), "library_cases": len(lib_cases),
             "null_cases": sum(1 for k in key if k["kind"] == "null"),
@@ -287,7 +289,7 @@ def score(key, verdicts):
             "null_false_attributions": false("null"),
             "out_of_library_false_attributions": false("out_of_library"),
             "median_shrink": float(np.median(shrinks)) if shrinks else float("nan"),
-            "median_shrink_raw": float(np.median(raw)) if raw else float("nan")}
+            **{f"median_{m}": float(np.median(v)) if v else float("nan") for m, v in other.items()}}
 
 
 def scores_markdown(s):
@@ -299,8 +301,9 @@ def scores_markdown(s):
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| out-of-library cases attributed | {s['out_of_library_false_attributions']} of "
              f"{s['out_of_library_cases']} | 0 |",
-             f"| median shrink (gap beyond scatter) | {s['median_shrink']:.2f} | >= 0.5 |",
-             f"| median shrink, scatter included | {s['median_shrink_raw']:.2f} | - |", "",
+             f"| median shrink (gap beyond scatter, Student-t loss) | {s['median_shrink']:.2f} | >= 0.5 |",
+             f"| median shrink, squared z beyond scatter | {s['median_shrink_squared']:.2f} | - |",
+             f"| median shrink, rms z with scatter | {s['median_shrink_raw']:.2f} | - |", "",
              "Effects drawn from the magnitude the library shows detectable (statistic >= "
              f"{s['detect_margin']:g} x the gap limit): " + ", ".join(
                  f"{e} {'not detectable' if u is None else f'from {u:.2f}'}" for e, u in s["detectable_from"].items()), "",
