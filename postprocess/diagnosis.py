@@ -3,9 +3,12 @@
 * gap_table: experiment against the simulated baseline over seeds, feature by feature; a gap
   inside the combined seed scatter and measurement noise (|z| < Z_GAP) is reported as no gap.
 * rank_effects: each library effect's signature (features against magnitude, from sensitivity
-  runs paired seed by seed with the baseline) is fitted to the experiment by its magnitude (scipy.optimize.minimize_scalar); the misfit
-  is a chi-square over the features, its p-value (scipy.stats.chi2) says whether the effect
-  explains the gap, and Akaike weights over the effects give the confidence.
+  runs paired seed by seed with the baseline) is fitted to the experiment by its magnitude
+  (scipy.optimize.minimize_scalar) under a Student-t likelihood (crack-path features jump);
+  Akaike weights over the effects give the confidence.
+* decide: gap / attributed / unexplained against limits that calibrate() measures leave-one-seed-
+  out on the library's own runs (chi-square limits, scipy.stats, are the floor and the fallback).
+* shrink: how much of the gap beyond scatter the chosen effect removes, in the same loss.
 SciPy is used because the bounded scalar fit and the chi-square law are exactly what it does well."""
 import numpy as np
 from scipy import optimize, stats

@@ -48,6 +48,12 @@ def write_paper_report(out, summary):
                         f"{100 * r['shrink_raw']:.0f} % in rms z with the scatter counted)")
         lim = r["limits"]
         best = r["ranking"][0] if r["ranking"] else None
+        flagged = [g["feature"] for g in r["gap_table"] if g["verdict"] == "gap"]
+        if r["verdict"] == "no gap" and flagged:
+            verdict += (f" overall, although {', '.join(flagged)} stand{'s' if len(flagged) == 1 else ''} out feature by "
+                        f"feature (|z| &ge; {Z_GAP:g}): over the record's {len(r['features'])} features the misfit "
+                        "stays within what runs without any effect show, so one specimen's scatter and the "
+                        "measurement noise can account for it")
         parts.append(f"<p>Verdict: {verdict}.</p><p>Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
                      f"the gap limit {lim['nll_baseline']:.1f}"
                      + (f"; the best effect ({best['effect']}) improves it by {best['delta_nll']:.1f} (limit "
