@@ -95,8 +95,8 @@ class Library:
 
         A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
         so the seeds' own scatter cancels out of it."""
-        keep = [i for i, sd in enumerate(self.base_seeds) if sd != exclude]
-        paired = [i for i, sd in enumerate(self.cfg["seeds"]) if sd != exclude]
+        keep = [i for i, seed in enumerate(self.base_seeds) if seed != exclude]
+        paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed != exclude]
         base = [self.base_rows[i] for i in keep]
         sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
         mean, _ = dg._mean_sd(base, features)
@@ -153,8 +153,8 @@ def run_all(cfg, cases, runs, label):
 def diagnose_record(lib, rec):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
     and the gap once the chosen effect is added (rerun over the seeds)."""
-    mean_all, _, _ = lib.model([f for f in FEATURES if f in rec["values"]])
-    feats = [f for f, m in zip([f for f in FEATURES if f in rec["values"]], mean_all) if not np.isnan(m)]
+    measured = [f for f in FEATURES if f in rec["values"]]
+    feats = [f for f, m in zip(measured, lib.model(measured)[0]) if not np.isnan(m)]   # no run has it: dropped
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
@@ -214,9 +214,7 @@ def detectability(cfg, lib):
     """Per library effect, the smallest magnitude the diagnosis specimen can reveal (None: none):
     where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
     measurement noise at the middle of the validation's noise range. Measured on the library."""
-    feats = [f for f in FEATURES]
-    mean, _, _ = lib.model(feats)
-    feats = [f for f, m in zip(feats, mean) if not np.isnan(m)]
+    feats = [f for f, m in zip(FEATURES, lib.model(list(FEATURES))[0]) if not np.isnan(m)]
     mean, sd, sigs = lib.model(feats)
     rel = float(np.mean(cfg["noise_rel"]))
     noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
