@@ -16,9 +16,14 @@ import pytest
 def test_assembly_events_agree_with_reference(tmp_path, disorder):
     cfg = json.loads((ROOT / "configs/check-law.json").read_text())
     cfg["specimen_overrides"].update({"radius": 20.0, "gauge_length": 80.0, "packing_disorder": disorder})
-    # fast enough to break the specimen in a few thousand steps, slow enough that no impact flips
-    # a link from tension to compression between two looks of the friction switch (switch_lag_breaks)
+    # fast enough to break the specimen in a few thousand steps. The lattice runs at the study's
+    # sweep intervals, slow enough that no impact flips a link from tension to compression between
+    # two looks of the friction switch. The 31-disk random packing fails in one burst whatever the
+    # plate speed (measured at 100 and 50 mm/s: 5-6 switch_lag_breaks, the known difference
+    # make check-law counts), so it is checked with the exact composition (every link every step).
     cfg["loading_overrides"].update({"max_steps": 5000 if disorder else 2500, "plate_velocity": 100.0 if disorder else 400.0})
+    if disorder:
+        cfg["loading_overrides"].update({"sweep_interval": 1, "full_sweep_interval": 1})
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))
     env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
@@ -29,10 +34,11 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     assert s["events"] >= 10, s            # the specimen must actually fail, or the check says nothing
     assert {"tension_cutoff", "separation"} <= set(s["events_by_mode"]), s["events_by_mode"]
     assert s["events_only_in_yade"] == 0 and s["events_only_in_reference"] == 0, s
+    assert s["switch_lag_breaks"] == 0, s
     assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
     assert s["snapshot_violations"] == 0
     # YADE turns the shear force with the contact by a first-order rotation (ScGeom::rotate), the
     # reference keeps a scalar in the exact tangent frame: |Fs| / (ks sum ds) drifts slowly with the
-    # contact's rotation (measured: 2.7e-6 of the strength on the lattice, 1.3e-4 on the disordered
+    # contact's rotation (measured: 2.7e-6 of the strength on the lattice, 7.4e-5 on the disordered
     # packing whose links turn more); a wrong Table 1 branch would be of order 1.
     assert s["max_force_difference_rel"] < 1e-3
