@@ -70,6 +70,18 @@ def gap_table(exp_values, exp_noise, base_mean, sd, features):
     return rows
 
 
+def combined_z(records):
+    """Per feature measured in every record, Stouffer's z over the records (sum z / sqrt(n)):
+    independent specimens that each sit inside scatter can together show a gap."""
+    tables = [{g["feature"]: g["z"] for g in r["gap_table"]} for r in records]
+    common = [f for f in tables[0] if all(f in t for t in tables)] if tables else []
+    out = []
+    for f in common:
+        z = float(np.sum([t[f] for t in tables]) / np.sqrt(len(tables)))
+        out.append({"feature": f, "z": z, "n": len(tables), "verdict": "gap" if abs(z) >= Z_GAP else "no gap"})
+    return out
+
+
 def signature(u_points, means, sds=None):
     """Features against magnitude through the sensitivity points (piecewise linear in u), with
     the seed-to-seed spread of the effect's own response (0 at the baseline) -> f(u) = (mean, sd)."""

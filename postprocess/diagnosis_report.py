@@ -89,6 +89,19 @@ def write_paper_report(out, summary):
                          f"<td>{k['delta_nll']:+.1f}</td><td>{k['chi2']:.1f}</td><td>{k['weight']:.2f}</td></tr>")
         parts.append("</table>")
         parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
+    if summary.get("combined"):
+        parts.append("<h2>The records together</h2><p>Each record is one specimen; features measured in all of them "
+                     "combine (Stouffer's z = sum z / sqrt(n), the specimens being independent):</p>"
+                     "<table><tr><th>regime</th><th>records</th><th>combined z</th><th>verdict</th></tr>")
+        for c in summary["combined"]:
+            parts.append(f"<tr><td>{c['feature']}</td><td>{c['n']}</td><td>{c['z']:+.2f}</td><td>{c['verdict']}</td></tr>")
+        parts.append("</table>")
+        gaps = [c["feature"] for c in summary["combined"] if c["verdict"] == "gap"]
+        if gaps and not any(r["verdict"] == "attributed" for r in summary["records"]):
+            parts.append(f"<p>Together the records show a gap in {', '.join(gaps)} that no record's overall verdict confirmed, so "
+                         "no record's effect ranking was put to the test. A measured tau-gamma curve "
+                         "(materials/experiments/README.md) would add stiffness, strain at peak and softening to "
+                         "each record.</p>")
     page = ("<html><head><meta charset='utf-8'><title>defa-yade diagnosis</title><style>body{font-family:sans-serif;"
             "max-width:1100px;margin:auto} td,th{border:1px solid #ccc;padding:3px 6px}</style></head><body>"
             + "\n".join(parts) + "<p><a href='../report/index.html'>the study report</a></p></body></html>")

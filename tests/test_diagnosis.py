@@ -242,3 +242,11 @@ def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
             c = lib.with_effect(name, u, 11, "check")
             load_specimen(c["specimen"], name)
             validate_loading(c["loading"], name)
+
+
+def test_combined_z_is_stouffers_over_the_features_all_records_have():
+    recs = [{"gap_table": [{"feature": "peak_tau", "z": 2.6}, {"feature": "bending_first", "z": 1.9}]},
+            {"gap_table": [{"feature": "peak_tau", "z": 1.8}, {"feature": "band_angle", "z": 5.0}]}]
+    c = dg.combined_z(recs)
+    assert [r["feature"] for r in c] == ["peak_tau"]
+    assert c[0]["z"] == pytest.approx(4.4 / np.sqrt(2)) and c[0]["verdict"] == "gap"

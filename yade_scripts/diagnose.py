@@ -200,7 +200,8 @@ def paper(cfg_path="configs/diagnosis.json"):
         r = diagnose_record(lib, rec)
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
         results.append(r)
-    summary = {"records": results, "specimen": {"radius_mm": spec["radius"], "reduced": True},
+    summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
+               "specimen": {"radius_mm": spec["radius"], "reduced": True},
                "wall_time_s": time.time() - t0}
     write_json(out / "summary.json", summary)
     from postprocess.diagnosis_report import write_paper_report
