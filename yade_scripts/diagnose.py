@@ -211,16 +211,22 @@ def paper(cfg_path="configs/diagnosis.json"):
 
 
 # -- blind validation --------------------------------------------------------------------------
-def detectability(cfg, lib):
+def detectability(cfg, lib, figure=None):
     """Per library effect, the smallest magnitude the diagnosis specimen can reveal (None: none):
     where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
-    measurement noise at the middle of the validation's noise range. Measured on the library."""
+    measurement noise at the middle of the validation's noise range. Measured on the library;
+    `figure`: a path for the statistic against magnitude."""
     feats = [f for f, m in zip(FEATURES, lib.model(list(FEATURES))[0]) if not np.isnan(m)]
     mean, sd, sigs = lib.model(feats)
     rel = float(np.mean(cfg["noise_rel"]))
     noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
     s = dg.scatter(mean, sd, noise)
     limit = dg.default_limits(len(feats), len(sigs))["lr"]
+    if figure:
+        from postprocess.diagnosis_report import fig_detectability
+        u = np.linspace(0, 1, 51)
+        fig_detectability(u, {e: [dg.detection_statistic(sigs[e], mean, s, uu) for uu in u] for e in lib.names},
+                          DETECT_MARGIN * limit, figure)
     return {e: dg.detectable_from(sigs[e], mean, s, limit, DETECT_MARGIN) for e in lib.names}
 
 
@@ -306,6 +312,7 @@ def scores_markdown(s):
              "Effects drawn from the magnitude the library shows detectable (statistic >= "
              f"{s['detect_margin']:g} x the gap limit): " + ", ".join(
                  f"{e} {'not detectable' if u is None else f'from {u:.2f}'}" for e, u in s["detectable_from"].items()), "",
+             "![detection statistic against magnitude](detectability.png)", "",
              "| case | kind | hidden effect | magnitude | verdict | found | magnitude | confidence | shrink |",
              "|---|---|---|---|---|---|---|---|---|"]
     f = lambda v: "" if v is None else f"{v:.2f}"  # noqa: E731
@@ -327,7 +334,8 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
                          f"(move it aside to redo it)")
     runs = RUNS
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
-    detectable = detectability(cfg, lib)
+    out.mkdir(parents=True, exist_ok=True)
+    detectable = detectability(cfg, lib, figure=out / "detectability.png")
     drawn = draw_experiments(cfg, lib, seed, n, detectable)
     run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
     for case, ans in drawn:
