@@ -14,7 +14,8 @@ import numpy as np
 from scipy import optimize, stats
 
 Z_GAP = 2.0            # |gap| / scatter below this: no gap
-P_NULL = 0.01          # the baseline explains the experiment if its chi-square p-value is above this
+P_NULL = 0.01          # chi-square gap limits (the floor of the calibrated ones): baseline misfit at this p, and the
+                       # likelihood ratio at this p / number of effects (Bonferroni)
 P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if its chi-square p-value is above this
 NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
 Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
@@ -34,7 +35,7 @@ def _mean_sd(rows, features):
 
 
 def pooled_sd(groups, features):
-    """Seed scatter pooled over groups of runs that differ only by seed, robustly.
+    """Seed scatter pooled over groups of runs that differ only by seed.
 
     Residuals about each group's mean (scaled by sqrt(n / (n - 1)) for the fitted mean), then
     the 90th percentile of their absolute values / 1.645: sigma for normal scatter, but a feature
