@@ -102,6 +102,11 @@ def write_paper_report(out, summary):
             parts.append(f"<tr><td>{k['effect']}</td><td>{k['magnitude']:.2f}</td><td>{k['nll']:.1f}</td>"
                          f"<td>{k['delta_nll']:+.1f}</td><td>{k['chi2']:.1f}</td><td>{k['weight']:.2f}</td></tr>")
         parts.append("</table>")
+        if "detectable_from" in r:
+            seen = [f"{e} (from u = {u:.2f})" for e, u in r["detectable_from"].items() if u is not None]
+            parts.append(f"<p>With this record's features and noise, the effects whose full signature would reach the "
+                         f"likelihood-ratio limit at all: {', '.join(seen) if seen else 'none'}; the others cannot be "
+                         "told from scatter by this record, whatever their size.</p>")
         parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
     if summary.get("combined"):
         parts.append("<h2>The records together</h2><p>Each record is one specimen; features measured in all of them "

@@ -162,7 +162,8 @@ def diagnose_record(lib, rec):
     limits = dg.calibrate(lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED))
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
     d = dg.decide(x, s, mean, sigs, limits)
-    out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d}
+    out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
+           "detectable_from": {e: dg.detectable_from(g, mean, s, limits["lr"], 1.0) for e, g in sigs.items()}}
     if d["verdict"] == "attributed":
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["seeds"]]
         run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
