@@ -104,9 +104,11 @@ def write_paper_report(out, summary):
         parts.append("</table>")
         if "detectable_from" in r:
             seen = [f"{e} (from u = {u:.2f})" for e, u in r["detectable_from"].items() if u is not None]
-            parts.append(f"<p>With this record's features and noise, the effects whose full signature would reach the "
-                         f"likelihood-ratio limit at all: {', '.join(seen) if seen else 'none'}; the others cannot be "
-                         "told from scatter by this record, whatever their size.</p>")
+            parts.append("<p>With this record's features and noise, " + (
+                f"only these effects would reach the likelihood-ratio limit at all: {', '.join(seen)}; the others "
+                "cannot be told from scatter by this record, whatever their size.</p>" if seen else
+                "no library effect would reach the likelihood-ratio limit, whatever its size: the record cannot "
+                "tell any of them from scatter.</p>"))
         parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
     if summary.get("combined"):
         parts.append("<h2>The records together</h2><p>Each record is one specimen; features measured in all of them "
