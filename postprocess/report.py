@@ -14,7 +14,6 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from materials import params  # noqa: E402
-from materials.table1 import CONCRETE_MODES  # noqa: E402
 from postprocess import features  # noqa: E402
 from postprocess.results_io import RESULTS, write_atomic  # noqa: E402
 

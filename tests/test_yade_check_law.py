@@ -3,7 +3,6 @@ replaying the recorded kinematics reach the same events at the same steps (make 
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent

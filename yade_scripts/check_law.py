@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from materials import params
-from materials.table1 import CONCRETE_MODES, INTACT
+from materials.table1 import INTACT
 from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts import yadeenv
