@@ -195,7 +195,6 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
     lib = Library.__new__(Library)
     lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
     lib.names = ["e1"]
-    lib.base_seeds = [1, 2, 3, 4, 5]
     lib.base_rows = [{"a": float(v)} for v in rng.normal(10, 1, 5)]
     lib.sens_rows = {("e1", 1.0): [{"a": r["a"] + 5.0} for r in lib.base_rows[:3]]}   # exact paired shift
     folds = lib.folds(["a"])

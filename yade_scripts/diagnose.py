@@ -72,10 +72,18 @@ class Library:
         c["effect"] = {"name": name, "magnitude": u}
         return c
 
+    @property
+    def base_seeds(self):
+        return self.cfg["seeds"] + self.cfg["baseline_seeds"]
+
+    def known(self, features):
+        """Those of the features that some baseline run has (the others cannot be compared)."""
+        return [f for f, m in zip(features, self.model(list(features))[0]) if not np.isnan(m)]
+
     def cases(self):
         """Baseline over the seeds (and the baseline-only seeds), every effect at each magnitude over
         the same seeds (paired): the first len(seeds) baseline cases pair with the sensitivity runs."""
-        base = [self.base_case(s) for s in self.cfg["seeds"] + self.cfg["baseline_seeds"]]
+        base = [self.base_case(s) for s in self.base_seeds]
         sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["seeds"]]
                 for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
         return base, sens
@@ -83,7 +91,6 @@ class Library:
     def build(self):
         base, sens = self.cases()
         run_all(self.cfg, base + [c for g in sens.values() for c in g], self.runs, "library")
-        self.base_seeds = self.cfg["seeds"] + self.cfg["baseline_seeds"]
         self.base_rows = [features_of(self.runs, c) for c in base]
         self.sens_rows = {k: [features_of(self.runs, c) for c in g] for k, g in sens.items()}
         return self
@@ -152,8 +159,7 @@ def run_all(cfg, cases, runs, label):
 def diagnose_record(lib, rec):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
     and the gap once the chosen effect is added (rerun over the seeds)."""
-    measured = [f for f in FEATURES if f in rec["values"]]
-    feats = [f for f, m in zip(measured, lib.model(measured)[0]) if not np.isnan(m)]   # no run has it: dropped
+    feats = lib.known([f for f in FEATURES if f in rec["values"]])
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
@@ -216,7 +222,7 @@ def detectability(cfg, lib, figure=None):
     where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
     measurement noise at the middle of the validation's noise range. Measured on the library;
     `figure`: a path for the statistic against magnitude."""
-    feats = [f for f, m in zip(FEATURES, lib.model(list(FEATURES))[0]) if not np.isnan(m)]
+    feats = lib.known(FEATURES)
     mean, sd, sigs = lib.model(feats)
     rel = float(np.mean(cfg["noise_rel"]))
     noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
@@ -282,9 +288,8 @@ def score(key, verdicts):
     lib_cases = [k for k in key if k["kind"] == "library"]
     hits = [k for k in lib_cases if verdicts[k["name"]]["effect"] == k["effect"]]
     mag_err = [abs(verdicts[k["name"]]["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits]
-    shrinks = [verdicts[k["name"]]["shrink"] for k in lib_cases if "shrink" in verdicts[k["name"]]]
-    other = {m: [verdicts[k["name"]][m] for k in lib_cases if m in verdicts[k["name"]]]
-             for m in ("shrink_squared", "shrink_raw")}
+    shrinks = {m: [verdicts[k["name"]][m] for k in lib_cases if m in verdicts[k["name"]]]
+               for m in ("shrink", "shrink_squared", "shrink_raw")}
     false = lambda kind: sum(1 for k in key if k["kind"] == kind and verdicts[k["name"]]["verdict"] == "attributed")  # noqa: E731
     return {"cases": len(key), "library_cases": len(lib_cases),
             "null_cases": sum(1 for k in key if k["kind"] == "null"),
@@ -293,8 +298,7 @@ def score(key, verdicts):
             "magnitude_rel_error_median": float(np.median(mag_err)) if mag_err else float("nan"),
             "null_false_attributions": false("null"),
             "out_of_library_false_attributions": false("out_of_library"),
-            "median_shrink": float(np.median(shrinks)) if shrinks else float("nan"),
-            **{f"median_{m}": float(np.median(v)) if v else float("nan") for m, v in other.items()}}
+            **{f"median_{m}": float(np.median(v)) if v else float("nan") for m, v in shrinks.items()}}
 
 
 def scores_markdown(s):
