@@ -30,21 +30,20 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
     they touch again (YADE's Ip2 gives it 2 R1 R2 / ((R1 + R2) R) of the link's stiffness).
 
     Returns dict with Fn, Fs, state ([steps, links]) and events (list of dicts: step index or
-    steps[k], link, mode, Fn, Fs just before the change)."""
+    steps[k], link, mode, and the Fn and trial Fs that Table 1 judged at that step)."""
     D, ds, L = (np.atleast_2d(np.asarray(a, float)) for a in (D, ds, L))
     n_steps, n = D.shape
     kn, ks, T, C, mu, L_ut, cf = (_per_link(v, n) for v in (kn, ks, T, C, mu, L_ut, contact_factor))
     state = np.full(n, INTACT) if state0 is None else np.asarray(state0).copy()
     fs = np.zeros(n) if fs0 is None else np.asarray(fs0, float).copy()
-    fn_prev = np.zeros(n)
     out_fn, out_fs, out_state = np.zeros((n_steps, n)), np.zeros((n_steps, n)), np.zeros((n_steps, n), int)
     events = []
     step_ids = np.arange(n_steps) if steps is None else np.asarray(steps)
 
-    def log(k, mask, mode, fn_before, fs_before):
+    def log(k, mask, mode, fn_judged, fs_judged):
         for j in np.flatnonzero(mask):
             events.append({"step": int(step_ids[k]), "link": int(j), "mode": mode,
-                           "Fn": float(fn_before[j]), "Fs": float(fs_before[j])})
+                           "Fn": float(fn_judged[j]), "Fs": float(fs_judged[j])})
 
     for k in range(n_steps):
         d = D[k]
@@ -52,7 +51,6 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
         kn_k, ks_k = np.where(sepd, kn * cf, kn), np.where(sepd, ks * cf, ks)
         fn = kn_k * d
         fs_trial = fs - ks_k * ds[k]
-        fs_before = fs.copy()
         new_fs = fs_trial.copy()
         new_fn = fn.copy()
         intact = state == INTACT
@@ -67,9 +65,9 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
         new_fs[slide] = np.sign(fs_trial[slide]) * mu[slide] * fn[slide]
         broken_open = cut | sep_t
         new_fn[broken_open], new_fs[broken_open] = 0.0, 0.0
-        log(k, cut, TENSION_CUTOFF, fn_prev, fs_before)
-        log(k, slide, CRACK_SLIDE, fn_prev, fs_before)
-        log(k, sep_t, CRACK_SEPARATION, fn_prev, fs_before)
+        log(k, cut, TENSION_CUTOFF, fn, fs_trial)
+        log(k, slide, CRACK_SLIDE, fn, fs_trial)
+        log(k, sep_t, CRACK_SEPARATION, fn, fs_trial)
         # cracked: separation beyond L_ut, open, or friction only
         gone = cracked & (L[k] > L_ut)
         after = (cracked & ~gone) | sepd
@@ -79,11 +77,11 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
         over = closed & (np.abs(fs_trial) > fcap)
         new_fs[over] = np.sign(fs_trial[over]) * fcap[over]
         new_fn[is_open | gone], new_fs[is_open | gone] = 0.0, 0.0
-        log(k, gone, SEPARATION, fn_prev, fs_before)
+        log(k, gone, SEPARATION, np.zeros(n), np.zeros(n))   # an open link carries no force
         state = state.copy()
         state[cut | shear_fail] = CRACKED
         state[gone] = SEPARATED
-        fs, fn_prev = new_fs, new_fn
+        fs = new_fs
         out_fn[k], out_fs[k], out_state[k] = new_fn, new_fs, state
     return {"Fn": out_fn, "Fs": out_fs, "state": out_state, "events": events}
 

@@ -15,14 +15,10 @@ import pytest
 def test_assembly_events_agree_with_reference(tmp_path, disorder):
     cfg = json.loads((ROOT / "configs/check-law.json").read_text())
     cfg["specimen_overrides"].update({"radius": 20.0, "gauge_length": 80.0, "packing_disorder": disorder})
-    # fast enough to break the specimen in a few thousand steps. The lattice runs at the study's
-    # sweep intervals, slow enough that no impact flips a link from tension to compression between
-    # two looks of the friction switch. The 31-disk random packing fails in one burst whatever the
-    # plate speed (measured at 100 and 50 mm/s: 5-6 switch_lag_breaks, the known difference
-    # make check-law counts), so it is checked with the exact composition (every link every step).
+    # fast enough to break the specimen in a few thousand steps, at the study's sweep interval
+    # (configs/loading.json). The 31-disk random packing fails in one burst, where links flip
+    # between tension and compression from one step to the next: the friction switch must follow.
     cfg["loading_overrides"].update({"max_steps": 5000 if disorder else 2500, "plate_velocity": 100.0 if disorder else 400.0})
-    if disorder:
-        cfg["loading_overrides"].update({"sweep_interval": 1, "full_sweep_interval": 1})
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))
     env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
@@ -34,6 +30,7 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     assert {"tension_cutoff", "separation"} <= set(s["events_by_mode"]), s["events_by_mode"]
     assert s["events_only_in_yade"] == 0 and s["events_only_in_reference"] == 0, s
     assert s["switch_lag_breaks"] == 0, s
+    assert s["other_row_breaks"] > 0, s     # the case does exercise the re-judged breaks
     assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
     assert s["snapshot_violations"] == 0
     # YADE turns the shear force with the contact by a first-order rotation (ScGeom::rotate), the

@@ -26,6 +26,11 @@ def compare(path, lp=LP):
     assert np.max(np.abs(r["Fs"][:, 0] - y["Fs"])) <= REL_TOL * scale
     assert (r["state"][:, 0] == y["state"]).all()
     assert [(e["step"], e["mode"]) for e in r["events"]] == [(e["step"], e["mode"]) for e in y["events"]]
+    # each event carries the forces Table 1 judged at its step (a tension cut-off: Fn only)
+    for ey, er in zip(y["events"], r["events"]):
+        assert abs(ey["Fn"] - er["Fn"]) <= REL_TOL * scale, (ey, er)
+        if ey["mode"] != "tension_cutoff":
+            assert abs(ey["Fs"] - er["Fs"]) <= REL_TOL * scale, (ey, er)
     return y, r
 
 
@@ -51,11 +56,33 @@ def test_tension_cohesion_only_then_crack_separation_and_reload():
     path = np.vstack([sl.ramp(-fn / LP.kn, 0, 20), sl.ramp(0, fs_mid / LP.ks, 30)])
     y, _ = compare(path)
     assert y["state"][-1] == INTACT and abs(y["Fs"][-1]) > LP.C + LP.mu * fn
+    assert y["diagnostics"]["false_breaks_undone"] == 0   # intact links start on the tension row: exact here
     path = np.vstack([path, sl.ramp(0, 0.2 * LP.C / LP.ks, 10), sl.ramp(fn / LP.kn - 0.3 * LP.C / LP.kn, 0, 20),
                       sl.ramp(0, 0.5 * LP.C / LP.ks, 20)])
     y, _ = compare(path)
     assert [e["mode"] for e in y["events"]] == ["crack_separation"]
     assert y["Fn"][-1] > 0 and abs(y["Fs"][-1]) == pytest.approx(LP.mu * y["Fn"][-1], rel=1e-9)
+
+
+def test_switch_follows_the_sign_both_ways():
+    """Tension with |Fs| between C - mu |Fn| and C, then compression with |Fs| between C and
+    C + mu Fn, then tension again within C: intact throughout (JCFpm's tension row breaks it once
+    in compression, which is undone, and the watched link's switch follows the sign from then on),
+    then the crack-slide at the step and with the forces of the reference."""
+    fn_t, fn_c = -0.5 * LP.T, 0.5 * LP.C / LP.mu
+    fs_mid = LP.C - 0.5 * LP.mu * abs(fn_t)
+    path = np.vstack([sl.ramp(-fn_t / LP.kn, 0, 20), sl.ramp(0, fs_mid / LP.ks, 30),
+                      sl.ramp((fn_t - fn_c) / LP.kn, 0, 20), sl.ramp(0, 0.2 * LP.C / LP.ks, 20)])
+    y, _ = compare(path)
+    assert y["state"][-1] == INTACT and LP.C < abs(y["Fs"][-1]) < LP.C + LP.mu * y["Fn"][-1]
+    assert y["diagnostics"]["false_breaks_undone"] == 1
+    back = np.vstack([path, sl.ramp(0, -0.15 * LP.C / LP.ks, 10), sl.ramp((fn_c - fn_t) / LP.kn, 0, 20),
+                      sl.ramp((fn_t - fn_c) / LP.kn, 0, 20)])
+    y, _ = compare(back)
+    assert y["state"][-1] == INTACT and y["diagnostics"]["false_breaks_undone"] == 1
+    y, _ = compare(np.vstack([back, sl.ramp(0, 0.8 * LP.C / LP.ks, 40)]))
+    assert [e["mode"] for e in y["events"]] == ["crack_slide"]
+    assert abs(y["events"][0]["Fs"]) > LP.C + LP.mu * y["events"][0]["Fn"]
 
 
 def test_tension_cutoff():

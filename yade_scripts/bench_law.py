@@ -34,7 +34,7 @@ def measure(n_disks, cfg):
     st.start_loading()
     O.run(cfg["preload_steps"], True)   # load the specimen so the law has work to do
     full = list(O.engines)
-    plain = [e for e in full if e.label not in ("table1", "steel")]
+    plain = [e for e in full if not e.label.startswith("table1")]
     t1, t0 = [], []
     for _ in range(cfg["blocks"]):
         for engines, acc in ((full, t1), (plain, t0)):

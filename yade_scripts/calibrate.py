@@ -53,7 +53,7 @@ def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, ass
     width, height = 2 * radius * n_cols, radius * (2 + np.sqrt(3) * (n_rows - 1))
     xy, radii = disordered_lattice(width, height, radius, disorder_of(assembly), seed=1)
     # strong links: the elastic test must not crack
-    a = Assembly(xy, radius, lp, strength_factors=[1e6] * 10 ** 6, damping=damping, sweep_interval=10 ** 6,
+    a = Assembly(xy, radius, lp, strength_factors=lambda n: [1e6] * n, damping=damping, sweep_interval=10 ** 6,
                  radii=radii)
     y = a.xy[:, 1]
     bottom = np.where(y < y.min() + 0.5 * radius)[0]

@@ -26,7 +26,8 @@ def _read(path, source):
 
 # Bumped when a code change alters what a case computes, so cached runs of the old code are not reused.
 # 2: a slot narrower than the row pitch cuts the nearest row (5 mm disks had an uncut lower slot).
-MODEL_VERSION = 2
+# 3: every shear break judged by Table 1 with its own step's Fn (false JCFpm breaks undone).
+MODEL_VERSION = 3
 
 
 def case_key(case):

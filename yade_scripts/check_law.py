@@ -87,6 +87,10 @@ def main(argv=None):
         fn, fs = rec["Fn"][k], np.abs(rec["Fs"][k])
         cap = np.where(fn >= 0, np.asarray(law.C) + law.lp.mu * fn, np.asarray(law.C))
         viol += int(np.sum(intact & ((fs > cap * (1 + 1e-9)) | (-fn > np.asarray(law.T) * (1 + 1e-9)))))
+    # shear breaks whose mode is not the row of the sign of Fn recorded at their step (independent of the law's own books)
+    row = {int(st): j for j, st in enumerate(rec["iter"])}
+    lag = sum(1 for e in law.events if e["mode"] in ("crack_slide", "crack_separation")
+              and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
     scale = max(law.lp.T, law.lp.C)
     mismatches = sorted(({"link": k[0], "yade_mode": y_ev[k]["mode"], "reference_mode": r_ev[k]["mode"],
                           "yade_step": y_ev[k]["step"], "reference_step": r_ev[k]["step"]}
@@ -102,14 +106,12 @@ def main(argv=None):
                "snapshot_violations": viol,
                "max_force_difference_rel": float(dF.max() / scale),
                "max_force_difference_at": {"step": int(rec["iter"][worst_step]), "link": int(worst_link)},
-               "mismatches": mismatches, "separations_off_near_list": law.separations_off_near_list,
-               "switch_lag_breaks": law.switch_lag_breaks,
-               "sweep_interval": loading["sweep_interval"], "full_sweep_interval": loading["full_sweep_interval"],
+               "mismatches": mismatches, "switch_lag_breaks": lag, **law.diagnostics(),
+               "sweep_interval": loading["sweep_interval"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
-               "note": "differences come from the sweep: the friction switch uses the sign of Fn from the last "
-                       "visit, and once one link breaks at another step than in the reference, the "
-                       "neighbours' kinematics (recorded from YADE) differ from what the reference would "
-                       "produce; run with sweep_interval = full_sweep_interval = 1 for the exact composition"}
+               "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "
+                       "(recorded from YADE) differ from what the reference would produce, so one early "
+                       "difference shows as several"}
     write_json(out / "summary.json", summary)
     np.savez_compressed(out / "links.npz", **rec)
     print(json.dumps({k: summary[k] for k in ("events", "mode_agreement", "step_agreement", "snapshot_violations",

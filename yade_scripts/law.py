@@ -1,25 +1,33 @@
 """The paper's Table 1 pore law, composed from YADE's JCFpm law and one Python engine.
 
 How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictionalPM.cpp):
-  * JCFpm computes Fn = kn (pen - initD) (> 0 compression) and an incremental Fs, breaks a bonded
-    link in pure tension when -Fn > FnMax (our tension cut-off T) and in shear when
-    |Fs| > FsMax + tanFrictionAngle * Fn. With neverErase=True a broken link stays, carries no force
-    while open and friction only (|Fs| <= tan * Fn) when closed: Table 1's after-failure rows.
-  * Table 1 differs in tension: an intact link in tension resists |Fs| <= C (no friction) while
-    JCFpm would give C + mu Fn < C. The sweep below sets tanFrictionAngle = mu on intact links in
-    compression and 0 on intact links in tension, so JCFpm's criterion is exactly Table 1's
-    (C + mu Fn, or C) - with the sign of Fn of the previous step for the watched links.
-  * Table 1 keeps a cracked link until its length passes L_ut; the sweep erases it there.
-  * At the step of a crack-slide JCFpm leaves Fs = C + mu Fn; Table 1 says Fs = mu Fn. When the
-    sweep runs every step it corrects that step's force; otherwise JCFpm caps it at mu Fn from the
-    next step on.
-Known differences from Table 1 (measured by make check-law): the friction switch acts one step
-late (and up to full_sweep_interval steps late for links off the watch list, whose shear force is
-too far from the cap for the switch to decide a break).
+  * JCFpm computes Fn = kn (pen - initD) (> 0 compression) and an incremental trial shear force,
+    breaks a bonded link in pure tension when -Fn > FnMax (our tension cut-off T) and in shear when
+    |Fs| > FsMax + tanFrictionAngle * Fn. With neverErase=True a broken link stays, carries no
+    force while open and friction only (|Fs| <= tan * Fn) when closed: Table 1's after-failure rows.
+  * Table 1's intact cap is C + mu max(Fn, 0). For tanFrictionAngle in {0, mu} JCFpm's cap
+    C + tan Fn is never above it (tan = 0 in compression gives C, tan = mu in tension C - mu |Fn|),
+    so JCFpm never misses a Table 1 shear break; it can only break early. Every shear break JCFpm
+    reports is judged again by Table 1 with this step's Fn and trial shear force (rebuilt, see
+    `trial_shear`) before the integrator moves the disks; a false break is undone: bond, forces on
+    the link and on both disks restored.
+  * The friction switch: every intact link starts on the tension row (tan = 0), which is exact in
+    tension and can only break early in compression, where the undo finds it. A link that Table 1
+    kept that way (compression, C < |Fs| <= C + mu Fn) is watched: after the integrator has moved
+    the disks, its next Fn sign is computed from the new positions exactly as YADE's geometry will
+    compute it, and its switch set to that row. It leaves the watch list (back to tan = 0) once
+    |Fs| < `UNWATCH_FRACTION` C. No pass over all intact links is needed.
+  * Table 1 keeps a cracked link until its length passes L_ut; the engine erases it there.
+  * At the step of a crack-slide JCFpm leaves Fs = C + tan Fn; Table 1 says Fs = mu Fn at once:
+    the engine corrects that step's force.
+  * Re-contact after separation (Table 1 is silent): a separated pair that touches again meets as
+    a new frictional contact (Ip2's stiffness, friction mu, no cohesion): the crack faces are
+    there, the bond is not.
 
-Steel links (the paper's double-pore reinforcement) act in parallel with the concrete link of the
-same pair: elastic to the yield force, then perfectly plastic, broken past the ultimate strain.
-They are few, so a per-step Python engine applies them.
+Steel links (the paper's double-pore reinforcement) join two disks of one bar row that lie
+`bar_link_span` disk spacings apart, in parallel with the concrete links between them: elastic
+to the yield force, then perfectly plastic, broken past the ultimate strain. They are few, so the
+per-step Python engine applies them.
 """
 import math
 
@@ -33,8 +41,15 @@ from yade.wrapper import (JCFpmMat, Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictio
 from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEPARATION,  # noqa: E402
                               TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE, ALL_MODES)
 
-# Fn and Fs are the link's forces at forces_step, the last step the sweep read them before the change
-EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode", "forces_step"]
+# Fn and Fs are the forces Table 1 judged at the step of the event (Fs: the trial shear force).
+# A tension cut-off leaves Fs empty: JCFpm's tension branch returns before it computes that step's
+# shear force, and the cut-off does not depend on it.
+EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
+
+# PyRunner commands are strings run in YADE's namespace: they reach the law through this table
+# (one entry per built assembly), not through a global of __main__.
+RUNNERS = {}
+UNWATCH_FRACTION = 0.8   # hysteresis: a watched link whose |Fs| falls below this x C goes back to tan = 0
 
 
 def concrete_material(lp, label="concrete"):
@@ -51,7 +66,9 @@ def concrete_material(lp, label="concrete"):
 def interaction_functors(interaction_range):
     ig2 = Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=interaction_range, label="ig2")
     ip2 = Ip2_JCFpmMat_JCFpmMat_JCFpmPhys(cohesiveTresholdIteration=1, label="ip2")
-    law = Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM(neverErase=True, label="jcfpm")
+    # useStrainEnergy: JCFpm stores the link's energy of the previous step's forces, which lets the
+    # engine rebuild the trial shear force of a break (Table1Law.trial_shear)
+    law = Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM(neverErase=True, useStrainEnergy=True, label="jcfpm")
     return ig2, ip2, law
 
 
@@ -72,78 +89,87 @@ def scalar_forces(i):
     return fn, fs
 
 
-class Table1Law:
-    """Keeps each pore link's Table 1 state and the event log; runs as a YADE PyRunner."""
+def tangent(n):
+    """The 2D tangent t = (-ny, nx) in which shear forces are scalars."""
+    return Vector3(-n[1], n[0], 0.0)
 
-    def __init__(self, lp, links, strength_factors=None, sweep_interval=1, steel=None):
-        self.lp = lp
+
+class Table1Law:
+    """Each pore link's Table 1 state and the event log; `step` runs every step as a YADE PyRunner,
+    between the interaction loop and the integrator."""
+
+    def __init__(self, lp, links, law2, crack_file, strength_factors=None, sweep_interval=1, steel=None):
+        """Built after the first step created the links: sets each one's stiffness and strengths."""
+        self.lp, self.law2, self.crack_file = lp, law2, str(crack_file)
         self.links = [tuple(sorted(map(int, ab))) for ab in links]
         n = len(self.links)
-        f = list(strength_factors)[:n] if strength_factors is not None else [1.0] * n
+        self.index = {ab: k for k, ab in enumerate(self.links)}
+        f = [1.0] * n if strength_factors is None else [float(x) for x in strength_factors]
+        if len(f) != n:
+            raise ValueError(f"{len(f)} strength factors for {n} links")
         self.T = [lp.T * fi for fi in f]
         self.C = [lp.C * fi for fi in f]
+        self.mu = lp.mu
         self.state = [INTACT] * n
-        self.tan = [None] * n
-        self.last = [(0.0, 0.0)] * n   # (Fn, Fs) at the last sweep: "just before" a change
+        self.tan = [0.0] * n          # each intact link's friction switch: mu (compression row) or 0 (tension row)
+        self.L0, self.L_ut = self._apply_link_parameters()
         self.sweep_interval = int(sweep_interval)
-        self.events = []
         self.steel = steel or []       # list of SteelLink
-        self.tan_mu = lp.mu
+        self.events = []
+        self.crack_offset, self.cracks_seen, self.crack_columns = 0, 0, None
+        self.cracked = []      # cracked links, not yet separated
+        self.near_ut = []      # cracked links that may pass L_ut before the next pass over `cracked`
+        self.L_last = {}       # cracked link -> (length, step) at the last pass over `cracked`
+        self.last_cracked = -10 ** 9
+        self.grid_cell = lp.L0
+        self.grid = self._link_grid()
+        self.watch = {}        # watched link -> (phys, geom, state of disk 1, state of disk 2, R1 + R2)
+        self.fs_last = {}      # watched link -> its Fs along t at the end of the last step
+        self.other_row_breaks = 0             # JCFpm breaks judged by the row of the other sign, judged again
+        self.false_breaks_undone = 0          # ... of which Table 1 rejects these: restored
+        self.separations_off_near_list = 0    # found by a pass over `cracked`, not on near_ut
+        self.ambiguous_trials = 0             # breaks whose trial Fs had two possible signs (see trial_shear)
+        self.max_watched = 0
 
-    # -- set-up -------------------------------------------------------------------------
-    def apply_link_parameters(self, area_override=True):
-        """After the first step created the links: set each one's stiffness and strengths."""
-        missing = []
-        self.L0 = [self.lp.L0] * len(self.links)     # initial length of each link (a disordered packing varies)
-        self.L_ut = [self.lp.L_ut] * len(self.links)
+    def _apply_link_parameters(self):
+        missing, L0, L_ut = [], [], []
+        gap = self.lp.L_ut - self.lp.L0       # the same separation opening for every link
         for k, (a, b) in enumerate(self.links):
-            i = O.interactions[a, b]
-            if i is None or not i.isReal:
+            i = real_interaction(a, b)
+            if i is None:
                 missing.append((a, b))
                 continue
             p = i.phys
-            self.L0[k] = (O.bodies[b].state.pos - O.bodies[a].state.pos).norm()
-            self.L_ut[k] = self.L0[k] + (self.lp.L_ut - self.lp.L0)   # the same separation opening for every link
+            L0.append((O.bodies[b].state.pos - O.bodies[a].state.pos).norm())  # a disordered packing varies
+            L_ut.append(L0[-1] + gap)
             p.kn, p.ks = self.lp.kn, self.lp.ks
             p.FnMax, p.FsMax = self.T[k], self.C[k]
-            if area_override:
-                p.crossSection = self.lp.area  # width x t, not JCFpm's pi Rmin^2
-            p.tanFrictionAngle = self.tan_mu
+            p.crossSection = self.lp.area   # width x t, not JCFpm's pi Rmin^2
+            p.tanFrictionAngle = 0.0
             p.isCohesive = True
-            self.tan[k] = self.tan_mu
         if missing:
             raise RuntimeError(f"{len(missing)} pore links were not created by the collider, e.g. {missing[:3]}")
+        return L0, L_ut
 
-    # -- the sweep ------------------------------------------------------------------------
-    # Cost matters (a Python visit of every link costs ~5 us), so the sweep runs every step but
-    # visits few links: breaks are found from JCFpm's crack file (exact step, position, type);
-    # the friction switch is updated every step for the watch list (intact links whose normal
-    # force may change sign before the next full pass while their shear force is near the cap)
-    # and every full_sweep_interval steps for all intact links; separation beyond L_ut is tested
-    # every step for the open cracked links and the closed ones whose length may reach L_ut
-    # before the next pass over all cracked links (every sweep_interval steps).
-    def attach(self, law2, full_sweep_interval, crack_file):
-        self.law2, self.full_interval, self.crack_file = law2, int(full_sweep_interval), crack_file
-        self.crack_offset, self.cracks_seen, self.last_full, self.last_cracked = 0, 0, -10 ** 9, -10 ** 9
-        self.index = {ab: k for k, ab in enumerate(self.links)}
-        self.D_last = [0.0] * len(self.links)
-        self.Fs_last = [0.0] * len(self.links)
-        self.L_last = {}
-        self.watch = list(range(len(self.links)))
-        self.cracked = []      # cracked links, not yet separated
-        self.near_ut = []      # cracked links that may pass L_ut before the next pass over `cracked`
-        self.forces_step = [0] * len(self.links)
-        self.separations_off_near_list = 0   # found by a pass over `cracked`, not on near_ut
-        self.switch_lag_breaks = 0   # shear breaks judged by the row of the other sign of Fn (known difference)
+    def _link_grid(self):
+        """Links by the grid cell of their midpoint, to find the link at a crack's contact point."""
+        grid = {}
+        for k, (a, b) in enumerate(self.links):
+            pa, pb = O.bodies[a].state.refPos, O.bodies[b].state.refPos
+            key = (int((pa[0] + pb[0]) / 2 // self.grid_cell), int((pa[1] + pb[1]) / 2 // self.grid_cell))
+            grid.setdefault(key, []).append(k)
+        return grid
 
-    def sweep(self):
+    # -- every step -------------------------------------------------------------------------
+    # A Python visit of every link costs ~5 us, so the engine visits few: breaks come from JCFpm's
+    # crack file (exact step and position), separation beyond L_ut is tested every step for the
+    # open cracked links and the closed ones that may reach L_ut before the next pass over all
+    # cracked links (every sweep_interval steps).
+    def step(self):
+        """Between the interaction loop and the integrator: judge this step's breaks, separations."""
         it = O.iter
         if self.law2.nbTensCracks + self.law2.nbShearCracks != self.cracks_seen:
             self._new_cracks(it)
-        if it - self.last_full >= self.full_interval:
-            self._full_pass(it)
-        else:
-            self._watch_pass(it)
         if it - self.last_cracked >= self.sweep_interval:
             self._cracked_pass(it)
         elif self.near_ut:
@@ -151,116 +177,145 @@ class Table1Law:
         if self.steel:
             self.steel_step()
 
-    def _set_tan(self, k, p, D):
-        want = self.tan_mu if D >= 0.0 else 0.0   # Table 1: friction in compression only
-        if want != self.tan[k]:
-            p.tanFrictionAngle = want
-            self.tan[k] = want
-
-    def _full_pass(self, it):
-        dt_steps = max(it - self.last_full, 1) if self.last_full >= 0 else 1
-        floor = 1e-3 * self.lp.T / self.lp.kn
-        watch = []
-        idx, state = self.index, self.state
-        for i in O.interactions:
-            k = idx.get((i.id1, i.id2)) if i.id1 < i.id2 else idx.get((i.id2, i.id1))
-            if k is None or state[k] != INTACT:
+    def after_integration(self):
+        """After the integrator: set each watched link's switch to the sign its Fn will have next step."""
+        mu = self.mu
+        for k in list(self.watch):
+            p, g, sa, sb, rsum = self.watch[k]
+            fs = p.shearForce.dot(tangent(g.normal))
+            if self.state[k] != INTACT or abs(fs) < UNWATCH_FRACTION * self.C[k]:
+                del self.watch[k]
+                self.fs_last.pop(k, None)
+                if self.state[k] == INTACT:
+                    p.tanFrictionAngle = self.tan[k] = 0.0
                 continue
-            p = i.phys
-            if not p.isCohesive:
-                continue  # found by _new_cracks
-            D = i.geom.penetrationDepth - p.initD
-            self._set_tan(k, p, D)
-            rate = abs(D - self.D_last[k]) / dt_steps
-            self.D_last[k] = D
-            fs = p.shearForce.norm()
-            margin = 6.0 * rate * self.full_interval + floor   # rates change: a wide look-ahead
-            if abs(D) <= margin:
-                # the sign may flip before the next pass; it matters only if the shear force can
-                # come within mu |Fn| of C (where the wrong friction switch would decide a break)
-                fs_rate = abs(fs - self.Fs_last[k]) / dt_steps
-                if fs + 6.0 * fs_rate * self.full_interval >= self.C[k] - self.tan_mu * self.lp.kn * (abs(D) + margin):
-                    watch.append(k)
-            self.Fs_last[k] = fs
-        self.watch, self.last_full = watch, it
+            self.fs_last[k] = fs
+            D = rsum - (sb.pos - sa.pos).norm() - p.initD    # Ig2_Sphere_Sphere_ScGeom's penetration, next step
+            want = mu if D >= 0.0 else 0.0
+            if want != self.tan[k]:
+                p.tanFrictionAngle = self.tan[k] = want
 
-    def _watch_pass(self, it):
-        keep = []
-        for k in self.watch:
-            if self.state[k] != INTACT:
-                continue
-            a, b = self.links[k]
-            i = O.interactions[a, b]
-            p = i.phys
-            if p.isCohesive:
-                D = i.geom.penetrationDepth - p.initD
-                self._set_tan(k, p, D)
-                self.last[k] = scalar_forces(i)
-                self.forces_step[k] = it
-                keep.append(k)
-        self.watch = keep
+    def _watch(self, k, i):
+        if k not in self.watch:
+            s1, s2 = O.bodies[i.id1], O.bodies[i.id2]
+            self.watch[k] = (i.phys, i.geom, s1.state, s2.state, s1.shape.radius + s2.shape.radius)
+            self.max_watched = max(self.max_watched, len(self.watch))
 
-    def _new_cracks(self, it):
-        """Read JCFpm's new crack records and name each break after its Table 1 row."""
+    def _crack_rows(self):
+        """JCFpm's new crack records, each a dict by the file's own header."""
         with open(self.crack_file) as f:
             f.seek(self.crack_offset)
             lines = f.readlines()
             self.crack_offset = f.tell()
-        self.cracks_seen = self.law2.nbTensCracks + self.law2.nbShearCracks
+        rows = []
         for line in lines:
             cols = line.split()
-            if not cols or cols[0] == "iter":
+            if not cols:
                 continue
-            step, ctype = int(cols[0]), int(cols[5])
-            x, y = float(cols[2]), float(cols[3])
-            k, i = self._link_at(x, y)
+            if cols[0] == "iter":
+                self.crack_columns = cols
+                continue
+            rows.append(dict(zip(self.crack_columns, cols)))
+        return rows
+
+    def _new_cracks(self, it):
+        """Judge each break JCFpm reported this step by Table 1; name it after its row or undo it."""
+        self.cracks_seen = self.law2.nbTensCracks + self.law2.nbShearCracks
+        for row in self._crack_rows():
+            k, i = self._link_at(float(row["p0"]), float(row["p1"]))
             if k is None:
                 continue
-            p = i.phys
-            D = i.geom.penetrationDepth - p.initD
-            if ctype == 1:                       # 2023.02a: 1 = tensile, 2 = shear
-                mode = TENSION_CUTOFF
+            p, g = i.phys, i.geom
+            if int(row["type"]) == 1:              # 2023.02a: 1 = tensile, 2 = shear
+                fn, fs, mode = p.kn * (g.penetrationDepth - p.initD), None, TENSION_CUTOFF
             else:
-                mode = CRACK_SEPARATION if D < 0.0 else CRACK_SLIDE
-                if (D < 0.0) != (self.tan[k] == 0.0):   # judged by the other sign's row: the switch lagged a flip
-                    self.switch_lag_breaks += 1
-                if mode == CRACK_SLIDE and step == it:
-                    self._correct_crack_slide(i, *self.links[k])
+                fn, fs = self.trial_shear(k, i, float(row["nrg"]))
+                if (fn >= 0.0) != (self.tan[k] == self.mu):
+                    self.other_row_breaks += 1
+                cap = self.C[k] + self.mu * fn if fn >= 0.0 else self.C[k]   # Table 1's intact rows
+                if abs(fs) <= cap:                 # JCFpm's row of the other sign broke it early
+                    self._undo_break(k, i, fn, fs)
+                    continue
+                mode = CRACK_SLIDE if fn >= 0.0 else CRACK_SEPARATION
+                if mode == CRACK_SLIDE:
+                    self._slide_at_friction(i, fn, fs)
             self.state[k] = CRACKED
             self.cracked.append(k)
             self.near_ut.append(k)       # until the next pass over `cracked` knows its rate
             self.L_last[k] = (self._length(k), it)
-            p.tanFrictionAngle = self.tan_mu       # after failure: friction only
-            self.tan[k] = self.tan_mu
-            fn0, fs0 = self.last[k]
-            self._event(step, O.time, i, *self.links[k], fn0, fs0, mode, forces_step=self.forces_step[k])
+            p.tanFrictionAngle = self.mu       # after failure: friction only
+            self.tan[k] = self.mu
+            self._event(it, O.time, *self.links[k], fn, fs, mode)
+
+    def trial_shear(self, k, i, crack_energy):
+        """(Fn, trial Fs along t) of this step for a link JCFpm just broke in shear.
+
+        JCFpm has replaced the trial force by its cap (or by zero in tension), but it keeps two
+        energies: strainEnergy = (Fn'^2 / kn + Fs'^2 / ks) / 2 of the previous step's forces, and
+        the crack record's energy, the same with its cap in place of Fs'. So
+        |Fs'|^2 = cap^2 + 2 ks (strainEnergy - crack_energy); the trial force is Fs' turned with the
+        contact (which keeps its length) minus ks times this step's shear increment. The sign of
+        Fs' is the watched link's stored one; otherwise the one that makes JCFpm's break consistent
+        (|trial| above its cap and, in compression, along the capped force it kept). Only a shear
+        increment larger than C / ks in one step leaves both signs possible (counted)."""
+        p, g = i.phys, i.geom
+        t = tangent(g.normal)
+        fn = p.kn * (g.penetrationDepth - p.initD)
+        jcfpm_cap = self.C[k] + fn * self.tan[k]
+        fs_prev = math.sqrt(max(jcfpm_cap ** 2 + 2.0 * p.ks * (p.strainEnergy - crack_energy), 0.0))
+        q = -p.ks * g.shearInc.dot(t)
+        if k in self.fs_last:
+            return fn, math.copysign(fs_prev, self.fs_last[k]) + q
+        kept = p.shearForce.dot(t)       # zero when JCFpm returned in tension
+        cands = [c for c in (fs_prev + q, -fs_prev + q) if abs(c) > abs(jcfpm_cap) and c * kept >= 0.0]
+        if len(cands) != 1:
+            self.ambiguous_trials += 1
+            return fn, math.copysign(fs_prev, q if kept == 0.0 else kept) + q
+        return fn, cands[0]
+
+    def _add_link_force(self, i, df):
+        """Add df to the force link i puts on its second disk (and -df on its first), with JCFpm's lever arms."""
+        g = i.geom
+        O.forces.addF(i.id1, -df)
+        O.forces.addF(i.id2, df)
+        O.forces.addT(i.id1, (g.refR1 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
+        O.forces.addT(i.id2, (g.refR2 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
+
+    def _undo_break(self, k, i, fn, fs):
+        """Restore a link that Table 1 keeps intact: bond, this step's forces, the disks' forces."""
+        p, g = i.phys, i.geom
+        n = g.normal
+        correct = n * fn + tangent(n) * fs
+        self._add_link_force(i, correct - (p.normalForce + p.shearForce))   # JCFpm applied the latter (zero in tension)
+        p.normalForce, p.shearForce = n * fn, tangent(n) * fs
+        p.isCohesive, p.isBroken, p.momentBroken = True, False, False
+        p.FnMax, p.FsMax = self.T[k], self.C[k]
+        p.tanFrictionAngle = self.tan[k] = self.mu if fn >= 0.0 else 0.0   # this step's row
+        self._watch(k, i)
+        self.false_breaks_undone += 1
+
+    def _slide_at_friction(self, i, fn, fs):
+        """Table 1: after a crack-slide Fs = mu Fn at once; JCFpm applied its cap this step."""
+        p = i.phys
+        target = tangent(i.geom.normal) * math.copysign(self.mu * fn, fs)
+        self._add_link_force(i, target - p.shearForce)
+        p.shearForce = target
 
     def _link_at(self, x, y):
         """The intact link that JCFpm just broke at contact point (x, y)."""
         best, best_d = (None, None), float("inf")
-        for k in self._candidates(x, y):
+        cx, cy = int(x // self.grid_cell), int(y // self.grid_cell)
+        for k in (k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])):
             if self.state[k] != INTACT:
                 continue
-            a, b = self.links[k]
-            i = O.interactions[a, b]
-            if i is None or not i.isReal or i.phys.isCohesive:
+            i = real_interaction(*self.links[k])
+            if i is None or i.phys.isCohesive:
                 continue
             c = i.geom.contactPoint
             d = (c[0] - x) ** 2 + (c[1] - y) ** 2
             if d < best_d:
                 best, best_d = (k, i), d
         return best
-
-    def _candidates(self, x, y):
-        if not hasattr(self, "_grid"):
-            self._cell = self.lp.L0
-            self._grid = {}
-            for k, (a, b) in enumerate(self.links):
-                pa, pb = O.bodies[a].state.refPos, O.bodies[b].state.refPos
-                key = (int((pa[0] + pb[0]) / 2 // self._cell), int((pa[1] + pb[1]) / 2 // self._cell))
-                self._grid.setdefault(key, []).append(k)
-        cx, cy = int(x // self._cell), int(y // self._cell)
-        return [k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self._grid.get((cx + dx, cy + dy), [])]
 
     def _length(self, k):
         """Link length from this step's contact geometry (the length the law used this step)."""
@@ -273,8 +328,7 @@ class Table1Law:
         if L <= self.L_ut[k]:
             return False
         a, b = self.links[k]
-        self._event(it, O.time, O.interactions[a, b], a, b, 0.0, 0.0, SEPARATION, opening=L - self.L0[k],
-                    forces_step=it)
+        self._event(it, O.time, a, b, 0.0, 0.0, SEPARATION, opening=L - self.L0[k])
         O.interactions.erase(a, b)
         self.state[k] = SEPARATED
         return True
@@ -302,30 +356,18 @@ class Table1Law:
                 near.append(k)
         self.cracked, self.near_ut, self.last_cracked = keep, near, it
 
-    def _correct_crack_slide(self, i, a, b):
-        """Table 1: after a crack-slide Fs = mu Fn at once; JCFpm applied C + mu Fn this step."""
-        p, g = i.phys, i.geom
-        fn = p.normalForce.dot(g.normal)
-        fs_vec = p.shearForce
-        mag = fs_vec.norm()
-        if mag <= 0.0:
-            return
-        target = fs_vec * (max(fn, 0.0) * self.tan_mu / mag)
-        df = target - fs_vec
-        p.shearForce = target
-        O.forces.addF(a, -df)
-        O.forces.addF(b, df)
-        O.forces.addT(a, (g.refR1 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
-        O.forces.addT(b, (g.refR2 - 0.5 * g.penetrationDepth) * g.normal.cross(-df))
-
-    def _event(self, it, t, i, a, b, fn, fs, mode, opening=None, link_class="concrete", forces_step=None):
+    def _event(self, it, t, a, b, fn, fs, mode, opening=None, link_class="concrete"):
         pa, pb = O.bodies[a].state.pos, O.bodies[b].state.pos
         L = (pb - pa).norm()
         self.events.append({"step": it, "time": t, "id1": a, "id2": b, "x": 0.5 * (pa[0] + pb[0]),
                             "y": 0.5 * (pa[1] + pb[1]), "Fn": fn, "Fs": fs,
                             "opening": L - self.L0[self.index[(a, b)]] if opening is None else opening,
-                            "link_class": link_class, "mode": mode,
-                            "forces_step": it if forces_step is None else forces_step})
+                            "link_class": link_class, "mode": mode})
+
+    def diagnostics(self):
+        """Counters of the composition for run.json and check-law."""
+        return {"other_row_breaks": self.other_row_breaks, "false_breaks_undone": self.false_breaks_undone, "ambiguous_trials": self.ambiguous_trials,
+                "max_watched_links": self.max_watched, "separations_off_near_list": self.separations_off_near_list}
 
     # -- steel ----------------------------------------------------------------------------
     def steel_step(self):
@@ -340,8 +382,7 @@ class Table1Law:
             if change:
                 self.events.append({"step": it, "time": t, "id1": s.a, "id2": s.b, "x": 0.5 * (pa[0] + pb[0]),
                                     "y": 0.5 * (pa[1] + pb[1]), "Fn": -s.last_force, "Fs": 0.0,
-                                    "opening": L - s.L0, "link_class": "steel", "mode": change,
-                                    "forces_step": it})
+                                    "opening": L - s.L0, "link_class": "steel", "mode": change})
             if f != 0.0:
                 fv = d * (f / L)   # f > 0 tension pulls the disks together
                 O.forces.addF(s.a, fv)

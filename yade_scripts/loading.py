@@ -5,7 +5,7 @@ LOADING_FIELDS = {  # field: (lo, hi, lo_open)
     "plate_velocity": (0.0, None, True), "max_displacement": (0.0, None, True), "stop_fraction": (0.0, 1.0, True),
     "damping": (0.0, 0.99, False), "dt_safety": (0.0, 1.0, True), "sweep_interval": (1, 10 ** 6, False),
     "history_interval": (1, 10 ** 7, False), "max_steps": (1, 10 ** 9, False),
-    "full_sweep_interval": (1, 10 ** 6, False), "preload_steps": (0, 10 ** 7, False),
+    "preload_steps": (0, 10 ** 7, False),
     "preload_ke_ratio": (0.0, 1.0, True)}
 
 

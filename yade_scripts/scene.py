@@ -12,7 +12,6 @@ yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
 from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,  # noqa: E402
                           NewtonIntegrator, PyRunner)
-import __main__  # noqa: E402  PyRunner commands are evaluated in __main__'s namespace
 
 DT_SAFETY_DEFAULT = 0.8
 
@@ -27,11 +26,12 @@ def critical_timestep(lp, links_per_disk=6, mass=None):
 
 
 class Assembly:
-    """A built scene: body ids, pore links and the Table 1 law object."""
+    """A built scene: body ids, pore links and the Table 1 law object.
+
+    strength_factors: a function of the number of links giving each link's strength factor."""
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
-                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, extra_engines=(), dt=None,
-                 full_sweep_interval=None, crack_key="defa", radii=None):
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, crack_key="defa", radii=None):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -63,7 +63,7 @@ class Assembly:
         O.engines = [ForceResetter(), InsertionSortCollider([self.bo1]), InteractionLoop([ig2], [ip2], [law]),
                      self.newton]
         self.dt_crit = critical_timestep(lp, mass=lp.disk_mass * float((radii.min() / self.radius) ** 2))
-        O.dt = dt if dt is not None else dt_safety * self.dt_crit
+        O.dt = dt_safety * self.dt_crit
         O.step()  # creates the links at their initial length: zero force
         if reach > interaction_range:   # the wider first-step reach also bonded some non-neighbours
             wanted = set(self.links)
@@ -72,13 +72,15 @@ class Assembly:
                     O.interactions.erase(i.id1, i.id2)
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
-        self.law = table1.Table1Law(lp, self.links, strength_factors, sweep_interval, steel)
-        self.law.apply_link_parameters()
-        self.law.attach(law, full_sweep_interval or sweep_interval, crack_file)
-        __main__._defa_table1_sweep = self.law.sweep
-        # one per-step runner: a Python call costs ~10 us, the sweep itself visits few links
-        engines = O.engines[:3] + [PyRunner(command="_defa_table1_sweep()", iterPeriod=1, label="table1")]
-        O.engines = engines + list(extra_engines) + [self.newton]
+        factors = strength_factors(len(self.links)) if strength_factors else None
+        self.law = table1.Table1Law(lp, self.links, law, crack_file, factors, sweep_interval, steel)
+        table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
+        table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
+        # two per-step runners, before and after the integrator: a Python call costs ~10 us, the
+        # law itself visits few links
+        run = "__import__('yade_scripts.law').law.RUNNERS['{}']()"
+        O.engines = O.engines[:3] + [PyRunner(command=run.format("step"), iterPeriod=1, label="table1"), self.newton,
+                                     PyRunner(command=run.format("after"), iterPeriod=1, label="table1_after")]
 
     def positions(self):
         return np.array([[O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]] for i in self.ids])

@@ -70,12 +70,10 @@ class ShearTest:
 
     def build(self):
         g, L = self.geo, self.loading
-        n_links_guess = 4 * len(g.xy)
-        factors = strength_factors(n_links_guess, self.spec.strength_cov, self.spec.seed)
+        factors = lambda n: strength_factors(n, self.spec.strength_cov, self.spec.seed)
         steel = [SteelLink(a, b, L0, k, fy, eu) for a, b, L0, k, fy, eu in self.steel]
         self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, factors,
-                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel,
-                          full_sweep_interval=int(L["full_sweep_interval"]), radii=g.radii)
+                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel, radii=g.radii)
         ids = self.a.ids
         if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
             rng = np.random.default_rng(self.spec.seed + 7919)
@@ -252,7 +250,7 @@ class ShearTest:
         run_info.update({"completed": True, "wall_time_s": time.time() - t0, "steps": O.iter, "dt": O.dt,
                          "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
                          "steel_links": len(self.steel), "stop_reason": stop_reason,
-                         "switch_lag_breaks": self.a.law.switch_lag_breaks,
+                         **self.a.law.diagnostics(),
                          "peak_load": peak, "load_zero": P0, **preload_info, "peak_tau": peak / self.geo.shear_plane_area,
                          "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
                          "support_x": self.geo.support_x, "link_params": self.lp.__dict__})

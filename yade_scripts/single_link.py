@@ -14,7 +14,7 @@ def drive(lp, path, steel=None, sweep_interval=1):
     """path: array [steps, 2] of increments (du_n opening > 0, du_t) of disk 1 relative to disk 0.
 
     Returns dict of per-step arrays: D, ds, L (kinematics the law saw), Fn, Fs, state, and the
-    steel force; plus the event list."""
+    steel force; plus the event list and the law's diagnostics (false breaks undone, ...)."""
     R = lp.L0 / 2.0
     xy = np.array([[0.0, 0.0], [lp.L0, 0.0]])
     steel_links = [SteelLink(0, 1, lp.L0, **steel)] if steel else None
@@ -46,6 +46,7 @@ def drive(lp, path, steel=None, sweep_interval=1):
         rec["steel_force"].append(steel_links[0].last_force if steel_links and not steel_links[0].broken else 0.0)
     out = {k: np.asarray(v) for k, v in rec.items()}
     out["events"] = list(a.law.events)
+    out["diagnostics"] = a.law.diagnostics()
     return out
 
 
