@@ -7,8 +7,8 @@ import math
 from dataclasses import dataclass, asdict
 from pathlib import Path
 
-from materials import lattice, strength
-from materials.errors import ConfigError, require_fields, require_number
+from materials import lattice, schema, strength
+from materials.errors import ConfigError, require_number
 
 HERE = Path(__file__).resolve().parent
 PAPER_FILE = HERE / "paper.json"
@@ -20,22 +20,12 @@ WC_VALUES = ("0.6", "0.9")
 SET_KINDS = ("test", "eq")
 
 
-def _load_json(path):
-    path = Path(path)
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(path, "<file>", "an existing JSON file") from None
-    except json.JSONDecodeError as e:
-        raise ConfigError(path, "<file>", f"valid JSON ({e.msg} at line {e.lineno})") from None
-
-
 def paper_facts():
-    return _load_json(PAPER_FILE)
+    return schema.read_json(PAPER_FILE)
 
 
 def assumed_facts():
-    return _load_json(ASSUMED_FILE)
+    return schema.read_json(ASSUMED_FILE)
 
 
 @dataclass(frozen=True)
@@ -52,26 +42,23 @@ class MaterialSet:
     tensile_strain: float
     density: float
 
-    FIELDS = {  # field: (lo, hi, lo_open, hi_open, meaning)
-        "fc": (0.0, None, True, False, "compressive strength N/mm2"),
-        "E": (0.0, None, True, False, "Young's modulus N/mm2"),
-        "nu": (lattice.NU_MIN, lattice.NU_MAX, True, False, "Poisson's ratio the lattice can represent"),
-        "cohesion": (0.0, None, True, False, "cohesion N/mm2"),
-        "friction": (0.0, None, False, False, "friction coefficient"),
-        "ft": (0.0, None, True, False, "tensile strength N/mm2"),
-        "tensile_strain": (0.0, 1.0, True, True, "ultimate tensile strain (-)"),
-        "density": (0.0, None, True, False, "density kg/m3"),
+    # the material file's schema (units as above); a name becomes a folder name, so it is restricted
+    SCHEMA = {
+        "name": schema.safe_name,
+        "wc": schema.text(),                               # water/cement ratio, e.g. "0.6"
+        "fc": schema.number(0.0, 200.0, lo_open=True),     # compressive strength N/mm2
+        "E": schema.number(1e3, 1e6),                      # Young's modulus N/mm2
+        "nu": schema.number(lattice.NU_MIN, lattice.NU_MAX, lo_open=True),   # Poisson's ratio the lattice can represent
+        "cohesion": schema.number(0.0, 100.0, lo_open=True),   # N/mm2
+        "friction": schema.number(0.0, 5.0),               # friction coefficient
+        "ft": schema.number(0.0, 50.0, lo_open=True),      # tensile strength N/mm2
+        "tensile_strain": schema.number(0.0, 0.1, lo_open=True),   # ultimate tensile strain (-)
+        "density": schema.number(100.0, 10000.0),          # kg/m3
     }
 
     @classmethod
     def from_dict(cls, data, source):
-        require_fields(source, data, ["name", "wc"] + list(cls.FIELDS))
-        for f in ("name", "wc"):
-            if not isinstance(data[f], str) or not data[f]:
-                raise ConfigError(source, f, "a non-empty string", data[f])
-        vals = {f: require_number(source, f, data[f], lo, hi, lo_open, hi_open)
-                for f, (lo, hi, lo_open, hi_open, _) in cls.FIELDS.items()}
-        return cls(name=data["name"], wc=data["wc"], **vals)
+        return cls(**schema.check_fields(data, cls.SCHEMA, str(source)))
 
     def to_dict(self):
         return asdict(self)
@@ -79,10 +66,9 @@ class MaterialSet:
 
 def paper_set(wc, kind):
     """Table 2 parameter set: kind 'test' (measured) or 'eq' (ft and C from Eqs. 1 and 4)."""
-    if wc not in WC_VALUES:
-        raise ConfigError(PAPER_FILE, "wc", f"one of {WC_VALUES}", wc)
-    if kind not in SET_KINDS:
-        raise ConfigError(PAPER_FILE, "set", f"one of {SET_KINDS}", kind)
+    if wc not in WC_VALUES or kind not in SET_KINDS:
+        raise ConfigError("material set", "name", f"a paper set 'wc<w/c>-<kind>' with w/c in {WC_VALUES} and "
+                          f"kind in {SET_KINDS}, or a path to a .json material file", f"wc{wc}-{kind}")
     c = paper_facts()["concrete"][wc]
     fc = c["fc"]["value"]
     if kind == "test":
@@ -101,16 +87,35 @@ def material_set(spec):
     if isinstance(spec, str) and spec.startswith("wc") and "-" in spec and not spec.endswith(".json"):
         wc, kind = spec[2:].split("-", 1)
         return paper_set(wc, kind)
-    return MaterialSet.from_dict(_load_json(spec), spec)
+    if not isinstance(spec, str) or not spec.endswith(".json"):
+        raise ConfigError("material set", "name", "a paper set 'wc<0.6|0.9>-<test|eq>' or a path to a .json material file", spec)
+    return MaterialSet.from_dict(schema.read_json(spec), spec)
 
 
 def all_paper_sets():
     return [paper_set(wc, k) for wc in WC_VALUES for k in SET_KINDS]
 
 
+def assembly_name(disorder):
+    """The calibration entry of a packing: 'hex' (the regular lattice) or 'disordered-<d>'."""
+    return "hex" if disorder == 0 else f"disordered-{disorder:g}"
+
+
+def assembly_disorder(name):
+    """The inverse of assembly_name: 'hex' -> 0, 'disordered-0.1' -> 0.1."""
+    prefix, _, d = str(name).partition("-")
+    try:
+        v = 0.0 if name == "hex" else float(d)
+    except ValueError:
+        v = -1.0
+    if not (name == "hex" or (prefix == "disordered" and 0.0 < v <= 0.25)):
+        raise ConfigError("assembly", "name", "'hex' or 'disordered-<d>' with 0 < d <= 0.25", name)
+    return v
+
+
 def calibration_factors(assembly):
     """Stiffness correction factors for an assembly type (1.0 = closed form exact)."""
-    data = _load_json(CALIBRATION_FILE)
+    data = schema.read_json(CALIBRATION_FILE)
     if assembly not in data["assemblies"]:
         raise ConfigError(CALIBRATION_FILE, "assemblies", f"an entry for '{assembly}' "
                           f"(known: {sorted(data['assemblies'])})")

@@ -56,20 +56,21 @@ def strengths(fc):
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1:
-        print("usage: python3 -m materials.strength FC   (compressive strength in N/mm2, > 0)",
-              file=sys.stderr)
-        return 2
+    import argparse
+    ap = argparse.ArgumentParser(prog="python3 -m materials.strength",
+                                 description="Eqs. 1-4 of the paper for one compressive strength, as one JSON object.")
+    ap.add_argument("fc", metavar="FC", help="compressive strength f'c in N/mm2 (> 0)")
+    args = ap.parse_args(argv)
     try:
-        fc = float(argv[0])
+        fc = float(args.fc)
     except ValueError:
-        print(f"command line: field 'FC' must be a number > 0 N/mm2 (got {argv[0]!r})", file=sys.stderr)
-        return 2
+        fc = None
     try:
+        if fc is None or not math.isfinite(fc):
+            raise ConfigError("command line", "FC", "a finite number > 0 (N/mm2)", args.fc)
         print(json.dumps(strengths(fc)))
     except ConfigError as e:
-        print(f"command line: {e}", file=sys.stderr)
+        print(f"error: {e}", file=sys.stderr)
         return 2
     return 0
 

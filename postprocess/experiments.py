@@ -5,14 +5,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from materials import params
-from materials.errors import ConfigError, require_fields, require_number
+from materials import params, schema
+from materials.errors import ConfigError, require_number
+from materials.schema import SAFE_NAME, list_of, map_of, number, obj, optional, safe_name, text
 from postprocess.features import FEATURES, initial_stiffness
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ROOT / "materials" / "experiments"
-RECORD_FIELDS = ("name", "specimen", "material_set", "sigma_n", "measured", "curves")
 MATERIAL_QUANTITIES = ("fc", "E", "nu", "friction", "ft")
+VALUE_RANGES = {   # what a measured value may be, in the units of postprocess.features.FEATURES (E: 1e4 N/mm2, Table 2)
+    "initial_stiffness": (0.0, 1e6), "onset_tau": (0.0, 100.0), "peak_tau": (0.0, 100.0), "gamma_peak": (0.0, 1e5),
+    "softening_disp": (0.0, 100.0), "residual": (0.0, 2.0), "outside_fraction": (0.0, 1.0), "bending_first": (0.0, 1.0),
+    "band_offset": (-1000.0, 1000.0), "band_angle": (-90.0, 90.0),
+    "fc": (0.0, 200.0), "E": (0.0, 100.0), "nu": (0.0, 0.5), "friction": (0.0, 5.0), "ft": (0.0, 50.0)}
 
 
 def _paper_value(ref, source, field):
@@ -24,61 +29,90 @@ def _paper_value(ref, source, field):
     return node.get("value") if isinstance(node, dict) else node
 
 
-def load_record(path):
-    """-> dict(name, material_set, sigma_n, values {q: value}, noise {q: sd}, how {q: text})."""
-    path = Path(path)
-    if not path.is_absolute() and not path.exists():
-        path = RECORDS / path if (RECORDS / path).exists() else RECORDS / f"{path}.json"
-    src = str(path)
+MEASURED_SCHEMA = {"value": optional(number()), "ref": optional(text()), "unit": optional(text()),
+                   "how": optional(text()), "noise": optional(number(0.0, lo_open=True)),
+                   "noise_rel": optional(number(0.0, 1.0, lo_open=True))}
+CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "how": optional(text()),
+                "noise_rel": number(0.0, 1.0, lo_open=True)}   # of the peak, strain at peak and stiffness it gives
+RECORD_SCHEMA = {
+    "name": safe_name,
+    "specimen": text(),                     # the specimen config the experiment corresponds to
+    "material_set": text(),
+    "sigma_n": number(0.0, 20.0),           # lateral compression across the shear plane, N/mm2
+    "measured": map_of(text(tuple(FEATURES) + MATERIAL_QUANTITIES), obj(MEASURED_SCHEMA)),
+    "curves": list_of(obj(CURVE_SCHEMA), 0, 10),
+}
+
+
+def record_path(name_or_path):
+    """A record by name (materials/experiments/<name>.json) or by path."""
+    p = Path(name_or_path)
+    if p.suffix == ".json":
+        return p
+    if not isinstance(name_or_path, str) or not SAFE_NAME.match(name_or_path):
+        raise ConfigError("experiment record", "name", "a record name (letters, digits, '.', '_', '-') or a .json path", name_or_path)
+    known = sorted(q.stem for q in RECORDS.glob("*.json"))
+    if name_or_path not in known:
+        raise ConfigError("experiment record", "name", f"one of {known} (materials/experiments/) or a .json path", name_or_path)
+    return RECORDS / f"{name_or_path}.json"
+
+
+def read_curve(csv, src, field):
+    """A gamma-tau curve: numbers only, no gaps, at least 3 rows, gamma not decreasing."""
     try:
-        d = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ConfigError(src, "<file>", f"a readable JSON experiment record ({e})") from None
-    require_fields(src, d, RECORD_FIELDS)
-    if not isinstance(d["name"], str) or not d["name"].replace("-", "").replace(".", "").isalnum():
-        raise ConfigError(src, "name", "a plain name (letters, digits, '-', '.')", d["name"])
+        df = pd.read_csv(csv)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise ConfigError(src, field + ".file", f"a readable CSV beside the record ({e.__class__.__name__})", str(csv)) from None
+    for col in ("gamma", "tau"):
+        if col not in df.columns:
+            raise ConfigError(str(csv), col, f"a column of the curve (columns: {list(df.columns)})")
+        v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+        if len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ConfigError(str(csv), col, "at least 3 rows of finite numbers (no gaps, NaN or text)")
+        df[col] = v
+    if np.any(np.diff(df["gamma"].to_numpy()) < 0):
+        raise ConfigError(str(csv), "gamma", "sorted: not decreasing from row to row")
+    return df
+
+
+def load_record(name_or_path):
+    """-> dict(name, material_set, sigma_n, values {q: value}, noise {q: sd}, how {q: text})."""
+    path = record_path(name_or_path)
+    src = str(path)
+    d = schema.load(path, RECORD_SCHEMA)
     params.material_set(d["material_set"])   # raises if unknown
-    require_number(src, "sigma_n", d["sigma_n"], 0.0, 20.0)
     values, noise, how = {}, {}, {}
-    if not isinstance(d["measured"], dict):
-        raise ConfigError(src, "measured", "an object of quantity -> {value or ref, unit, how, noise}")
     for q, m in d["measured"].items():
         field = f"measured.{q}"
-        if q not in FEATURES and q not in MATERIAL_QUANTITIES:
-            raise ConfigError(src, field, f"one of {sorted(FEATURES) + list(MATERIAL_QUANTITIES)}", q)
-        if not isinstance(m, dict) or ("value" not in m and "ref" not in m):
-            raise ConfigError(src, field, "an object with 'value' or 'ref'")
+        if "value" not in m and "ref" not in m:
+            raise ConfigError(src, field, "an object with 'value' or 'ref' (a 'value' beside a 'ref' is read from that source)")
+        if "ref" in m:
+            _paper_value(m["ref"], src, field + ".ref")     # the source must exist
+        if "noise" in m and "noise_rel" in m:
+            raise ConfigError(src, field, "an object with at most one of 'noise' or 'noise_rel'")
         v = m["value"] if "value" in m else _paper_value(m["ref"], src, field + ".ref")
-        values[q] = require_number(src, field + ".value", v)
+        values[q] = require_number(src, field + (".value" if "value" in m else ".ref"), v, *VALUE_RANGES[q])
         if "noise" in m:
-            noise[q] = require_number(src, field + ".noise", m["noise"], 0.0)
+            noise[q] = m["noise"]
         elif "noise_rel" in m:
-            noise[q] = require_number(src, field + ".noise_rel", m["noise_rel"], 0.0, 1.0) * abs(values[q])
+            noise[q] = m["noise_rel"] * abs(values[q])
+            if noise[q] <= 0:
+                raise ConfigError(src, field + ".noise_rel", "a noise > 0: a relative noise of a zero value is zero", m["noise_rel"])
+        elif q in FEATURES:   # the diagnosis weighs each compared quantity by its noise
+            raise ConfigError(src, field + ".noise", "present: a measurement uncertainty > 0 (or 'noise_rel')")
         else:
             noise[q] = 0.0
         how[q] = m.get("how", "")
-    if not isinstance(d["curves"], list):
-        raise ConfigError(src, "curves", "a list of {file, x, y, how}")
     for j, c in enumerate(d["curves"]):
-        field = f"curves[{j}]"
-        require_fields(f"{src} ({field})", c, ("file", "x", "y"))
-        csv = path.parent / c["file"]
-        try:
-            df = pd.read_csv(csv)
-        except (OSError, pd.errors.ParserError) as e:
-            raise ConfigError(src, field + ".file", f"a readable CSV beside the record ({e})", c["file"]) from None
-        for col in (c["x"], c["y"]):
-            if col not in df.columns:
-                raise ConfigError(str(csv), col, f"a column of the curve (columns: {list(df.columns)})")
-        if (c["x"], c["y"]) == ("gamma", "tau"):   # a shear curve gives three regimes
-            tau, gam = df["tau"].to_numpy(float), df["gamma"].to_numpy(float)
-            ip = int(np.argmax(tau))
-            values.setdefault("peak_tau", float(tau[ip]))
-            values.setdefault("gamma_peak", float(gam[ip]) * 1e6)
-            values.setdefault("initial_stiffness", initial_stiffness(pd.DataFrame({"tau": tau * 1e6, "gamma": gam})))
-            for q in ("peak_tau", "gamma_peak", "initial_stiffness"):
-                noise.setdefault(q, 0.0)
-    return {"name": d["name"], "material_set": d["material_set"], "sigma_n": float(d["sigma_n"]),
+        df = read_curve(path.parent / c["file"], src, f"curves[{j}]")
+        tau, gam = df["tau"].to_numpy(float), df["gamma"].to_numpy(float)
+        ip = int(np.argmax(tau))
+        given = {"peak_tau": float(tau[ip]), "gamma_peak": float(gam[ip]) * 1e6,
+                 "initial_stiffness": initial_stiffness(pd.DataFrame({"tau": tau * 1e6, "gamma": gam}))}
+        for q, v in given.items():
+            if q not in values and np.isfinite(v):   # a value the record states itself wins
+                values[q], noise[q], how[q] = v, c["noise_rel"] * abs(v), c.get("how", f"from {c['file']}")
+    return {"name": d["name"], "material_set": d["material_set"], "sigma_n": d["sigma_n"],
             "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src}
 
 

@@ -50,7 +50,10 @@ def to_markdown(df):
     return "\n".join(lines) + "\n"
 
 
-def main():
+def main(argv=None):
+    import argparse
+    argparse.ArgumentParser(prog="python3 -m postprocess.materials_table",
+                            description="Write results/materials/table2.{csv,md}: Table 2, paper against computed.").parse_args(argv)
     df = table2_rows()
     out = RESULTS / "materials"
     write_atomic(out / "table2.csv", df.to_csv(index=False))

@@ -380,5 +380,25 @@ def build(study):
     return out
 
 
+def main(argv=None):
+    import argparse
+    from materials.errors import ConfigError
+    from materials.schema import safe_name
+    ap = argparse.ArgumentParser(prog="python3 -m postprocess.report",
+                                 description="Write a study's report from its case folders (results/<study>/).")
+    ap.add_argument("study", nargs="?", default="default", help="the study's name (default: %(default)s)")
+    args = ap.parse_args(argv)
+    try:
+        safe_name(args.study, "command line", "STUDY")
+        if not any((RESULTS / args.study).glob("*/run.json")):
+            raise ConfigError("command line", "STUDY", f"a study with finished cases in {RESULTS} "
+                              f"(run: python3 -m yade_scripts.study configs/<study>.json)", args.study)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    build(args.study)
+    return 0
+
+
 if __name__ == "__main__":
-    build(sys.argv[1] if len(sys.argv) > 1 else "default")
+    sys.exit(main())

@@ -33,7 +33,13 @@ def _record(tmp_path, **over):
     ({"measured": {"peak_strength": {"value": 1.0}}}, "measured.peak_strength"),
     ({"measured": {"peak_tau": {"noise": 1.0}}}, "measured.peak_tau"),
     ({"measured": {"peak_tau": {"ref": "concrete/0.7/fc"}}}, "measured.peak_tau.ref"),
-    ({"curves": [{"file": "none.csv", "x": "gamma", "y": "tau"}]}, "curves[0].file"),
+    ({"curves": [{"file": "none.csv", "x": "gamma", "y": "tau", "noise_rel": 0.05}]}, "curves[0].file"),
+    ({"curves": [{"file": "none.csv", "x": "gamma", "y": "tau"}]}, "curves[0].noise_rel"),
+    ({"measured": {"peak_tau": {"value": 5.0}}}, "measured.peak_tau.noise"),
+    ({"measured": {"peak_tau": {"value": 5.0, "noise": 0.0}}}, "measured.peak_tau.noise"),
+    ({"measured": {"peak_tau": {"value": 5.0, "noise_rell": 0.1}}}, "measured.peak_tau.noise_rell"),
+    ({"measured": {"peak_tau": {"value": float("inf"), "noise": 0.1}}}, "measured.peak_tau.value"),
+    ({"materal_set": "wc0.6-test"}, "materal_set"),
 ])
 def test_bad_records_name_the_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
@@ -41,12 +47,23 @@ def test_bad_records_name_the_field(tmp_path, over, field):
     assert e.value.field == field and "mine.json" in e.value.source
 
 
+@pytest.mark.parametrize("text, field", [
+    ("gamma,tau\n", "gamma"), ("gamma,tau\n0,0\n1e-4,nan\n2e-4,3\n", "tau"), ("gamma,tau\n0,0\n1e-4,x\n2e-4,3\n", "tau"),
+    ("gamma,tau\n0,0\n2e-4,2\n1e-4,3\n", "gamma"), ("g,tau\n0,0\n1,1\n2,2\n", "gamma"), ("", "curves[0].file"),
+])
+def test_bad_curves_name_the_column(tmp_path, text, field):
+    (tmp_path / "c.csv").write_text(text)
+    with pytest.raises(ConfigError) as e:
+        load_record(_record(tmp_path, measured={}, curves=[{"file": "c.csv", "x": "gamma", "y": "tau", "noise_rel": 0.05}]))
+    assert e.value.field == field
+
+
 def test_curve_gives_peak_and_strain(tmp_path):
     g = np.linspace(0, 400e-6, 41)
     tau = np.where(g < 300e-6, g * 2e4, 6.0 - (g - 300e-6) * 1e4)
     (tmp_path / "c.csv").write_text("gamma,tau\n" + "\n".join(f"{a},{b}" for a, b in zip(g, tau)))
-    r = load_record(_record(tmp_path, measured={}, curves=[{"file": "c.csv", "x": "gamma", "y": "tau"}]))
-    assert r["values"]["peak_tau"] == pytest.approx(6.0)
+    r = load_record(_record(tmp_path, measured={}, curves=[{"file": "c.csv", "x": "gamma", "y": "tau", "noise_rel": 0.05}]))
+    assert r["values"]["peak_tau"] == pytest.approx(6.0) and r["noise"]["peak_tau"] == pytest.approx(0.3)
     assert r["values"]["gamma_peak"] == pytest.approx(300.0)
     assert r["values"]["initial_stiffness"] == pytest.approx(2e4)
 
@@ -234,7 +251,8 @@ def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     from yade_scripts import diagnose
     from yade_scripts.loading import validate_loading
     from yade_scripts.specimen import load_specimen
-    cfg, (spec, loading) = diagnose.load_config(diagnose.ROOT / "configs" / cfg_name)
+    fields = diagnose.PAPER_SCHEMA if cfg_name == "diagnosis.json" else diagnose.VALIDATION_SCHEMA
+    cfg, (spec, loading) = diagnose.load_config(diagnose.ROOT / "configs" / cfg_name, fields)
     lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
         for u in (0.0, lib.lib["draw_min"], 0.5, 1.0):

@@ -99,7 +99,7 @@ def test_table2_written(results_dir):
     from postprocess import results_io
     importlib.reload(results_io)
     importlib.reload(materials_table)
-    materials_table.main()
+    materials_table.main([])
     import pandas as pd
     df = pd.read_csv(results_dir / "materials" / "table2.csv")
     row = df[(df.wc == 0.6) & (df.entry == "ft Eq. 1 (N/mm2)")].iloc[0]

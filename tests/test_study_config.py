@@ -21,7 +21,16 @@ def test_default_study_cases():
 
 @pytest.mark.parametrize("over, field", [
     ({"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
-    ({"rate_check": {"material_set": "wc0.6-test"}}, "velocity_factor"),
+    ({"rate_check": {"material_set": "wc0.6-test"}}, "rate_check.velocity_factor"),
+    ({"specimen_overides": {"radius": 5.0}}, "specimen_overides"),
+    ({"specimen_overrides": {"radiuss": 5.0}}, "radiuss"),
+    ({"loading_overrides": {"max_steps": 1e300}}, "max_steps"),
+    ({"loading_overrides": {"history_interval": 2.5}}, "history_interval"),
+    ({"specimen_overrides": {"seed": -1}}, "seed"),
+    ({"specimen_overrides": {"packing_disorder": 0.2}}, "assemblies"),     # no calibration entry for it
+    ({"name": "../../../escape"}, "name"),
+    ({"material_sets": ["wc0.5-test"]}, "name"),
+    ({"workers": 0}, "workers"),
     ({"loading_overrides": {"preload_ke_ratio": 0.0}}, "preload_ke_ratio"),
     ({"loading_overrides": {"vtk_interval": -5}}, "vtk_interval"),
     ({"specimen_overrides": {"packing_disorder": 0.5}}, "packing_disorder"),

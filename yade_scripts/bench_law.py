@@ -1,35 +1,43 @@
-"""Benchmark: ms per step of the Table 1 composition against plain JCFpm on the same specimen.
+"""Benchmark: ms per step of the Table 1 composition against plain JCFpm on the same specimen,
+at several sizes and packings, and the law's share of one whole full-size case.
 
 Blocks of steps alternate between the two engine lists in one process (the machines are noisy),
-and the median of each is reported. Writes results/bench/law.json."""
-import json
+and the median of each is reported. The whole case (elastic, cracking and post-peak) runs the
+study's first case at full size and reads YADE's per-engine timing (run.json: time_shares).
+Writes results/bench/law.json."""
+import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 
 from materials import params
-from postprocess.results_io import RESULTS, write_json
+from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts import yadeenv
-from yade_scripts.cases import _read
+from materials import schema
+from materials.schema import integer, list_of, nullable, number, obj, optional, text
+from yade_scripts.cases import read_config, resolve_study
 from yade_scripts.shear_test import ShearTest
 
 yade = yadeenv.load()
 from yade import O  # noqa: E402
 
+FULL_SIZE_DISKS = 2686   # the default specimen (configs/specimen.json) has this many disks
+SCHEMA = {
+    "packings": list_of(obj({"disks": integer(100, 10 ** 6), "packing_disorder": optional(number(0.0, 0.25), 0.0)}), 1, 20),
+    "reference_disks": integer(100, 10 ** 6), "steps_per_block": integer(1, 10 ** 6), "blocks": integer(1, 100),
+    "preload_steps": integer(0, 10 ** 7), "material_set": text(), "whole_case_study": optional(nullable(text())),
+}
 
-def measure(n_disks, cfg):
-    spec = _read("configs/specimen.json", "bench")
-    spec["radius"] = spec["radius"] * (2686 / n_disks) ** 0.5   # 2686 disks at the default radius
-    spec["bar_rows"] = []
-    loading = _read("configs/loading.json", "bench")
-    case = {"case_id": f"bench-{n_disks}", "specimen": spec, "loading": loading,
+
+def measure(packing, cfg):
+    n_disks, disorder = packing["disks"], packing.get("packing_disorder", 0.0)
+    spec = read_config("configs/specimen.json", "bench")
+    spec.update(radius=spec["radius"] * (FULL_SIZE_DISKS / n_disks) ** 0.5, bar_rows=[], packing_disorder=disorder)
+    loading = read_config("configs/loading.json", "bench")
+    name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "")
+    case = {"case_id": name, "specimen": spec, "loading": loading,
             "material": params.material_set(cfg["material_set"]).to_dict()}
-    out = RESULTS / "bench" / f"work-{n_disks}"
-    out.mkdir(parents=True, exist_ok=True)
-    import os
-    os.chdir(out)
-    st = ShearTest(case, out)
+    st = ShearTest(case, RESULTS / "bench" / name)
     st.build()
     st.start_loading()
     O.run(cfg["preload_steps"], True)   # load the specimen so the law has work to do
@@ -44,20 +52,41 @@ def measure(n_disks, cfg):
             acc.append((time.perf_counter() - s) / cfg["steps_per_block"] * 1e3)
     O.engines = full
     m1, m0 = statistics.median(t1), statistics.median(t0)
-    r = {"disks": len(st.geo.xy), "links": len(st.a.links), "ms_per_step_table1": m1, "ms_per_step_plain": m0,
-         "ratio": m1 / m0, "blocks_table1": t1, "blocks_plain": t0}
-    print(f"bench-law {r['disks']:6d} disks: table1 {m1:.3f} ms/step, plain JCFpm {m0:.3f} ms/step, "
-          f"ratio {r['ratio']:.3f}", flush=True)
+    r = {"disks": len(st.geo.xy), "packing_disorder": disorder, "links": len(st.a.links),
+         "ms_per_step_table1": m1, "ms_per_step_plain": m0, "ratio": m1 / m0, "blocks_table1": t1, "blocks_plain": t0}
+    print(f"bench-law {r['disks']:6d} disks (disorder {disorder:g}): table1 {m1:.3f} ms/step, plain JCFpm "
+          f"{m0:.3f} ms/step, ratio {r['ratio']:.3f}", flush=True)
     return r
 
 
+def whole_case(study_path):
+    """The study's first case at full size, profiled: the share of its wall time in the law's Python runners."""
+    _, cases = resolve_study(study_path)
+    case = cases[0]
+    out = RESULTS / "bench" / "whole-case"
+    move_aside(out)
+    print(f"bench-law: whole case {case['case_id']} ({study_path}) ...", flush=True)
+    info = ShearTest(case, out).run(progress=False)
+    sh = info["time_shares"]
+    print(f"bench-law whole case: {info['steps']} steps in {sh['wall_s']:.0f} s, law's Python share "
+          f"{sh['law_python']:.3f}, recording {sh['recording']:.3f}", flush=True)
+    return {"case_id": case["case_id"], "steps": info["steps"], "events": sum(info.get("events_by_mode", {}).values()),
+            **sh, "law_diagnostics": {k: info[k] for k in ("other_row_breaks", "false_breaks_undone",
+                                                             "ambiguous_trials", "max_watched_links")}}
+
+
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    cfg = json.loads(Path(argv[0] if argv else "configs/bench-law.json").read_text())
-    runs = [measure(n, cfg) for n in cfg["disks"]]
-    ref = min(runs, key=lambda r: abs(r["disks"] - cfg["reference_disks"]))
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.bench_law", description=__doc__.split("\n\n")[0])
+    ap.add_argument("config", nargs="?", default="configs/bench-law.json", help="benchmark config (default: %(default)s)")
+    args = ap.parse_args(argv)
+    cfg = schema.load(args.config, SCHEMA)
+    params.material_set(cfg["material_set"])
+    runs = [measure(p, cfg) for p in cfg["packings"]]
+    ref = min((r for r in runs if not r["packing_disorder"]), key=lambda r: abs(r["disks"] - cfg["reference_disks"]))
     out = {**{k: ref[k] for k in ("disks", "ms_per_step_table1", "ms_per_step_plain", "ratio")},
            "sizes": runs, "yade_threads": O.numThreads}
+    if cfg.get("whole_case_study"):
+        out["whole_case"] = whole_case(cfg["whole_case_study"])
     write_json(RESULTS / "bench" / "law.json", out)
     print(f"wrote {RESULTS / 'bench' / 'law.json'}")
     return 0

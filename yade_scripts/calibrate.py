@@ -3,9 +3,13 @@
 Bottom row held vertically (one disk also horizontally), top row pushed down at constant speed to a
 small strain, then held until the assembly is at rest. E and nu come from the top force and an
 affine fit of the interior disks' displacements (free of boundary rows)."""
+import sys
+
 import numpy as np
 
-from materials import params
+from materials import params, schema
+from materials.errors import ConfigError
+from materials.schema import integer, number
 from yade_scripts import yadeenv
 from yade_scripts.geometry import disordered_lattice
 from yade_scripts.scene import Assembly
@@ -42,16 +46,11 @@ def interior_stress(box, thickness):
     return s / ((box[1] - box[0]) * (box[3] - box[2]) * thickness)
 
 
-def disorder_of(assembly):
-    """'hex' -> 0, 'disordered-0.1' -> 0.1 (the calibration entries' naming)."""
-    return 0.0 if assembly == "hex" else float(assembly.split("-", 1)[1])
-
-
 def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, assembly="hex",
                   load_steps=3000, settle_steps=6000, damping=0.6, factors=None):
     lp = params.link_params(mat, radius, thickness, assembly, factors)
     width, height = 2 * radius * n_cols, radius * (2 + np.sqrt(3) * (n_rows - 1))
-    xy, radii = disordered_lattice(width, height, radius, disorder_of(assembly), seed=1)
+    xy, radii = disordered_lattice(width, height, radius, params.assembly_disorder(assembly), seed=1)
     # strong links: the elastic test must not crack
     a = Assembly(xy, radius, lp, strength_factors=lambda n: [1e6] * n, damping=damping, sweep_interval=10 ** 6,
                  radii=radii)
@@ -105,24 +104,39 @@ def fit_factors(assembly, spec):
     return {"kn_factor": fkn, "ks_factor": fks, "first": r0, "check": r1}
 
 
-def main():
-    """make calibrate: every paper set's E and nu measured for every stored assembly type.
+CONFIG_SCHEMA = {"radius_m": number(0.0, 0.1, lo_open=True), "thickness_m": number(0.0, 1.0, lo_open=True),
+                 "n_cols": integer(6, 200), "n_rows": integer(6, 200), "strain": number(0.0, 0.01, lo_open=True),
+                 "E_tolerance_pct": number(0.0, 100.0, lo_open=True), "nu_tolerance": number(0.0, 1.0, lo_open=True)}
 
-    `python3 -m yade_scripts.calibrate --fit ASSEMBLY` fits the factors of a packing instead."""
+
+def main(argv=None):
+    """make calibrate: every paper set's E and nu measured for every stored assembly type;
+    --fit ASSEMBLY fits the stiffness factors of a packing instead."""
+    import argparse
     import json
-    import sys
     from postprocess.results_io import RESULTS, write_json
-    spec = json.loads((params.ROOT_CONFIGS / "calibration.json").read_text())
-    if sys.argv[1:2] == ["--fit"]:
-        r = fit_factors(sys.argv[2], spec)
-        write_json(RESULTS / "materials" / f"calibration-fit-{sys.argv[2]}.json", r)
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.calibrate",
+                                 description="Virtual uniaxial compression: E and nu of the disk assembly against "
+                                             "their targets (configs/calibration.json).")
+    ap.add_argument("--fit", metavar="ASSEMBLY", help="fit the stiffness factors of a packing, e.g. disordered-0.1")
+    args = ap.parse_args(argv)
+    try:
+        spec = schema.load(params.ROOT_CONFIGS / "calibration.json", CONFIG_SCHEMA)
+        if args.fit:
+            params.assembly_disorder(args.fit)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.fit:
+        r = fit_factors(args.fit, spec)
+        write_json(RESULTS / "materials" / f"calibration-fit-{args.fit}.json", r)
         print(json.dumps({"kn_factor": r["kn_factor"], "ks_factor": r["ks_factor"],
                           "E_error_pct_first": 100 * (r["first"]["E_measured"] / r["first"]["E_target"] - 1),
                           "nu_first": r["first"]["nu_measured"],
                           "E_error_pct_check": 100 * (r["check"]["E_measured"] / r["check"]["E_target"] - 1),
                           "nu_check": r["check"]["nu_measured"]}))
         return 0
-    factors = json.loads(params.CALIBRATION_FILE.read_text())["assemblies"]
+    factors = schema.read_json(params.CALIBRATION_FILE)["assemblies"]
     rows = []
     for assembly in factors:
         for wc in params.WC_VALUES:
@@ -143,5 +157,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys_exit = main()
-    raise SystemExit(sys_exit)
+    sys.exit(main())

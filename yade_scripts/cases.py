@@ -3,25 +3,33 @@ import hashlib
 import json
 from pathlib import Path
 
-from materials import params
-from materials.errors import ConfigError, require_fields, require_number
+from materials import params, schema
+from materials.errors import ConfigError
+from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
 from yade_scripts.loading import validate_loading
-from yade_scripts.specimen import load_specimen
+from yade_scripts.specimen import MM, load_specimen
 
 ROOT = Path(__file__).resolve().parent.parent
-STUDY_FIELDS = ("name", "specimen", "loading", "material_sets", "friction_series", "workers", "scheduler")
+OVERRIDES = optional(map_of(text(), schema.anything), {})   # checked with the file they override
+STUDY_SCHEMA = {
+    "name": schema.safe_name,
+    "specimen": text(), "loading": text(),             # config paths, relative to the package root
+    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "material_sets": list_of(text(), 1, 50, distinct=True),
+    "friction_series": nullable(obj({"material_kind": text(params.SET_KINDS),
+                                     "lateral_stress": list_of(number(0.0, 20.0), 1, 20, distinct=True)})),
+    "rate_check": optional(nullable(obj({"material_set": text(), "velocity_factor": number(0.05, 1.0)}))),
+    "workers": integer(1, 64),
+    "scheduler": nullable(text()),
+}
 
 
-def _strip(d):
-    return {k: v for k, v in d.items() if not k.startswith("_")}
-
-
-def _read(path, source):
-    p = ROOT / path if not Path(path).is_absolute() else Path(path)
-    try:
-        return _strip(json.loads(p.read_text()))
-    except (OSError, json.JSONDecodeError) as e:
-        raise ConfigError(source, "path", f"a readable JSON file ({e})", str(path)) from None
+def read_config(path, source):
+    """A JSON config by path (relative to the package root or absolute), '_' keys dropped."""
+    p = Path(path) if Path(path).is_absolute() else ROOT / path
+    if not p.is_file():
+        raise ConfigError(source, "path", "an existing JSON file", str(path))
+    return {k: v for k, v in schema.read_json(p).items() if not k.startswith("_")}
 
 
 # Bumped when a code change alters what a case computes, so cached runs of the old code are not reused.
@@ -38,35 +46,36 @@ def case_key(case):
 
 def make_case(study_name, series, material, specimen, loading):
     """A resolved case dict, named by its material set, lateral stress and a hash of itself."""
-    d = specimen.get("packing_disorder", 0.0)
     c = {"study": study_name, "series": series, "material": dict(material), "specimen": dict(specimen),
-         "loading": dict(loading), "assembly": "hex" if d == 0 else f"disordered-{d:g}"}
+         "loading": dict(loading), "assembly": params.assembly_name(specimen.get("packing_disorder", 0.0))}
     c["case_id"] = f"{material['name']}-sn{specimen['lateral_stress']:g}-{case_key(c)}"
     return c
 
 
 def read_base(cfg, src):
     """Specimen and loading of a study-like config (paths + overrides), validated."""
-    spec = {**_read(cfg["specimen"], src), **cfg.get("specimen_overrides", {})}
-    load_specimen(spec, f"{src} (specimen {cfg['specimen']} + overrides)")
-    loading = {**_read(cfg["loading"], src), **cfg.get("loading_overrides", {})}
-    validate_loading(loading, f"{src} (loading {cfg['loading']} + overrides)")
+    spec = {**read_config(cfg["specimen"], src), **cfg.get("specimen_overrides", {})}
+    load_specimen(spec, f"{src} (specimen {cfg['specimen']} + specimen_overrides)")
+    loading = {**read_config(cfg["loading"], src), **cfg.get("loading_overrides", {})}
+    validate_loading(loading, f"{src} (loading {cfg['loading']} + loading_overrides)")
     return spec, loading
+
+
+def check_case(case, source):
+    """What a case needs before YADE starts: its specimen, loading and material, the calibration
+    entry of its packing and link parameters Table 1 accepts (L_ut beyond the tension cut-off)."""
+    spec = load_specimen(case["specimen"], f"{source} (case {case['case_id']}: specimen)")
+    validate_loading(case["loading"], f"{source} (case {case['case_id']}: loading)")
+    mat = params.MaterialSet.from_dict(case["material"], f"{source} (case {case['case_id']}: material)")
+    params.link_params(mat, spec.radius * MM, spec.thickness * MM, spec.assembly)
+    return case
 
 
 def resolve_study(path):
     """Validated study -> (study dict, list of cases). Any bad field stops here, before any run."""
     src = str(path)
-    study = _read(path, src)
-    for f in STUDY_FIELDS:
-        if f not in study:
-            raise ConfigError(src, f, "present (missing)")
-    if not isinstance(study["name"], str) or not study["name"].replace("-", "").isalnum():
-        raise ConfigError(src, "name", "a plain name (letters, digits, '-')", study["name"])
-    require_number(src, "workers", study["workers"], 1, 64)
+    study = schema.check_fields(read_config(path, src), STUDY_SCHEMA, src)
     spec, loading = read_base(study, src)
-    if not isinstance(study["material_sets"], list) or not study["material_sets"]:
-        raise ConfigError(src, "material_sets", "a non-empty list of set names like 'wc0.6-test'")
     mats = [params.material_set(m) for m in study["material_sets"]]
     cases = []
 
@@ -77,22 +86,16 @@ def resolve_study(path):
         add(m, spec["lateral_stress"], "table2")
     fs = study["friction_series"]
     if fs:
-        if fs.get("material_kind") not in params.SET_KINDS:
-            raise ConfigError(src, "friction_series.material_kind", f"one of {params.SET_KINDS}", fs.get("material_kind"))
-        levels = fs.get("lateral_stress")
-        if not isinstance(levels, list) or not levels:
-            raise ConfigError(src, "friction_series.lateral_stress", "a non-empty list of stresses >= 0 N/mm2")
-        for lv in levels:
-            require_number(src, "friction_series.lateral_stress", lv, 0.0, 20.0)
         for wc in params.WC_VALUES:
-            for lv in levels:
+            for lv in fs["lateral_stress"]:
                 add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
     rc = study.get("rate_check")
     if rc:   # quasi-static proof: the same case at a lower plate velocity
-        require_fields(f"{src} (rate_check)", rc, ("material_set", "velocity_factor"))
-        require_number(src, "rate_check.velocity_factor", rc["velocity_factor"], 0.05, 1.0, lo_open=False)
         m = params.material_set(rc["material_set"])
         slow = {**loading, "plate_velocity": loading["plate_velocity"] * rc["velocity_factor"],
                 "max_steps": int(loading["max_steps"] / rc["velocity_factor"])}
         add(m, spec["lateral_stress"], "rate_check", slow)
-    return study, cases
+    ids = [c["case_id"] for c in cases]
+    if len(set(ids)) != len(ids):
+        raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)
+    return study, [check_case(c, src) for c in cases]

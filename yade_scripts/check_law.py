@@ -4,20 +4,21 @@ Every pore link's kinematics (D, shear increment, length) and YADE's forces and 
 recorded at every step; postprocess.reference_law replays the kinematics independently. Writes
 results/check-law/summary.json (events, events_by_mode, mode_agreement, step_agreement,
 snapshot_violations) and the recorded arrays (links.npz)."""
+import argparse
 import json
 import os
 import sys
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
-from materials import params
+from materials import params, schema
+from materials.schema import integer, map_of, text
 from materials.table1 import INTACT
 from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts import yadeenv
-from yade_scripts.cases import _read
+from yade_scripts.cases import read_base
 from yade_scripts.law import real_interaction, scalar_forces
 from yade_scripts.shear_test import ShearTest
 
@@ -54,11 +55,16 @@ def record(st, steps):
     return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S, "contact_factor": np.array(cf)}
 
 
+SCHEMA = {"specimen_overrides": map_of(text(), schema.anything), "loading_overrides": map_of(text(), schema.anything),
+          "material_set": text(), "snapshot_every": integer(1, 10 ** 6)}
+
+
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    cfg = json.loads(Path(argv[0] if argv else "configs/check-law.json").read_text())
-    spec = {**_read("configs/specimen.json", "check-law"), **cfg["specimen_overrides"]}
-    loading = {**_read("configs/loading.json", "check-law"), **cfg["loading_overrides"]}
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.check_law", description=__doc__.split("\n\n")[0])
+    ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
+    args = ap.parse_args(argv)
+    cfg = schema.load(args.config, SCHEMA)
+    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, args.config)
     case = {"case_id": "check-law", "specimen": spec, "loading": loading,
             "material": params.material_set(cfg["material_set"]).to_dict()}
     out = RESULTS / "check-law"

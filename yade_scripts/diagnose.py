@@ -6,6 +6,7 @@
 Both build the effect library's signatures from sensitivity runs (baseline over seeds, every
 effect at a few magnitudes), run on the Dask sweep runner and reused by config hash. The numbers
 are computed by postprocess.diagnosis; this module only decides what to run."""
+import argparse
 import json
 import sys
 import time
@@ -14,13 +15,14 @@ import warnings
 import numpy as np
 
 from materials import params
-from materials.errors import ConfigError, require_fields, require_number
+from materials.errors import ConfigError
+from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.features import FEATURES, case_features
 from postprocess.results_io import RESULTS, write_atomic, write_json
 from yade_scripts import effects
-from yade_scripts.cases import ROOT, _read, make_case, read_base
+from yade_scripts.cases import OVERRIDES, ROOT, make_case, read_base, read_config
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import run_sweep
@@ -29,24 +31,39 @@ RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, r
 CRACK_SEQUENCE_NOISE = 0.3   # an observed crack sequence (0 / 1) is misread this often (the paper records' value)
 DETECT_MARGIN = 1.5   # a drawn effect must stand out by this x the gap limit (yade_scripts.diagnose.detectability)
 CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
-CONFIG_FIELDS = ("name", "specimen", "loading", "seeds", "sensitivity", "workers")
+SEED = integer(0, 2 ** 32 - 1)
+COMMON_SCHEMA = {   # both diagnosis configs
+    "name": safe_name, "specimen": text(), "loading": text(),
+    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "seeds": list_of(SEED, 2, 50, distinct=True),
+    "baseline_seeds": optional(list_of(SEED, 0, 50, distinct=True), []),
+    "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
+    "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+}
+PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(safe_name, 1, 20, distinct=True)}
+VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
+                     "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
+                     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
 
 
-def load_config(path):
+def load_config(path, fields):
+    """A diagnosis config checked whole (its records and material set too) before any run."""
     src = str(path)
-    cfg = _read(path, src)
-    require_fields(src, cfg, CONFIG_FIELDS)
-    if not isinstance(cfg["seeds"], list) or len(cfg["seeds"]) < 2:
-        raise ConfigError(src, "seeds", "a list of at least 2 integer seeds (the scatter needs them)", cfg["seeds"])
-    mags = cfg["sensitivity"].get("magnitudes") if isinstance(cfg["sensitivity"], dict) else None
-    if not isinstance(mags, list) or not mags:
-        raise ConfigError(src, "sensitivity.magnitudes", "a non-empty list of magnitudes in (0, 1]", mags)
-    for m in mags:
-        require_number(src, "sensitivity.magnitudes", m, 0.0, 1.0, lo_open=True)
-    extra = cfg.setdefault("baseline_seeds", [])
-    if not isinstance(extra, list) or set(extra) & set(cfg["seeds"]):
-        raise ConfigError(src, "baseline_seeds", "a list of further seeds for the baseline only, none of 'seeds'", extra)
-    require_number(src, "workers", cfg["workers"], 1, 64)
+    cfg = check_fields(read_config(path, src), fields, src)
+    if set(cfg["baseline_seeds"]) & set(cfg["seeds"]):
+        raise ConfigError(src, "baseline_seeds", "further seeds for the baseline only, none of 'seeds'", cfg["baseline_seeds"])
+    if "records" in cfg:
+        for j, name in enumerate(cfg["records"]):
+            try:
+                load_record(name)
+            except ConfigError as e:
+                raise ConfigError(src, f"records[{j}]", f"a readable experiment record ({e})", name) from None
+    if "material_set" in cfg:
+        params.material_set(cfg["material_set"])
+    if "fractions" in cfg and sum(cfg["fractions"].values()) > 1.0:
+        raise ConfigError(src, "fractions", "out_of_library + null <= 1", cfg["fractions"])
+    if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:
+        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     return cfg, read_base(cfg, src)
 
 
@@ -197,7 +214,7 @@ def study_peak(material_set, sigma_n, study="default"):
 # -- the paper ---------------------------------------------------------------------------------
 def paper(cfg_path="configs/diagnosis.json"):
     t0 = time.time()
-    cfg, (spec, loading) = load_config(ROOT / cfg_path)
+    cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA)
     out = RESULTS / "diagnosis"
     results = []
     for name in cfg["records"]:
@@ -328,7 +345,7 @@ def scores_markdown(s):
 
 def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     t0 = time.time()
-    cfg, (spec, loading) = load_config(ROOT / cfg_path)
+    cfg, (spec, loading) = load_config(ROOT / cfg_path, VALIDATION_SCHEMA)
     if n < 1:
         raise ConfigError("make validate-diagnosis", "N", "an integer >= 1", n)
     top = RESULTS / "diagnosis-validation"
@@ -367,21 +384,24 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.diagnose", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("paper", help="the paper's records against the model (make diagnose)")
+    p.add_argument("config", nargs="?", default="configs/diagnosis.json")
+    v = sub.add_parser("validate", help="blind validation on synthetic records (make validate-diagnosis)")
+    v.add_argument("seed", type=int, help="seed of the draws (an integer >= 0)")
+    v.add_argument("n", type=int, help="number of synthetic records (an integer >= 1)")
+    v.add_argument("config", nargs="?", default="configs/diagnosis-validation.json")
+    args = ap.parse_args(argv)
     try:
-        if argv[:1] == ["paper"]:
-            return paper(*argv[1:2])
-        if argv[:1] == ["validate"] and len(argv) >= 3:
-            try:
-                seed, n = int(argv[1]), int(argv[2])
-            except ValueError:
-                raise ConfigError("make validate-diagnosis", "SEED/N", "integers", argv[1:3]) from None
-            return validate(seed, n, *argv[3:4])
+        if args.command == "paper":
+            return paper(args.config)
+        if args.seed < 0:
+            raise ConfigError("make validate-diagnosis", "SEED", "an integer >= 0", args.seed)
+        return validate(args.seed, args.n, args.config)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(__doc__, file=sys.stderr)
-    return 2
 
 
 if __name__ == "__main__":

@@ -4,10 +4,11 @@ Pure Python: a case dict in, a new case dict out. Magnitude u in [0, 1] moves th
 from its baseline value to the effect's alternative (or baseline x factor), linearly or, with
 "scale": "log", geometrically."""
 import copy
-import json
 from pathlib import Path
 
+from materials import schema
 from materials.errors import ConfigError, require_number
+from materials.schema import map_of, number, obj, optional, safe_name, text
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
@@ -16,26 +17,28 @@ SCALES = ("linear", "log")
 
 
 def names(lib, group):
-    """The effect names of one group ('effects' or 'out_of_library'); '_' keys are notes."""
-    return [n for n in lib[group] if not n.startswith("_")]
+    """The effect names of one group ('effects' or 'out_of_library')."""
+    return list(lib[group])
+
+
+EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": optional(number(0.0, lo_open=True)),
+                 "scale": optional(text(SCALES), "linear"), "unit": text(), "mechanism": text()}
+LIBRARY_SCHEMA = {"draw_min": number(0.0, 1.0), "effects": map_of(safe_name, obj(EFFECT_SCHEMA)),
+                  "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA))}
 
 
 def library(path=LIBRARY):
-    d = json.loads(Path(path).read_text())
     src = str(path)
+    d = schema.load(path, LIBRARY_SCHEMA)
     for group in ("effects", "out_of_library"):
-        for name in names(d, group):
-            e = d[group][name]
-            sec, _, field = e.get("target", "").partition(".")
+        for name, e in d[group].items():
+            sec, _, field = e["target"].partition(".")
             if sec not in SECTIONS or not field:
-                raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e.get("target"))
+                raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e["target"])
             if ("alternative" in e) == ("factor" in e):
                 raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative' or 'factor'")
-            if e.get("scale", "linear") not in SCALES:
-                raise ConfigError(src, f"{group}.{name}.scale", f"one of {SCALES}", e.get("scale"))
-            if e.get("scale") == "log" and (e.get("factor", 1.0) <= 0 or e.get("alternative", 1.0) <= 0):
-                raise ConfigError(src, f"{group}.{name}", "a positive 'factor' or 'alternative' on a log scale")
-    require_number(src, "draw_min", d["draw_min"], 0.0, 1.0)
+            if e["scale"] == "log" and e.get("alternative", 1.0) <= 0:
+                raise ConfigError(src, f"{group}.{name}.alternative", "a positive value on a log scale", e["alternative"])
     return d
 
 
@@ -58,7 +61,7 @@ def _plane_strain(material, u):
 
 def target_value(e, baseline, u):
     end = e["alternative"] if "alternative" in e else baseline * e["factor"]
-    if e.get("scale") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x
+    if e.get("scale", "linear") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x
         return baseline * (end / baseline) ** u
     return baseline + u * (end - baseline)
 

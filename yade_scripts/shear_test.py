@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params
+from materials import params, schema
 from materials.errors import ConfigError
 from materials.table1 import ALL_MODES
 from yade_scripts import yadeenv
@@ -172,6 +172,14 @@ class ShearTest:
         np.savez_compressed(tmp, **snap)
         tmp.replace(d / f"{name}.npz")
 
+    def time_shares(self, wall, record_s):
+        """Share of the case's wall time in each engine (YADE's timing), in the law's Python
+        runners together, and in recording (history rows, snapshots)."""
+        engines = {e.label or type(e).__name__: e.execTime * 1e-9 for e in O.engines}
+        law = sum(t for name, t in engines.items() if name.startswith("table1"))
+        return {"wall_s": wall, "law_python": law / wall, "recording": record_s / wall,
+                "engines": {k: v / wall for k, v in engines.items()}}
+
     def write_events(self):
         with open(self.out / "events.csv", "w", newline="") as f:
             w = csv.DictWriter(f, EVENT_FIELDS)
@@ -194,6 +202,8 @@ class ShearTest:
             O.engines = O.engines + [VTKRecorder(fileName=str(self.out / "vtk" / "defa-"), iterPeriod=vtk,
                                                  recorders=["spheres"], label="vtk")]
         L = self.loading
+        O.timingEnabled = True   # per-engine wall time, for the law's share of the case (run.json: time_shares)
+        record_s = 0.0           # wall time spent measuring and writing history rows and snapshots
         hist_path = self.out / "history.csv"
         hf = open(hist_path, "w", newline="")
         hw = csv.DictWriter(hf, HISTORY_FIELDS)
@@ -208,6 +218,7 @@ class ShearTest:
         try:
             while O.iter - step0 < L["max_steps"]:
                 O.run(n_hist, True)
+                t_rec = time.perf_counter()
                 disp = self.v * (O.iter - step0) * O.dt
                 P = self.load_force() - P0  # the specimen pushes the plate up: > 0; zeroed after preload
                 tau = P / self.geo.shear_plane_area
@@ -229,6 +240,7 @@ class ShearTest:
                 elif not peak_written:   # the load fell: that was the peak so far
                     self.write_snapshot("peak", peak_snap)
                     peak_written = True
+                record_s += time.perf_counter() - t_rec
                 if progress and time.time() - last_print > 5:
                     last_print = time.time()
                     print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
@@ -247,7 +259,9 @@ class ShearTest:
                 self.write_snapshot("peak", peak_snap)
             self.write_events()
         self.write_snapshot("post_peak", self.snapshot({"load": P, "tau": tau}))
-        run_info.update({"completed": True, "wall_time_s": time.time() - t0, "steps": O.iter, "dt": O.dt,
+        wall = time.time() - t0
+        run_info.update({"completed": True, "wall_time_s": wall, "steps": O.iter, "dt": O.dt,
+                         "time_shares": self.time_shares(wall, record_s), "events_by_mode": self.a.law.counts(),
                          "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
                          "steel_links": len(self.steel), "stop_reason": stop_reason,
                          **self.a.law.diagnostics(),
@@ -259,13 +273,18 @@ class ShearTest:
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 2:
-        print("usage: python3 -m yade_scripts.shear_test CASE.json OUT_DIR", file=sys.stderr)
-        return 2
-    case = json.loads(Path(argv[0]).read_text())
+    import argparse
+    from yade_scripts.cases import check_case
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.shear_test", description=__doc__.split("\n\n")[0])
+    ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")
+    ap.add_argument("out", metavar="OUT_DIR", help="the case folder to write")
+    args = ap.parse_args(argv)
     try:
-        info = ShearTest(case, argv[1]).run()
+        case = schema.read_json(args.case)
+        if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material"} <= set(case):
+            raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading and material")
+        check_case(case, args.case)
+        info = ShearTest(case, args.out).run()
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

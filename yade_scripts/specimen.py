@@ -1,13 +1,13 @@
 """Geometry of the one-plane shear specimen from its config: pure numpy, no YADE.
 
 Coordinates in metres inside; the config is in mm (as the paper's drawings would be)."""
-import json
-from dataclasses import dataclass, fields
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
-from materials.errors import ConfigError, require_fields, require_number
+from materials import params, schema
+from materials.errors import ConfigError, require_number
+from materials.schema import integer, list_of, number, optional
 from yade_scripts.geometry import disordered_lattice
 
 MM = 1e-3
@@ -41,16 +41,28 @@ class SpecimenConfig:
     @property
     def assembly(self):
         """The calibration entry (materials/calibration_factors.json) this packing needs."""
-        return "hex" if self.packing_disorder == 0 else f"disordered-{self.packing_disorder:g}"
+        return params.assembly_name(self.packing_disorder)
+
+    # the specimen file's schema (lengths mm, stresses N/mm2); the constraints between fields follow in from_dict
+    SCHEMA = {
+        "width": number(0.0, 5000.0, lo_open=True), "height": number(0.0, 5000.0, lo_open=True),
+        "thickness": number(0.0, 1000.0, lo_open=True), "radius": number(0.0, 100.0, lo_open=True),
+        "shear_plane_x": number(0.0, 5000.0, lo_open=True), "shear_part_bottom": number(0.0, 5000.0, lo_open=True),
+        "shear_part_top": number(0.0, 5000.0, lo_open=True), "slot_width": number(0.0, 500.0, lo_open=True),
+        "plate_width": number(0.0, 5000.0, lo_open=True), "eccentricity": number(0.0, 5000.0),
+        "prestress": number(0.0, 50.0), "lateral_stress": number(0.0, 50.0),
+        "bar_rows": list_of(number(0.0, 1.0, lo_open=True, hi_open=True), 0, 10),
+        "bar_link_span": integer(1, 20), "gauge_length": number(0.0, 5000.0, lo_open=True),
+        "gauge_center": list_of(number(0.0, 5000.0, lo_open=True), 2, 2),
+        "interaction_range": number(1.0, float(np.sqrt(3.0)), hi_open=True),
+        "strength_cov": number(0.0, 0.33), "seed": integer(0, 2 ** 32 - 1),
+        "rotation_locked_fraction": number(0.0, 1.0), "steel_stiffness_factor": number(0.0, 10.0, lo_open=True),
+        "packing_disorder": optional(number(0.0, 0.25), 0.0),
+    }
 
     @classmethod
     def from_dict(cls, d, source):
-        d = {"packing_disorder": 0.0, **d}   # cases written before the option existed
-        names = [f.name for f in fields(cls)]
-        require_fields(source, d, names)
-        pos = lambda f, hi=None: require_number(source, f, d[f], 0.0, hi, lo_open=True)
-        for f in ("width", "height", "thickness", "radius", "slot_width", "plate_width", "gauge_length"):
-            pos(f)
+        d = schema.check_fields(d, cls.SCHEMA, str(source))
         W, H = d["width"], d["height"]
         require_number(source, "shear_plane_x", d["shear_plane_x"], 0.0, W, True, True)
         require_number(source, "shear_part_bottom", d["shear_part_bottom"], 0.0, H, True, True)
@@ -58,41 +70,23 @@ class SpecimenConfig:
         # each plate (inner edge at the eccentricity from the shear plane) must fit on its block's top or bottom
         room = min(d["shear_plane_x"], W - d["shear_plane_x"]) - d["plate_width"]
         require_number(source, "eccentricity", d["eccentricity"], 0.0, max(room, 0.0))
-        require_number(source, "prestress", d["prestress"], 0.0, None)
-        require_number(source, "lateral_stress", d["lateral_stress"], 0.0, None)
-        require_number(source, "interaction_range", d["interaction_range"], 1.0, np.sqrt(3.0), False, True)
-        require_number(source, "strength_cov", d["strength_cov"], 0.0, 0.33)
-        require_number(source, "rotation_locked_fraction", d["rotation_locked_fraction"], 0.0, 1.0)
-        require_number(source, "steel_stiffness_factor", d["steel_stiffness_factor"], 0.0, 10.0, lo_open=True)
-        require_number(source, "packing_disorder", d["packing_disorder"], 0.0, 0.25)
         if d["radius"] * 8 > min(W, H):
             raise ConfigError(source, "radius", f"small enough for 8 disks across (<= {min(W, H) / 8} mm)",
                               d["radius"])
-        if not isinstance(d["bar_link_span"], int) or not 1 <= d["bar_link_span"] <= 20:
-            raise ConfigError(source, "bar_link_span", "an integer in [1, 20] (disks per steel link)",
-                              d["bar_link_span"])
-        if not isinstance(d["seed"], int) or isinstance(d["seed"], bool):
-            raise ConfigError(source, "seed", "an integer", d["seed"])
-        if not isinstance(d["bar_rows"], list) or not all(isinstance(v, (int, float)) and 0 < v < 1
-                                                            for v in d["bar_rows"]):
-            raise ConfigError(source, "bar_rows", "a list of fractions in (0, 1)", d["bar_rows"])
         gc = d["gauge_center"]
-        if not (isinstance(gc, list) and len(gc) == 2 and 0 < gc[0] < W and 0 < gc[1] < H):
+        if not (0 < gc[0] < W and 0 < gc[1] < H):
             raise ConfigError(source, "gauge_center", f"[x, y] inside the specimen (0..{W}, 0..{H}) mm", gc)
-        vals = {n: d[n] for n in names}
-        vals["bar_rows"], vals["gauge_center"] = tuple(d["bar_rows"]), tuple(gc)
-        return cls(**vals)
+        if d["gauge_length"] >= min(W, H):
+            raise ConfigError(source, "gauge_length", f"shorter than the specimen's smaller side ({min(W, H)} mm)",
+                              d["gauge_length"])
+        d["bar_rows"], d["gauge_center"] = tuple(d["bar_rows"]), tuple(gc)
+        return cls(**d)
 
 
 def load_specimen(path_or_dict, source=None):
     if isinstance(path_or_dict, dict):
         return SpecimenConfig.from_dict(path_or_dict, source or "specimen config")
-    p = Path(path_or_dict)
-    try:
-        d = json.loads(p.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ConfigError(p, "<file>", f"a readable JSON file ({e})") from None
-    return SpecimenConfig.from_dict(d, p)
+    return SpecimenConfig.from_dict(schema.read_json(path_or_dict), path_or_dict)
 
 
 class SpecimenGeometry:

@@ -1,0 +1,230 @@
+"""A corpus of malformed inputs: every one stops before any run with a ConfigError that names the
+file and the field (pure Python, no YADE). The corpus is generated from the real configs, so a
+field added to a schema is covered by the same rules."""
+import json
+
+import pytest
+
+from materials import params, schema
+from materials.errors import ConfigError
+from postprocess.experiments import load_record
+from yade_scripts import diagnose, effects
+from yade_scripts.cases import ROOT, resolve_study
+from yade_scripts.loading import SCHEMA as LOADING_SCHEMA
+from yade_scripts.specimen import SpecimenConfig
+
+STUDY = json.loads((ROOT / "configs/study.json").read_text())
+RECORD = json.loads((ROOT / "materials/experiments/paper-wc0.6.json").read_text())
+MATERIAL = params.paper_set("0.6", "test").to_dict()
+BAD_VALUES = ["x", None, "NaN", "Infinity", -1e300, 1e300, True, [1.0]]   # "NaN"/"Infinity": written as JSON constants
+
+
+def _dump(d):
+    """JSON text in which the strings 'NaN' and 'Infinity' become the bare constants a careless editor writes."""
+    return json.dumps(d).replace('"NaN"', "NaN").replace('"Infinity"', "Infinity")
+
+
+def _numeric(fields, sample):
+    return [f for f in fields if isinstance(sample.get(f), (int, float)) and not isinstance(sample.get(f), bool)]
+
+
+def study_cases():
+    """(label, study dict) pairs, each with one thing wrong."""
+    spec = json.loads((ROOT / "configs/specimen.json").read_text())
+    load = json.loads((ROOT / "configs/loading.json").read_text())
+    out = []
+    for f in _numeric(SpecimenConfig.SCHEMA, spec):
+        for v in BAD_VALUES:
+            out.append((f"specimen.{f}={v!r}", {"specimen_overrides": {f: v}}, f))
+    for f in _numeric(LOADING_SCHEMA, load):
+        for v in BAD_VALUES:
+            out.append((f"loading.{f}={v!r}", {"loading_overrides": {f: v}}, f))
+    for f in ("sweep_interval", "history_interval", "max_steps", "preload_steps"):
+        out.append((f"loading.{f}=2.5", {"loading_overrides": {f: 2.5}}, f))
+    out += [
+        ("misspelled top key", {"specimen_overides": {"radius": 5.0}}, "specimen_overides"),
+        ("misspelled specimen key", {"specimen_overrides": {"radiuss": 5.0}}, "radiuss"),
+        ("misspelled loading key", {"loading_overrides": {"plate_velocty": 5.0}}, "plate_velocty"),
+        ("name escapes", {"name": "../../../escape"}, "name"),
+        ("name with slash", {"name": "a/b"}, "name"),
+        ("no material sets", {"material_sets": []}, "material_sets"),
+        ("unknown paper set", {"material_sets": ["wc0.5-test"]}, "name"),
+        ("repeated set", {"material_sets": ["wc0.6-test", "wc0.6-test"]}, "material_sets"),
+        ("workers 0", {"workers": 0}, "workers"), ("workers text", {"workers": "2"}, "workers"),
+        ("workers 2.5", {"workers": 2.5}, "workers"),
+        ("friction kind", {"friction_series": {"material_kind": "exp", "lateral_stress": [1.0]}}, "friction_series.material_kind"),
+        ("friction stress", {"friction_series": {"material_kind": "test", "lateral_stress": [-1.0]}}, "friction_series.lateral_stress[0]"),
+        ("friction extra", {"friction_series": {"material_kind": "test", "lateral_stress": [1.0], "x": 1}}, "friction_series.x"),
+        ("rate factor", {"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
+        ("rate set", {"rate_check": {"material_set": "wc0.7-test", "velocity_factor": 0.5}}, "name"),
+        ("seed negative", {"specimen_overrides": {"seed": -1}}, "seed"),
+        ("seed float", {"specimen_overrides": {"seed": 1.5}}, "seed"),
+        ("bar rows", {"specimen_overrides": {"bar_rows": [1.5]}}, "bar_rows[0]"),
+        ("gauge centre", {"specimen_overrides": {"gauge_center": [100.0]}}, "gauge_center"),
+        ("gauge outside", {"specimen_overrides": {"gauge_center": [100.0, 900.0]}}, "gauge_center"),
+        ("disorder without calibration", {"specimen_overrides": {"packing_disorder": 0.2}}, "assemblies"),
+        ("eccentricity too large", {"specimen_overrides": {"eccentricity": 80.0}}, "eccentricity"),
+        ("plane above top", {"specimen_overrides": {"shear_part_top": 50.0}}, "shear_part_top"),
+        ("specimen path", {"specimen": "configs/nope.json"}, "path"),
+        ("loading path", {"loading": "configs/nope.json"}, "path"),
+    ]
+    return out
+
+
+@pytest.mark.parametrize("label, over, field", study_cases(), ids=lambda x: x if isinstance(x, str) else "")
+def test_bad_study_input_names_file_and_field(tmp_path, label, over, field):
+    d = json.loads(json.dumps(STUDY))
+    for k, v in over.items():
+        d[k] = {**d.get(k, {}), **v} if k.endswith("_overrides") else v
+    p = tmp_path / "study.json"
+    p.write_text(_dump(d))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(p)
+    assert e.value.field.split(".")[-1] == field.split(".")[-1] or e.value.field == field, str(e.value)
+    assert "study.json" in e.value.source or field in ("name", "assemblies"), str(e.value)
+
+
+def material_cases():
+    out = [(f"{f}={v!r}", {f: v}, f) for f in _numeric(params.MaterialSet.SCHEMA, MATERIAL) for v in BAD_VALUES[:6]]
+    out += [("nu above 1/3", {"nu": 0.4}, "nu"), ("unknown key", {"youngs": 1.0}, "youngs"),
+            ("name escapes", {"name": "../../x"}, "name"), ("no wc", {"wc": ""}, "wc")]
+    return out
+
+
+@pytest.mark.parametrize("label, over, field", material_cases())
+def test_bad_material_file_names_file_and_field(tmp_path, label, over, field):
+    p = tmp_path / "mine.json"
+    p.write_text(_dump({**MATERIAL, **over}))
+    with pytest.raises(ConfigError) as e:
+        params.material_set(str(p))
+    assert e.value.field == field and "mine.json" in e.value.source, str(e.value)
+
+
+def test_material_whose_separation_is_inside_the_cut_off_stops_before_the_run(tmp_path):
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps({**MATERIAL, "name": "mine", "tensile_strain": 1e-6}))
+    d = {**STUDY, "material_sets": [str(p)], "friction_series": None, "rate_check": None}
+    s = tmp_path / "study.json"
+    s.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(s)
+    assert e.value.field == "L_ut", str(e.value)
+
+
+def record_cases():
+    out = []
+    for q in ("peak_tau", "bending_first"):
+        for v in BAD_VALUES[:6]:
+            out.append((f"{q}.value={v!r}", {q: {"value": v, "noise": 0.1}}, f"measured.{q}.value"))
+        out.append((f"{q} noise 0", {q: {"value": 1.0, "noise": 0.0}}, f"measured.{q}.noise"))
+        out.append((f"{q} noise < 0", {q: {"value": 1.0, "noise": -0.1}}, f"measured.{q}.noise"))
+        out.append((f"{q} no noise", {q: {"value": 1.0}}, f"measured.{q}.noise"))
+        out.append((f"{q} misspelled noise", {q: {"value": 1.0, "noise_rell": 0.1}}, f"measured.{q}.noise_rell"))
+    out += [("unknown quantity", {"peak": {"value": 1.0, "noise": 0.1}}, "measured.peak"),
+            ("bad ref", {"fc": {"ref": "concrete/0.6/nope"}}, "measured.fc.ref")]
+    return out
+
+
+@pytest.mark.parametrize("label, measured, field", record_cases())
+def test_bad_record_names_file_and_field(tmp_path, label, measured, field):
+    p = tmp_path / "mine.json"
+    p.write_text(_dump({**RECORD, "name": "mine", "measured": {**RECORD["measured"], **measured}}))
+    with pytest.raises(ConfigError) as e:
+        load_record(p)
+    assert e.value.field == field and "mine.json" in e.value.source, str(e.value)
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"name": "../x"}, "name"), ({"sigma_n": -1}, "sigma_n"), ({"material_set": "wc0.5-test"}, "name"),
+    ({"measurd": {}}, "measurd"), ({"curves": [{"file": "../c.csv", "x": "gamma", "y": "tau", "noise_rel": 0.1}]}, "curves[0].file"),
+    ({"curves": [{"file": "c.csv", "x": "slip", "y": "tau", "noise_rel": 0.1}]}, "curves[0].x"),
+])
+def test_bad_record_top_fields(tmp_path, over, field):
+    p = tmp_path / "mine.json"
+    p.write_text(_dump({**RECORD, **over}))
+    with pytest.raises(ConfigError) as e:
+        load_record(p)
+    assert e.value.field == field, str(e.value)
+
+
+def test_unknown_record_name_is_named():
+    with pytest.raises(ConfigError) as e:
+        load_record("paper-wc0.7")
+    assert e.value.field == "name" and "paper-wc0.7" in str(e.value)
+
+
+DIAG = json.loads((ROOT / "configs/diagnosis.json").read_text())
+VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
+
+
+@pytest.mark.parametrize("base, over, field", [
+    (DIAG, {"seeds": [1]}, "seeds"), (DIAG, {"seeds": [1, 1]}, "seeds"), (DIAG, {"seeds": [1, -2]}, "seeds[1]"),
+    (DIAG, {"seeds": [1, 2.5]}, "seeds[1]"), (DIAG, {"baseline_seeds": [11]}, "baseline_seeds"),
+    (DIAG, {"sensitivity": {"magnitudes": [0.0]}}, "sensitivity.magnitudes[0]"),
+    (DIAG, {"sensitivity": {"magnitude": [0.5]}}, "sensitivity.magnitude"),
+    (DIAG, {"records": ["paper-wc0.6", "nope"]}, "records[1]"), (DIAG, {"record": ["x"]}, "record"),
+    (DIAG, {"workers": 0}, "workers"),
+    (VALID, {"noise_rel": [0.03, 0.01]}, "noise_rel"), (VALID, {"noise_rell": [0.01, 0.03]}, "noise_rell"),
+    (VALID, {"noise_rel": [0.0, 0.03]}, "noise_rel[0]"), (VALID, {"noise_rel": [0.01]}, "noise_rel"),
+    (VALID, {"fractions": {"out_of_library": 0.7, "null": 0.6}}, "fractions"),
+    (VALID, {"fractions": {"out_of_library": 0.1}}, "fractions.null"),
+    (VALID, {"material_set": "wc0.5-eq"}, "name"),
+])
+def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
+    p = tmp_path / "diag.json"
+    p.write_text(_dump({**base, **over}))
+    fields = diagnose.PAPER_SCHEMA if "records" in base else diagnose.VALIDATION_SCHEMA
+    with pytest.raises(ConfigError) as e:
+        diagnose.load_config(p, fields)
+    assert e.value.field == field, str(e.value)
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d["effects"]["eccentricity"].update(target="specimen"), "effects.eccentricity.target"),
+    (lambda d: d["effects"]["eccentricity"].update(factor=2.0), "effects.eccentricity"),
+    (lambda d: d["effects"]["eccentricity"].update(scale="cubic"), "effects.eccentricity.scale"),
+    (lambda d: d["effects"]["eccentricity"].update(mechansim="x"), "effects.eccentricity.mechansim"),
+    (lambda d: d.update(draw_min=2.0), "draw_min"),
+])
+def test_bad_effect_library_names_the_field(tmp_path, edit, field):
+    d = json.loads(effects.LIBRARY.read_text())
+    edit(d)
+    p = tmp_path / "effects.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        effects.library(p)
+    assert e.value.field == field, str(e.value)
+
+
+def test_the_corpus_is_large():
+    n = len(study_cases()) + len(material_cases()) + len(record_cases()) + 6 + 17 + 5 + 2
+    assert n >= 150, n
+
+
+def test_unknown_key_suggests_the_near_one():
+    with pytest.raises(ConfigError) as e:
+        schema.check_fields({"noise_rell": 1}, {"noise_rel": schema.number()}, "x.json")
+    assert "did you mean 'noise_rel'" in str(e.value)
+
+
+def _cli(*args, env=None):
+    import os
+    import subprocess
+    e = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
+    return subprocess.run(["/usr/bin/python3", "-m", *args], capture_output=True, text=True, cwd=ROOT, env=e, timeout=120)
+
+
+@pytest.mark.parametrize("over", [{"specimen_overides": {}}, {"workers": "two"}, {"loading_overrides": {"max_steps": 2.5}}])
+def test_study_command_gives_one_line_no_traceback(tmp_path, over):
+    p = tmp_path / "study.json"
+    p.write_text(json.dumps({**STUDY, **over}))
+    r = _cli("yade_scripts.study", str(p), "--no-report", env={"DEFA_RESULTS": str(tmp_path / "results")})
+    assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr, r.stderr
+    assert not (tmp_path / "results").exists()     # nothing written before the input was whole
+
+
+@pytest.mark.parametrize("module", ["materials.strength", "postprocess.report", "postprocess.materials_table",
+                                    "yade_scripts.study"])
+def test_help_has_no_side_effects(tmp_path, module):
+    r = _cli(module, "--help", env={"DEFA_RESULTS": str(tmp_path / "results")})
+    assert r.returncode == 0 and "usage:" in r.stdout and not (tmp_path / "results").exists(), r.stderr
