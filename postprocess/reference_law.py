@@ -10,8 +10,13 @@ displacement increment along the link tangent, L = current length. Per step, in 
            after which Fn = Fs = 0.
   cracked: separation (link gone) when L > L_ut; open (L > L0): Fn = Fs = 0 and the shear spring
            resets; closed: Fn = kn D, friction only, slide at |Fs| = mu Fn.
-  separated: the link is gone; if the two disks touch again (D > 0 in the recorded kinematics)
-           they meet as a new frictional contact, which obeys the closed-crack row.
+  separated: the link is gone; if the two disks touch again they meet as a new frictional
+           contact (approach measured from the step it forms, shear from zero), which obeys the
+           closed-crack row.
+
+An outside replay needs nothing from the engine: `link_kinematics` rebuilds D, ds and L from
+the disks' positions and rotations (README, "links.npz"), `link_strengths` each link's T and C
+from the material set and the seed.
 """
 import numpy as np
 
@@ -23,11 +28,48 @@ def _per_link(x, n):
     return np.broadcast_to(np.asarray(x, float), (n,)).copy()
 
 
-def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, contact_factor=1.0):
+def link_kinematics(xy, theta, links, radii, xy_bond):
+    """D, ds, L and the disks' overlap per step and link from positions and rotations.
+
+    xy [steps + 1, bodies, 2] and theta [steps + 1, bodies]: row 0 the state one step before the
+    first (what the first step's velocities imply), row s + 1 the state step s sees; links
+    [links, 2] body ids; radii [bodies]; xy_bond [bodies, 2] the positions at which the links
+    were bonded (their zero of D). The shear increment is the tangential relative velocity
+    of the contact point times dt, with the translation scaled by (R1 + R2) / L so that a rigid
+    turn of the pair shears nothing (McNamara's correction, YADE's default)."""
+    xy, theta, links, radii = (np.asarray(v, float) for v in (xy, theta, links, radii))
+    a, b = links[:, 0].astype(int), links[:, 1].astype(int)
+    d = xy[:, b] - xy[:, a]
+    L = np.hypot(d[..., 0], d[..., 1])
+    n = d / L[..., None]
+    t = np.stack([-n[..., 1], n[..., 0]], axis=-1)
+    rsum = radii[a] + radii[b]
+    overlap = rsum - L
+    xb = np.asarray(xy_bond, float)
+    D = overlap - (rsum - np.hypot(*(xb[b] - xb[a]).T))
+    du = np.diff(xy, axis=0)        # step s moved by the velocities it sees
+    dth = (np.diff(theta, axis=0) + np.pi) % (2 * np.pi) - np.pi   # angles wrap at +-pi; a step turns far less
+    rel = (du[:, b] - du[:, a]) * (rsum / L[1:])[..., None]
+    ds = np.sum(rel * t[1:], axis=-1) - radii[b] * dth[:, b] - radii[a] * dth[:, a]
+    return {"D": D[1:], "ds": ds, "L": L[1:], "overlap": overlap[1:]}
+
+
+def link_strengths(T, C, n_links, cov, seed):
+    """Each link's T and C: the set's values times a factor 1 + cov z, z standard normal from
+    numpy's default_rng(seed) in link order, clipped to [max(1 - 3 cov, 0.05), 1 + 3 cov]."""
+    z = np.random.default_rng(seed).standard_normal(n_links)
+    f = np.minimum(np.maximum(1.0 + cov * z, max(1.0 - 3.0 * cov, 0.05)), 1.0 + 3.0 * cov)
+    return T * f, C * f
+
+
+def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, contact_factor=1.0, overlap=None):
     """Run Table 1 over recorded kinematics (arrays of shape [steps, links]).
 
     contact_factor scales kn and ks of the new frictional contact two separated disks make when
     they touch again (YADE's Ip2 gives it 2 R1 R2 / ((R1 + R2) R) of the link's stiffness).
+    With `overlap` (R1 + R2 - L per step) a separated pair's approach is rebuilt: the contact forms
+    at the first step the disks overlap and its approach counts from there; without it, D of a
+    separated pair is taken as recorded.
 
     Returns dict with Fn, Fs, state ([steps, links]) and events (list of dicts: step index or
     steps[k], link, mode, and the Fn and trial Fs that Table 1 judged at that step)."""
@@ -39,6 +81,8 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
     out_fn, out_fs, out_state = np.zeros((n_steps, n)), np.zeros((n_steps, n)), np.zeros((n_steps, n), int)
     events = []
     step_ids = np.arange(n_steps) if steps is None else np.asarray(steps)
+    overlap = None if overlap is None else np.atleast_2d(np.asarray(overlap, float))
+    touch0 = np.full(n, np.nan)     # a separated pair's overlap at the step its new contact formed
 
     def log(k, mask, mode, fn_judged, fs_judged):
         for j in np.flatnonzero(mask):
@@ -48,6 +92,11 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
     for k in range(n_steps):
         d = D[k]
         sepd = state == SEPARATED
+        if overlap is not None and sepd.any():
+            ov = overlap[k]
+            forms = sepd & np.isnan(touch0) & (ov > 0)
+            touch0[forms] = ov[forms]
+            d = np.where(sepd, np.where(np.isnan(touch0), np.minimum(ov, 0.0), ov - np.nan_to_num(touch0)), d)
         kn_k, ks_k = np.where(sepd, kn * cf, kn), np.where(sepd, ks * cf, ks)
         fn = kn_k * d
         fs_trial = fs - ks_k * ds[k]

@@ -10,6 +10,7 @@ from pathlib import Path
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -64,71 +65,106 @@ def savefig(fig, out, name):
     return f"figures/{name}.png"
 
 
-def _outline(ax, s):
-    xy = s["xy0"] * 1e3
-    ax.scatter(xy[:, 0], xy[:, 1], s=0.3, c="0.85", zorder=0)
+def specimen_outline(ax, spec):
+    """Block outline, the two slots, the load and support plates and the shear plane (mm)."""
+    W, H, xs = spec["width"], spec["height"], spec["shear_plane_x"]
+    yb, yt, g, e, pw = spec["shear_part_bottom"], spec["shear_part_top"], spec["slot_width"], spec["eccentricity"], spec["plate_width"]
+    ax.add_patch(plt.Rectangle((0, 0), W, H, fill=False, lw=0.8, color="k"))
+    ax.add_patch(plt.Rectangle((xs, yt), W - xs, g, color="0.55", lw=0))            # slot from the right face
+    ax.add_patch(plt.Rectangle((0, yb - g), xs, g, color="0.55", lw=0))             # slot from the left face
+    ax.add_patch(plt.Rectangle((xs - e - pw, H), pw, 0.04 * H, color="tab:purple"))  # load plate
+    ax.add_patch(plt.Rectangle((xs + e, -0.04 * H), pw, 0.04 * H, color="tab:brown"))  # support plate
+    ax.plot([xs, xs], [yb, yt], "k--", lw=0.8)
+    ax.text(xs - e - pw / 2, 1.05 * H, "load", ha="center", fontsize=7)
+    ax.text(xs + e + pw / 2, -0.09 * H, "support", ha="center", fontsize=7)
+    ax.set_xlim(-0.05 * W, 1.05 * W)
+    ax.set_ylim(-0.12 * H, 1.1 * H)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
 
 
-def fig_failure_mode(c, out):
+def magnification(cases, snap="post_peak", fraction=0.05):
+    """One displacement magnification for all compared cases: the largest displacement shows as
+    `fraction` of the specimen height."""
+    umax = max(np.abs(c.snap(snap)["xy"] - c.snap(snap)["xy0"]).max() for c in cases)
+    H = cases[0].case["specimen"]["height"] * 1e-3
+    return fraction * H / max(umax, 1e-12)
+
+
+def fig_failure_mode(c, out, mag):
     s = c.snap("post_peak")
     u = (s["xy"] - s["xy0"])
-    mag = 0.05 * np.ptp(s["xy0"][:, 1]) / max(np.abs(u).max(), 1e-12)
     fig, ax = plt.subplots(figsize=(5, 6))
+    specimen_outline(ax, c.case["specimen"])
     p = (s["xy0"] + mag * u) * 1e3
     broken = s["state"] > 0
     sc = ax.scatter(p[:, 0], p[:, 1], s=2, c=np.linalg.norm(u, axis=1) * 1e3, cmap="viridis")
-    L = s["links"]
-    for a, b in L[broken]:
-        ax.plot(p[[a, b], 0], p[[a, b], 1], "r-", lw=0.8)
+    segs = [p[[a, b]] for a, b in s["links"][broken]]
+    ax.add_collection(LineCollection(segs, colors="r", lw=0.8, label=f"cracked or separated links ({len(segs)})"))
     fig.colorbar(sc, ax=ax, label="|u| (mm)")
-    ax.set_title(f"Failure mode, {c.id}\n(displacements x{mag:.0f}, broken links red)")
-    ax.set_aspect("equal")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(f"Failure mode after the peak, {c.id}\n(displacements x {mag:.0f}, same for every case)", fontsize=9)
     return savefig(fig, out, f"failure_mode_{c.id}")
 
 
+CRACK_MODES = ("tension_cutoff", "crack_separation", "crack_slide")   # the breaks of intact links: the cracks
+
+
 def fig_crack_pattern(c, out):
-    s = c.snap("post_peak")
-    fig, ax = plt.subplots(figsize=(5, 6))
-    _outline(ax, s)
-    if len(c.events):
-        for m, g in c.events.groupby("mode"):
-            ax.scatter(g.x * 1e3, g.y * 1e3, s=6, c=MODE_COLORS.get(m, "k"), label=f"{m} ({len(g)})")
-        ax.legend(fontsize=7, loc="upper right")
-    ax.set_title(f"Crack pattern by Table 1 mode, {c.id}")
+    """Each crack once, coloured by the Table 1 row that broke it; separations beyond L_ut apart."""
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 6))
+    for a in (ax, ax2):
+        specimen_outline(a, c.case["specimen"])
+    ev = c.events
+    if len(ev):
+        cr = ev[ev["mode"].isin(CRACK_MODES + ("steel_yield", "steel_rupture"))]
+        for m in CRACK_MODES + ("steel_yield", "steel_rupture"):
+            g = cr[cr["mode"] == m]
+            if len(g):
+                ax.scatter(g.x * 1e3, g.y * 1e3, s=9 if m == "crack_slide" else 5, c=MODE_COLORS[m],
+                           marker="D" if m == "crack_slide" else "o", label=f"{m} ({len(g)} cracks)", zorder=3)
+        sep = ev[ev["mode"] == "separation"]
+        ax2.scatter(sep.x * 1e3, sep.y * 1e3, s=5, c=MODE_COLORS["separation"], label=f"separation beyond L_ut ({len(sep)} links)")
+        ax.legend(fontsize=7, loc="lower left")
+        ax2.legend(fontsize=7, loc="lower left")
+    ax.set_title(f"Cracks by Table 1 mode, {c.id}", fontsize=9)
+    ax2.set_title("Cracked links that separated (after failure)", fontsize=9)
     return savefig(fig, out, f"crack_pattern_{c.id}")
 
 
-def fig_forces(c, out):
+def fig_forces(c, out, f_scale):
+    """Link normal forces at the peak, line width proportional to |Fn| on one scale for all cases."""
     s = c.snap("peak")
     xy = s["xy"] * 1e3
     fig, ax = plt.subplots(figsize=(5, 6))
+    specimen_outline(ax, c.case["specimen"])
     L, fn = s["links"], s["Fn"]
-    fmax = np.abs(fn).max() or 1.0
     for sign, col, lab in ((1, "tab:blue", "compression"), (-1, "tab:red", "tension")):
-        sel = sign * fn > 0.02 * fmax
-        for (a, b), f in zip(L[sel], fn[sel]):
-            ax.plot(xy[[a, b], 0], xy[[a, b], 1], color=col, lw=2.5 * abs(f) / fmax)
-        ax.plot([], [], color=col, label=lab)
-    ax.legend(fontsize=8)
-    ax.set_aspect("equal")
-    ax.set_title(f"Link normal forces at peak (width ~ |Fn|), {c.id}")
+        sel = sign * fn > 0.02 * f_scale
+        ax.add_collection(LineCollection([xy[[a, b]] for a, b in L[sel]], colors=col,
+                                         linewidths=3.0 * np.abs(fn[sel]) / f_scale, label=lab))
+    ax.plot([], [], color="k", lw=3.0, label=f"{f_scale / 1e3:.2f} kN")
+    ax.legend(fontsize=7, loc="lower left", title="width ~ |Fn|", title_fontsize=7)
+    ax.set_title(f"Link normal forces at the peak, {c.id}", fontsize=9)
     return savefig(fig, out, f"forces_{c.id}")
 
 
-def fig_displacements(c, out):
+def fig_displacements(c, out, u_scale):
+    """Disk displacements at the peak as arrows, one arrow scale for all cases."""
     s = c.snap("peak")
     u = (s["xy"] - s["xy0"]) * 1e3
     xy = s["xy0"] * 1e3
     step = max(1, len(xy) // 600)
     fig, ax = plt.subplots(figsize=(5, 6))
+    specimen_outline(ax, c.case["specimen"])
+    H = c.case["specimen"]["height"]
+    scale = u_scale * 1e3 / (0.05 * H)   # the largest displacement of all cases draws 5 % of the height
     q = ax.quiver(xy[::step, 0], xy[::step, 1], u[::step, 0], u[::step, 1], np.linalg.norm(u[::step], axis=1),
-                  cmap="plasma", scale_units="xy", angles="xy")
+                  cmap="plasma", scale_units="xy", angles="xy", scale=scale)
+    ax.quiverkey(q, 0.75, 0.03, u_scale * 1e3, f"{u_scale * 1e3:.3f} mm", labelpos="E", fontproperties={"size": 7})
     fig.colorbar(q, ax=ax, label="|u| (mm)")
-    ax.set_aspect("equal")
-    ax.set_title(f"Displacement distribution and direction at peak, {c.id}")
+    ax.set_title(f"Displacements at the peak, {c.id}", fontsize=9)
     return savefig(fig, out, f"displacements_{c.id}")
 
 
@@ -150,39 +186,62 @@ def disk_stress(s, thickness):
     return sig
 
 
-def fig_photoelastic(c, out, fringes=8):
-    """Isochromatic fringes: intensity sin^2(pi N), N proportional to sigma1 - sigma2 (Fig. 8)."""
-    from scipy.interpolate import griddata
+def principal_difference(c):
+    """sigma1 - sigma2 per disk at the peak (Pa), and which disks carry it: not the loaded edge
+    disks (their applied forces are not link forces) and not the disks with a cracked link."""
     s = c.snap("peak")
-    t = c.case["specimen"]["thickness"] * 1e-3
-    sig = disk_stress(s, t)
+    sig = disk_stress(s, c.case["specimen"]["thickness"] * 1e-3)
     diff = np.sqrt((sig[:, 0, 0] - sig[:, 1, 1]) ** 2 + 4 * sig[:, 0, 1] ** 2)
+    xy = s["xy0"]
+    R = float(s["radius"])
+    inner = (xy[:, 0] > xy[:, 0].min() + 0.5 * R) & (xy[:, 0] < xy[:, 0].max() - 0.5 * R) & \
+            (xy[:, 1] > xy[:, 1].min() + 0.5 * R) & (xy[:, 1] < xy[:, 1].max() - 0.5 * R)
+    cracked = np.zeros(len(xy), bool)
+    cracked[s["links"][s["state"] > 0].ravel()] = True
+    return diff, inner & ~cracked
+
+
+def fig_photoelastic(c, out, scale, fringes=8):
+    """Isochromatic fringes sin^2(pi N), N = fringes x (sigma1 - sigma2) / scale, one scale for
+    all cases (cf. the paper's photoelastic pictures); drawn only inside the material."""
+    from scipy.interpolate import griddata
+    from scipy.spatial import cKDTree
+    s = c.snap("peak")
+    diff, ok = principal_difference(c)
     xy = s["xy0"] * 1e3
+    R = float(s["radius"]) * 1e3
     gx, gy = np.meshgrid(np.linspace(xy[:, 0].min(), xy[:, 0].max(), 300),
                          np.linspace(xy[:, 1].min(), xy[:, 1].max(), 450))
-    d = griddata(xy, diff, (gx, gy), method="linear")
-    order = fringes * d / np.nanpercentile(diff, 99)
+    d = griddata(xy[ok], diff[ok], (gx, gy), method="linear")
+    near, _ = cKDTree(xy[ok]).query(np.column_stack([gx.ravel(), gy.ravel()]))
+    d[(near > 1.2 * R).reshape(gx.shape)] = np.nan   # slots, cracks and edges stay blank
     fig, ax = plt.subplots(figsize=(5, 6))
-    ax.imshow(np.sin(np.pi * order) ** 2, origin="lower", cmap="gray",
-              extent=(gx.min(), gx.max(), gy.min(), gy.max()))
-    ax.set_title(f"Isochromatic fringes of sigma1 - sigma2 at peak\n(dark field, {fringes} fringes at the 99th pct), {c.id}")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
+    specimen_outline(ax, c.case["specimen"])
+    img = np.ma.masked_invalid(np.sin(np.pi * fringes * d / scale) ** 2)
+    ax.imshow(img, origin="lower", cmap="gray", extent=(gx.min(), gx.max(), gy.min(), gy.max()))
+    ax.set_title(f"Isochromatic fringes of sigma1 - sigma2 at the peak, {c.id}\n(dark field, {fringes} fringes at "
+                 f"{scale / MPA:.2f} N/mm2, the same for every case)", fontsize=8)
     return savefig(fig, out, f"photoelastic_{c.id}")
 
 
 def fig_tau_gamma(cases, out):
+    """Shear stress against the rosette's shear strain: the whole curve, and the pre-peak branch."""
     facts = params.paper_facts()["concrete"]
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    g_peak = max(c.hist.gamma[c.hist.tau.idxmax()] for c in cases) * 1e6
     for c in cases:
-        ax.plot(c.hist.gamma * 1e6, c.hist.tau / MPA, label=c.mat["name"])
+        for a in (a1, a2):
+            a.plot(c.hist.gamma * 1e6, c.hist.tau / MPA, ".-", ms=2, lw=0.8, label=c.mat["name"])
     for wc, ls in (("0.6", "--"), ("0.9", ":")):
-        ax.axhline(facts[wc]["shear_strength_test"]["value"], color="k", ls=ls, lw=0.8,
-                   label=f"test shear strength w/c={wc}")
-    ax.set_xlabel("shear strain gamma at the gauge (1e-6)")
-    ax.set_ylabel("tau = P / A (N/mm2)")
-    ax.legend(fontsize=7)
-    ax.set_title("Shear stress against shear strain (cf. Fig. 9)")
+        if wc in facts:
+            a1.axhline(facts[wc]["shear_strength_test"]["value"], color="k", ls=ls, lw=0.8,
+                       label=f"test shear strength w/c={wc} (Table 2)")
+    a2.set_xlim(0, 1.1 * g_peak)
+    for a, t in ((a1, "whole test"), (a2, "up to the peak")):
+        a.set_xlabel("shear strain gamma at the gauge (1e-6)")
+        a.set_ylabel("tau = P / A (N/mm2)")
+        a.set_title(f"Shear stress against shear strain, {t} (cf. Fig. 9)", fontsize=9)
+    a1.legend(fontsize=7)
     return savefig(fig, out, "tau_gamma")
 
 
@@ -224,15 +283,23 @@ def crack_sequence(c):
 
 
 def fig_crack_sequence(c, out):
+    """Where and when the cracks form: distance from the shear plane against plate displacement."""
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    if len(c.events):
+    ev = c.events
+    if len(ev):
         xs = c.case["specimen"]["shear_plane_x"] * 1e-3
-        ax.scatter(c.events.step, (c.events.x - xs) * 1e3, s=5,
-                   c=[MODE_COLORS.get(m, "k") for m in c.events["mode"]])
+        disp = np.interp(ev.step, c.hist.step, c.hist.displacement) * 1e3
+        for m in CRACK_MODES:
+            sel = (ev["mode"] == m).to_numpy()
+            if sel.any():
+                ax.scatter(disp[sel], (ev.x[sel] - xs) * 1e3, s=6, c=MODE_COLORS[m], label=f"{m} ({sel.sum()})")
+        ax.legend(fontsize=7)
+    ip = int(c.hist.tau.idxmax())
+    ax.axvline(c.hist.displacement[ip] * 1e3, color="k", lw=0.6, ls=":", label="peak")
     ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("step")
-    ax.set_ylabel("x - x_shear plane (mm)")
-    ax.set_title(f"Crack sequence, {c.id}")
+    ax.set_xlabel("plate displacement (mm)")
+    ax.set_ylabel("x - x of the shear plane (mm)")
+    ax.set_title(f"Crack sequence (peak dotted), {c.id}", fontsize=9)
     return savefig(fig, out, f"crack_sequence_{c.id}")
 
 
@@ -289,6 +356,59 @@ def pct(sim, ref):
     return 100.0 * (sim - ref) / ref
 
 
+def case_row(c):
+    """One row of the study's case table (units in the column names)."""
+    r, h = c.run, c.hist
+    ip = int(h.tau.idxmax())
+    ev = r.get("events_by_mode", {})
+    return {"case": c.id, "series": c.series, "material_set": c.mat["name"], "sigma_n_N/mm2": c.sigma_n,
+            "plate_velocity_mm/s": c.case["loading"]["plate_velocity"], "peak_tau_N/mm2": c.peak_tau,
+            "gamma_at_peak_1e-6": float(h.gamma[ip]) * 1e6, "displacement_at_peak_mm": float(h.displacement[ip]) * 1e3,
+            "stop_reason": r["stop_reason"], "steps": r["steps"], "wall_time_s": r["wall_time_s"],
+            "max_KE/E_el_before_peak": kinetic_ratio_before_peak(c),
+            **{f"n_{m}": ev.get(m, 0) for m in CRACK_MODES + ("separation",)},
+            "false_breaks_undone": r.get("false_breaks_undone", 0)}
+
+
+def rate_convergence(cases):
+    """Each set run at several plate velocities: peak and crack sequence against the half-rate run."""
+    out = []
+    for name in sorted({c.mat["name"] for c in cases if c.series in ("rate_convergence", "rate_check")}):
+        runs = [c for c in cases if c.mat["name"] == name and c.sigma_n == 0 and
+                c.series in ("table2", "rate_check", "rate_convergence")]
+        v0 = next((c.case["loading"]["plate_velocity"] for c in runs if c.series == "table2"), None)
+        if v0 is None:
+            continue
+        by_v = {c.case["loading"]["plate_velocity"]: c for c in runs}
+        for v, c in sorted(by_v.items()):
+            half = by_v.get(v / 2)
+            seq, seq_h = crack_sequence(c), crack_sequence(half) if half else {}
+            out.append({"set": name, "factor": v / v0, "velocity_mm/s": v, "peak_tau": c.peak_tau, "steps": c.run["steps"],
+                        "peak_change_vs_half_rate_pct": pct(c.peak_tau, half.peak_tau) if half else float("nan"),
+                        "bending_first": seq.get("bending_before_shear"),
+                        "same_sequence_as_half_rate": (seq.get("bending_before_shear") == seq_h.get("bending_before_shear"))
+                        if half else None})
+    return out
+
+
+def md_table(rows, cols, fmt=None):
+    """A Markdown table of dict rows: header, separator, one line per row."""
+    fmt = fmt or {}
+    cell = lambda r, k: (fmt[k].format(r[k]) if k in fmt and isinstance(r[k], (int, float)) else str(r[k]))  # noqa: E731
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)] + \
+           ["| " + " | ".join(cell(r, k) for k in cols) + " |" for r in rows]
+
+
+def to_html(md_lines, title):
+    import markdown
+    body = markdown.markdown("\n".join(md_lines), extensions=["tables"])
+    return ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + html.escape(title) + "</title><style>"
+            "body{font-family:sans-serif;max-width:1150px;margin:auto;padding:0 1em} table{border-collapse:collapse;"
+            "margin:0.5em 0;font-size:90%} th,td{border:1px solid #ccc;padding:3px 6px;text-align:right} "
+            "th{background:#eee} img{max-width:49%;margin:4px;vertical-align:top}</style></head><body>\n"
+            + body + "\n</body></html>\n")
+
+
 def build(study):
     cases = load_cases(study)
     out = RESULTS / ("report" if study == "default" else f"report-{study}")
@@ -297,7 +417,10 @@ def build(study):
     facts = params.paper_facts()["concrete"]
     rows, seq = [], {}
     for c in main:
+        seq[c.id] = crack_sequence(c)
         wc = c.mat["wc"]
+        if wc not in facts:    # a custom material set: no paper value to compare with
+            continue
         G = c.mat["E"] / (2 * (1 + c.mat["nu"]))
         test_tau = facts[wc]["shear_strength_test"]["value"]
         Gs = c.initial_shear_modulus()
@@ -305,77 +428,75 @@ def build(study):
                      "experiment": test_tau, "difference_pct": pct(c.peak_tau, test_tau)})
         rows.append({"case": c.mat["name"], "quantity": "initial shear stiffness (N/mm2)", "simulation": Gs,
                      "experiment": G, "difference_pct": pct(Gs, G)})
-        seq[c.id] = crack_sequence(c)
-    for wc in params.WC_VALUES:
+    for wc in sorted({c.mat["wc"] for c in cases} & set(facts)):
         fit = friction_fit(cases, wc)
         if fit:
             for q, key, ref in (("C_macro (N/mm2)", "C_macro", facts[wc]["cohesion_test"]["value"]),
                                 ("mu_macro", "mu_macro", facts[wc]["friction"]["value"])):
                 rows.append({"case": f"w/c={wc} friction series", "quantity": q, "simulation": fit[key],
                              "experiment": ref, "difference_pct": pct(fit[key], ref)})
-    table = pd.DataFrame(rows)
-    write_atomic(out / "comparison.csv", table.to_csv(index=False))
+    write_atomic(out / "comparison.csv", pd.DataFrame(rows).to_csv(index=False))
+    table = [case_row(c) for c in cases]
+    write_atomic(out / "cases.csv", pd.DataFrame(table).to_csv(index=False))
     qs = quasi_static(cases)
+    rc = rate_convergence(cases)
+    # one scale per quantity across the compared cases
+    mag = magnification(main)
+    f_scale = max(np.abs(c.snap("peak")["Fn"]).max() for c in main)
+    u_scale = max(np.abs(c.snap("peak")["xy"] - c.snap("peak")["xy0"]).max() for c in main)
+    photo = max(np.percentile(d[ok], 99) for d, ok in (principal_difference(c) for c in main))
+    qs_fig = fig_quasi_static(qs, cases, figs)
     sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)]),
-                ("Quasi-static check", [fig_quasi_static(qs, cases, figs)]),
                 ("Peak strength against lateral compression", [fig_friction(cases, figs)])]
     for c in main:
-        sections.append((f"Case {c.id}", [fig_failure_mode(c, figs), fig_crack_pattern(c, figs), fig_forces(c, figs),
-                                          fig_displacements(c, figs), fig_photoelastic(c, figs),
-                                          fig_crack_sequence(c, figs)]))
+        sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag), fig_crack_pattern(c, figs),
+                                          fig_forces(c, figs, f_scale), fig_displacements(c, figs, u_scale),
+                                          fig_photoelastic(c, figs, photo), fig_crack_sequence(c, figs)]))
     qs_json = {k: {f: v for f, v in q.items() if f not in ("fast", "slow")} for k, q in qs.items()}
     write_atomic(out / "summary.json", json.dumps({"comparison": rows, "crack_sequence": seq, "quasi_static": qs_json,
-                                                   "cases": {c.id: {"peak_tau": c.peak_tau,
-                                                                     "wall_time_s": c.run["wall_time_s"],
-                                                                     "disks": c.run["disks"],
-                                                                     "ke_ratio_max_before_peak": kinetic_ratio_before_peak(c)}
-                                                             for c in cases}},
-                                                  indent=2))
+                                                   "rate_convergence": rc,
+                                                   "cases": {r["case"]: {"peak_tau": r["peak_tau_N/mm2"], **r} for r in table}},
+                                                  indent=2, default=str))
     diag = RESULTS / "diagnosis" / "report.html"
     md = [f"# defa-yade study '{study}'", "", "Every number below is computed from the case folders under "
-          f"`results/{study}/`.", ""]
+          f"`results/{study}/`; the case table is also in `cases.csv`.", ""]
     if diag.exists():
-        md += ["[Sim-to-real gap diagnosis of this study against the paper (make diagnose)](../diagnosis/report.html)", ""]
-    md += ["## Simulation against experiment", "",
-          "| case | quantity | simulation | experiment | difference % |", "|---|---|---|---|---|"]
-    md += [f"| {r['case']} | {r['quantity']} | {r['simulation']:.3f} | {r['experiment']:.3f} | "
-           f"{r['difference_pct']:+.1f} |" for r in rows]
-    md += ["", "## Crack sequence (bending cracks on both sides before the shear-plane crack?)", "",
-           "| case | first left | first right | first on shear plane | bending first |", "|---|---|---|---|---|"]
-    md += [f"| {k} | {v.get('first_left')} | {v.get('first_right')} | {v.get('first_shear_plane')} | "
-           f"{v.get('bending_before_shear')} |" for k, v in seq.items()]
+        md += ["[Sim-to-real gap diagnosis against the paper (make diagnose)](../diagnosis/report.html)", ""]
+    md += ["## Simulation against experiment", ""]
+    md += md_table(rows, ["case", "quantity", "simulation", "experiment", "difference_pct"],
+                   {"simulation": "{:.3f}", "experiment": "{:.3f}", "difference_pct": "{:+.1f}"}) if rows else \
+        ["No case of this study has a paper value to compare with."]
+    md += ["", "## Every case", ""]
+    md += md_table(table, ["material_set", "series", "sigma_n_N/mm2", "peak_tau_N/mm2", "gamma_at_peak_1e-6",
+                           "stop_reason", "steps", "wall_time_s", "max_KE/E_el_before_peak"] +
+                   [f"n_{m}" for m in CRACK_MODES + ("separation",)],
+                   {"sigma_n_N/mm2": "{:g}", "peak_tau_N/mm2": "{:.3f}", "gamma_at_peak_1e-6": "{:.0f}",
+                    "wall_time_s": "{:.0f}", "max_KE/E_el_before_peak": "{:.1e}"})
+    md += ["", f"Steps in all: {sum(r['steps'] for r in table)}; wall time of the cases (one worker each): "
+           f"{sum(r['wall_time_s'] for r in table):.0f} s.", ""]
+    md += ["## Crack sequence (bending cracks on both sides before the shear-plane crack?)", ""]
+    md += md_table([{"case": k, **v} for k, v in seq.items()],
+                   ["case", "first_left", "first_right", "first_shear_plane", "bending_before_shear"])
     md += ["", "## Quasi-static check", "",
            f"Kinetic / elastic energy is judged from {KE_FROM_PEAK_FRACTION:.0%} of the peak displacement to the "
-           "peak (the plate starts at full speed). Target: peak change below 2 % when the rate is halved.", "",
-           "| set | rate (mm/s) | peak tau | half rate | peak tau | change % | max KE/E_el before peak |",
-           "|---|---|---|---|---|---|---|"]
-    md += [f"| {k} | {q['velocity_mm_s']:g} | {q['peak_tau']:.3f} | {q['velocity_slow_mm_s']:g} | "
-           f"{q['peak_tau_slow']:.3f} | {q['peak_change_pct']:+.2f} | {q['ke_ratio_max_before_peak']:.2e} |"
-           for k, q in qs.items()]
+           "peak. Target: peak change below 2 % when the rate is halved.", ""]
+    md += md_table([{"set": k, **q} for k, q in qs.items()],
+                   ["set", "velocity_mm_s", "peak_tau", "velocity_slow_mm_s", "peak_tau_slow", "peak_change_pct",
+                    "ke_ratio_max_before_peak"],
+                   {"velocity_mm_s": "{:g}", "peak_tau": "{:.3f}", "velocity_slow_mm_s": "{:g}", "peak_tau_slow": "{:.3f}",
+                    "peak_change_pct": "{:+.2f}", "ke_ratio_max_before_peak": "{:.2e}"})
+    md += ["", f"![quasi_static]({qs_fig})"]
+    if rc:
+        md += ["", "## Rate convergence", "", "Each run against the run at half its plate velocity (crack stage; "
+               "the elastic stage runs at the loading's fast_factor times it).", ""]
+        md += md_table(rc, ["set", "factor", "velocity_mm/s", "peak_tau", "peak_change_vs_half_rate_pct", "steps",
+                            "bending_first", "same_sequence_as_half_rate"],
+                       {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
+                        "peak_change_vs_half_rate_pct": "{:+.2f}"})
     for title, imgs in sections:
-        md += ["", f"## {title}", ""] + [f"![]({p})" for p in imgs]
+        md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
-    body = []
-    for line in md:
-        if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("![]("):
-            body.append(f'<img src="{line[4:-1]}" style="max-width:48%;margin:4px">')
-        elif line.startswith("[") and "](" in line:
-            text, href = line[1:-1].split("](")
-            body.append(f'<p><a href="{html.escape(href)}">{html.escape(text)}</a></p>')
-        elif line.startswith("|") and not line.startswith("|---"):
-            cells = [html.escape(x.strip()) for x in line.strip("|").split("|")]
-            body.append("<tr>" + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
-        elif line:
-            body.append(f"<p>{html.escape(line)}</p>")
-    page = ("<html><head><meta charset='utf-8'><title>defa-yade report</title><style>body{font-family:sans-serif;"
-            "max-width:1100px;margin:auto} td{border:1px solid #ccc;padding:3px 6px}</style></head><body>"
-            + "\n".join(body).replace("</p>\n<tr>", "</p>\n<table><tr>").replace("</tr>\n<h", "</tr></table>\n<h")
-            + "</body></html>")
-    write_atomic(out / "index.html", page)
+    write_atomic(out / "index.html", to_html(md, f"defa-yade report: {study}"))
     print(f"report: {out / 'index.html'}")
     return out
 

@@ -48,7 +48,7 @@ def study_cases():
         ("name escapes", {"name": "../../../escape"}, "name"),
         ("name with slash", {"name": "a/b"}, "name"),
         ("no material sets", {"material_sets": []}, "material_sets"),
-        ("unknown paper set", {"material_sets": ["wc0.5-test"]}, "name"),
+        ("unknown paper set", {"material_sets": ["wc0.5-test"]}, "material_sets[0]"),
         ("repeated set", {"material_sets": ["wc0.6-test", "wc0.6-test"]}, "material_sets"),
         ("workers 0", {"workers": 0}, "workers"), ("workers text", {"workers": "2"}, "workers"),
         ("workers 2.5", {"workers": 2.5}, "workers"),
@@ -56,13 +56,13 @@ def study_cases():
         ("friction stress", {"friction_series": {"material_kind": "test", "lateral_stress": [-1.0]}}, "friction_series.lateral_stress[0]"),
         ("friction extra", {"friction_series": {"material_kind": "test", "lateral_stress": [1.0], "x": 1}}, "friction_series.x"),
         ("rate factor", {"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
-        ("rate set", {"rate_check": {"material_set": "wc0.7-test", "velocity_factor": 0.5}}, "name"),
+        ("rate set", {"rate_check": {"material_set": "wc0.7-test", "velocity_factor": 0.5}}, "rate_check.material_set"),
         ("seed negative", {"specimen_overrides": {"seed": -1}}, "seed"),
         ("seed float", {"specimen_overrides": {"seed": 1.5}}, "seed"),
         ("bar rows", {"specimen_overrides": {"bar_rows": [1.5]}}, "bar_rows[0]"),
         ("gauge centre", {"specimen_overrides": {"gauge_center": [100.0]}}, "gauge_center"),
         ("gauge outside", {"specimen_overrides": {"gauge_center": [100.0, 900.0]}}, "gauge_center"),
-        ("disorder without calibration", {"specimen_overrides": {"packing_disorder": 0.2}}, "assemblies"),
+        ("disorder without calibration", {"specimen_overrides": {"packing_disorder": 0.2}}, "packing_disorder"),
         ("eccentricity too large", {"specimen_overrides": {"eccentricity": 80.0}}, "eccentricity"),
         ("plane above top", {"specimen_overrides": {"shear_part_top": 50.0}}, "shear_part_top"),
         ("specimen path", {"specimen": "configs/nope.json"}, "path"),
@@ -80,8 +80,8 @@ def test_bad_study_input_names_file_and_field(tmp_path, label, over, field):
     p.write_text(_dump(d))
     with pytest.raises(ConfigError) as e:
         resolve_study(p)
-    assert e.value.field.split(".")[-1] == field.split(".")[-1] or e.value.field == field, str(e.value)
-    assert "study.json" in e.value.source or field in ("name", "assemblies"), str(e.value)
+    assert e.value.field == field or e.value.field.split(".")[-1] == field.split(".")[-1], str(e.value)
+    assert "study.json" in e.value.source, str(e.value)
 
 
 def material_cases():

@@ -27,9 +27,9 @@ def test_default_study_cases():
     ({"loading_overrides": {"max_steps": 1e300}}, "max_steps"),
     ({"loading_overrides": {"history_interval": 2.5}}, "history_interval"),
     ({"specimen_overrides": {"seed": -1}}, "seed"),
-    ({"specimen_overrides": {"packing_disorder": 0.2}}, "assemblies"),     # no calibration entry for it
+    ({"specimen_overrides": {"packing_disorder": 0.2}}, "packing_disorder"),     # no calibration entry for it
     ({"name": "../../../escape"}, "name"),
-    ({"material_sets": ["wc0.5-test"]}, "name"),
+    ({"material_sets": ["wc0.5-test"]}, "material_sets[0]"),
     ({"workers": 0}, "workers"),
     ({"loading_overrides": {"preload_ke_ratio": 0.0}}, "preload_ke_ratio"),
     ({"loading_overrides": {"vtk_interval": -5}}, "vtk_interval"),

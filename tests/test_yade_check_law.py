@@ -8,6 +8,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+import numpy as np
 import pytest
 
 
@@ -38,3 +39,10 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     # contact's rotation (measured: 2.7e-6 of the strength on the lattice, 7.4e-5 on the disordered
     # packing whose links turn more); a wrong Table 1 branch would be of order 1.
     assert s["max_force_difference_rel"] < 1e-3
+    assert s["max_event_force_difference_rel"] < 1e-3     # events carry the forces judged at their step
+    # the outside replay: kinematics from positions and rotations, strengths from the material set and the seed
+    o = s["outside_replay"]
+    assert o["strengths_equal_engine"] and o["max_ds_difference_rel"] < 1e-9, o
+    assert o["mode_agreement"] == 1.0 and o["step_agreement"] == 1.0 and o["max_force_difference_rel"] < 1e-3, o["mismatches"]
+    z = np.load(tmp_path / "results/check-law/links.npz")
+    assert len(z["event_step"]) == s["events"] and z["links"].shape == (s["links"], 2)

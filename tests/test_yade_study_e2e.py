@@ -47,7 +47,7 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
     assert "3 cases, 0 to run (3 finished before, reused)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("over,field", [({"material_sets": ["wc0.7-test"]}, "wc"),
+@pytest.mark.parametrize("over,field", [({"material_sets": ["wc0.7-test"]}, "material_sets[0]"),
                                         ({"specimen_overrides": {"radius": -1}}, "radius"),
                                         ({"loading_overrides": {"damping": 2}}, "damping"),
                                         ({"specimen_overrides": {"interaction_range": 0.8}}, "interaction_range")])

@@ -67,8 +67,21 @@ def check_case(case, source):
     spec = load_specimen(case["specimen"], f"{source} (case {case['case_id']}: specimen)")
     validate_loading(case["loading"], f"{source} (case {case['case_id']}: loading)")
     mat = params.MaterialSet.from_dict(case["material"], f"{source} (case {case['case_id']}: material)")
+    try:
+        params.calibration_factors(spec.assembly)
+    except ConfigError as e:
+        raise ConfigError(source, "packing_disorder", f"a packing with a stiffness calibration ({e}; "
+                          f"fit one: python3 -m yade_scripts.calibrate --fit {spec.assembly})", spec.packing_disorder) from None
     params.link_params(mat, spec.radius * MM, spec.thickness * MM, spec.assembly)
     return case
+
+
+def named_set(spec, source, field):
+    """The material set a config names, an error naming the config's field if it cannot be read."""
+    try:
+        return params.material_set(spec)
+    except ConfigError as e:
+        raise ConfigError(source, field, f"a usable material set ({e})", spec) from None
 
 
 def resolve_study(path):
@@ -76,7 +89,7 @@ def resolve_study(path):
     src = str(path)
     study = schema.check_fields(read_config(path, src), STUDY_SCHEMA, src)
     spec, loading = read_base(study, src)
-    mats = [params.material_set(m) for m in study["material_sets"]]
+    mats = [named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
     cases = []
 
     def add(mat, lateral, series, load=loading):
@@ -91,7 +104,7 @@ def resolve_study(path):
                 add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
     rc = study.get("rate_check")
     if rc:   # quasi-static proof: the same case at a lower plate velocity
-        m = params.material_set(rc["material_set"])
+        m = named_set(rc["material_set"], src, "rate_check.material_set")
         slow = {**loading, "plate_velocity": loading["plate_velocity"] * rc["velocity_factor"],
                 "max_steps": int(loading["max_steps"] / rc["velocity_factor"])}
         add(m, spec["lateral_stress"], "rate_check", slow)

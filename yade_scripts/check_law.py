@@ -14,7 +14,7 @@ import numpy as np
 
 from materials import params, schema
 from materials.schema import integer, map_of, text
-from materials.table1 import INTACT
+from materials.table1 import ALL_MODES, INTACT, SEPARATED
 from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts import yadeenv
@@ -26,14 +26,28 @@ yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402
 
 
+def body_state():
+    """Positions [bodies, 2], rotations [bodies], velocities [bodies, 2] and spins of every disk now."""
+    st = [b.state for b in O.bodies]
+    return (np.array([[x.pos[0], x.pos[1]] for x in st]), np.array([x.rot()[2] for x in st]),
+            np.array([[x.vel[0], x.vel[1]] for x in st]), np.array([x.angVel[2] for x in st]))
+
+
 def record(st, steps):
+    """Every link's kinematics and forces as YADE had them at each step, and every disk's
+    position and rotation before each step (for the outside replay)."""
     law, links = st.a.law, st.a.law.links
     n = len(links)
     D, ds, L, Fn, Fs, S = (np.zeros((steps, n)) for _ in range(6))
     it = np.zeros(steps, int)
     radii = [O.bodies[a].shape.radius + O.bodies[b].shape.radius for a, b in links]
+    xy0, th0, v0, w0 = body_state()
+    xy, th = [xy0 - v0 * O.dt], [th0 - w0 * O.dt]   # one step back: what the first step's velocities imply
     for k in range(steps):
-        pre = [(O.bodies[b].state.pos - O.bodies[a].state.pos).norm() for a, b in links]
+        p, r, _, _ = body_state()
+        xy.append(p)
+        th.append(r)
+        pre = [np.hypot(*(p[b] - p[a])) for a, b in links]
         it[k] = O.iter
         O.step()
         for j, (a, b) in enumerate(links):
@@ -49,14 +63,62 @@ def record(st, steps):
                 L[k, j] = pre[j]
                 D[k, j] = radii[j] - pre[j]
         S[k] = law.state
-    R = law.lp.L0 / 2
-    cf = [2 * O.bodies[a].shape.radius * O.bodies[b].shape.radius / ((O.bodies[a].shape.radius + O.bodies[b].shape.radius) * R)
-          for a, b in links]
-    return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S, "contact_factor": np.array(cf)}
+    return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S,
+            "xy": np.array(xy), "theta": np.array(th)}
+
+
+def contact_factor(radius, links, radii):
+    """A new contact's stiffness over the link's (YADE's Ip2: 2 R1 R2 / ((R1 + R2) R))."""
+    r1, r2 = radii[links[:, 0]], radii[links[:, 1]]
+    return 2 * r1 * r2 / ((r1 + r2) * radius)
+
+
+def compare(rec, r, law, steps_of):
+    """Events, steps and forces of YADE against one replay of the reference."""
+    y_ev = {(law.index.get((e["id1"], e["id2"]), -1), e["mode"] != "separation"): e
+            for e in law.events if e["link_class"] == "concrete"}
+    r_ev = {(e["link"], e["mode"] != "separation"): e for e in r["events"]}
+    keys = set(y_ev) | set(r_ev)
+    both = [k for k in keys if k in y_ev and k in r_ev]
+    scale = max(law.lp.T, law.lp.C)
+    mismatches = sorted(({"link": k[0], "yade_mode": y_ev[k]["mode"], "reference_mode": r_ev[k]["mode"],
+                          "yade_step": y_ev[k]["step"], "reference_step": r_ev[k]["step"]}
+                         for k in both if (y_ev[k]["mode"], y_ev[k]["step"]) != (r_ev[k]["mode"], r_ev[k]["step"])),
+                        key=lambda m: m["reference_step"])
+    # the forces each event was judged with (a tension cut-off: Fn only, see yade_scripts.law.EVENT_FIELDS)
+    ev_dF = [max(abs(y_ev[k]["Fn"] - r_ev[k]["Fn"]),
+                 0.0 if y_ev[k]["Fs"] is None else abs(y_ev[k]["Fs"] - r_ev[k]["Fs"])) / scale
+             for k in both if y_ev[k]["step"] == r_ev[k]["step"]]
+    dF = np.maximum(np.abs(r["Fn"] - rec["Fn"]), np.abs(r["Fs"] - rec["Fs"]))
+    worst_step, worst_link = np.unravel_index(int(np.argmax(dF)), dF.shape)
+    return {"events_reference": len(r_ev), "events_by_mode_reference": dict(Counter(e["mode"] for e in r_ev.values())),
+            "mode_agreement": sum(y_ev[k]["mode"] == r_ev[k]["mode"] for k in both) / len(keys) if keys else 1.0,
+            "step_agreement": sum(y_ev[k]["step"] == r_ev[k]["step"] for k in both) / len(keys) if keys else 1.0,
+            "events_only_in_yade": len(set(y_ev) - set(r_ev)), "events_only_in_reference": len(set(r_ev) - set(y_ev)),
+            "max_force_difference_rel": float(dF.max() / scale),
+            "max_force_difference_at": {"step": int(steps_of[worst_step]), "link": int(worst_link)},
+            "max_event_force_difference_rel": max(ev_dF, default=0.0), "mismatches": mismatches}
 
 
 SCHEMA = {"specimen_overrides": map_of(text(), schema.anything), "loading_overrides": map_of(text(), schema.anything),
           "material_set": text(), "snapshot_every": integer(1, 10 ** 6)}
+
+
+MODE_CODES = {m: j for j, m in enumerate(ALL_MODES)}
+
+
+def links_file(rec, law, links, radii, st):
+    """The arrays an outside replay needs (format in the README, "links.npz")."""
+    ev = [e for e in law.events if e["link_class"] == "concrete"]
+    return {**rec, "links": links, "radii": radii, "xy_bond": st.geo.xy, "dt": O.dt,
+            "kn": law.lp.kn, "ks": law.lp.ks, "mu": law.lp.mu, "T": np.array(law.T), "C": np.array(law.C),
+            "L0": np.array(law.L0), "L_ut": np.array(law.L_ut),
+            "material": json.dumps(st.case["material"]), "specimen": json.dumps(st.case["specimen"]),
+            "event_step": np.array([e["step"] for e in ev], int),
+            "event_link": np.array([law.index[(e["id1"], e["id2"])] for e in ev], int),
+            "event_mode": np.array([MODE_CODES[e["mode"]] for e in ev], int), "mode_names": np.array(ALL_MODES),
+            "event_Fn": np.array([e["Fn"] for e in ev], float),
+            "event_Fs": np.array([np.nan if e["Fs"] is None else e["Fs"] for e in ev], float)}
 
 
 def main(argv=None):
@@ -77,15 +139,23 @@ def main(argv=None):
     print(f"check-law: {len(st.geo.xy)} disks, {len(st.a.links)} links, {steps} steps recorded", flush=True)
     rec = record(st, steps)
     law = st.a.law
-    r = ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu, law.L_ut,
-                   steps=rec["iter"], contact_factor=rec["contact_factor"])
-    y_ev = {(law.index.get((e["id1"], e["id2"]), -1), e["mode"] != "separation"): e
-            for e in law.events if e["link_class"] == "concrete"}
-    r_ev = {(e["link"], e["mode"] != "separation"): e for e in r["events"]}
-    keys = set(y_ev) | set(r_ev)
-    both = [k for k in keys if k in y_ev and k in r_ev]
-    mode_ok = sum(1 for k in both if y_ev[k]["mode"] == r_ev[k]["mode"])
-    step_ok = sum(1 for k in both if y_ev[k]["step"] == r_ev[k]["step"])
+    links = np.array(law.links)
+    radii = np.array([b.shape.radius for b in O.bodies])
+    cf = contact_factor(law.lp.L0 / 2, links, radii)
+    y_ev = [e for e in law.events if e["link_class"] == "concrete"]
+    # 1. the reference on YADE's own link kinematics and parameters
+    engine = compare(rec, ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu,
+                                     law.L_ut, steps=rec["iter"], contact_factor=cf), law, rec["iter"])
+    # 2. the outside replay: kinematics from positions and rotations, parameters from the material set and the seed
+    kin = ref.link_kinematics(rec["xy"], rec["theta"], links, radii, st.geo.xy)
+    lp = params.link_params(st.mat, st.geo.radius, st.spec.thickness * 1e-3, st.spec.assembly)
+    T, C = ref.link_strengths(lp.T, lp.C, len(links), st.spec.strength_cov, st.spec.seed)
+    L0 = np.hypot(*(st.geo.xy[links[:, 1]] - st.geo.xy[links[:, 0]]).T)
+    outside = compare(rec, ref.replay(kin["D"], kin["ds"], kin["L"], lp.kn, lp.ks, T, C, lp.mu, L0 + (lp.L_ut - lp.L0),
+                                      steps=rec["iter"], contact_factor=cf, overlap=kin["overlap"]), law, rec["iter"])
+    outside["strengths_equal_engine"] = bool(np.allclose(T, law.T, rtol=1e-12) and np.allclose(C, law.C, rtol=1e-12))
+    bonded = rec["state"] != SEPARATED      # where YADE's interaction is the link itself
+    outside["max_ds_difference_rel"] = float(np.max(np.abs(kin["ds"] - rec["ds"])[bonded]) * lp.ks / max(lp.T, lp.C))
     # intact links breaking Table 1 in sampled snapshots (YADE's own forces)
     viol = 0
     for k in range(0, steps, int(cfg["snapshot_every"])):
@@ -94,34 +164,22 @@ def main(argv=None):
         cap = np.where(fn >= 0, np.asarray(law.C) + law.lp.mu * fn, np.asarray(law.C))
         viol += int(np.sum(intact & ((fs > cap * (1 + 1e-9)) | (-fn > np.asarray(law.T) * (1 + 1e-9)))))
     # shear breaks whose mode is not the row of the sign of Fn recorded at their step (independent of the law's own books)
-    row = {int(st): j for j, st in enumerate(rec["iter"])}
-    lag = sum(1 for e in law.events if e["mode"] in ("crack_slide", "crack_separation")
+    row = {int(s_): j for j, s_ in enumerate(rec["iter"])}
+    lag = sum(1 for e in y_ev if e["mode"] in ("crack_slide", "crack_separation")
               and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
-    scale = max(law.lp.T, law.lp.C)
-    mismatches = sorted(({"link": k[0], "yade_mode": y_ev[k]["mode"], "reference_mode": r_ev[k]["mode"],
-                          "yade_step": y_ev[k]["step"], "reference_step": r_ev[k]["step"]}
-                         for k in both if (y_ev[k]["mode"], y_ev[k]["step"]) != (r_ev[k]["mode"], r_ev[k]["step"])),
-                        key=lambda m: m["reference_step"])
-    dF = np.maximum(np.abs(r["Fn"] - rec["Fn"]), np.abs(r["Fs"] - rec["Fs"]))
-    worst_step, worst_link = np.unravel_index(int(np.argmax(dF)), dF.shape)
-    summary = {"events": len(y_ev), "events_reference": len(r_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev.values())),
-               "events_by_mode_reference": dict(Counter(e["mode"] for e in r_ev.values())),
-               "mode_agreement": mode_ok / len(keys) if keys else 1.0,
-               "step_agreement": step_ok / len(keys) if keys else 1.0,
-               "events_only_in_yade": len(set(y_ev) - set(r_ev)), "events_only_in_reference": len(set(r_ev) - set(y_ev)),
-               "snapshot_violations": viol,
-               "max_force_difference_rel": float(dF.max() / scale),
-               "max_force_difference_at": {"step": int(rec["iter"][worst_step]), "link": int(worst_link)},
-               "mismatches": mismatches, "switch_lag_breaks": lag, **law.diagnostics(),
+    summary = {"events": len(y_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev)), **engine,
+               "outside_replay": outside, "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
                "sweep_interval": loading["sweep_interval"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "
                        "(recorded from YADE) differ from what the reference would produce, so one early "
                        "difference shows as several"}
     write_json(out / "summary.json", summary)
-    np.savez_compressed(out / "links.npz", **rec)
+    np.savez_compressed(out / "links.npz", **links_file(rec, law, links, radii, st))
     print(json.dumps({k: summary[k] for k in ("events", "mode_agreement", "step_agreement", "snapshot_violations",
-                                              "max_force_difference_rel")}))
+                                              "max_force_difference_rel", "switch_lag_breaks")}))
+    print("outside replay: " + json.dumps({k: outside[k] for k in ("mode_agreement", "step_agreement",
+                                                                   "max_force_difference_rel", "strengths_equal_engine")}))
     return 0
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from materials import params, schema
 from materials.errors import ConfigError
-from materials.table1 import ALL_MODES
+from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts import yadeenv
 from yade_scripts.loading import validate_loading
 from yade_scripts.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
@@ -27,7 +27,7 @@ yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
 from yade.wrapper import VTKRecorder  # noqa: E402
 
-HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "eps_0", "eps_45", "eps_90", "gamma",
+HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "plate_velocity", "eps_0", "eps_45", "eps_90", "gamma",
                   "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
 
 
@@ -55,7 +55,12 @@ class ShearTest:
         t = self.spec.thickness * MM
         self.lp = params.link_params(self.mat, self.geo.radius, t, self.spec.assembly)
         self.steel = self._steel_links(t)
-        self.a = None
+        self.v = self.loading["plate_velocity"] * MM
+        self.a = None           # the Assembly, from build()
+        self.peak, self.peak_step, self.peak_disp = 0.0, 0, 0.0
+        self.peak_snap, self.peak_written = None, True   # the peak snapshot is kept in memory while the load rises
+        self.first_crack_step, self.stop_reason, self.record_s = None, "max_steps", 0.0
+        self.last = {"load": 0.0, "tau": 0.0}
 
     def _steel_links(self, t):
         s = params.assumed_facts()["steel"]
@@ -81,7 +86,6 @@ class ShearTest:
                 O.bodies[ids[k]].state.blockedDOFs = "zXYZ"
         for k in g.support:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
-        self.v = L["plate_velocity"] * MM
         for k in g.load:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
         t = self.spec.thickness * MM
@@ -122,6 +126,7 @@ class ShearTest:
                                    "preload_events": len(self.a.law.events)}
 
     def start_loading(self):
+        """Preload, then the plate at its velocity (check-law and the benchmark step from here themselves)."""
         P0, info = self.preload()
         self.plate_velocity(self.v)
         return P0, info
@@ -186,13 +191,13 @@ class ShearTest:
             w.writeheader()
             w.writerows(self.a.law.events)
 
-    # -- the run --------------------------------------------------------------------------
+    # -- the run: build, preload, load, finish ----------------------------------------------
     def run(self, progress=True):
         self.out.mkdir(parents=True, exist_ok=True)
-        t0 = time.time()
-        run_info = {"case": self.case, "yade_version": yadeenv.version(), "git_commit": git_commit(),
-                    "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        (self.out / "run.json").write_text(json.dumps(run_info, indent=2))
+        self.t0 = time.time()
+        self.run_info = {"case": self.case, "yade_version": yadeenv.version(), "git_commit": git_commit(),
+                         "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        (self.out / "run.json").write_text(json.dumps(self.run_info, indent=2))
         os.chdir(self.out)   # JCFpm writes its crack file into the working folder
         self.build()
         self._link_set = set(self.a.links)
@@ -201,75 +206,92 @@ class ShearTest:
             (self.out / "vtk").mkdir(exist_ok=True)
             O.engines = O.engines + [VTKRecorder(fileName=str(self.out / "vtk" / "defa-"), iterPeriod=vtk,
                                                  recorders=["spheres"], label="vtk")]
-        L = self.loading
         O.timingEnabled = True   # per-engine wall time, for the law's share of the case (run.json: time_shares)
-        record_s = 0.0           # wall time spent measuring and writing history rows and snapshots
-        hist_path = self.out / "history.csv"
-        hf = open(hist_path, "w", newline="")
-        hw = csv.DictWriter(hf, HISTORY_FIELDS)
+        self.P0, self.preload_info = self.preload()
+        with open(self.out / "history.csv", "w", newline="") as hf:
+            try:
+                self.load(csv.DictWriter(hf, HISTORY_FIELDS), hf, progress)
+            finally:   # an interrupted run keeps what it has measured (run.json stays completed = false)
+                if not self.peak_written:
+                    self.write_snapshot("peak", self.peak_snap)
+                self.write_events()
+        return self.finish()
+
+    def concrete_events(self, counts):
+        return sum(counts[m] for m in CONCRETE_MODES)
+
+    def load(self, hw, hf, progress):
+        """Move the load plate: at fast_factor x the plate velocity until the first concrete crack
+        (the elastic branch does not depend on the rate), then at the plate velocity; a history
+        row every history_interval steps (history_interval_cracking once cracking has begun);
+        stop at stop_fraction of the peak or post_peak_travel past it (after cracking), or at
+        max_displacement."""
+        L = self.loading
         hw.writeheader()
-        P0, preload_info = self.start_loading()
-        peak, peak_step, first_crack_done, stop_reason = 0.0, 0, False, "max_steps"
-        disp_limit = L["max_displacement"] * MM
-        step0 = O.iter
-        n_hist = int(L["history_interval"])
-        last_print = 0.0
-        peak_snap, peak_written = None, True   # the peak snapshot is kept in memory while the load rises
-        try:
-            while O.iter - step0 < L["max_steps"]:
-                O.run(n_hist, True)
-                t_rec = time.perf_counter()
-                disp = self.v * (O.iter - step0) * O.dt
-                P = self.load_force() - P0  # the specimen pushes the plate up: > 0; zeroed after preload
-                tau = P / self.geo.shear_plane_area
-                row = {"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
-                       **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
-                       "elastic_energy": self.elastic_energy(),
-                       "intact_links": sum(1 for s in self.a.law.state if s == 0)}
-                counts = self.a.law.counts()
-                row.update({f"n_{m}": counts[m] for m in ALL_MODES})
-                hw.writerow(row)
-                hf.flush()
-                n_ev = sum(counts.values())
-                if not first_crack_done and n_ev > 0:
-                    self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}))
-                    first_crack_done = True
-                if P > peak:
-                    peak, peak_step = P, O.iter
-                    peak_snap, peak_written = self.snapshot({"load": P, "tau": tau}), False
-                elif not peak_written:   # the load fell: that was the peak so far
-                    self.write_snapshot("peak", peak_snap)
-                    peak_written = True
-                record_s += time.perf_counter() - t_rec
-                if progress and time.time() - last_print > 5:
-                    last_print = time.time()
-                    print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
-                          f"N/mm2  peak {peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
-                          f"{time.time() - t0:5.0f} s", flush=True)
-                # post-peak means fracture: a load drop before any crack is the plate's start-up transient
-                if n_ev > 0 and peak > 0 and O.iter > peak_step and P < L["stop_fraction"] * peak:
-                    stop_reason = "post_peak_fraction"
+        step0, v = O.iter, self.v * L.get("fast_factor", 1.0)
+        self.plate_velocity(v)
+        disp, cracking, last_print = 0.0, False, 0.0
+        while O.iter - step0 < L["max_steps"]:
+            n = int(L.get("history_interval_cracking", L["history_interval"]) if cracking else L["history_interval"])
+            O.run(n, True)
+            disp += v * n * O.dt
+            t_rec = time.perf_counter()
+            P = self.load_force() - self.P0  # the specimen pushes the plate up: > 0; zeroed after preload
+            tau = P / self.geo.shear_plane_area
+            counts = self.a.law.counts()
+            hw.writerow({"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
+                         "plate_velocity": v, **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
+                         "elastic_energy": self.elastic_energy(),
+                         "intact_links": sum(1 for s in self.a.law.state if s == 0),
+                         **{f"n_{m}": counts[m] for m in ALL_MODES}})
+            hf.flush()
+            n_ev = sum(counts.values())
+            if self.first_crack_step is None and n_ev > 0:
+                self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}))
+                self.first_crack_step = O.iter
+            if not cracking and self.concrete_events(counts) > 0:
+                cracking, v = True, self.v
+                self.plate_velocity(v)
+            if P > self.peak:
+                self.peak, self.peak_step, self.peak_disp = P, O.iter, disp
+                self.peak_snap, self.peak_written = self.snapshot({"load": P, "tau": tau}), False
+            elif not self.peak_written:   # the load fell: that was the peak so far
+                self.write_snapshot("peak", self.peak_snap)
+                self.peak_written = True
+            self.record_s += time.perf_counter() - t_rec
+            self.last = {"load": P, "tau": tau}
+            if progress and time.time() - last_print > 5:
+                last_print = time.time()
+                print(f"  [{self.case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  tau {tau / 1e6:6.3f} "
+                      f"N/mm2  peak {self.peak / self.geo.shear_plane_area / 1e6:6.3f}  events {n_ev}  "
+                      f"{time.time() - self.t0:5.0f} s", flush=True)
+            # post-peak means fracture: a load drop before any crack is the plate's start-up transient
+            if cracking and self.peak > 0 and O.iter > self.peak_step:
+                if P < L["stop_fraction"] * self.peak:
+                    self.stop_reason = "post_peak_fraction"
                     break
-                if disp >= disp_limit:
-                    stop_reason = "max_displacement"
+                if L.get("post_peak_travel", 0.0) > 0 and disp - self.peak_disp >= L["post_peak_travel"] * MM:
+                    self.stop_reason = "post_peak_travel"
                     break
-        finally:   # an interrupted run keeps what it has measured (run.json stays completed = false)
-            hf.close()
-            if not peak_written:
-                self.write_snapshot("peak", peak_snap)
-            self.write_events()
-        self.write_snapshot("post_peak", self.snapshot({"load": P, "tau": tau}))
-        wall = time.time() - t0
-        run_info.update({"completed": True, "wall_time_s": wall, "steps": O.iter, "dt": O.dt,
-                         "time_shares": self.time_shares(wall, record_s), "events_by_mode": self.a.law.counts(),
-                         "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
-                         "steel_links": len(self.steel), "stop_reason": stop_reason,
-                         **self.a.law.diagnostics(),
-                         "peak_load": peak, "load_zero": P0, **preload_info, "peak_tau": peak / self.geo.shear_plane_area,
-                         "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
-                         "support_x": self.geo.support_x, "link_params": self.lp.__dict__})
-        (self.out / "run.json").write_text(json.dumps(run_info, indent=2, default=float))
-        return run_info
+            if disp >= L["max_displacement"] * MM:
+                self.stop_reason = "max_displacement"
+                break
+
+    def finish(self):
+        """The post-peak snapshot and the completed run.json."""
+        self.write_snapshot("post_peak", self.snapshot(self.last))
+        wall = time.time() - self.t0
+        self.run_info.update({
+            "completed": True, "wall_time_s": wall, "steps": O.iter, "dt": O.dt,
+            "time_shares": self.time_shares(wall, self.record_s), "events_by_mode": self.a.law.counts(),
+            "dt_critical": self.a.dt_crit, "disks": len(self.geo.xy), "links": len(self.a.links),
+            "steel_links": len(self.steel), "stop_reason": self.stop_reason, **self.a.law.diagnostics(),
+            "peak_load": self.peak, "peak_step": self.peak_step, "first_crack_step": self.first_crack_step,
+            "load_zero": self.P0, **self.preload_info, "peak_tau": self.peak / self.geo.shear_plane_area,
+            "shear_plane_area": self.geo.shear_plane_area, "load_x": self.geo.load_x,
+            "support_x": self.geo.support_x, "link_params": self.lp.__dict__})
+        (self.out / "run.json").write_text(json.dumps(self.run_info, indent=2, default=float))
+        return self.run_info
 
 
 def main(argv=None):

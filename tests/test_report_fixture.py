@@ -1,0 +1,76 @@
+"""The study report from a committed set of case folders (tests/fixtures/study-tiny, made by a
+tiny study): no YADE. Its tables are real tables in a browser, its figures load, and its numbers
+are those of the case files."""
+import importlib
+import json
+import shutil
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import pandas as pd
+import pytest
+
+from tests import browser
+
+FIXTURE = Path(__file__).parent / "fixtures" / "study-tiny"
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    root = tmp_path_factory.mktemp("results")
+    shutil.copytree(FIXTURE, root / "tiny")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DEFA_RESULTS", str(root))
+    from postprocess import results_io, report as rep
+    importlib.reload(results_io)
+    importlib.reload(rep)
+    out = rep.build("tiny")
+    yield out, root
+    mp.undo()
+    importlib.reload(results_io)
+    importlib.reload(rep)
+
+
+def test_every_case_in_the_table_with_its_own_numbers(report):
+    out, root = report
+    table = pd.read_csv(out / "cases.csv")
+    folders = [d for d in (root / "tiny").iterdir() if d.is_dir()]
+    assert len(table) == len(folders)
+    for d in folders:
+        h = pd.read_csv(d / "history.csv")
+        run = json.loads((d / "run.json").read_text())
+        row = table[table.case == run["case"]["case_id"]].iloc[0]
+        assert row["peak_tau_N/mm2"] == pytest.approx(h.tau.max() / 1e6)
+        assert row["steps"] == run["steps"] and row["stop_reason"] == run["stop_reason"]
+
+
+def test_figures_are_images(report):
+    out, _ = report
+    md = (out / "index.md").read_text()
+    imgs = [p.split("](")[1].rstrip(")") for p in md.split() if p.startswith("![")]
+    assert len(imgs) >= 9
+    for p in imgs:
+        assert mpimg.imread(out / p).shape[0] > 100, p
+
+
+@pytest.mark.skipif(browser.CHROMIUM is None, reason="chromium is installed by make setup")
+def test_report_renders_in_a_browser(report, tmp_path):
+    out, _ = report
+    seen, shot = browser.render(out / "index.html", tmp_path)
+    assert seen is not None, "the page did not load"
+    assert seen["images"] and all(ok for _, ok in seen["images"]), [s for s, ok in seen["images"] if not ok]
+    assert len(seen["tables"]) >= 4
+    for t in seen["tables"]:
+        assert t["header"] and all(n == len(t["header"]) for n in t["rows"]), t
+    assert len(seen["headings"]) == len(set(seen["headings"])), seen["headings"]   # no section twice
+    assert "|---" not in seen["text"] and "`" not in seen["text"]                  # no Markdown left over
+    assert shot.exists() and mpimg.imread(shot).std() > 0.01                        # the screenshot is not blank
+
+
+def test_case_features_from_the_fixture():
+    from postprocess import features
+    for d in (p for p in FIXTURE.iterdir() if p.is_dir()):
+        f = features.case_features(d)
+        h = pd.read_csv(d / "history.csv")
+        assert f["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
+        assert f["onset_tau"] <= f["peak_tau"] + 1e-9 and 0 <= f["outside_fraction"] <= 1, f
