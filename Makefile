@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -41,6 +41,14 @@ SEED ?= 1
 N ?= 12
 validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int>
 	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) configs/diagnosis-validation.json
+
+ADDR ?=
+worker: setup     ## a Dask worker for a study on a cluster: make worker ADDR=tcp://scheduler:8786
+	@test -n "$(ADDR)" || { echo "make worker: give the scheduler's address, e.g. make worker ADDR=tcp://host:8786" >&2; exit 2; }
+	$(PY) -m distributed.cli.dask_worker $(ADDR) --nthreads 1
+
+scheduler: setup  ## the Dask scheduler of a cluster (prints its address)
+	$(PY) -m distributed.cli.dask_scheduler
 
 clean:
 	rm -rf results/check-law results/bench

@@ -11,6 +11,7 @@ def test_default_study_cases():
     study, cases = resolve_study(ROOT / "configs/study.json")
     series = [c["series"] for c in cases]
     assert series.count("table2") == 4 and series.count("friction") == 6 and series.count("rate_check") == 1
+    assert series.count("rate_convergence") == 2
     fast = next(c for c in cases if c["series"] == "table2" and c["material"]["name"] == "wc0.6-test")
     slow = next(c for c in cases if c["series"] == "rate_check")
     f = json.loads((ROOT / "configs/study.json").read_text())["rate_check"]["velocity_factor"]

@@ -29,3 +29,23 @@ def test_killed_worker_runs_are_retried_and_finished_ones_kept(tmp_path):
     assert all(n == 1 for k, n in attempts.items() if k != "c2")    # nothing finished was redone
     again, todo2 = run_sweep(cases, tmp_path, workers=1, label="again", runner=runner)
     assert todo2 == [] and again == []                               # a rerun reuses every finished case
+
+
+def test_a_second_sweep_on_one_folder_is_refused(tmp_path):
+    import pytest
+    from yade_scripts.study import FolderBusy, folder_lock
+    with folder_lock(tmp_path / ".sweep.lock"):
+        with pytest.raises(FolderBusy) as e:
+            run_sweep([{"case_id": "c0"}], tmp_path, workers=1, label="second", runner=lambda c, f: None)
+    assert "in use by another run" in str(e.value) and f"pid {__import__('os').getpid()}" in str(e.value)
+    with folder_lock(tmp_path / ".sweep.lock"):   # released with the first holder
+        pass
+
+
+def test_an_unwritable_folder_gives_failed_not_a_traceback(tmp_path):
+    """A results path that cannot be a folder (here: under a file; as for a full disk or no
+    permission, mkdir fails): the case is reported failed with the reason, nothing raises."""
+    from yade_scripts.study import run_case
+    (tmp_path / "file").write_text("")
+    r = run_case({"case_id": "x"}, tmp_path / "file" / "x")
+    assert r["status"] == "failed" and "file" in r["error"]

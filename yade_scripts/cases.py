@@ -19,6 +19,8 @@ STUDY_SCHEMA = {
     "friction_series": nullable(obj({"material_kind": text(params.SET_KINDS),
                                      "lateral_stress": list_of(number(0.0, 20.0), 1, 20, distinct=True)})),
     "rate_check": optional(nullable(obj({"material_set": text(), "velocity_factor": number(0.05, 1.0)}))),
+    "rate_convergence": optional(nullable(obj({"material_set": text(),
+                                               "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True)}))),
     "workers": integer(1, 64),
     "scheduler": nullable(text()),
 }
@@ -76,6 +78,12 @@ def check_case(case, source):
     return case
 
 
+def at_rate(loading, factor):
+    """The loading at `factor` x the plate velocity, with the same plate travel."""
+    return {**loading, "plate_velocity": loading["plate_velocity"] * factor,
+            "max_steps": int(loading["max_steps"] / factor) + 1}
+
+
 def named_set(spec, source, field):
     """The material set a config names, an error naming the config's field if it cannot be read."""
     try:
@@ -105,9 +113,12 @@ def resolve_study(path):
     rc = study.get("rate_check")
     if rc:   # quasi-static proof: the same case at a lower plate velocity
         m = named_set(rc["material_set"], src, "rate_check.material_set")
-        slow = {**loading, "plate_velocity": loading["plate_velocity"] * rc["velocity_factor"],
-                "max_steps": int(loading["max_steps"] / rc["velocity_factor"])}
-        add(m, spec["lateral_stress"], "rate_check", slow)
+        add(m, spec["lateral_stress"], "rate_check", at_rate(loading, rc["velocity_factor"]))
+    conv = study.get("rate_convergence")
+    if conv:   # the same case at other plate velocities: how fast it may go and stay quasi-static
+        m = named_set(conv["material_set"], src, "rate_convergence.material_set")
+        for f in conv["velocity_factors"]:
+            add(m, spec["lateral_stress"], "rate_convergence", at_rate(loading, f))
     ids = [c["case_id"] for c in cases]
     if len(set(ids)) != len(ids):
         raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)

@@ -5,8 +5,13 @@ Finished cases (run.json with completed = true and the same config hash) are reu
 left incomplete by a crash or a kill is moved aside with a timestamp, never overwritten; --rerun
 moves finished ones aside too."""
 import argparse
+import contextlib
+import ctypes
+import fcntl
 import json
 import os
+import signal
+import socket
 import subprocess
 import sys
 import time
@@ -28,23 +33,83 @@ def case_done(folder):
         return False
 
 
+class FolderBusy(RuntimeError):
+    """Another process holds the lock of a results folder."""
+
+
+@contextlib.contextmanager
+def folder_lock(path, wait=False):
+    """An exclusive lock file held while the block runs (flock: released when its process dies)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            f.seek(0)
+            raise FolderBusy(f"{path.parent} is in use by another run ({f.read().strip() or 'unknown'}); "
+                             "wait for it to finish or use another results folder (DEFA_RESULTS)") from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%d %H:%M:%S')}")
+        f.flush()
+        try:
+            yield f
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _die_with_parent():
+    """In the YADE child: end when the worker that started it dies (a killed worker leaves no writer)."""
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+
+
 def run_case(case, folder):
-    """One case in its own YADE process (YADE's scene is global per process)."""
+    """One case in its own YADE process (YADE's scene is global per process).
+
+    The case's lock file (beside its folder) is held by this call and inherited by the YADE
+    process, so a retry waits until no earlier attempt can still write; the YADE process is
+    killed with its worker."""
     folder = Path(folder)
-    if case_done(folder):
-        return {"case_id": case["case_id"], "status": "done"}
-    if folder.exists():
-        move_aside(folder)   # an interrupted attempt: keep it, start clean
-    folder.mkdir(parents=True)
-    (folder / "case.json").write_text(json.dumps(case, indent=2))
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
-    with open(folder / "log.txt", "w") as log:
-        p = subprocess.run([PY, "-m", "yade_scripts.shear_test", str(folder / "case.json"), str(folder)],
-                           stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(ROOT))
-    if p.returncode != 0 or not case_done(folder):
-        write_json(folder / "failed.json", {"returncode": p.returncode, "log": str(folder / "log.txt")})
-        return {"case_id": case["case_id"], "status": "failed", "returncode": p.returncode}
+    try:
+        with folder_lock(folder.with_name(f".{folder.name}.lock"), wait=True) as lock:
+            if case_done(folder):
+                return {"case_id": case["case_id"], "status": "done"}
+            if folder.exists():
+                move_aside(folder)   # an interrupted attempt: keep it, start clean
+            folder.mkdir(parents=True)
+            (folder / "case.json").write_text(json.dumps(case, indent=2))
+            env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+            with open(folder / "log.txt", "w") as log:
+                p = subprocess.run([PY, "-m", "yade_scripts.shear_test", str(folder / "case.json"), str(folder)],
+                                   stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(ROOT),
+                                   preexec_fn=_die_with_parent, pass_fds=(lock.fileno(),))
+            if p.returncode != 0 or not case_done(folder):
+                write_json(folder / "failed.json", {"returncode": p.returncode, "log": str(folder / "log.txt")})
+                return {"case_id": case["case_id"], "status": "failed", "returncode": p.returncode}
+    except OSError as e:   # full disk, no permission: say so, keep a failed.json where one can be written
+        msg = f"{e.filename or folder}: {e.strerror or e}"
+        try:
+            write_json(folder / "failed.json", {"error": msg})
+        except OSError:
+            pass
+        return {"case_id": case["case_id"], "status": "failed", "error": msg}
     return {"case_id": case["case_id"], "status": "ran"}
+
+
+def check_workers(client):
+    """Every worker can import this package; else one line per worker that cannot, before any case runs."""
+    def can_import():   # local: cloudpickle sends it by value, so a worker without the package can run it
+        try:
+            import importlib
+            importlib.import_module("yade_scripts.study")
+            return None
+        except Exception as e:   # noqa: BLE001  any failure to import is the answer
+            return f"{type(e).__name__}: {e}"
+    bad = {w: err for w, err in client.run(can_import).items() if err}
+    if bad:
+        lines = [f"worker {w} cannot import the package ({err}); start it with `make worker ADDR=...`"
+                 f" or PYTHONPATH={ROOT}" for w, err in bad.items()]
+        raise FolderBusy("\n".join(lines))
 
 
 def running_progress(out, case_ids):
@@ -63,6 +128,11 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
     """Run every case not finished yet on a Dask cluster; print progress; return (results, todo).
 
     A case whose worker dies is retried (retries=2) on another worker; the others are kept."""
+    with folder_lock(out / ".sweep.lock"):   # no second sweep on this folder while this one runs
+        return _run_sweep(cases, out, workers, scheduler, rerun, label, runner)
+
+
+def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
     todo = []
     for c in cases:
         f = out / c["case_id"]
@@ -79,6 +149,7 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
                                                       processes=True, dashboard_address=":0")   # any free port: no clash warning
         client = Client(scheduler or cluster)
         try:
+            check_workers(client)
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
                     for c in todo]
             pending, n = set(futs), 0
@@ -108,8 +179,8 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study")
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.study", description=__doc__.splitlines()[0])
+    ap.add_argument("study", help="study config, e.g. configs/study.json")
     ap.add_argument("--rerun", action="store_true", help="move finished cases aside and run them again")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     ap.add_argument("--no-report", action="store_true")
@@ -120,18 +191,35 @@ def main(argv=None):
         print(f"error: {e}", file=sys.stderr)
         return 2
     out = RESULTS / study["name"]
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "study.json", {"study": study, "cases": [c["case_id"] for c in cases]})
     t0 = time.time()
-    results, todo = run_sweep(cases, out, int(study["workers"]), a.scheduler or study.get("scheduler"),
-                              rerun=a.rerun, label=f"study '{study['name']}'")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        results, todo = run_sweep(cases, out, int(study["workers"]), a.scheduler or study.get("scheduler"),
+                                  rerun=a.rerun, label=f"study '{study['name']}'")
+        write_json(out / "study.json", {"study": study, "cases": [c["case_id"] for c in cases]})
+    except (FolderBusy, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     failed = [r for r in results if r["status"] == "failed"]
-    write_json(out / "timing.json", {"wall_time_s": time.time() - t0, "cases_run": len(todo)})
+    if todo:   # timing.json belongs to the run that computed the cases: a run that reused them all keeps it
+        per_case = {}
+        for c in cases:
+            try:
+                r = json.loads((out / c["case_id"] / "run.json").read_text())
+                per_case[c["case_id"]] = {"steps": r["steps"], "wall_time_s": r["wall_time_s"]}
+            except (OSError, KeyError, json.JSONDecodeError):
+                per_case[c["case_id"]] = None
+        done = [v for v in per_case.values() if v]
+        write_json(out / "timing.json", {"wall_time_s": time.time() - t0, "cases_run": len(todo),
+                                         "steps_total": sum(v["steps"] for v in done),
+                                         "case_wall_time_total_s": sum(v["wall_time_s"] for v in done),
+                                         "cases": per_case})
     if not a.no_report:
         from postprocess import report
         report.build(study["name"])
     if failed:
-        print(f"{len(failed)} case(s) failed: {[r['case_id'] for r in failed]} (see their log.txt)", file=sys.stderr)
+        print(f"{len(failed)} case(s) failed: {[r['case_id'] for r in failed]} (see their log.txt or failed.json)",
+              file=sys.stderr)
         return 1
     return 0
 
