@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis determine predict worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -41,6 +41,15 @@ SEED ?= 1
 N ?= 12
 validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int>
 	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) configs/diagnosis-validation.json
+
+RECORD ?= paper-wc0.6
+determine: setup materials     ## link parameters from a record: make determine RECORD=<name>
+	$(PY) -m yade_scripts.determine determine $(RECORD)
+
+FROM ?= paper-wc0.6
+TO ?= paper-wc0.9
+predict: setup     ## blind prediction of a record from another's determination: make predict FROM=<name> TO=<name>
+	$(PY) -m yade_scripts.determine predict $(FROM) $(TO)
 
 ADDR ?=
 worker: setup     ## a Dask worker for a study on a cluster: make worker ADDR=tcp://scheduler:8786

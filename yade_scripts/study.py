@@ -80,7 +80,8 @@ def run_case(case, folder):
             (folder / "case.json").write_text(json.dumps(case, indent=2))
             env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
             with open(folder / "log.txt", "w") as log:
-                p = subprocess.run([PY, "-m", "yade_scripts.shear_test", str(folder / "case.json"), str(folder)],
+                module = "yade_scripts.tension_test" if case.get("test") == "tension" else "yade_scripts.shear_test"
+                p = subprocess.run([PY, "-m", module, str(folder / "case.json"), str(folder)],
                                    stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(ROOT),
                                    preexec_fn=_die_with_parent, pass_fds=(lock.fileno(),))
             if p.returncode != 0 or not case_done(folder):
@@ -165,7 +166,8 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
                     extra = ""
                     if r["status"] != "failed":
                         info = json.loads((out / r["case_id"] / "run.json").read_text())
-                        extra = f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
+                        what = "ft" if info.get("test") == "tension" else "peak tau"
+                        extra = f"{what} {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
                     print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s)",
                           flush=True)
                 if not done:

@@ -1,0 +1,89 @@
+"""Determination of link parameters from a record's macro values (pure numpy/SciPy).
+
+The simulated tests give three macro quantities per seed: the one-plane shear strength at
+sigma_n = 0 (`peak_tau`), the friction series' slope (`mu`, with its intercept) and the direct
+tension strength (`ft`). Three link parameters move them: the material set's cohesion, friction
+and ft, each as a factor k on the record's own set. Near the solution log q is close to linear in
+log k, so a Jacobian from one-at-a-time steps (seed by seed, paired) gives a surrogate; the
+factors that bring it to the record are found by a bounded least-squares solve
+(scipy.optimize.least_squares), checked by a rerun, and refined by the secant update (Broyden)
+until the rerun meets the tolerances. The interval of each parameter propagates the seed scatter
+of the simulated means and the record's noise through the Jacobian (delta method, 95 %)."""
+import numpy as np
+from scipy.optimize import least_squares
+
+QUANTITIES = ("peak_tau", "mu", "ft")              # what the tests give (N/mm2, -, N/mm2)
+PARAMETERS = ("cohesion", "friction", "ft")        # the material-set fields a factor moves
+Z95 = 1.959964
+
+
+def per_seed_macro(shear, tension):
+    """shear: {seed: {sigma_n: peak_tau}}, tension: {seed: ft} -> {quantity: array over seeds}
+    (mu and the intercept from a straight line through each seed's friction series)."""
+    seeds = sorted(shear)
+    out = {q: [] for q in QUANTITIES + ("intercept",)}
+    for s in seeds:
+        sn = np.array(sorted(shear[s]))
+        tp = np.array([shear[s][x] for x in sn])
+        slope, icpt = np.polyfit(sn, tp, 1)
+        out["peak_tau"].append(shear[s][0.0])
+        out["mu"].append(slope)
+        out["intercept"].append(icpt)
+        out["ft"].append(tension[s])
+    return {q: np.asarray(v, float) for q, v in out.items()}
+
+
+def summary(macro):
+    """{quantity: {mean, sd, sd_of_mean, n}} over seeds."""
+    out = {}
+    for q, v in macro.items():
+        sd = float(np.std(v, ddof=1)) if len(v) > 1 else float("nan")
+        out[q] = {"mean": float(np.mean(v)), "sd": sd, "sd_of_mean": sd / np.sqrt(len(v)), "n": int(len(v))}
+    return out
+
+
+def jacobian(center, steps, log_step):
+    """d log q / d log k from paired one-at-a-time steps: center and steps[p] are per-seed macro
+    dicts, each step moving parameter p by exp(log_step)."""
+    J = np.zeros((len(QUANTITIES), len(PARAMETERS)))
+    for j, p in enumerate(PARAMETERS):
+        for i, q in enumerate(QUANTITIES):
+            J[i, j] = np.mean(np.log(steps[p][q]) - np.log(center[q])) / log_step
+    return J
+
+
+def solve(J, logq_center, logk_center, logq_target, bounds):
+    """Factors (log) at which the linear surrogate meets the target, within log bounds; and
+    whether a bound stops it (then some target is out of reach)."""
+    lo, hi = np.log(bounds[0]), np.log(bounds[1])
+
+    def resid(logk):
+        return logq_center + J @ (logk - logk_center) - logq_target
+    r = least_squares(resid, np.clip(logk_center, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), method="trf")
+    at_bound = [PARAMETERS[j] for j, v in enumerate(r.x) if min(v - lo, hi - v) < 1e-6]
+    return r.x, at_bound, float(np.max(np.abs(r.fun)))
+
+
+def broyden(J, dlogk, dlogq):
+    """Secant update of the Jacobian after a step dlogk that moved log q by dlogq."""
+    dk = np.asarray(dlogk, float)
+    if not np.any(dk):
+        return J
+    return J + np.outer(np.asarray(dlogq, float) - J @ dk, dk) / float(dk @ dk)
+
+
+def intervals(J, logk, sd_logq):
+    """95 % intervals of the factors: Var(log k) = J^-1 diag(sd_logq^2) J^-T."""
+    Jinv = np.linalg.pinv(J)
+    cov = Jinv @ np.diag(np.asarray(sd_logq, float) ** 2) @ Jinv.T
+    sd = np.sqrt(np.diag(cov))
+    return np.exp(logk - Z95 * sd), np.exp(logk + Z95 * sd), sd
+
+
+def misfit(sim, target, tolerance):
+    """Per quantity: relative error (mu: absolute) and whether it is within its tolerance."""
+    out = {}
+    for q in QUANTITIES:
+        err = sim[q] - target[q] if q == "mu" else sim[q] / target[q] - 1.0
+        out[q] = {"error": float(err), "within": bool(abs(err) <= tolerance[q])}
+    return out

@@ -1,0 +1,68 @@
+"""The determination's report page: targets against the simulated means, the determined
+parameters with their intervals, and the checks of each iteration (from summary.json only)."""
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from postprocess.determination import PARAMETERS, QUANTITIES  # noqa: E402
+from postprocess.report import md_table, savefig, to_html  # noqa: E402
+from postprocess.results_io import write_atomic  # noqa: E402
+
+UNITS = {"peak_tau": "N/mm2", "mu": "-", "ft": "N/mm2"}
+
+
+def fig_targets(s, figs):
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    x = np.arange(len(QUANTITIES))
+    t = [s["targets"][q] for q in QUANTITIES]
+    m = [s["simulated"][q]["mean"] for q in QUANTITIES]
+    sd = [s["simulated"][q]["sd"] for q in QUANTITIES]
+    ax.bar(x - 0.2, t, 0.4, yerr=[s["noise"][q] for q in QUANTITIES], capsize=3, label="record (noise)")
+    ax.bar(x + 0.2, m, 0.4, yerr=sd, capsize=3, label=f"simulated mean (seed sd, n = {s['simulated']['ft']['n']})")
+    ax.set_xticks(x, [f"{q} ({UNITS[q]})" for q in QUANTITIES])
+    ax.legend(fontsize=7)
+    ax.set_title(f"Record {s['record']} against the determined model", fontsize=9)
+    return savefig(fig, figs, "targets")
+
+
+def fig_parameters(s, figs):
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for j, p in enumerate(PARAMETERS):
+        v = s["parameters"][p]
+        b = s["base_set"][p]
+        ax.errorbar([j], [v["value"] / b], yerr=[[(v["value"] - v["lo"]) / b], [(v["hi"] - v["value"]) / b]],
+                    fmt="o", capsize=4)
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xticks(range(len(PARAMETERS)), [f"{p}\n({s['base_set']['name']}: {s['base_set'][p]:g})" for p in PARAMETERS],
+                  fontsize=7)
+    ax.set_ylabel("factor on the record's set (95 % interval)")
+    ax.set_title("Determined link parameters", fontsize=9)
+    return savefig(fig, figs, "parameters")
+
+
+def write_report(out, s):
+    figs = out / "figures"
+    md = [f"# Determination of the link parameters: {s['record']}", "",
+          f"Verdict: **{s['verdict']}**. {s['runs']} simulator runs in this invocation, {s['wall_s']:.0f} s; "
+          f"disks of radius {s['specimen']['radius_mm']} mm, seeds {s['specimen']['seeds']}, friction series at "
+          f"sigma_n = 0 and {s['specimen']['lateral_stress']} N/mm2, direct tension on a "
+          f"{s['specimen']['tension_block_mm']['width']:g} x {s['specimen']['tension_block_mm']['height']:g} mm block.", "",
+          "## Targets and simulated means", ""]
+    md += md_table([{"quantity": q, "unit": UNITS[q], "record": s["targets"][q], "noise": s["noise"][q],
+                     "simulated": s["simulated"][q]["mean"], "seed_sd": s["simulated"][q]["sd"]} for q in QUANTITIES],
+                   ["quantity", "unit", "record", "noise", "simulated", "seed_sd"],
+                   {k: "{:.3f}" for k in ("record", "noise", "simulated", "seed_sd")})
+    md += ["", "## Parameters", ""]
+    md += md_table([{"parameter": p, **s["parameters"][p], "record_set": s["base_set"][p]} for p in PARAMETERS],
+                   ["parameter", "unit", "record_set", "value", "lo", "hi", "factor"],
+                   {k: "{:.3f}" for k in ("record_set", "value", "lo", "hi", "factor")})
+    md += ["", f"Strength CoV: {s['strength_cov']['value']} (not determined: {s['strength_cov']['why']}).", "",
+           "## Iterations", ""]
+    md += md_table([{"iteration": h["iteration"], **{f"{q}": h["simulated"][q] for q in QUANTITIES},
+                     **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for h in s["iterations"]],
+                   ["iteration"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
+                   {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]})
+    md += ["", f"![targets]({fig_targets(s, figs)}) ![parameters]({fig_parameters(s, figs)})"]
+    write_atomic(out / "index.md", "\n".join(md) + "\n")
+    write_atomic(out / "index.html", to_html(md, f"determination {s['record']}"))

@@ -1,0 +1,51 @@
+"""The determination's statistics on a model with known truth (no YADE): the solve finds the
+factors that meet the target, Broyden refines a wrong Jacobian, intervals cover the truth."""
+import numpy as np
+import pytest
+
+from postprocess import determination as det
+
+A = np.array([[0.6, 0.1, 0.5], [0.05, 0.9, 0.0], [0.0, 0.0, 1.0]])   # d log q / d log k, like the shear test's
+Q0 = np.log([4.0, 0.5, 1.9])
+
+
+def model(logk, rng=None, n=4, sd=0.02):
+    """Per-seed macro dict of a mildly non-linear model with seed scatter."""
+    q = Q0 + A @ logk + 0.1 * logk ** 2
+    noise = rng.normal(0, sd, (n, 3)) if rng is not None else np.zeros((n, 3))
+    v = np.exp(q + noise)
+    return {k: v[:, i] for i, k in enumerate(det.QUANTITIES)}
+
+
+def test_per_seed_macro_fits_the_friction_line():
+    shear = {1: {0.0: 4.0, 2.0: 5.0}, 2: {0.0: 4.2, 2.0: 5.4}}
+    m = det.per_seed_macro(shear, {1: 2.0, 2: 2.2})
+    assert m["mu"] == pytest.approx([0.5, 0.6]) and m["peak_tau"] == pytest.approx([4.0, 4.2])
+
+
+def test_determination_recovers_the_truth_and_covers_it():
+    rng = np.random.default_rng(5)
+    truth = np.log([1.4, 0.8, 1.2])
+    target = np.exp(Q0 + A @ truth + 0.1 * truth ** 2)
+    d = 0.2
+    center = model(np.zeros(3), rng)
+    steps = {p: model(d * np.eye(3)[j], rng) for j, p in enumerate(det.PARAMETERS)}
+    J = det.jacobian(center, steps, d)
+    assert J == pytest.approx(A, abs=0.15)
+    lq = np.log([np.mean(center[q]) for q in det.QUANTITIES])
+    lk = np.zeros(3)
+    for _ in range(4):   # solve on the surrogate, rerun, secant update
+        new, at_bound, _ = det.solve(J, lq, lk, np.log(target), (0.2, 5.0))
+        m = model(new)
+        new_lq = np.log([np.mean(m[q]) for q in det.QUANTITIES])
+        J = det.broyden(J, new - lk, new_lq - lq)
+        lk, lq = new, new_lq
+    assert not at_bound and np.exp(lk) == pytest.approx(np.exp(truth), rel=0.01)
+    lo, hi, _ = det.intervals(J, lk, [0.05, 0.1, 0.05])
+    assert np.all(lo < np.exp(truth)) and np.all(np.exp(truth) < hi)
+
+
+def test_a_target_out_of_reach_stops_at_a_bound():
+    J = np.eye(3)
+    x, at_bound, resid = det.solve(J, np.zeros(3), np.zeros(3), np.log([100.0, 1.0, 1.0]), (0.2, 5.0))
+    assert at_bound == ["cohesion"] and resid > 1.0

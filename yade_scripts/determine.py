@@ -1,0 +1,246 @@
+"""Determination of the link parameters from a record, and the blind prediction of another.
+
+  /usr/bin/python3 -m yade_scripts.determine determine RECORD [configs/determine.json]
+  /usr/bin/python3 -m yade_scripts.determine predict FROM TO [configs/determine.json]
+
+`determine` finds the factors on the record's own material set (cohesion, friction, ft) for
+which the simulated one-plane shear strength at sigma_n = 0, the friction series' slope and the
+direct tension strength, each a mean over the config's seeds, meet the record
+(postprocess.determination); writes results/determine/<record>/summary.json, index.html and
+material.json (the determined set, which a study can run). `predict` maps FROM's determined
+set onto TO through Eqs. 1 and 4 and TO's f'c, E and nu only (none of TO's measured C, mu or ft),
+simulates TO and compares: results/predict/<from>-to-<to>/summary.json.
+Every simulation runs on the study's sweep runner and is reused by config hash: a stopped
+determination resumes without redoing finished runs."""
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from materials import params, strength
+from materials.errors import ConfigError
+from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text
+from postprocess import determination as det
+from postprocess.experiments import load_record
+from postprocess.results_io import RESULTS, write_json
+from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
+from yade_scripts.study import FolderBusy, run_sweep
+
+SEED = integer(0, 2 ** 32 - 1)
+SCHEMA = {
+    "name": text(), "specimen": text(), "loading": text(), "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "seeds": list_of(SEED, 4, 20, distinct=True),               # every target is a mean over these
+    "lateral_stress": list_of(number(0.0, 20.0, lo_open=True), 1, 5, distinct=True),   # the friction series besides 0
+    "tension": obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)}),   # mm, the tension block
+    "log_step": number(0.01, 1.0),                              # one-at-a-time step of log k for the Jacobian
+    "bounds": list_of(number(0.01, 100.0), 2, 2),               # of every factor
+    "tolerance": obj({"peak_tau": number(0.0, 1.0, lo_open=True), "mu": number(0.0, 1.0, lo_open=True),
+                      "ft": number(0.0, 1.0, lo_open=True)}),   # relative (mu: absolute)
+    "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+}
+RUNS = RESULTS / "determine-runs"
+NEEDED = {"peak_tau": "peak_tau", "mu": "friction", "ft": "ft"}   # quantity -> the record's field
+
+
+def load_config(path):
+    src = str(path)
+    cfg = check_fields(read_config(path, src), SCHEMA, src)
+    if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
+        raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
+    return cfg, read_base(cfg, src)
+
+
+def targets_of(rec):
+    """The record's three macro values and their noise (sd); a missing one names the field."""
+    if rec["sigma_n"] != 0.0:
+        raise ConfigError(rec["path"], "sigma_n", "0: the determination's shear strength is the one without lateral stress",
+                          rec["sigma_n"])
+    t, noise = {}, {}
+    for q, field in NEEDED.items():
+        if field not in rec["values"]:
+            raise ConfigError(rec["path"], f"measured.{field}", "present: the determination targets it")
+        t[q], noise[q] = rec["values"][field], rec["noise"].get(field, 0.0)
+        if noise[q] <= 0:
+            raise ConfigError(rec["path"], f"measured.{field}.noise", "a measurement uncertainty > 0")
+    return t, noise
+
+
+class Tests:
+    """The simulated tests of one material set over the seeds: shear at sigma_n = 0 and at the
+    friction series' stresses, and direct tension."""
+
+    def __init__(self, cfg, spec, loading):
+        self.cfg, self.spec, self.loading = cfg, spec, loading
+        self.runs = 0
+
+    def cases(self, mat):
+        out = []
+        for seed in self.cfg["seeds"]:
+            sp = {**self.spec, "seed": seed}
+            for sn in [0.0] + list(self.cfg["lateral_stress"]):
+                out.append(make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading))
+            c = make_case(self.cfg["name"], "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading)
+            c["test"], c["tension"] = "tension", dict(self.cfg["tension"])
+            c["case_id"] = c["case_id"].replace("-sn0-", "-tension-")
+            out.append(c)
+        return out
+
+    def run(self, mats, label):
+        """Per-seed macro values of each material set (dicts), running what is not finished."""
+        groups = [self.cases(m) for m in mats]
+        results, todo = run_sweep([c for g in groups for c in g], RUNS, self.cfg["workers"], self.cfg.get("scheduler"),
+                                  label=label)
+        self.runs += len(todo)
+        bad = [r["case_id"] for r in results if r["status"] == "failed"]
+        if bad:
+            raise RuntimeError(f"{len(bad)} simulation(s) failed: {bad[:3]} (see {RUNS}/<case>/log.txt)")
+        return [self.macro(g) for g in groups]
+
+    def macro(self, group):
+        shear, tension = {}, {}
+        for c in group:
+            r = json.loads((RUNS / c["case_id"] / "run.json").read_text())
+            seed = c["specimen"]["seed"]
+            if c.get("test") == "tension":
+                tension[seed] = r["ft"] / params.MPA
+            else:
+                shear.setdefault(seed, {})[float(c["specimen"]["lateral_stress"])] = r["peak_tau"] / params.MPA
+        return det.per_seed_macro(shear, tension)
+
+
+def scaled(mat, logk, name):
+    """The material set with each parameter multiplied by its factor exp(logk)."""
+    m = dict(mat)
+    for p, lk in zip(det.PARAMETERS, logk):
+        m[p] = mat[p] * float(np.exp(lk))
+    m["name"] = name
+    return m
+
+
+def determine(record, cfg_path="configs/determine.json"):
+    t0 = time.time()
+    cfg, (spec, loading) = load_config(cfg_path)
+    rec = load_record(record)
+    target, noise = targets_of(rec)
+    base = params.material_set(rec["material_set"]).to_dict()
+    out = RESULTS / "determine" / rec["name"]
+    tests = Tests(cfg, spec, loading)
+    name = f"det-{rec['name']}"
+    d = cfg["log_step"]
+    k0 = np.zeros(len(det.PARAMETERS))
+    steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
+    center, *moved = tests.run([scaled(base, k0, name)] + steps, f"determine {rec['name']}: Jacobian")
+    J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+    logq_t = np.log([target[q] for q in det.QUANTITIES])
+    mean = lambda m: np.log([np.mean(m[q]) for q in det.QUANTITIES])  # noqa: E731
+    lq, lk, history = mean(center), k0, []
+    for it in range(cfg["max_iterations"]):
+        new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+        (m,) = tests.run([scaled(base, new_lk, name)], f"determine {rec['name']}: check {it + 1}")
+        sim = det.summary(m)
+        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
+        history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
+                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound})
+        print(f"determine {rec['name']}: check {it + 1}: " + ", ".join(
+            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
+        J = det.broyden(J, new_lk - lk, mean(m) - lq)
+        lq, lk = mean(m), new_lk
+        if all(f["within"] for f in fit.values()) or at_bound:
+            break
+    # interval: seed scatter of the simulated means and the record's noise, both relative (log)
+    sd_logq = [np.hypot(sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q]) for q in det.QUANTITIES]
+    lo, hi, _ = det.intervals(J, lk, sd_logq)
+    fin = scaled(base, lk, name)
+    verdict = "determined" if all(f["within"] for f in fit.values()) else \
+        (f"unreachable: {', '.join(q for q, f in fit.items() if not f['within'])} of {rec['path']} "
+         f"not met within the bounds {cfg['bounds']} (at a bound: {at_bound})" if at_bound else "not converged")
+    summary = {
+        "record": rec["name"], "verdict": verdict,
+        "targets": target, "noise": noise,
+        "simulated": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"], "n": sim[q]["n"]} for q in det.QUANTITIES},
+        "parameters": {p: {"value": fin[p], "lo": base[p] * float(lo[j]), "hi": base[p] * float(hi[j]),
+                           "factor": float(np.exp(lk[j])), "unit": "-" if p == "friction" else "N/mm2"}
+                       for j, p in enumerate(det.PARAMETERS)},
+        "strength_cov": {"value": spec["strength_cov"], "determined": False,
+                         "why": "three means cannot tell the scatter of link strengths from their level"},
+        "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
+        "iterations": history, "material_set": fin, "base_set": base,
+        "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
+                     "tension_block_mm": cfg["tension"]},
+        "runs": tests.runs, "wall_s": time.time() - t0,
+    }
+    write_json(out / "summary.json", summary)
+    write_json(out / "material.json", {k: fin[k] for k in params.MaterialSet.SCHEMA})
+    from postprocess.determination_report import write_report
+    write_report(out, summary)
+    print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({tests.runs} runs, {summary['wall_s']:.0f} s)")
+    return summary
+
+
+def eq_mapping(summary):
+    """What FROM's determination learnt, as factors on the Eq. values of its own f'c."""
+    s, base = summary["material_set"], summary["base_set"]
+    ft_eq = strength.ft_direct_tension(base["fc"])
+    return {"cohesion": s["cohesion"] / strength.cohesion(ft_eq, base["fc"]), "ft": s["ft"] / ft_eq,
+            "friction": s["friction"]}
+
+
+def predict(src, dst, cfg_path="configs/determine.json"):
+    t0 = time.time()
+    cfg, (spec, loading) = load_config(cfg_path)
+    p = RESULTS / "determine" / src / "summary.json"
+    if not p.exists():
+        raise ConfigError("make predict", "FROM", f"a determined record (run: make determine RECORD={src})", src)
+    learnt = eq_mapping(json.loads(p.read_text()))
+    rec = load_record(dst)
+    measured, _ = targets_of(rec)
+    to_base = params.material_set(rec["material_set"]).to_dict()
+    fc = rec["values"].get("fc", to_base["fc"])
+    ft_eq = strength.ft_direct_tension(fc)
+    mat = {**to_base, "name": f"pred-{src}-to-{rec['name']}", "fc": fc,
+           "E": rec["values"]["E"] * 1e4 if "E" in rec["values"] else to_base["E"],   # records give E in 1e4 N/mm2 (Table 2)
+           "nu": rec["values"].get("nu", to_base["nu"]),
+           "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
+           "friction": learnt["friction"]}
+    tests = Tests(cfg, spec, loading)
+    (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
+    sim = det.summary(m)
+    out = RESULTS / "predict" / f"{src}-to-{rec['name']}"
+    summary = {"from": src, "to": rec["name"], "learnt_factors_on_eq_values": learnt, "material_set": mat,
+               "uses_of_to": "f'c, E and nu of the record; tensile strain and density of its set; none of its C, mu or ft",
+               "predicted": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"]} for q in det.QUANTITIES},
+               "measured": measured,
+               "error_rel": {q: sim[q]["mean"] / measured[q] - 1.0 for q in det.QUANTITIES},
+               "runs": tests.runs, "wall_s": time.time() - t0}
+    write_json(out / "summary.json", summary)
+    print(f"predict {src} -> {rec['name']}: " + ", ".join(
+        f"{q} {sim[q]['mean']:.3f} vs {measured[q]:.3f} ({100 * summary['error_rel'][q]:+.1f} %)" for q in det.QUANTITIES))
+    return summary
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.determine", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    d = sub.add_parser("determine", help="link parameters from a record (make determine RECORD=...)")
+    d.add_argument("record")
+    d.add_argument("config", nargs="?", default="configs/determine.json")
+    p = sub.add_parser("predict", help="predict a record from another's determination (make predict FROM=... TO=...)")
+    p.add_argument("src", metavar="FROM")
+    p.add_argument("dst", metavar="TO")
+    p.add_argument("config", nargs="?", default="configs/determine.json")
+    a = ap.parse_args(argv)
+    try:
+        if a.command == "determine":
+            s = determine(a.record, a.config)
+            return 0 if s["verdict"] == "determined" else 3
+        predict(a.src, a.dst, a.config)
+        return 0
+    except (ConfigError, FolderBusy) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
