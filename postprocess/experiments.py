@@ -1,5 +1,4 @@
 """Experiment records (materials/experiments/*.json, format in its README): read, resolve, validate."""
-import json
 from pathlib import Path
 
 import numpy as np

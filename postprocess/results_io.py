@@ -8,6 +8,11 @@ ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(os.environ.get("DEFA_RESULTS", ROOT / "results"))
 
 
+def results_root():
+    """The results folder as the environment says now (RESULTS is the one at import)."""
+    return Path(os.environ.get("DEFA_RESULTS", ROOT / "results"))
+
+
 def write_atomic(path, text):
     """Write through a temporary file and rename, so a crash never leaves half a file."""
     path = Path(path)

@@ -6,10 +6,13 @@ from pathlib import Path
 from materials import params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
+from postprocess.results_io import results_root
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import MM, load_specimen
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
 OVERRIDES = optional(map_of(text(), schema.anything), {})   # checked with the file they override
 STUDY_SCHEMA = {
     "name": schema.safe_name,
@@ -21,6 +24,7 @@ STUDY_SCHEMA = {
     "rate_check": optional(nullable(obj({"material_set": text(), "velocity_factor": number(0.05, 1.0)}))),
     "rate_convergence": optional(nullable(obj({"material_set": text(),
                                                "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True)}))),
+    "determined_sets": optional(list_of(schema.safe_name, 0, 20, distinct=True), []),   # records: run their determined set
     "workers": integer(1, 64),
     "scheduler": nullable(text()),
 }
@@ -98,6 +102,13 @@ def resolve_study(path):
     study = schema.check_fields(read_config(path, src), STUDY_SCHEMA, src)
     spec, loading = read_base(study, src)
     mats = [named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
+    study["notes"] = []
+    for rec in study["determined_sets"]:   # the sets `make determine` found, where they exist
+        p = results_root() / "determine" / rec / "material.json"
+        if p.exists():
+            mats.append(named_set(str(p), src, "determined_sets"))
+        else:
+            study["notes"].append(f"determined_sets: no determination of {rec} yet (make determine RECORD={rec}); not run")
     cases = []
 
     def add(mat, lateral, series, load=loading):
@@ -123,3 +134,28 @@ def resolve_study(path):
     if len(set(ids)) != len(ids):
         raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)
     return study, [check_case(c, src) for c in cases]
+
+
+def case_command(argv, prog, doc, run_one, done):
+    """The command line of one case process (shear test, tension test): read and check the case,
+    run it, print one line; bad input or an unwritable folder gives one error line, no traceback."""
+    import argparse
+    import sys
+    ap = argparse.ArgumentParser(prog=prog, description=doc)
+    ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")
+    ap.add_argument("out", metavar="OUT_DIR", help="the case folder to write")
+    args = ap.parse_args(argv)
+    try:
+        case = schema.read_json(args.case)
+        if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material"} <= set(case):
+            raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading and material")
+        check_case(case, args.case)
+        info = run_one(case, args.out)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"error: {e.filename or args.out}: {e.strerror or e}", file=sys.stderr)
+        return 3
+    print(f"  [{case['case_id']}] done: {done(info)} in {info['wall_time_s']:.0f} s")
+    return 0

@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params, schema
-from materials.errors import ConfigError
+from materials import params
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts import yadeenv
 from yade_scripts.loading import validate_loading
@@ -295,23 +294,10 @@ class ShearTest:
 
 
 def main(argv=None):
-    import argparse
-    from yade_scripts.cases import check_case
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.shear_test", description=__doc__.split("\n\n")[0])
-    ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")
-    ap.add_argument("out", metavar="OUT_DIR", help="the case folder to write")
-    args = ap.parse_args(argv)
-    try:
-        case = schema.read_json(args.case)
-        if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material"} <= set(case):
-            raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading and material")
-        check_case(case, args.case)
-        info = ShearTest(case, args.out).run()
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(f"  [{case['case_id']}] done: peak tau {info['peak_tau'] / 1e6:.3f} N/mm2 in {info['wall_time_s']:.0f} s")
-    return 0
+    from yade_scripts.cases import case_command
+    return case_command(argv, "python3 -m yade_scripts.shear_test", __doc__.split("\n\n")[0],
+                        lambda case, out: ShearTest(case, out).run(),
+                        lambda info: f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2")
 
 
 if __name__ == "__main__":

@@ -192,6 +192,8 @@ def main(argv=None):
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    for note in study["notes"]:
+        print(note)
     out = RESULTS / study["name"]
     t0 = time.time()
     try:

@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params, schema
-from materials.errors import ConfigError
+from materials import params
 from yade_scripts import yadeenv
 from yade_scripts.geometry import disordered_lattice
 from yade_scripts.loading import validate_loading
@@ -73,19 +72,9 @@ def run(case, out):
 
 
 def main(argv=None):
-    import argparse
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.tension_test", description=__doc__.split("\n\n")[0])
-    ap.add_argument("case", metavar="CASE.json")
-    ap.add_argument("out", metavar="OUT_DIR")
-    args = ap.parse_args(argv)
-    try:
-        case = schema.read_json(args.case)
-        info = run(case, args.out)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(f"  [{case['case_id']}] done: ft {info['ft'] / 1e6:.3f} N/mm2 in {info['wall_time_s']:.0f} s")
-    return 0
+    from yade_scripts.cases import case_command
+    return case_command(argv, "python3 -m yade_scripts.tension_test", __doc__.split("\n\n")[0], run,
+                        lambda info: f"ft {info['ft'] / 1e6:.3f} N/mm2")
 
 
 if __name__ == "__main__":
