@@ -44,5 +44,7 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     o = s["outside_replay"]
     assert o["strengths_equal_engine"] and o["max_ds_difference_rel"] < 1e-9, o
     assert o["mode_agreement"] == 1.0 and o["step_agreement"] == 1.0 and o["max_force_difference_rel"] < 1e-3, o["mismatches"]
+    st = s["steel"]   # the bars (configs/check-law.json) against the reference's bar law
+    assert st["steel_links"] > 0 and st["steel_events_agree"] and st["max_steel_force_difference_rel"] < 1e-9, st
     z = np.load(tmp_path / "results/check-law/links.npz")
     assert len(z["event_step"]) == s["events"] and z["links"].shape == (s["links"], 2)

@@ -43,6 +43,7 @@ def record(st, steps):
     radii = [O.bodies[a].shape.radius + O.bodies[b].shape.radius for a, b in links]
     xy0, th0, v0, w0 = body_state()
     xy, th = [xy0 - v0 * O.dt], [th0 - w0 * O.dt]   # one step back: what the first step's velocities imply
+    steel_f = np.zeros((steps, len(law.steel)))
     for k in range(steps):
         p, r, _, _ = body_state()
         xy.append(p)
@@ -63,8 +64,34 @@ def record(st, steps):
                 L[k, j] = pre[j]
                 D[k, j] = radii[j] - pre[j]
         S[k] = law.state
+        steel_f[k] = [0.0 if sl.broken else sl.last_force for sl in law.steel]
     return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S,
-            "xy": np.array(xy), "theta": np.array(th)}
+            "xy": np.array(xy), "theta": np.array(th), "steel_force": steel_f}
+
+
+def check_steel(rec, law, st):
+    """Each steel link against the reference's bar law on lengths rebuilt from the positions, with
+    its stiffness and strengths from the assumed steel (materials/assumed.json)."""
+    if not law.steel:
+        return {"steel_links": 0}
+    xy = rec["xy"][1:]   # positions each step saw; the engine applies the bar after the interaction loop, same step
+    bar = params.assumed_facts()["steel"]
+    area = np.pi * (bar["bar_diameter"]["value"] * 1e-3) ** 2 / 4
+    fy, eu = bar["yield_strength"]["value"] * params.MPA * area, bar["ultimate_strain"]["value"]
+    worst, ev_ok, n_ev = 0.0, True, 0
+    for j, sl in enumerate(law.steel):
+        a, b = sl.a, sl.b
+        L0 = np.hypot(*(st.geo.xy[b] - st.geo.xy[a]))
+        k = bar["E"]["value"] * params.MPA * area / L0 * st.spec.steel_stiffness_factor
+        L = np.hypot(*(xy[:, b] - xy[:, a]).T)
+        f, ev = ref.steel_replay(L, L0, k, fy, eu)
+        worst = max(worst, float(np.max(np.abs(f - rec["steel_force"][:, j])) / fy))
+        y_ev = sorted((e["step"], e["mode"]) for e in law.events
+                      if e["link_class"] == "steel" and (e["id1"], e["id2"]) == (sl.a, sl.b))
+        ev_ok &= y_ev == [(int(rec["iter"][e["step"]]), e["mode"]) for e in ev]
+        n_ev += len(ev)
+    return {"steel_links": len(law.steel), "steel_events": n_ev, "steel_events_agree": bool(ev_ok),
+            "max_steel_force_difference_rel": worst}
 
 
 def contact_factor(radius, links, radii):
@@ -168,7 +195,7 @@ def main(argv=None):
     lag = sum(1 for e in y_ev if e["mode"] in ("crack_slide", "crack_separation")
               and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
     summary = {"events": len(y_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev)), **engine,
-               "outside_replay": outside, "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
+               "outside_replay": outside, "steel": check_steel(rec, law, st), "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
                "sweep_interval": loading["sweep_interval"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "

@@ -131,12 +131,13 @@ class SpecimenGeometry:
     def _bars(self, x, y, lower_top, upper_bottom, ymin, ymax):
         """Pairs of horizontal neighbours along the row nearest each bar's height."""
         pairs = []
+        pitch = np.sqrt(3.0) * self.radius
+        row = np.round((y - ymin) / pitch)   # the lattice row of each disk (a disordered packing moves disks < pitch / 2)
         for lo, hi in ((ymin, lower_top), (upper_bottom, ymax)):
             for frac in self.cfg.bar_rows:
-                target = lo + frac * (hi - lo)
-                rows = np.unique(np.round(y, 9))
-                row_y = rows[np.argmin(np.abs(rows - target))]
-                idx = np.flatnonzero(np.abs(y - row_y) < 1e-9)
+                target = np.round((lo + frac * (hi - lo) - ymin) / pitch)
+                rows = np.unique(row[(y >= lo) & (y <= hi)])
+                idx = np.flatnonzero(row == rows[np.argmin(np.abs(rows - target))])
                 idx = idx[np.argsort(x[idx])]
                 span = int(self.cfg.bar_link_span)
                 anchors = idx[::span]
