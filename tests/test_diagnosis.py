@@ -3,6 +3,8 @@ feature tables built so that the right answer is known."""
 import json
 
 import numpy as np
+
+from yade_scripts.cases import ROOT
 import pytest
 
 from materials.errors import ConfigError
@@ -177,7 +179,7 @@ def test_detectability_is_the_magnitude_where_the_effect_leaves_the_scatter():
 
 
 def test_blind_record_round_trip_carries_no_answer(tmp_path):
-    from yade_scripts.diagnose import write_blind_record
+    from yade_scripts.diagnosis_blind import write_blind_record
     ans = {"name": "blind-7-00", "kind": "library", "effect": "eccentricity", "magnitude": 0.6, "seed": 123456,
            "noise_rel": 0.02, "noise_seed": 99}
     feats = {"peak_tau": 4.0, "bending_first": 1.0, "band_angle": float("nan")}
@@ -191,7 +193,7 @@ def test_blind_record_round_trip_carries_no_answer(tmp_path):
 
 
 def test_score_counts_what_the_issue_asks():
-    from yade_scripts.diagnose import score
+    from postprocess.diagnosis_scores import score
     key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5},
            {"name": "b", "kind": "library", "effect": "e2", "magnitude": 0.8},
            {"name": "c", "kind": "null", "effect": None, "magnitude": 0.0},
@@ -207,7 +209,7 @@ def test_score_counts_what_the_issue_asks():
 
 
 def test_library_folds_hold_each_seed_out_of_its_own_model():
-    from yade_scripts.diagnose import Library
+    from yade_scripts.diagnosis_library import Library
     rng = np.random.default_rng(3)
     lib = Library.__new__(Library)
     lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
@@ -226,7 +228,7 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
 
 def test_blind_draws_give_n_cases_of_detectable_effects_above_their_detectable_magnitude():
     from types import SimpleNamespace
-    from yade_scripts.diagnose import draw_experiments
+    from yade_scripts.diagnosis_blind import draw_experiments
     lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"draw_min": 0.4, "out_of_library": {"x": {}}},
                           with_effect=lambda e, u, seed, series: {"effect": e, "u": u, "seed": seed})
     cfg = {"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]}
@@ -248,11 +250,11 @@ def test_blind_draws_give_n_cases_of_detectable_effects_above_their_detectable_m
 def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
     (a range beyond a field's limits once failed 8 runs after the library had started)."""
-    from yade_scripts import diagnose
+    from yade_scripts import diagnosis_library as diagnose
     from yade_scripts.loading import validate_loading
     from yade_scripts.specimen import load_specimen
     fields = diagnose.PAPER_SCHEMA if cfg_name == "diagnosis.json" else diagnose.VALIDATION_SCHEMA
-    cfg, (spec, loading) = diagnose.load_config(diagnose.ROOT / "configs" / cfg_name, fields)
+    cfg, (spec, loading) = diagnose.load_config(ROOT / "configs" / cfg_name, fields)
     lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
         for u in (0.0, lib.lib["draw_min"], 0.5, 1.0):

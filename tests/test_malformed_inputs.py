@@ -8,7 +8,7 @@ import pytest
 from materials import params, schema
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
-from yade_scripts import diagnose, effects
+from yade_scripts import diagnosis_library as diagnose, effects
 from yade_scripts.cases import ROOT, resolve_study
 from yade_scripts.loading import SCHEMA as LOADING_SCHEMA
 from yade_scripts.specimen import SpecimenConfig

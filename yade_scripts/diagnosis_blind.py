@@ -1,0 +1,128 @@
+"""Blind validation of the diagnosis: synthetic records drawn from the simulator with a hidden
+effect (library, out-of-library or none), the answer key written after the records, the
+diagnosis run without it, and the scores (postprocess.diagnosis_scores)."""
+import json
+import time
+
+import numpy as np
+
+from materials.errors import ConfigError
+from postprocess import diagnosis as dg
+from postprocess.diagnosis_scores import score, scores_markdown
+from postprocess.experiments import load_record
+from postprocess.features import FEATURES
+from postprocess.results_io import RESULTS, write_atomic, write_json
+from yade_scripts import effects
+from yade_scripts.cases import ROOT
+from yade_scripts.diagnosis_library import (RUNS, VALIDATION_SCHEMA, Library, diagnose_record, features_of,
+                                            load_config, run_all)
+
+CRACK_SEQUENCE_NOISE = 0.3   # an observed crack sequence (0 / 1) is misread this often (the paper records' value)
+DETECT_MARGIN = 1.5   # a drawn effect must stand out by this x the gap limit (detectability)
+
+
+def detectability(cfg, lib, figure=None):
+    """Per library effect, the smallest magnitude the diagnosis specimen can reveal (None: none):
+    where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
+    measurement noise at the middle of the validation's noise range. Measured on the library;
+    `figure`: a path for the statistic against magnitude."""
+    feats = lib.known(FEATURES)
+    mean, sd, sigs = lib.model(feats)
+    rel = float(np.mean(cfg["noise_rel"]))
+    noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
+    s = dg.scatter(mean, sd, noise)
+    limit = dg.default_limits(len(feats), len(sigs))["lr"]
+    if figure:
+        from postprocess.diagnosis_report import fig_detectability
+        u = np.linspace(0, 1, 51)
+        fig_detectability(u, {e: [dg.detection_statistic(sigs[e], mean, s, uu) for uu in u] for e in lib.names},
+                          DETECT_MARGIN * limit, figure)
+    return {e: dg.detectable_from(sigs[e], mean, s, limit, DETECT_MARGIN) for e in lib.names}
+
+
+def draw_experiments(cfg, lib, seed, n, detectable):
+    """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads.
+    Library effects are drawn among those the specimen can reveal, each from the larger of
+    draw_min and its detectable magnitude up to 1."""
+    rng = np.random.default_rng(seed)
+    ool = effects.names(lib.lib, "out_of_library")
+    drawable = [e for e in lib.names if detectable.get(e) is not None]
+    if not drawable:
+        raise SystemExit("no library effect is detectable on the diagnosis specimen: nothing to validate")
+    least = 1 if n >= 3 else 0   # from N = 3 on, at least one null and one out-of-library case
+    n_ool = max(least, int(round(cfg["fractions"]["out_of_library"] * n)))
+    n_null = max(least, int(round(cfg["fractions"]["null"] * n)))
+    kinds = (["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0))[:n]
+    rng.shuffle(kinds)
+    lo_noise, hi_noise = cfg["noise_rel"]
+    drawn = []
+    for i, kind in enumerate(kinds):
+        effect = None if kind == "null" else str(rng.choice(drawable if kind == "library" else ool))
+        u_lo = max(lib.lib["draw_min"], detectable.get(effect) or 0.0)
+        u = float(rng.uniform(u_lo, 1.0)) if effect else 0.0
+        sim_seed = int(rng.integers(10 ** 5, 10 ** 6))   # never one of the library's seeds
+        case = lib.with_effect(effect, u, sim_seed, "synthetic")
+        drawn.append((case, {"name": f"blind-{seed}-{i:02d}", "kind": kind, "effect": effect, "magnitude": u,
+                             "seed": sim_seed, "noise_rel": float(rng.uniform(lo_noise, hi_noise)),
+                             "noise_seed": int(rng.integers(2 ** 31))}))
+    return drawn
+
+
+def write_blind_record(folder, features, answer, material_set, sigma_n):
+    """The experiment as a user would record it: measured values with noise, no hint of the cause."""
+    rng = np.random.default_rng(answer["noise_seed"])
+    measured = {}
+    for f, v in features.items():
+        if np.isnan(v):
+            continue
+        if f == "bending_first":
+            measured[f] = {"value": v, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
+            continue
+        sd = answer["noise_rel"] * max(abs(v), 1e-9)
+        measured[f] = {"value": float(v + sd * rng.standard_normal()), "noise": sd, "how": "synthetic measurement"}
+    rec = {"name": answer["name"], "specimen": "configs/specimen.json", "material_set": material_set,
+           "sigma_n": sigma_n, "measured": measured, "curves": []}
+    folder.mkdir(parents=True, exist_ok=True)
+    p = folder / f"{answer['name']}.json"
+    p.write_text(json.dumps(rec, indent=2))
+    return p
+
+
+def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
+    t0 = time.time()
+    cfg, (spec, loading) = load_config(ROOT / cfg_path, VALIDATION_SCHEMA)
+    if n < 1:
+        raise ConfigError("make validate-diagnosis", "N", "an integer >= 1", n)
+    top = RESULTS / "diagnosis-validation"
+    out = top / str(seed)
+    if (out / "scores.json").exists():
+        raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
+                         f"(move it aside to redo it)")
+    runs = RUNS
+    lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
+    out.mkdir(parents=True, exist_ok=True)
+    detectable = detectability(cfg, lib, figure=out / "detectability.png")
+    drawn = draw_experiments(cfg, lib, seed, n, detectable)
+    run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
+    for case, ans in drawn:
+        write_blind_record(out / "experiments", features_of(runs, case), ans, lib.mat["name"], spec["lateral_stress"])
+    write_json(out / "answers" / "key.json", [a for _, a in drawn])   # written after, read only by the scorer
+    verdicts = {}
+    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
+        rec = load_record(p)
+        verdicts[rec["name"]] = diagnose_record(lib, rec)
+    write_json(out / "diagnosis.json", verdicts)
+    key = json.loads((out / "answers" / "key.json").read_text())
+    scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
+              "detectable_from": detectable, "detect_margin": DETECT_MARGIN,
+              "specimen": {"radius_mm": spec["radius"], "reduced": True},
+              "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
+                            "found_magnitude": verdicts[k["name"]]["magnitude"],
+                            "confidence": verdicts[k["name"]]["confidence"],
+                            "shrink": verdicts[k["name"]].get("shrink")} for k in key]}
+    write_json(out / "scores.json", scores)
+    write_atomic(out / "scores.md", scores_markdown(scores))
+    print(json.dumps({k: scores[k] for k in ("cases", "top1_accuracy", "magnitude_rel_error_median",
+                                             "null_false_attributions", "out_of_library_false_attributions",
+                                             "median_shrink", "wall_time_s")}))
+    return 0

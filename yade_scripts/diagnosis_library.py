@@ -1,0 +1,201 @@
+"""The diagnosis' simulations: the effect library's baseline and sensitivity runs of one
+material set, the signatures they give, and one record diagnosed against them (the statistics
+are postprocess.diagnosis). Runs go through the study's sweep runner, reused by config hash."""
+import json
+import warnings
+
+import numpy as np
+
+from materials import params
+from materials.errors import ConfigError
+from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
+from postprocess import diagnosis as dg
+from postprocess.experiments import load_record
+from postprocess.features import FEATURES, case_features
+from postprocess.results_io import RESULTS
+from yade_scripts import effects
+from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
+from yade_scripts.loading import validate_loading
+from yade_scripts.specimen import load_specimen
+from yade_scripts.study import run_sweep
+
+RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
+CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
+SEED = integer(0, 2 ** 32 - 1)
+COMMON_SCHEMA = {   # both diagnosis configs
+    "name": safe_name, "specimen": text(), "loading": text(),
+    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "seeds": list_of(SEED, 2, 50, distinct=True),
+    "baseline_seeds": optional(list_of(SEED, 0, 50, distinct=True), []),
+    "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
+    "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+}
+PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(safe_name, 1, 20, distinct=True)}
+VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
+                     "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
+                     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
+
+
+def load_config(path, fields):
+    """A diagnosis config checked whole (its records and material set too) before any run."""
+    src = str(path)
+    cfg = check_fields(read_config(path, src), fields, src)
+    if set(cfg["baseline_seeds"]) & set(cfg["seeds"]):
+        raise ConfigError(src, "baseline_seeds", "further seeds for the baseline only, none of 'seeds'", cfg["baseline_seeds"])
+    if "records" in cfg:
+        for j, name in enumerate(cfg["records"]):
+            try:
+                load_record(name)
+            except ConfigError as e:
+                raise ConfigError(src, f"records[{j}]", f"a readable experiment record ({e})", name) from None
+    if "material_set" in cfg:
+        params.material_set(cfg["material_set"])
+    if "fractions" in cfg and sum(cfg["fractions"].values()) > 1.0:
+        raise ConfigError(src, "fractions", "out_of_library + null <= 1", cfg["fractions"])
+    if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:
+        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
+    return cfg, read_base(cfg, src)
+
+
+class Library:
+    """Baseline and sensitivity runs of one material set, and the signatures they give."""
+
+    def __init__(self, cfg, spec, loading, material_set, runs_dir):
+        self.cfg, self.runs = cfg, runs_dir
+        self.lib = effects.library()
+        self.names = effects.names(self.lib, "effects")
+        self.mat = params.material_set(material_set).to_dict()
+        self.spec, self.loading = spec, loading
+
+    def base_case(self, seed, series="baseline"):
+        return make_case(self.cfg["name"], series, self.mat, {**self.spec, "seed": int(seed)}, self.loading)
+
+    def with_effect(self, name, u, seed, series):
+        c = self.base_case(seed, series)
+        if not name:
+            return c
+        c = effects.apply(c, name, u, self.lib)
+        c = make_case(c["study"], series, c["material"], c["specimen"], c["loading"])   # id of the changed case
+        c["effect"] = {"name": name, "magnitude": u}
+        return c
+
+    @property
+    def base_seeds(self):
+        return self.cfg["seeds"] + self.cfg["baseline_seeds"]
+
+    def known(self, features):
+        """Those of the features that some baseline run has (the others cannot be compared)."""
+        return [f for f, m in zip(features, self.model(list(features))[0]) if not np.isnan(m)]
+
+    def cases(self):
+        """Baseline over the seeds (and the baseline-only seeds), every effect at each magnitude over
+        the same seeds (paired): the first len(seeds) baseline cases pair with the sensitivity runs."""
+        base = [self.base_case(s) for s in self.base_seeds]
+        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["seeds"]]
+                for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
+        return base, sens
+
+    def build(self):
+        base, sens = self.cases()
+        run_all(self.cfg, base + [c for g in sens.values() for c in g], self.runs, "library")
+        self.base_rows = [features_of(self.runs, c) for c in base]
+        self.sens_rows = {k: [features_of(self.runs, c) for c in g] for k, g in sens.items()}
+        return self
+
+    def model(self, features, exclude=None):
+        """Baseline mean, seed scatter and one signature per effect over these features, from every
+        seed but `exclude`.
+
+        A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
+        so the seeds' own scatter cancels out of it."""
+        keep = [i for i, seed in enumerate(self.base_seeds) if seed != exclude]
+        paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed != exclude]
+        base = [self.base_rows[i] for i in keep]
+        sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
+        mean, _ = dg._mean_sd(base, features)
+        sd = dg.pooled_sd([base] + list(sens.values()), features)
+        b = dg.feature_matrix([self.base_rows[i] for i in paired], features)
+        sigs = {}
+        for e in self.names:
+            us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
+            means, sds = [mean], [np.zeros(len(features))]
+            for u in us[1:]:
+                a = dg.feature_matrix(sens[(e, u)], features)
+                with warnings.catch_warnings():   # a feature missing in every run of the group: no change known
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
+                means.append(mean + np.nan_to_num(delta))
+                sds.append(np.nan_to_num(spread))
+            sigs[e] = dg.signature(us, means, sds)
+        return mean, sd, sigs
+
+    def folds(self, features):
+        """Leave-one-seed-out pseudo-experiments for dg.calibrate: per held-out seed the model
+        without it, its baseline run (no effect) and its runs of known effect. (Seed deviations of
+        the sensitivity groups are not used as no-effect runs: some effects change the scatter.)"""
+        out = []
+        for i, seed in enumerate(self.base_seeds):
+            mean, sd, sigs = self.model(features, exclude=seed)
+            fill = lambda v: np.where(np.isnan(v), mean, v)  # noqa: E731  (a feature the run lacks: no information)
+            null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0])]
+            true = []
+            if seed in self.cfg["seeds"]:
+                j = self.cfg["seeds"].index(seed)
+                true = [(fill(dg.feature_matrix([g[j]], features)[0]), e, u) for (e, u), g in self.sens_rows.items()]
+            out.append((mean, sd, sigs, null, true))
+        return out
+
+
+def features_of(runs, case):
+    return case_features(runs / case["case_id"])
+
+
+def run_all(cfg, cases, runs, label):
+    for c in cases:   # a bad effect range stops here, before any run
+        where = f"{label} case {c['case_id']}" + (f" (effect {c['effect']['name']} at {c['effect']['magnitude']:.3g}, "
+                                                  f"materials/effects.json)" if c.get("effect") else "")
+        load_specimen(c["specimen"], where)
+        validate_loading(c["loading"], where)
+    runs.mkdir(parents=True, exist_ok=True)
+    results, _ = run_sweep(cases, runs, int(cfg["workers"]), cfg.get("scheduler"), label=label)
+    failed = [r["case_id"] for r in results if r["status"] == "failed"]
+    if failed:
+        raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
+
+
+def diagnose_record(lib, rec):
+    """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
+    and the gap once the chosen effect is added (rerun over the seeds)."""
+    feats = lib.known([f for f in FEATURES if f in rec["values"]])
+    mean, sd, sigs = lib.model(feats)
+    x = np.array([rec["values"][f] for f in feats])
+    noise = [rec["noise"].get(f, 0.0) for f in feats]
+    s = dg.scatter(mean, sd, noise)
+    limits = dg.calibrate(lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED))
+    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
+    d = dg.decide(x, s, mean, sigs, limits)
+    out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
+           "detectable_from": {e: dg.detectable_from(g, mean, s, limits["lr"], 1.0) for e, g in sigs.items()}}
+    if d["verdict"] == "attributed":
+        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["seeds"]]
+        run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
+        after, _ = dg._mean_sd([features_of(lib.runs, c) for c in rerun], feats)
+        z_before = (x - mean) / s
+        z_after = (x - after) / s
+        out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
+        out["shrink"] = dg.shrink(z_before, z_after)
+        out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
+        out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
+    return out
+
+
+def study_peak(material_set, sigma_n, study="default"):
+    """Peak tau (N/mm2) of the full-size study case with this set, if `make study` has run."""
+    d = RESULTS / study
+    for f in sorted(d.glob("*/run.json")) if d.exists() else []:
+        run = json.loads(f.read_text())
+        c = run.get("case", {})
+        if (run.get("completed") and c.get("series") == "table2" and c["material"]["name"] == material_set
+                and c["specimen"]["lateral_stress"] == sigma_n):
+            return {"peak_tau": run["peak_tau"] / 1e6, "radius_mm": c["specimen"]["radius"], "case": c["case_id"]}
+    return None
