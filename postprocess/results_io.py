@@ -5,12 +5,12 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = Path(os.environ.get("DEFA_RESULTS", ROOT / "results"))
+RESULTS = Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
 
 
 def results_root():
     """The results folder as the environment says now (RESULTS is the one at import)."""
-    return Path(os.environ.get("DEFA_RESULTS", ROOT / "results"))
+    return Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
 
 
 def write_atomic(path, text):

@@ -12,6 +12,7 @@ def tiny_study(tmp_path, **over):
     study = {"name": "e2e", "specimen": "configs/specimen.json", "loading": "configs/loading.json",
              "specimen_overrides": {"radius": 10.0, "gauge_length": 60.0, "bar_link_span": 2},
              "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 200.0,
+                                   "fast_factor": 1.0, "history_interval_cracking": 50,
                                    "vtk_interval": 1000},
              "material_sets": ["wc0.6-test"], "friction_series": {"material_kind": "test", "lateral_stress": [2.0]},
              "workers": 1, "scheduler": None}

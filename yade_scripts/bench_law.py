@@ -9,12 +9,12 @@ import argparse
 import statistics
 import sys
 import time
+from pathlib import Path
 
-from materials import params
+from materials import params, schema
+from materials.schema import integer, list_of, nullable, number, obj, optional, text
 from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts import yadeenv
-from materials import schema
-from materials.schema import integer, list_of, nullable, number, obj, optional, text
 from yade_scripts.cases import read_config, resolve_study
 from yade_scripts.shear_test import ShearTest
 
@@ -79,6 +79,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.bench_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/bench-law.json", help="benchmark config (default: %(default)s)")
     args = ap.parse_args(argv)
+    rc = yadeenv.working_folder(RESULTS / "bench", "yade_scripts.bench_law", [Path(args.config).resolve()])
+    if rc is not None:
+        return rc
     cfg = schema.load(args.config, SCHEMA)
     params.material_set(cfg["material_set"])
     runs = [measure(p, cfg) for p in cfg["packings"]]

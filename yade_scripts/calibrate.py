@@ -120,6 +120,9 @@ def main(argv=None):
                                              "their targets (configs/calibration.json).")
     ap.add_argument("--fit", metavar="ASSEMBLY", help="fit the stiffness factors of a packing, e.g. disordered-0.1")
     args = ap.parse_args(argv)
+    rc = yadeenv.working_folder(RESULTS / "materials", "yade_scripts.calibrate", ["--fit", args.fit] if args.fit else [])
+    if rc is not None:
+        return rc
     try:
         spec = schema.load(params.ROOT_CONFIGS / "calibration.json", CONFIG_SCHEMA)
         if args.fit:

@@ -136,16 +136,21 @@ def resolve_study(path):
     return study, [check_case(c, src) for c in cases]
 
 
-def case_command(argv, prog, doc, run_one, done):
+def case_command(argv, module, doc, run_one, done):
     """The command line of one case process (shear test, tension test): read and check the case,
-    run it, print one line; bad input or an unwritable folder gives one error line, no traceback."""
+    run it in its folder, print one line; bad input or an unwritable folder gives one error line,
+    no traceback."""
     import argparse
     import sys
-    ap = argparse.ArgumentParser(prog=prog, description=doc)
+    from yade_scripts.yadeenv import working_folder
+    ap = argparse.ArgumentParser(prog=f"python3 -m {module}", description=doc)
     ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")
     ap.add_argument("out", metavar="OUT_DIR", help="the case folder to write")
     args = ap.parse_args(argv)
     try:
+        rc = working_folder(args.out, module, [Path(args.case).resolve(), Path(args.out).resolve()])
+        if rc is not None:
+            return rc
         case = schema.read_json(args.case)
         if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material"} <= set(case):
             raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading and material")

@@ -6,9 +6,9 @@ results/check-law/summary.json (events, events_by_mode, mode_agreement, step_agr
 snapshot_violations) and the recorded arrays (links.npz)."""
 import argparse
 import json
-import os
 import sys
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 
@@ -152,13 +152,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.check_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
     args = ap.parse_args(argv)
+    out = RESULTS / "check-law"
+    rc = yadeenv.working_folder(out, "yade_scripts.check_law", [Path(args.config).resolve()])
+    if rc is not None:
+        return rc
     cfg = schema.load(args.config, SCHEMA)
     spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, args.config)
     case = {"case_id": "check-law", "specimen": spec, "loading": loading,
             "material": params.material_set(cfg["material_set"]).to_dict()}
-    out = RESULTS / "check-law"
-    out.mkdir(parents=True, exist_ok=True)
-    os.chdir(out)
     st = ShearTest(case, out)
     st.build()
     st.start_loading()   # preload_steps = 0: full edge forces at once, so every step from zero is recorded

@@ -6,7 +6,6 @@ history.csv (appended while running), events.csv and snapshots/*.npz."""
 import csv
 import json
 import math
-import os
 import subprocess
 import sys
 import time
@@ -197,7 +196,6 @@ class ShearTest:
         self.run_info = {"case": self.case, "yade_version": yadeenv.version(), "git_commit": git_commit(),
                          "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
         (self.out / "run.json").write_text(json.dumps(self.run_info, indent=2))
-        os.chdir(self.out)   # JCFpm writes its crack file into the working folder
         self.build()
         self._link_set = set(self.a.links)
         vtk = int(self.loading.get("vtk_interval", 0))
@@ -295,7 +293,7 @@ class ShearTest:
 
 def main(argv=None):
     from yade_scripts.cases import case_command
-    return case_command(argv, "python3 -m yade_scripts.shear_test", __doc__.split("\n\n")[0],
+    return case_command(argv, "yade_scripts.shear_test", __doc__.split("\n\n")[0],
                         lambda case, out: ShearTest(case, out).run(),
                         lambda info: f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2")
 

@@ -81,8 +81,8 @@ def run_case(case, folder):
             env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
             with open(folder / "log.txt", "w") as log:
                 module = "yade_scripts.tension_test" if case.get("test") == "tension" else "yade_scripts.shear_test"
-                p = subprocess.run([PY, "-m", module, str(folder / "case.json"), str(folder)],
-                                   stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(ROOT),
+                p = subprocess.run([PY, "-m", module, str(folder / "case.json"), str(folder)],   # works in its folder
+                                   stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(folder),
                                    preexec_fn=_die_with_parent, pass_fds=(lock.fileno(),))
             if p.returncode != 0 or not case_done(folder):
                 write_json(folder / "failed.json", {"returncode": p.returncode, "log": str(folder / "log.txt")})

@@ -7,7 +7,6 @@ Writes run.json (peak stress `ft` in Pa, completed) and history.csv (step, displ
 stress Pa, events)."""
 import csv
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -39,7 +38,6 @@ def run(case, out):
     R, t = spec.radius * MM, spec.thickness * MM
     lp = params.link_params(mat, R, t, spec.assembly)
     xy, radii = disordered_lattice(W, H, R, spec.packing_disorder, spec.seed + 104729)
-    os.chdir(out)   # JCFpm writes its crack file into the working folder
     a = Assembly(xy, R, lp, spec.interaction_range, lambda n: strength_factors(n, spec.strength_cov, spec.seed),
                  int(loading["sweep_interval"]), loading["damping"], loading["dt_safety"], radii=radii)
     y = a.xy[:, 1]
@@ -73,7 +71,7 @@ def run(case, out):
 
 def main(argv=None):
     from yade_scripts.cases import case_command
-    return case_command(argv, "python3 -m yade_scripts.tension_test", __doc__.split("\n\n")[0], run,
+    return case_command(argv, "yade_scripts.tension_test", __doc__.split("\n\n")[0], run,
                         lambda info: f"ft {info['ft'] / 1e6:.3f} N/mm2")
 
 
