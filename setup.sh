@@ -1,7 +1,7 @@
 #!/bin/bash
 # make setup: install YADE 2023.02a and the Python packages as Debian packages (idempotent).
 set -euo pipefail
-PKGS="yade python3-numpy python3-scipy python3-matplotlib python3-pandas python3-pytest python3-distributed python3-markdown chromium"
+PKGS="yade python3-numpy python3-scipy python3-matplotlib python3-pandas python3-pytest python3-distributed python3-markdown python3-meshio chromium"
 die() { echo "setup: $*" >&2; exit 1; }
 command -v apt-get >/dev/null || die "apt-get not found: this package needs Debian 12 (bookworm)"
 missing=""

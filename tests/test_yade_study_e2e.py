@@ -40,6 +40,10 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
         h = pd.read_csv(d / "history.csv")
         assert run["completed"] and len(h) > 5
         assert list((d / "vtk").glob("*.vtu")), "vtk_interval set: ParaView files expected"
+        import meshio
+        links = meshio.read(sorted((d / "vtk").glob("links-*.vtu"))[-1])
+        assert {"Fn", "Fs", "state", "mode", "link_class"} <= set(links.cell_data)
+        assert "links-" in (d / "vtk" / "links.pvd").read_text()
         assert summary["cases"][run["case"]["case_id"]]["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
     assert (results_dir / "report-e2e" / "index.html").exists()
     assert list((results_dir / "report-e2e" / "figures").glob("photoelastic_*.png"))

@@ -59,6 +59,7 @@ class ShearTest:
         self.peak_snap, self.peak_written = None, True   # the peak snapshot is kept in memory while the load rises
         self.first_crack_step, self.stop_reason, self.record_s = None, "max_steps", 0.0
         self.last = {"load": 0.0, "tau": 0.0}
+        self.vtk_series, self.vtk_last = [], -10 ** 9   # ParaView files of links and cracks: (time, links, cracks)
 
     def _steel_links(self, t):
         s = params.assumed_facts()["steel"]
@@ -199,7 +200,7 @@ class ShearTest:
         self.build()
         self._link_set = set(self.a.links)
         vtk = int(self.loading.get("vtk_interval", 0))
-        if vtk:   # ParaView: the disks every vtk steps ("intr" crashes YADE 2023.02a here: link forces are in the snapshots)
+        if vtk:   # ParaView: the disks every vtk steps by YADE ("intr" crashes YADE 2023.02a here), links and cracks by us
             (self.out / "vtk").mkdir(exist_ok=True)
             O.engines = O.engines + [VTKRecorder(fileName=str(self.out / "vtk" / "defa-"), iterPeriod=vtk,
                                                  recorders=["spheres"], label="vtk")]
@@ -255,6 +256,8 @@ class ShearTest:
             elif not self.peak_written:   # the load fell: that was the peak so far
                 self.write_snapshot("peak", self.peak_snap)
                 self.peak_written = True
+            if L.get("vtk_interval", 0) and O.iter - self.vtk_last >= L["vtk_interval"]:
+                self.write_vtk()
             self.record_s += time.perf_counter() - t_rec
             self.last = {"load": P, "tau": tau}
             if progress and time.time() - last_print > 5:
@@ -273,6 +276,18 @@ class ShearTest:
             if disp >= L["max_displacement"] * MM:
                 self.stop_reason = "max_displacement"
                 break
+
+    def write_vtk(self):
+        """Links and cracks now, for ParaView (postprocess/paraview.py), and the time series so far."""
+        from postprocess import paraview
+        d = self.out / "vtk"
+        law = self.a.law
+        steel = [(sl.a, sl.b, sl.last_force) for sl in law.steel if not sl.broken]
+        self.vtk_series.append((O.time, paraview.write_links(d, self.snapshot({}), law.events, steel),
+                                paraview.write_cracks(d, O.iter, law.events)))
+        paraview.write_pvd(d / "links.pvd", [(t, f) for t, f, _ in self.vtk_series])
+        paraview.write_pvd(d / "cracks.pvd", [(t, f) for t, _, f in self.vtk_series])
+        self.vtk_last = O.iter
 
     def finish(self):
         """The post-peak snapshot and the completed run.json."""
