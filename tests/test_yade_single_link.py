@@ -104,3 +104,21 @@ def test_steel_link_yield_and_rupture():
     assert [m for _, m in modes] == ["steel_yield", "tension_cutoff", "separation", "steel_rupture"]  # yield at 0.1 T/kn
     steel_ev = [e for e in y["events"] if e["link_class"] == "steel"]
     assert [e["step"] for e in ev] == [y["iter"].tolist().index(e["step"]) for e in steel_ev]
+
+
+def test_recontact_after_separation_is_a_new_frictional_contact():
+    """Table 1 is silent on re-contact; the stated rule (materials/MODEL.md): a separated pair
+    that touches again meets as a new frictional contact: no cohesion, approach counted from the
+    step it forms, friction mu. Tension cut-off, pulled beyond L_ut, pushed back into contact,
+    then sheared: the forces follow the reference step by step and the slide is at mu Fn."""
+    path = np.vstack([sl.ramp(1.5 * LP.T / LP.kn, 0, 20), sl.ramp(2 * GAP, 0, 20),
+                      sl.ramp(-2 * GAP - 1.5 * LP.T / LP.kn - 0.5 * LP.C / LP.kn, 0, 30),
+                      sl.ramp(0, 2 * LP.C / LP.ks, 40)])
+    y, r = compare(path)
+    assert [e["mode"] for e in y["events"]] == ["tension_cutoff", "separation"]
+    assert y["state"][-1] == SEPARATED and y["Fn"][-1] > 0          # touching again, in compression
+    assert abs(y["Fs"][-1]) == pytest.approx(LP.mu * y["Fn"][-1], rel=1e-9)   # friction only, no cohesion
+    overlap = LP.L0 - y["L"]                                         # equal disks: 2 R = L0
+    first = np.flatnonzero((y["state"] == SEPARATED) & (overlap > 0))[0]
+    assert y["Fn"][first] == 0.0                                     # the contact forms: its approach starts here
+    assert y["Fn"][first + 1] == pytest.approx(LP.kn * (overlap[first + 1] - overlap[first]), rel=1e-9)
