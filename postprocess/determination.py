@@ -64,6 +64,13 @@ def solve(J, logq_center, logk_center, logq_target, bounds):
     return r.x, at_bound, float(np.max(np.abs(r.fun)))
 
 
+def capped(step, largest):
+    """The step scaled down so that no factor moves by more than `largest` in log."""
+    step = np.asarray(step, float)
+    m = float(np.max(np.abs(step))) if step.size else 0.0
+    return step if m <= largest else step * (largest / m)
+
+
 def broyden(J, dlogk, dlogq):
     """Secant update of the Jacobian after a step dlogk that moved log q by dlogq."""
     dk = np.asarray(dlogk, float)

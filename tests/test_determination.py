@@ -49,3 +49,9 @@ def test_a_target_out_of_reach_stops_at_a_bound():
     J = np.eye(3)
     x, at_bound, resid = det.solve(J, np.zeros(3), np.zeros(3), np.log([100.0, 1.0, 1.0]), (0.2, 5.0))
     assert at_bound == ["cohesion"] and resid > 1.0
+
+
+def test_capped_step_keeps_direction():
+    s = det.capped([0.9, -0.3, 0.0], 0.3)
+    assert s == pytest.approx([0.3, -0.1, 0.0])
+    assert det.capped([0.1, 0.2], 0.3) == pytest.approx([0.1, 0.2])

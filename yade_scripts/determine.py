@@ -38,9 +38,10 @@ SCHEMA = {
     "bounds": list_of(number(0.01, 100.0), 2, 2),               # of every factor
     "tolerance": obj({"peak_tau": number(0.0, 1.0, lo_open=True), "mu": number(0.0, 1.0, lo_open=True),
                       "ft": number(0.0, 1.0, lo_open=True)}),   # relative (mu: absolute)
+    "max_log_step": number(0.01, 2.0),                          # largest change of log k per check
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
-RUNS = RESULTS / "determine-runs"
+RUNS = RESULTS / "determine-runs"   # <record>/ and predict-<record>/: simulations, reused by config hash
 NEEDED = {"peak_tau": "peak_tau", "mu": "friction", "ft": "ft"}   # quantity -> the record's field
 
 
@@ -71,8 +72,8 @@ class Tests:
     """The simulated tests of one material set over the seeds: shear at sigma_n = 0 and at the
     friction series' stresses, and direct tension."""
 
-    def __init__(self, cfg, spec, loading):
-        self.cfg, self.spec, self.loading = cfg, spec, loading
+    def __init__(self, cfg, spec, loading, runs_dir):
+        self.cfg, self.spec, self.loading, self.dir = cfg, spec, loading, runs_dir
         self.runs = 0
 
     def cases(self, mat):
@@ -90,18 +91,18 @@ class Tests:
     def run(self, mats, label):
         """Per-seed macro values of each material set (dicts), running what is not finished."""
         groups = [self.cases(m) for m in mats]
-        results, todo = run_sweep([c for g in groups for c in g], RUNS, self.cfg["workers"], self.cfg.get("scheduler"),
+        results, todo = run_sweep([c for g in groups for c in g], self.dir, self.cfg["workers"], self.cfg.get("scheduler"),
                                   label=label)
         self.runs += len(todo)
         bad = [r["case_id"] for r in results if r["status"] == "failed"]
         if bad:
-            raise RuntimeError(f"{len(bad)} simulation(s) failed: {bad[:3]} (see {RUNS}/<case>/log.txt)")
+            raise RuntimeError(f"{len(bad)} simulation(s) failed: {bad[:3]} (see {self.dir}/<case>/log.txt)")
         return [self.macro(g) for g in groups]
 
     def macro(self, group):
         shear, tension = {}, {}
         for c in group:
-            r = json.loads((RUNS / c["case_id"] / "run.json").read_text())
+            r = json.loads((self.dir / c["case_id"] / "run.json").read_text())
             seed = c["specimen"]["seed"]
             if c.get("test") == "tension":
                 tension[seed] = r["ft"] / params.MPA
@@ -126,7 +127,7 @@ def determine(record, cfg_path="configs/determine.json"):
     target, noise = targets_of(rec)
     base = params.material_set(rec["material_set"]).to_dict()
     out = RESULTS / "determine" / rec["name"]
-    tests = Tests(cfg, spec, loading)
+    tests = Tests(cfg, spec, loading, RUNS / rec["name"])   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
     d = cfg["log_step"]
     k0 = np.zeros(len(det.PARAMETERS))
@@ -135,9 +136,10 @@ def determine(record, cfg_path="configs/determine.json"):
     J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
     logq_t = np.log([target[q] for q in det.QUANTITIES])
     mean = lambda m: np.log([np.mean(m[q]) for q in det.QUANTITIES])  # noqa: E731
-    lq, lk, history = mean(center), k0, []
+    lq, lk, history, checked = mean(center), k0, [], []
     for it in range(cfg["max_iterations"]):
         new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+        new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
         (m,) = tests.run([scaled(base, new_lk, name)], f"determine {rec['name']}: check {it + 1}")
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
@@ -145,10 +147,12 @@ def determine(record, cfg_path="configs/determine.json"):
                         "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound})
         print(f"determine {rec['name']}: check {it + 1}: " + ", ".join(
             f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
+        checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
         J = det.broyden(J, new_lk - lk, mean(m) - lq)
         lq, lk = mean(m), new_lk
-        if all(f["within"] for f in fit.values()) or at_bound:
-            break
+        if all(f["within"] for f in fit.values()):
+            break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
+    _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record
     # interval: seed scatter of the simulated means and the record's noise, both relative (log)
     sd_logq = [np.hypot(sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q]) for q in det.QUANTITIES]
     lo, hi, _ = det.intervals(J, lk, sd_logq)
@@ -166,7 +170,7 @@ def determine(record, cfg_path="configs/determine.json"):
         "strength_cov": {"value": spec["strength_cov"], "determined": False,
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
-        "iterations": history, "material_set": fin, "base_set": base,
+        "iterations": history, "chosen_iteration": best + 1, "material_set": fin, "base_set": base,
         "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": tests.runs, "wall_s": time.time() - t0,
@@ -204,7 +208,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    tests = Tests(cfg, spec, loading)
+    tests = Tests(cfg, spec, loading, RUNS / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = RESULTS / "predict" / f"{src}-to-{rec['name']}"
