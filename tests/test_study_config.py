@@ -7,7 +7,7 @@ from materials.errors import ConfigError
 from yade_scripts.cases import ROOT, resolve_study
 
 
-def test_default_study_cases():
+def test_default_study_cases(results_dir):   # no determination in an empty results folder
     study, cases = resolve_study(ROOT / "configs/study.json")
     series = [c["series"] for c in cases]
     assert series.count("table2") == 4 and series.count("friction") == 6 and series.count("rate_check") == 1
@@ -45,3 +45,16 @@ def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         resolve_study(p)
     assert e.value.field == field
+
+
+def test_determined_sets_join_the_study_where_they_exist(results_dir):
+    from materials import params
+    _, before = resolve_study(ROOT / "configs/study.json")
+    d = results_dir / "determine" / "paper-wc0.6"
+    d.mkdir(parents=True)
+    (d / "material.json").write_text(json.dumps({**params.paper_set("0.6", "test").to_dict(), "name": "det-paper-wc0.6",
+                                                 "cohesion": 6.0}))
+    study, after = resolve_study(ROOT / "configs/study.json")
+    new = [c for c in after if c["material"]["name"] == "det-paper-wc0.6"]
+    assert len(after) == len(before) + 1 and new[0]["material"]["cohesion"] == 6.0
+    assert any("paper-wc0.9" in n for n in study["notes"])     # the other record has no determination yet
