@@ -394,7 +394,12 @@ def rate_convergence(cases):
 def md_table(rows, cols, fmt=None):
     """A Markdown table of dict rows: header, separator, one line per row."""
     fmt = fmt or {}
-    cell = lambda r, k: (fmt[k].format(r[k]) if k in fmt and isinstance(r[k], (int, float)) else str(r[k]))  # noqa: E731
+
+    def cell(r, k):
+        v = r[k]
+        if v is None or (isinstance(v, float) and np.isnan(v)):
+            return "-"
+        return fmt[k].format(v) if k in fmt and isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
     return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)] + \
            ["| " + " | ".join(cell(r, k) for k in cols) + " |" for r in rows]
 
