@@ -74,3 +74,26 @@ def test_case_features_from_the_fixture():
         h = pd.read_csv(d / "history.csv")
         assert f["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
         assert f["onset_tau"] <= f["peak_tau"] + 1e-9 and 0 <= f["outside_fraction"] <= 1, f
+
+
+def test_a_custom_set_with_any_wc_reports(tmp_path):
+    """A material set whose w/c the paper does not have runs through the report (no paper row)."""
+    root = tmp_path / "results"
+    shutil.copytree(FIXTURE, root / "tiny")
+    for run in (root / "tiny").glob("*/run.json"):
+        r = json.loads(run.read_text())
+        r["case"]["material"].update(wc="0.5", name="mine-0.5")
+        run.write_text(json.dumps(r))
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DEFA_RESULTS", str(root))
+    try:
+        from postprocess import results_io, report as rep
+        importlib.reload(results_io)
+        importlib.reload(rep)
+        out = rep.build("tiny")
+        assert "No case of this study has a paper value" in (out / "index.md").read_text()
+        assert len(pd.read_csv(out / "cases.csv")) == 4
+    finally:
+        mp.undo()
+        importlib.reload(results_io)
+        importlib.reload(rep)
