@@ -2,7 +2,6 @@
 
 A MaterialSet is in the paper's units (N/mm2); LinkParams are SI (N, m) for YADE.
 """
-import json
 import math
 from dataclasses import dataclass, asdict
 from pathlib import Path

@@ -14,6 +14,7 @@ from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
                           NewtonIntegrator, PyRunner)
 
 DT_SAFETY_DEFAULT = 0.8
+CRACK_KEY = "defa"   # JCFpm's crack file is cracks_<key>.txt in the process's working folder
 
 
 def critical_timestep(lp, links_per_disk=6, mass=None):
@@ -31,7 +32,7 @@ class Assembly:
     strength_factors: a function of the number of links giving each link's strength factor."""
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
-                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, crack_key="defa", radii=None):
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -53,8 +54,8 @@ class Assembly:
         self.links = [tuple(int(self.ids[k]) for k in p) for p in near_pairs(self.xy, nominal, interaction_range)]
         reach = interaction_range * 2 * self.radius / (2 * radii.min())   # YADE's factor applies to R1 + R2
         ig2, ip2, law = table1.interaction_functors(reach)
-        law.recordCracks, law.Key = True, crack_key   # writes cracks_<key>.txt in the working folder
-        crack_file = f"cracks_{crack_key}.txt"
+        law.recordCracks, law.Key = True, CRACK_KEY   # writes cracks_<key>.txt in the working folder
+        crack_file = f"cracks_{CRACK_KEY}.txt"
         if os.path.exists(crack_file):
             os.remove(crack_file)
         self.bo1 = Bo1_Sphere_Aabb(aabbEnlargeFactor=reach, label="bo1")
