@@ -384,6 +384,9 @@ def rate_convergence(cases):
             half = by_v.get(v / 2)
             seq, seq_h = crack_sequence(c), crack_sequence(half) if half else {}
             out.append({"set": name, "factor": v / v0, "velocity_mm/s": v, "peak_tau": c.peak_tau, "steps": c.run["steps"],
+                        "initial_stiffness": c.initial_shear_modulus(),
+                        "stiffness_change_vs_half_rate_pct": pct(c.initial_shear_modulus(), half.initial_shear_modulus())
+                        if half else float("nan"),
                         "peak_change_vs_half_rate_pct": pct(c.peak_tau, half.peak_tau) if half else float("nan"),
                         "bending_first": seq.get("bending_before_shear"),
                         "same_sequence_as_half_rate": (seq.get("bending_before_shear") == seq_h.get("bending_before_shear"))
@@ -492,12 +495,14 @@ def build(study):
                     "peak_change_pct": "{:+.2f}", "ke_ratio_max_before_peak": "{:.2e}"})
     md += ["", f"![quasi_static]({qs_fig})"]
     if rc:
-        md += ["", "## Rate convergence", "", "Each run against the run at half its plate velocity (crack stage; "
-               "the elastic stage runs at the loading's fast_factor times it).", ""]
-        md += md_table(rc, ["set", "factor", "velocity_mm/s", "peak_tau", "peak_change_vs_half_rate_pct", "steps",
+        md += ["", "## Rate convergence", "", "Each run against the run at half its plate velocity: the peak, the "
+               "initial stiffness (N/mm2, the slope of tau against gamma below 30 % of the peak) and the crack sequence.", ""]
+        md += md_table(rc, ["set", "factor", "velocity_mm/s", "peak_tau", "peak_change_vs_half_rate_pct",
+                            "initial_stiffness", "stiffness_change_vs_half_rate_pct", "steps",
                             "bending_first", "same_sequence_as_half_rate"],
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
-                        "peak_change_vs_half_rate_pct": "{:+.2f}"})
+                        "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
+                        "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
     for title, imgs in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)]
     write_atomic(out / "index.md", "\n".join(md) + "\n")

@@ -220,7 +220,7 @@ class ShearTest:
 
     def load(self, hw, hf, progress):
         """Move the load plate: at fast_factor x the plate velocity until the first concrete crack
-        (the elastic branch does not depend on the rate), then at the plate velocity; a history
+        (it keeps the peak and the crack sequence, not the initial stiffness), then at the plate velocity; a history
         row every history_interval steps (history_interval_cracking once cracking has begun);
         stop at stop_fraction of the peak or post_peak_travel past it (after cracking), or at
         max_displacement."""
