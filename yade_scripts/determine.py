@@ -24,7 +24,7 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text
 from postprocess import determination as det
 from postprocess.experiments import load_record
-from postprocess.results_io import RESULTS, write_json
+from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
 from yade_scripts.study import FolderBusy, run_sweep
 
@@ -175,6 +175,7 @@ def determine(record, cfg_path="configs/determine.json"):
                      "tension_block_mm": cfg["tension"]},
         "runs": tests.runs, "wall_s": time.time() - t0,
     }
+    move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
     write_json(out / "material.json", {k: fin[k] for k in params.MaterialSet.SCHEMA})
     from postprocess.determination_report import write_report
@@ -212,6 +213,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = RESULTS / "predict" / f"{src}-to-{rec['name']}"
+    move_aside(out)   # a finished prediction is kept, never overwritten
     summary = {"from": src, "to": rec["name"], "learnt_factors_on_eq_values": learnt, "material_set": mat,
                "uses_of_to": "f'c, E and nu of the record; tensile strain and density of its set; none of its C, mu or ft",
                "predicted": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"]} for q in det.QUANTITIES},
