@@ -35,10 +35,14 @@ class Case:
         self.mat = self.case["material"]
         self.sigma_n = self.case["specimen"]["lateral_stress"]
         self.series = self.case.get("series", "table2")
+        self._snaps = {}
 
     def snap(self, name):
-        p = self.dir / "snapshots" / f"{name}.npz"
-        return np.load(p) if p.exists() else None
+        """A snapshot's arrays, read once (every figure and scale of the report asks for them)."""
+        if name not in self._snaps:
+            p = self.dir / "snapshots" / f"{name}.npz"
+            self._snaps[name] = dict(np.load(p)) if p.exists() else None
+        return self._snaps[name]
 
     @property
     def peak_tau(self):

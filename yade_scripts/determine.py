@@ -26,7 +26,7 @@ from postprocess import determination as det
 from postprocess.experiments import load_record
 from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
-from yade_scripts.study import FolderBusy, run_sweep
+from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
 SEED = integer(0, 2 ** 32 - 1)
 SCHEMA = {
@@ -243,7 +243,7 @@ def main(argv=None):
             return 0 if s["verdict"] == "determined" else 3
         predict(a.src, a.dst, a.config)
         return 0
-    except (ConfigError, FolderBusy) as e:
+    except (ConfigError, FolderBusy, WorkersNotReady) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 

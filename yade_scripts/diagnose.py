@@ -15,6 +15,7 @@ from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts.cases import ROOT
+from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts.diagnosis_blind import validate
 from yade_scripts.diagnosis_library import PAPER_SCHEMA, RUNS, Library, diagnose_record, load_config, study_peak
 
@@ -58,7 +59,7 @@ def main(argv=None):
         if args.seed < 0:
             raise ConfigError("make validate-diagnosis", "SEED", "an integer >= 0", args.seed)
         return validate(args.seed, args.n, args.config)
-    except ConfigError as e:
+    except (ConfigError, FolderBusy, WorkersNotReady) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 

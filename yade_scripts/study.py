@@ -37,6 +37,10 @@ class FolderBusy(RuntimeError):
     """Another process holds the lock of a results folder."""
 
 
+class WorkersNotReady(RuntimeError):
+    """A cluster worker cannot run the package's cases."""
+
+
 @contextlib.contextmanager
 def folder_lock(path, wait=False):
     """An exclusive lock file held while the block runs (flock: released when its process dies)."""
@@ -110,7 +114,7 @@ def check_workers(client):
     if bad:
         lines = [f"worker {w} cannot import the package ({err}); start it with `make worker ADDR=...`"
                  f" or PYTHONPATH={ROOT}" for w, err in bad.items()]
-        raise FolderBusy("\n".join(lines))
+        raise WorkersNotReady("\n".join(lines))
 
 
 def running_progress(out, case_ids):
@@ -201,7 +205,7 @@ def main(argv=None):
         results, todo = run_sweep(cases, out, int(study["workers"]), a.scheduler or study.get("scheduler"),
                                   rerun=a.rerun, label=f"study '{study['name']}'")
         write_json(out / "study.json", {"study": study, "cases": [c["case_id"] for c in cases]})
-    except (FolderBusy, OSError) as e:
+    except (FolderBusy, WorkersNotReady, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     failed = [r for r in results if r["status"] == "failed"]
