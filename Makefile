@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis determine predict worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis determine predict resolution worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -50,6 +50,9 @@ FROM ?= paper-wc0.6
 TO ?= paper-wc0.9
 predict: setup     ## blind prediction of a record from another's determination: make predict FROM=<name> TO=<name>
 	$(PY) -m yade_scripts.determine predict $(FROM) $(TO)
+
+resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius)
+	$(PY) -m yade_scripts.resolution configs/resolution.json
 
 ADDR ?=
 worker: setup     ## a Dask worker for a study on a cluster: make worker ADDR=tcp://scheduler:8786

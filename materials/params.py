@@ -40,6 +40,9 @@ class MaterialSet:
     ft: float
     tensile_strain: float
     density: float
+    fracture_energy: float = 0.0        # N/mm; 0 = Table 1's brittle cut-off (materials/mechanisms.py)
+    precracked_fraction: float = 0.0    # shrinkage pre-cracks; 0 = none
+    aggregates: dict = None             # meso-structure; None = a homogeneous concrete
 
     # the material file's schema (units as above); a name becomes a folder name, so it is restricted
     SCHEMA = {
@@ -53,14 +56,35 @@ class MaterialSet:
         "ft": schema.number(0.0, 50.0, lo_open=True),      # tensile strength N/mm2
         "tensile_strain": schema.number(0.0, 0.1, lo_open=True),   # ultimate tensile strain (-)
         "density": schema.number(100.0, 10000.0),          # kg/m3
+        # the mechanisms concrete adds to Table 1 (materials/mechanisms.py), each off at its default
+        "fracture_energy": schema.optional(schema.number(0.0, 1.0)),          # N/mm (= 1000 J/m2)
+        "precracked_fraction": schema.optional(schema.number(0.0, 0.5)),
+        "aggregates": schema.optional(schema.nullable(schema.obj({
+            "volume_fraction": schema.number(0.0, 0.6, lo_open=True),          # of the specimen's area
+            "diameter": schema.list_of(schema.number(1.0, 100.0), 2, 2),       # mm, [smallest, largest]
+            "stiffness_ratio": schema.number(1.0, 10.0),                       # aggregate kn, ks / mortar's
+            "strength_ratio": schema.number(0.2, 10.0),                        # aggregate T, C / mortar's
+            "itz_factor": schema.number(0.05, 1.0)}))),                        # ITZ T, C / mortar's
     }
+    DEFAULTS = {"fracture_energy": 0.0, "precracked_fraction": 0.0, "aggregates": None}   # mechanisms off
 
     @classmethod
     def from_dict(cls, data, source):
-        return cls(**schema.check_fields(data, cls.SCHEMA, str(source)))
+        d = schema.check_fields(data, cls.SCHEMA, str(source))
+        agg = d.get("aggregates")
+        if agg and agg["diameter"][0] > agg["diameter"][1]:
+            raise ConfigError(source, "aggregates.diameter", "[smallest, largest] with smallest <= largest", agg["diameter"])
+        return cls(**d)
 
     def to_dict(self):
-        return asdict(self)
+        """The set as a file would hold it; a mechanism at its default (off) is left out, so a
+        case without mechanisms keeps its name (hash) from before they existed."""
+        return {k: v for k, v in asdict(self).items() if k not in self.DEFAULTS or v != self.DEFAULTS[k]}
+
+    @property
+    def mechanisms(self):
+        """Names of the mechanisms this set switches on."""
+        return [k for k in self.DEFAULTS if getattr(self, k) != self.DEFAULTS[k]]
 
 
 def paper_set(wc, kind):

@@ -14,6 +14,13 @@ displacement increment along the link tangent, L = current length. Per step, in 
            contact (approach measured from the step it forms, shear from zero), which obeys the
            closed-crack row.
 
+Mechanisms (the engine's are materials/mechanisms.py; these are written from the rules alone):
+  tension softening (w_c > 0 per link): a tension cut-off leaves a bridging crack that carries a
+           tensile force T (1 - (w_max - T/kn) / w_c) x w / w_max while open (w = -D its opening,
+           w_max the largest so far) and nothing once w_max - T/kn reaches w_c;
+  meso-structure: `meso_link_parameters` gives each link the factors of its class;
+  pre-cracks: `precracked_links` gives the links that start cracked (state0).
+
 An outside replay needs nothing from the engine: `link_kinematics` rebuilds D, ds and L from
 the disks' positions and rotations (README, "links.npz"), `link_strengths` each link's T and C
 from the material set and the seed.
@@ -62,7 +69,35 @@ def link_strengths(T, C, n_links, cov, seed):
     return T * f, C * f
 
 
-def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, contact_factor=1.0, overlap=None):
+def meso_link_parameters(xy_bond, links, circles, agg, kn, ks, T, C):
+    """Per-link (kn, ks, T, C) of a meso-structure of aggregate circles [(x, y, r)] (m): a link
+    whose two bonded centres lie inside one circle is aggregate (stiffness and strength ratios),
+    a link with its ends in different circles or phases is interfacial (strength x itz_factor),
+    every other link mortar."""
+    xy = np.asarray(xy_bond, float)
+    links = np.asarray(links, int)
+    n = len(links)
+    kn, ks, T, C = (_per_link(v, n) for v in (kn, ks, T, C))
+    home = np.full(len(xy), -1)
+    for j, (cx, cy, r) in enumerate(np.asarray(circles, float).reshape(-1, 3)):
+        home[(xy[:, 0] - cx) ** 2 + (xy[:, 1] - cy) ** 2 < r * r] = j
+    h1, h2 = home[links[:, 0]], home[links[:, 1]]
+    grain = (h1 == h2) & (h1 >= 0)
+    itz = h1 != h2
+    stiff = np.where(grain, agg["stiffness_ratio"], 1.0)
+    strong = np.where(grain, agg["strength_ratio"], np.where(itz, agg["itz_factor"], 1.0))
+    return kn * stiff, ks * stiff, T * strong, C * strong
+
+
+def precracked_links(n, fraction, seed):
+    """The links that start cracked: uniform draws below `fraction`, from stream 4 of the seed
+    (numpy SeedSequence(seed, spawn_key=(4,)))."""
+    u = np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed), spawn_key=(4,)))).random(n)
+    return u < fraction
+
+
+def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, contact_factor=1.0, overlap=None,
+           w_c=None):
     """Run Table 1 over recorded kinematics (arrays of shape [steps, links]).
 
     contact_factor scales kn and ks of the new frictional contact two separated disks make when
@@ -76,6 +111,9 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
     D, ds, L = (np.atleast_2d(np.asarray(a, float)) for a in (D, ds, L))
     n_steps, n = D.shape
     kn, ks, T, C, mu, L_ut, cf = (_per_link(v, n) for v in (kn, ks, T, C, mu, L_ut, contact_factor))
+    w_c = np.zeros(n) if w_c is None else _per_link(w_c, n)
+    bridging = np.zeros(n, bool)     # tension cut-offs whose bridging traction has not ended
+    w_max = np.zeros(n)
     state = np.full(n, INTACT) if state0 is None else np.asarray(state0).copy()
     fs = np.zeros(n) if fs0 is None else np.asarray(fs0, float).copy()
     out_fn, out_fs, out_state = np.zeros((n_steps, n)), np.zeros((n_steps, n)), np.zeros((n_steps, n), int)
@@ -117,6 +155,9 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
         log(k, cut, TENSION_CUTOFF, fn, fs_trial)
         log(k, slide, CRACK_SLIDE, fn, fs_trial)
         log(k, sep_t, CRACK_SEPARATION, fn, fs_trial)
+        # a bridging crack cannot separate before its bridging ends: L_ut from the bonded length L + D
+        starts = cut & (w_c > 0)
+        L_ut = np.where(starts, np.maximum(L_ut, L[k] + d + T / kn + w_c), L_ut)
         # cracked: separation beyond L_ut, open, or friction only
         gone = cracked & (L[k] > L_ut)
         after = (cracked & ~gone) | sepd
@@ -127,6 +168,15 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
         new_fs[over] = np.sign(fs_trial[over]) * fcap[over]
         new_fn[is_open | gone], new_fs[is_open | gone] = 0.0, 0.0
         log(k, gone, SEPARATION, np.zeros(n), np.zeros(n))   # an open link carries no force
+        # tension softening: bridging cracks (new this step from a cut, or older) pull while open
+        bridging |= cut & (w_c > 0)
+        bridging &= ~gone
+        w = -d
+        w_max = np.where(bridging, np.maximum(w_max, w), w_max)
+        envelope = T * (1.0 - (w_max - T / kn) / np.where(w_c > 0, w_c, 1.0))
+        bridging &= envelope > 0
+        pull = bridging & (w > 0)
+        new_fn[pull] = -envelope[pull] * w[pull] / w_max[pull]
         state = state.copy()
         state[cut | shear_fail] = CRACKED
         state[gone] = SEPARATED

@@ -40,9 +40,9 @@ def test_disordered_lattice_keeps_disks_apart_and_reduces_to_hex():
     from scipy.spatial.distance import pdist, squareform
     from yade_scripts.geometry import disordered_lattice, hex_lattice, near_pairs
     R = 1.0
-    xy0, r0 = disordered_lattice(30.0, 30.0, R, 0.0, seed=3)
+    xy0, r0 = disordered_lattice(30.0, 30.0, R, 0.0, np.random.default_rng(3))
     assert np.array_equal(xy0, hex_lattice(30.0, 30.0, R)) and np.all(r0 == R)
-    xy, r = disordered_lattice(30.0, 30.0, R, 0.1, seed=3)
+    xy, r = disordered_lattice(30.0, 30.0, R, 0.1, np.random.default_rng(3))
     d = squareform(pdist(xy))
     gap = d - (r[:, None] + r[None, :])
     np.fill_diagonal(gap, np.inf)

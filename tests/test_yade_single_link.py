@@ -122,3 +122,60 @@ def test_recontact_after_separation_is_a_new_frictional_contact():
     first = np.flatnonzero((y["state"] == SEPARATED) & (overlap > 0))[0]
     assert y["Fn"][first] == 0.0                                     # the contact forms: its approach starts here
     assert y["Fn"][first + 1] == pytest.approx(LP.kn * (overlap[first + 1] - overlap[first]), rel=1e-9)
+
+
+# -- mechanisms (materials/mechanisms.py) ------------------------------------------------------
+G_F = 50.0   # J/m2 (0.05 N/mm): fracture energy of the softening tests
+
+
+def test_tension_softening_dissipates_fracture_energy_times_area():
+    """Pulled apart monotonically, the link's work is the elastic triangle plus G_f A under the
+    softening branch (closed form), and every step agrees with the reference's bridging rule."""
+    peak, w_c = LP.T / LP.kn, 2 * G_F * LP.area / LP.T
+    gap = max(LP.L_ut - LP.L0, peak + w_c)
+    path = np.vstack([sl.ramp(peak, 0, 50), sl.ramp(w_c, 0, 4000), sl.ramp(0.5 * gap, 0, 20)])
+    y = sl.drive(LP, path, fracture_energy=G_F)
+    r = ref.replay(y["D"][:, None], y["ds"][:, None], y["L"][:, None], LP.kn, LP.ks, LP.T, LP.C, LP.mu,
+                   LP.L_ut, steps=y["iter"], w_c=w_c)
+    assert np.max(np.abs(r["Fn"][:, 0] - y["Fn"])) <= REL_TOL * LP.T
+    assert [(e["step"], e["mode"]) for e in r["events"]] == [(e["step"], e["mode"]) for e in y["events"]]
+    assert [e["mode"] for e in y["events"]] == ["tension_cutoff", "separation"]
+    w = np.concatenate([[0.0], -y["D"]])          # opening before each step, then after
+    f = np.concatenate([[0.0], -y["Fn"]])         # tensile force
+    work = np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(w))
+    soft = w[:-1] >= peak * (1 - 1e-9)   # from the peak (YADE's D carries ~1e-11 relative rounding)
+    softening_work = np.sum((0.5 * (f[1:] + f[:-1]) * np.diff(w))[soft])
+    assert softening_work == pytest.approx(G_F * LP.area, rel=1e-6)
+    assert work == pytest.approx(0.5 * LP.T * peak + G_F * LP.area, rel=1e-6)
+    assert y["diagnostics"]["bridges_open"] == 0
+
+
+def test_tension_softening_unloads_along_the_secant_and_closes_in_friction():
+    peak, w_c = LP.T / LP.kn, 2 * G_F * LP.area / LP.T
+    w1 = peak + 0.4 * w_c
+    path = np.vstack([sl.ramp(w1, 0, 200), sl.ramp(-1.5 * w1, 0, 60), sl.ramp(0, LP.C / LP.ks, 30),
+                      sl.ramp(1.2 * w1, 0, 60)])
+    y = sl.drive(LP, path, fracture_energy=G_F)
+    r = ref.replay(y["D"][:, None], y["ds"][:, None], y["L"][:, None], LP.kn, LP.ks, LP.T, LP.C, LP.mu,
+                   LP.L_ut, steps=y["iter"], w_c=w_c)
+    for key in ("Fn", "Fs"):
+        assert np.max(np.abs(r[key][:, 0] - y[key])) <= REL_TOL * max(LP.T, LP.C)
+    k = 200 + 20   # unloading: secant through the origin from (w1, envelope at w1)
+    env = LP.T * (1 - 0.4)
+    assert -y["Fn"][k] == pytest.approx(env * -y["D"][k] / w1, rel=1e-6)
+    closed = y["D"] > 0
+    assert closed.any() and np.all(np.abs(y["Fs"][closed]) <= LP.mu * y["Fn"][closed] * (1 + 1e-9))
+
+
+def test_precracked_link_has_friction_only():
+    fn = 0.5 * LP.C / LP.mu
+    path = np.vstack([sl.ramp(0.5 * LP.T / LP.kn, 0, 10), sl.ramp(-fn / LP.kn - 0.5 * LP.T / LP.kn, 0, 20),
+                      sl.ramp(0, 2 * LP.C / LP.ks, 40)])
+    y = sl.drive(LP, path, setup={"precracked": [True]})
+    r = ref.replay(y["D"][:, None], y["ds"][:, None], y["L"][:, None], LP.kn, LP.ks, LP.T, LP.C, LP.mu,
+                   LP.L_ut, steps=y["iter"], state0=np.array([CRACKED]))
+    for key in ("Fn", "Fs"):
+        assert np.max(np.abs(r[key][:, 0] - y[key])) <= REL_TOL * max(LP.T, LP.C)
+    assert np.all(y["Fn"][:10] == 0.0)                              # open: no cohesion, no tension
+    assert abs(y["Fs"][-1]) == pytest.approx(LP.mu * y["Fn"][-1], rel=1e-9)   # slides at mu Fn
+    assert y["events"] == [] and y["diagnostics"]["precracked_links"] == 1

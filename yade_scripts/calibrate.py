@@ -50,9 +50,10 @@ def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, ass
                   load_steps=3000, settle_steps=6000, damping=0.6, factors=None):
     lp = params.link_params(mat, radius, thickness, assembly, factors)
     width, height = 2 * radius * n_cols, radius * (2 + np.sqrt(3) * (n_rows - 1))
-    xy, radii = disordered_lattice(width, height, radius, params.assembly_disorder(assembly), seed=1)
+    xy, radii = disordered_lattice(width, height, radius, params.assembly_disorder(assembly),
+                                   np.random.default_rng(1))   # the packing the stored calibration was fitted on
     # strong links: the elastic test must not crack
-    a = Assembly(xy, radius, lp, strength_factors=lambda n: [1e6] * n, damping=damping, sweep_interval=10 ** 6,
+    a = Assembly(xy, radius, lp, link_setup=lambda links: {"strength": [1e6] * len(links)}, damping=damping, sweep_interval=10 ** 6,
                  radii=radii)
     y = a.xy[:, 1]
     bottom = np.where(y < y.min() + 0.5 * radius)[0]

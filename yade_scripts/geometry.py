@@ -16,7 +16,7 @@ def hex_lattice(width, height, radius, origin=(0.0, 0.0)):
     return np.asarray(pts) + np.asarray(origin)
 
 
-def disordered_lattice(width, height, radius, disorder, seed):
+def disordered_lattice(width, height, radius, disorder, rng):
     """The hex lattice with physical disorder d: each centre moved by up to d R in a random
     direction and each radius drawn uniformly in [R (1 - 2d), R (1 - d)], so no two disks overlap
     (neighbours stay >= 2 R (1 - d) apart). d = 0 gives the regular lattice of touching disks."""
@@ -24,7 +24,6 @@ def disordered_lattice(width, height, radius, disorder, seed):
     radii = np.full(len(xy), float(radius))
     if disorder <= 0:
         return xy, radii
-    rng = np.random.default_rng(seed)
     r = disorder * radius * np.sqrt(rng.random(len(xy)))
     a = 2 * np.pi * rng.random(len(xy))
     xy = xy + np.column_stack([r * np.cos(a), r * np.sin(a)])

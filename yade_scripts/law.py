@@ -24,6 +24,11 @@ How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictiona
     a new frictional contact (Ip2's stiffness, friction mu, no cohesion): the crack faces are
     there, the bond is not.
 
+Mechanisms concrete adds (materials/mechanisms.py; each off by default): per-link stiffness and
+strength factors (meso-structure) and pre-cracked links (shrinkage) are set when the links are;
+tension softening turns a tension cut-off into a bridging crack whose normal traction the engine
+applies while it opens (only those links are visited, every step).
+
 Steel links (the paper's double-pore reinforcement) join two disks of one bar row that lie
 `bar_link_span` disk spacings apart, in parallel with the concrete links between them: elastic
 to the yield force, then perfectly plastic, broken past the ultimate strain. They are few, so the
@@ -98,21 +103,33 @@ class Table1Law:
     """Each pore link's Table 1 state and the event log; `step` runs every step as a YADE PyRunner,
     between the interaction loop and the integrator."""
 
-    def __init__(self, lp, links, law2, crack_file, strength_factors=None, sweep_interval=1, steel=None):
-        """Built after the first step created the links: sets each one's stiffness and strengths."""
+    def __init__(self, lp, links, law2, crack_file, setup=None, sweep_interval=1, steel=None, fracture_energy=0.0):
+        """Built after the first step created the links: sets each one's stiffness and strengths.
+
+        setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
+        'precracked' (bool), each optional; fracture_energy in J/m2 (0: brittle cut-off)."""
         self.lp, self.law2, self.crack_file = lp, law2, str(crack_file)
         self.links = [tuple(sorted(map(int, ab))) for ab in links]
         n = len(self.links)
         self.index = {ab: k for k, ab in enumerate(self.links)}
-        f = [1.0] * n if strength_factors is None else [float(x) for x in strength_factors]
-        if len(f) != n:
-            raise ValueError(f"{len(f)} strength factors for {n} links")
-        self.T = [lp.T * fi for fi in f]
-        self.C = [lp.C * fi for fi in f]
+        setup = setup or {}
+        per_link = {}
+        for key, default in (("strength", 1.0), ("stiffness", 1.0), ("precracked", False)):
+            v = setup.get(key)
+            per_link[key] = [default] * n if v is None else list(v)
+            if len(per_link[key]) != n:
+                raise ValueError(f"{len(per_link[key])} {key} values for {n} links")
+        self.T = [lp.T * float(fi) for fi in per_link["strength"]]
+        self.C = [lp.C * float(fi) for fi in per_link["strength"]]
+        self.kn = [lp.kn * float(fi) for fi in per_link["stiffness"]]
+        self.ks = [lp.ks * float(fi) for fi in per_link["stiffness"]]
         self.mu = lp.mu
         self.state = [INTACT] * n
         self.tan = [0.0] * n          # each intact link's friction switch: mu (compression row) or 0 (tension row)
         self.L0, self.L_ut = self._apply_link_parameters()
+        self.fracture_energy = float(fracture_energy)
+        self.bridging = {}     # bridging crack -> [largest opening so far, interaction, w_c]
+        self.bridges_ended = 0
         self.sweep_interval = int(sweep_interval)
         self.steel = steel or []       # list of SteelLink
         self.events = []
@@ -130,6 +147,19 @@ class Table1Law:
         self.separations_off_near_list = 0    # found by a pass over `cracked`, not on near_ut
         self.ambiguous_trials = 0             # breaks whose trial Fs had two possible signs (see trial_shear)
         self.max_watched = 0
+        self.precracked = [k for k, c in enumerate(per_link["precracked"]) if c]
+        for k in self.precracked:
+            self._crack_at_start(k)
+
+    def _crack_at_start(self, k):
+        """A shrinkage pre-crack: the link starts on Table 1's after-failure rows (no event: no load made it)."""
+        p = real_interaction(*self.links[k]).phys
+        p.isCohesive, p.isBroken, p.FnMax, p.FsMax = False, True, 0.0, 0.0
+        p.tanFrictionAngle = self.tan[k] = self.mu
+        self.state[k] = CRACKED
+        self.cracked.append(k)
+        self.near_ut.append(k)
+        self.L_last[k] = (self._length(k), O.iter)
 
     def _apply_link_parameters(self):
         missing, L0, L_ut = [], [], []
@@ -142,7 +172,7 @@ class Table1Law:
             p = i.phys
             L0.append((O.bodies[b].state.pos - O.bodies[a].state.pos).norm())  # a disordered packing varies
             L_ut.append(L0[-1] + gap)
-            p.kn, p.ks = self.lp.kn, self.lp.ks
+            p.kn, p.ks = self.kn[k], self.ks[k]
             p.FnMax, p.FsMax = self.T[k], self.C[k]
             p.crossSection = self.lp.area   # width x t, not JCFpm's pi Rmin^2
             p.tanFrictionAngle = 0.0
@@ -174,6 +204,8 @@ class Table1Law:
             self._cracked_pass(it)
         elif self.near_ut:
             self.near_ut = [k for k in self.near_ut if not self._separate_if_beyond(k, it)]
+        if self.bridging:
+            self.bridge_step()
         if self.steel:
             self.steel_step()
 
@@ -246,6 +278,44 @@ class Table1Law:
             p.tanFrictionAngle = self.mu       # after failure: friction only
             self.tan[k] = self.mu
             self._event(it, O.time, *self.links[k], fn, fs, mode)
+            if mode == TENSION_CUTOFF and self.fracture_energy > 0.0:
+                self._start_bridging(k, i)
+
+    # -- tension softening ------------------------------------------------------------------
+    def _start_bridging(self, k, i):
+        """A tension cut-off becomes a bridging crack; it may not separate before its bridging ends."""
+        w_c = 2.0 * self.fracture_energy * self.lp.area / self.T[k]
+        self.L_ut[k] = max(self.L_ut[k], self.L0[k] + self.T[k] / self.kn[k] + w_c)
+        self.bridging[k] = [-(i.geom.penetrationDepth - i.phys.initD), i, w_c]
+
+    def bridge_force(self, k):
+        """This step's tensile force of bridging crack k and whether its bridging has ended
+        (materials/mechanisms.py: envelope T (1 - w / w_c), secant unloading)."""
+        rec = self.bridging[k]
+        i = rec[1]
+        opening = -(i.geom.penetrationDepth - i.phys.initD)
+        rec[0] = max(rec[0], opening)
+        env = self.T[k] * (1.0 - (rec[0] - self.T[k] / self.kn[k]) / rec[2])
+        if env <= 0.0:
+            return 0.0, True
+        return (env * opening / rec[0] if opening > 0.0 else 0.0), False
+
+    def bridge_step(self):
+        """Apply each open bridging crack's traction (JCFpm gives a broken open link no force)."""
+        for k in list(self.bridging):
+            if self.state[k] != CRACKED:
+                del self.bridging[k]
+                continue
+            f, ended = self.bridge_force(k)
+            if ended:
+                del self.bridging[k]
+                self.bridges_ended += 1
+                continue
+            if f > 0.0:
+                i = self.bridging[k][1]
+                pull = i.geom.normal * (-f)     # Fn < 0: tension pulls the disks together
+                self._add_link_force(i, pull)
+                i.phys.normalForce = pull
 
     def trial_shear(self, k, i, crack_energy):
         """(Fn, trial Fs along t) of this step for a link JCFpm just broke in shear.
@@ -367,7 +437,9 @@ class Table1Law:
     def diagnostics(self):
         """Counters of the composition for run.json and check-law."""
         return {"other_row_breaks": self.other_row_breaks, "false_breaks_undone": self.false_breaks_undone, "ambiguous_trials": self.ambiguous_trials,
-                "max_watched_links": self.max_watched, "separations_off_near_list": self.separations_off_near_list}
+                "max_watched_links": self.max_watched, "separations_off_near_list": self.separations_off_near_list,
+                "precracked_links": len(self.precracked), "bridges_open": len(self.bridging),
+                "bridges_ended": self.bridges_ended}
 
     # -- steel ----------------------------------------------------------------------------
     def steel_step(self):

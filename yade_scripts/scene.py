@@ -17,22 +17,24 @@ DT_SAFETY_DEFAULT = 0.8
 CRACK_KEY = "defa"   # JCFpm's crack file is cracks_<key>.txt in the process's working folder
 
 
-def critical_timestep(lp, links_per_disk=6, mass=None):
+def critical_timestep(lp, links_per_disk=6, mass=None, stiffness_factor=1.0):
     """Stable explicit step from a Gershgorin bound of the lattice's largest eigenfrequency.
 
     Translational rows: sum over links of 4 (kn + ks) / m; rotational: 8 ks / m per link
-    (I = m R2 / 2, shear spring lever R on both disks). dt_crit = 2 / omega_max."""
-    omega2 = links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / (mass or lp.disk_mass)
+    (I = m R2 / 2, shear spring lever R on both disks). dt_crit = 2 / omega_max. The stiffest
+    link (stiffness_factor x lp's) bounds a heterogeneous lattice."""
+    omega2 = stiffness_factor * links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / (mass or lp.disk_mass)
     return 2.0 / math.sqrt(omega2)
 
 
 class Assembly:
     """A built scene: body ids, pore links and the Table 1 law object.
 
-    strength_factors: a function of the number of links giving each link's strength factor."""
+    link_setup: a function of the links ([n, 2] indices into xy) giving their per-link arrays
+    (Table1Law's `setup`: strength and stiffness factors, pre-cracks); fracture_energy J/m2."""
 
-    def __init__(self, xy, radius, lp, interaction_range=1.2, strength_factors=None, sweep_interval=1,
-                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None):
+    def __init__(self, xy, radius, lp, interaction_range=1.2, link_setup=None, sweep_interval=1,
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None, fracture_energy=0.0):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -63,7 +65,10 @@ class Assembly:
         self.newton = NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
         O.engines = [ForceResetter(), InsertionSortCollider([self.bo1]), InteractionLoop([ig2], [ip2], [law]),
                      self.newton]
-        self.dt_crit = critical_timestep(lp, mass=lp.disk_mass * float((radii.min() / self.radius) ** 2))
+        setup = link_setup(np.array(self.links, int).reshape(-1, 2)) if link_setup else {}
+        stiffest = float(np.max(setup["stiffness"])) if setup.get("stiffness") is not None and len(self.links) else 1.0
+        self.dt_crit = critical_timestep(lp, mass=lp.disk_mass * float((radii.min() / self.radius) ** 2),
+                                         stiffness_factor=stiffest)
         O.dt = dt_safety * self.dt_crit
         O.step()  # creates the links at their initial length: zero force
         if reach > interaction_range:   # the wider first-step reach also bonded some non-neighbours
@@ -73,8 +78,7 @@ class Assembly:
                     O.interactions.erase(i.id1, i.id2)
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
-        factors = strength_factors(len(self.links)) if strength_factors else None
-        self.law = table1.Table1Law(lp, self.links, law, crack_file, factors, sweep_interval, steel)
+        self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy)
         table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the

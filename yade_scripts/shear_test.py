@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params
+from materials import mechanisms, params
+from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts import yadeenv
 from yade_scripts.loading import validate_loading
@@ -35,12 +36,6 @@ def git_commit():
                               cwd=Path(__file__).parent).stdout.strip() or None
     except OSError:
         return None
-
-
-def strength_factors(n, cov, seed):
-    """Physical randomness: one factor per link, normal with this CoV, truncated at 3 sigma."""
-    rng = np.random.default_rng(seed)
-    return np.clip(1.0 + cov * rng.standard_normal(n), max(1 - 3 * cov, 0.05), 1 + 3 * cov)
 
 
 class ShearTest:
@@ -74,13 +69,15 @@ class ShearTest:
 
     def build(self):
         g, L = self.geo, self.loading
-        factors = lambda n: strength_factors(n, self.spec.strength_cov, self.spec.seed)
+        setup, self.aggregates = mechanisms.link_setup(self.mat, self.spec.strength_cov, self.spec.seed, g.xy,
+                                                       self.spec.width * MM, self.spec.height * MM)
         steel = [SteelLink(a, b, L0, k, fy, eu) for a, b, L0, k, fy, eu in self.steel]
-        self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, factors,
-                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel, radii=g.radii)
+        self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, setup,
+                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel, radii=g.radii,
+                          fracture_energy=self.mat.fracture_energy * 1e3)   # N/mm -> J/m2
         ids = self.a.ids
         if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
-            rng = np.random.default_rng(self.spec.seed + 7919)
+            rng = stream(self.spec.seed, "rotation_locks")
             for k in np.flatnonzero(rng.random(len(ids)) < self.spec.rotation_locked_fraction):
                 O.bodies[ids[k]].state.blockedDOFs = "zXYZ"
         for k in g.support:

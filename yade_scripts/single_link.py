@@ -10,15 +10,17 @@ yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402
 
 
-def drive(lp, path, steel=None, sweep_interval=1):
+def drive(lp, path, steel=None, sweep_interval=1, fracture_energy=0.0, setup=None):
     """path: array [steps, 2] of increments (du_n opening > 0, du_t) of disk 1 relative to disk 0.
 
     Returns dict of per-step arrays: D, ds, L (kinematics the law saw), Fn, Fs, state, and the
-    steel force; plus the event list and the law's diagnostics (false breaks undone, ...)."""
+    steel force; plus the event list and the law's diagnostics (false breaks undone, ...).
+    fracture_energy (J/m2) and setup (Table1Law's per-link arrays) switch mechanisms on."""
     R = lp.L0 / 2.0
     xy = np.array([[0.0, 0.0], [lp.L0, 0.0]])
     steel_links = [SteelLink(0, 1, lp.L0, **steel)] if steel else None
-    a = Assembly(xy, R, lp, interaction_range=1.2, sweep_interval=sweep_interval, steel=steel_links)
+    a = Assembly(xy, R, lp, interaction_range=1.2, sweep_interval=sweep_interval, steel=steel_links,
+                 link_setup=(lambda links: setup) if setup else None, fracture_energy=fracture_energy)
     for b in O.bodies:
         b.state.blockedDOFs = "xyzXYZ"  # kinematic: moves with the velocity we set
     rec = {k: [] for k in ("iter", "D", "ds", "L", "Fn", "Fs", "state", "steel_force")}

@@ -7,6 +7,7 @@ import numpy as np
 
 from materials import params, schema
 from materials.errors import ConfigError, require_number
+from materials.seeds import stream
 from materials.schema import integer, list_of, number, optional
 from yade_scripts.geometry import disordered_lattice
 
@@ -95,7 +96,7 @@ class SpecimenGeometry:
     def __init__(self, cfg: SpecimenConfig):
         self.cfg = cfg
         R = cfg.radius * MM
-        xy, radii = disordered_lattice(cfg.width * MM, cfg.height * MM, R, cfg.packing_disorder, cfg.seed + 104729)
+        xy, radii = disordered_lattice(cfg.width * MM, cfg.height * MM, R, cfg.packing_disorder, stream(cfg.seed, "packing"))
         xs, yb, yt, g = cfg.shear_plane_x * MM, cfg.shear_part_bottom * MM, cfg.shear_part_top * MM, cfg.slot_width * MM
         x, y = xy[:, 0], xy[:, 1]
         # slots: from the right face down to the shear plane above the shear part, from the left below it.

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params
+from materials import mechanisms, params
+from materials.seeds import stream
 from yade_scripts import yadeenv
 from yade_scripts.geometry import disordered_lattice
 from yade_scripts.loading import validate_loading
 from yade_scripts.scene import Assembly
-from yade_scripts.shear_test import strength_factors
 from yade_scripts.specimen import MM, load_specimen
 
 yade = yadeenv.load()
@@ -37,9 +37,10 @@ def run(case, out):
     W, H = case["tension"]["width"] * MM, case["tension"]["height"] * MM
     R, t = spec.radius * MM, spec.thickness * MM
     lp = params.link_params(mat, R, t, spec.assembly)
-    xy, radii = disordered_lattice(W, H, R, spec.packing_disorder, spec.seed + 104729)
-    a = Assembly(xy, R, lp, spec.interaction_range, lambda n: strength_factors(n, spec.strength_cov, spec.seed),
-                 int(loading["sweep_interval"]), loading["damping"], loading["dt_safety"], radii=radii)
+    xy, radii = disordered_lattice(W, H, R, spec.packing_disorder, stream(spec.seed, "packing"))
+    setup, _ = mechanisms.link_setup(mat, spec.strength_cov, spec.seed, xy, W, H)
+    a = Assembly(xy, R, lp, spec.interaction_range, setup, int(loading["sweep_interval"]), loading["damping"],
+                 loading["dt_safety"], radii=radii, fracture_energy=mat.fracture_energy * 1e3)   # N/mm -> J/m2
     y = a.xy[:, 1]
     bottom, top = np.flatnonzero(y < y.min() + 0.5 * R), np.flatnonzero(y > y.max() - 0.5 * R)
     v = loading["plate_velocity"] * MM

@@ -1,0 +1,84 @@
+"""Resolution study: every regime feature (postprocess.features) per disk radius, mean and seed
+scatter, against the smallest radius (full size). The coarsest radius whose features all agree
+with full size within one pooled seed sd is the one a reduced-specimen study may use.
+
+  /usr/bin/python3 -m yade_scripts.resolution [configs/resolution.json]
+
+Writes results/resolution/summary.json; the cases run on the study's sweep runner
+(results/resolution/runs/, reused by config hash: a stopped study resumes)."""
+import argparse
+import sys
+
+from materials import params
+from materials.errors import ConfigError
+from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
+from postprocess.features import case_features
+from postprocess.resolution import summarize
+from postprocess.results_io import results_root, write_json
+from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
+from yade_scripts.specimen import load_specimen
+from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
+
+SCHEMA = {
+    "name": safe_name, "specimen": text(), "loading": text(),
+    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "material_set": text(),
+    "radii": list_of(number(0.5, 20.0), 2, 8, distinct=True),           # mm; the smallest is full size
+    "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
+    "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+}
+
+
+def load_config(path):
+    src = str(path)
+    cfg = check_fields(read_config(path, src), SCHEMA, src)
+    spec, loading = read_base(cfg, src)
+    for j, r in enumerate(cfg["radii"]):   # every radius must give a valid specimen, before any run
+        load_specimen({**spec, "radius": r}, f"{src} (radii[{j}])")
+    try:
+        mat = params.material_set(cfg["material_set"])
+    except ConfigError as e:
+        raise ConfigError(src, "material_set", f"a usable material set ({e})", cfg["material_set"]) from None
+    return cfg, spec, loading, mat
+
+
+def cases(cfg, spec, loading, mat):
+    """radius -> the cases over the seeds."""
+    return {r: [make_case(cfg["name"], "resolution", mat.to_dict(), {**spec, "radius": r, "seed": s}, loading)
+                for s in cfg["seeds"]] for r in sorted(cfg["radii"], reverse=True)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.resolution", description=__doc__.splitlines()[0])
+    ap.add_argument("config", nargs="?", default="configs/resolution.json")
+    a = ap.parse_args(argv)
+    try:
+        cfg, spec, loading, mat = load_config(a.config)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = results_root() / cfg["name"]
+    runs = out / "runs"
+    by_radius = cases(cfg, spec, loading, mat)
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+        # coarse first: their answer comes in minutes, full size last
+        results, _ = run_sweep([c for g in by_radius.values() for c in g], runs, int(cfg["workers"]),
+                               cfg.get("scheduler"), label="resolution study")
+    except (FolderBusy, WorkersNotReady, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    failed = [r["case_id"] for r in results if r["status"] == "failed"]
+    if failed:
+        print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
+        return 1
+    rows = {r: [case_features(runs / c["case_id"]) for c in g] for r, g in by_radius.items()}
+    summary = summarize(rows, cfg)
+    write_json(out / "summary.json", summary)
+    print(f"resolution study: coarsest radius with the full-size regimes: {summary['chosen_radius']} mm "
+          f"(full size {summary['full_radius']} mm); {out / 'summary.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
