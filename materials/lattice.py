@@ -47,3 +47,25 @@ def lattice_moduli(kn, ks, t):
 def link_area(r1, r2, t):
     """Cross-section (m2) that turns a link stress into a link force: width (R1+R2)/sqrt(3) times t."""
     return (r1 + r2) * t / math.sqrt(3.0)
+
+
+def hashin_shtrikman_2d(E1, E2, nu, f2):
+    """(lower, upper) bounds of the Young's modulus (plane stress) of an isotropic two-phase 2D
+    composite, both phases with Poisson's ratio nu, phase 2 (moduli E2) at area fraction f2.
+
+    The 2D bounds (Hashin 1965, transverse moduli of fibre composites) on the area bulk modulus
+    k = E / (2 (1 - nu)) and the shear modulus m = E / (2 (1 + nu)); E = 4 k m / (k + m) rises
+    with both, so it inherits their bounds."""
+    def moduli(E):
+        return E / (2.0 * (1.0 - nu)), E / (2.0 * (1.0 + nu))
+
+    def bound(Ea, Eb, fb):   # phase a as the reference: the lower bound when a is the softer
+        ka, ma = moduli(Ea)
+        kb, mb = moduli(Eb)
+        fa = 1.0 - fb
+        k = ka + fb / (1.0 / (kb - ka) + fa / (ka + ma)) if kb != ka else ka
+        m = ma + fb / (1.0 / (mb - ma) + fa * (ka + 2 * ma) / (2 * ma * (ka + ma))) if mb != ma else ma
+        return 4 * k * m / (k + m)
+    soft, stiff = (E1, E2) if E1 <= E2 else (E2, E1)
+    f_stiff = f2 if E2 >= E1 else 1.0 - f2
+    return bound(soft, stiff, f_stiff), bound(stiff, soft, 1.0 - f_stiff)
