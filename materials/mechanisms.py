@@ -107,3 +107,20 @@ def link_setup(mat, strength_cov, seed, xy, width, height):
             out["precracked"] = precracked(n, mat.precracked_fraction, stream(seed, "precracks"))
         return out
     return setup, circles
+
+
+def check_aggregates(mat, width, height, seed, source):
+    """A ConfigError naming the field when the set's aggregates cannot be placed in this specimen
+    (width, height in m), before any run."""
+    from materials.errors import ConfigError
+    from materials.seeds import stream
+    if not mat.aggregates:
+        return
+    if mat.aggregates["diameter"][1] * 1e-3 >= min(width, height):
+        raise ConfigError(source, "aggregates.diameter", f"grains smaller than the specimen ({min(width, height) * 1e3:g} mm)",
+                          mat.aggregates["diameter"])
+    try:
+        aggregate_circles(width, height, mat.aggregates, stream(seed, "aggregates"))
+    except ValueError as e:
+        raise ConfigError(source, "aggregates.volume_fraction", f"a fraction the grains can fill ({e})",
+                          mat.aggregates["volume_fraction"]) from None

@@ -20,6 +20,7 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     # (configs/loading.json). The 31-disk random packing fails in one burst, where links flip
     # between tension and compression from one step to the next: the friction switch must follow.
     cfg["loading_overrides"].update({"max_steps": 5000 if disorder else 2500, "plate_velocity": 100.0 if disorder else 400.0})
+    cfg["mechanisms"]["meso_structure"]["aggregates"].update(diameter=[80.0, 100.0], volume_fraction=0.25)   # grains of a few 40 mm disks
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))
     env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
@@ -41,10 +42,25 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     assert s["max_force_difference_rel"] < 1e-3
     assert s["max_event_force_difference_rel"] < 1e-3     # events carry the forces judged at their step
     # the outside replay: kinematics from positions and rotations, strengths from the material set and the seed
-    o = s["outside_replay"]
-    assert o["strengths_equal_engine"] and o["max_ds_difference_rel"] < 1e-9, o
-    assert o["mode_agreement"] == 1.0 and o["step_agreement"] == 1.0 and o["max_force_difference_rel"] < 1e-3, o["mismatches"]
+    agrees_with_reference(s)
+    m = s["mechanisms"]   # each mechanism on, in its own run: the same agreement, and the mechanism at work
+    assert set(m) == {"tension_softening", "precracks", "meso_structure"}
+    for name, sm in m.items():
+        agrees_with_reference(sm)
+    assert m["tension_softening"]["bridges_open"] + m["tension_softening"]["bridges_ended"] > 0
+    assert m["precracks"]["precracked_links"] > 0
+    zm = np.load(tmp_path / "results/check-law/links-meso_structure.npz")
+    assert len(np.unique(np.round(zm["kn"] / zm["kn"].min(), 9))) == 2 and len(zm["aggregates"]) > 0
     st = s["steel"]   # the bars (configs/check-law.json) against the reference's bar law
     assert st["steel_links"] > 0 and st["steel_events_agree"] and st["max_steel_force_difference_rel"] < 1e-9, st
     z = np.load(tmp_path / "results/check-law/links.npz")
     assert len(z["event_step"]) == s["events"] and z["links"].shape == (s["links"], 2)
+
+
+def agrees_with_reference(s):
+    assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
+    assert s["events_only_in_yade"] == 0 and s["events_only_in_reference"] == 0 and s["switch_lag_breaks"] == 0, s
+    assert s["snapshot_violations"] == 0 and s["max_force_difference_rel"] < 1e-3, s
+    o = s["outside_replay"]   # kinematics from positions and rotations, parameters from the material set and the seed
+    assert o["parameters_equal_engine"] and o["max_ds_difference_rel"] < 1e-9, o
+    assert o["mode_agreement"] == 1.0 and o["step_agreement"] == 1.0 and o["max_force_difference_rel"] < 1e-3, o["mismatches"]

@@ -3,7 +3,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from materials import params, schema
+from materials import mechanisms, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
 from postprocess.results_io import results_root
@@ -79,6 +79,8 @@ def check_case(case, source):
         raise ConfigError(source, "packing_disorder", f"a packing with a stiffness calibration ({e}; "
                           f"fit one: python3 -m yade_scripts.calibrate --fit {spec.assembly})", spec.packing_disorder) from None
     params.link_params(mat, spec.radius * MM, spec.thickness * MM, spec.assembly)
+    mechanisms.check_aggregates(mat, spec.width * MM, spec.height * MM, spec.seed,
+                                f"{source} (case {case['case_id']}: material)")
     return case
 
 

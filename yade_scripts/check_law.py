@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import params, schema
+from materials import mechanisms, params, schema
+from materials.errors import ConfigError
 from materials.schema import integer, map_of, text
-from materials.table1 import ALL_MODES, INTACT, SEPARATED
+from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
 from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
 from yade_scripts import yadeenv
@@ -128,7 +129,9 @@ def compare(rec, r, law, steps_of):
 
 
 SCHEMA = {"specimen_overrides": map_of(text(), schema.anything), "loading_overrides": map_of(text(), schema.anything),
-          "material_set": text(), "snapshot_every": integer(1, 10 ** 6)}
+          "material_set": text(), "snapshot_every": integer(1, 10 ** 6),
+          # each mechanism (materials/mechanisms.py) checked in a run of its own: name -> material fields it sets
+          "mechanisms": schema.optional(map_of(schema.safe_name, map_of(text(), schema.anything)), {})}
 
 
 MODE_CODES = {m: j for j, m in enumerate(ALL_MODES)}
@@ -138,7 +141,9 @@ def links_file(rec, law, links, radii, st):
     """The arrays an outside replay needs (format in the README, "links.npz")."""
     ev = [e for e in law.events if e["link_class"] == "concrete"]
     return {**rec, "links": links, "radii": radii, "xy_bond": st.geo.xy, "dt": O.dt,
-            "kn": law.lp.kn, "ks": law.lp.ks, "mu": law.lp.mu, "T": np.array(law.T), "C": np.array(law.C),
+            "kn": np.array(law.kn), "ks": np.array(law.ks), "mu": law.lp.mu, "T": np.array(law.T), "C": np.array(law.C),
+            "precracked": np.array(sorted(law.precracked), int), "aggregates": st.aggregates,
+            "fracture_energy": law.fracture_energy,
             "L0": np.array(law.L0), "L_ut": np.array(law.L_ut),
             "material": json.dumps(st.case["material"]), "specimen": json.dumps(st.case["specimen"]),
             "event_step": np.array([e["step"] for e in ev], int),
@@ -148,42 +153,52 @@ def links_file(rec, law, links, radii, st):
             "event_Fs": np.array([np.nan if e["Fs"] is None else e["Fs"] for e in ev], float)}
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.check_law", description=__doc__.split("\n\n")[0])
-    ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
-    args = ap.parse_args(argv)
-    out = RESULTS / "check-law"
-    rc = yadeenv.working_folder(out, "yade_scripts.check_law", [Path(args.config).resolve()])
-    if rc is not None:
-        return rc
-    cfg = schema.load(args.config, SCHEMA)
-    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, args.config)
-    case = {"case_id": "check-law", "specimen": spec, "loading": loading,
-            "material": params.material_set(cfg["material_set"]).to_dict()}
+def outside_parameters(st, links):
+    """Every link's parameters as an outsider rebuilds them: from the material set, the seed and
+    the aggregate circles, with the reference's own rules (not the engine's arrays)."""
+    lp = params.link_params(st.mat, st.geo.radius, st.spec.thickness * 1e-3, st.spec.assembly)
+    n = len(links)
+    T, C = ref.link_strengths(lp.T, lp.C, n, st.spec.strength_cov, st.spec.seed)
+    kn, ks = np.full(n, lp.kn), np.full(n, lp.ks)
+    if st.mat.aggregates:
+        kn, ks, T, C = ref.meso_link_parameters(st.geo.xy, links, st.aggregates, st.mat.aggregates, kn, ks, T, C)
+    L0 = np.hypot(*(st.geo.xy[links[:, 1]] - st.geo.xy[links[:, 0]]).T)
+    state0 = np.where(ref.precracked_links(n, st.mat.precracked_fraction, st.spec.seed), CRACKED, INTACT)
+    w_c = 2.0 * st.mat.fracture_energy * 1e3 * lp.area / T   # N/mm -> J/m2
+    return {"kn": kn, "ks": ks, "T": T, "C": C, "mu": lp.mu, "L_ut": L0 + (lp.L_ut - lp.L0), "state0": state0,
+            "w_c": w_c}
+
+
+def check_case(case, cfg, out, tag):
+    """One recorded run of the small specimen against the reference, both ways; its summary."""
     st = ShearTest(case, out)
     st.build()
     st.start_loading()   # preload_steps = 0: full edge forces at once, so every step from zero is recorded
-    steps = int(loading["max_steps"])
-    print(f"check-law: {len(st.geo.xy)} disks, {len(st.a.links)} links, {steps} steps recorded", flush=True)
+    steps = int(case["loading"]["max_steps"])
+    print(f"check-law [{tag}]: {len(st.geo.xy)} disks, {len(st.a.links)} links, {steps} steps recorded", flush=True)
     rec = record(st, steps)
     law = st.a.law
     links = np.array(law.links)
     radii = np.array([b.shape.radius for b in O.bodies])
     cf = contact_factor(law.lp.L0 / 2, links, radii)
     y_ev = [e for e in law.events if e["link_class"] == "concrete"]
+    w_c_engine = np.array([2.0 * law.fracture_energy * law.lp.area / t for t in law.T])
+    state0 = np.full(len(links), INTACT)
+    state0[law.precracked] = CRACKED
     # 1. the reference on YADE's own link kinematics and parameters
-    engine = compare(rec, ref.replay(rec["D"], rec["ds"], rec["L"], law.lp.kn, law.lp.ks, law.T, law.C, law.lp.mu,
-                                     law.L_ut, steps=rec["iter"], contact_factor=cf), law, rec["iter"])
+    engine = compare(rec, ref.replay(rec["D"], rec["ds"], rec["L"], law.kn, law.ks, law.T, law.C, law.lp.mu,
+                                     [l0 + law.lp.L_ut - law.lp.L0 for l0 in law.L0], state0=state0, steps=rec["iter"],
+                                     contact_factor=cf, w_c=w_c_engine), law, rec["iter"])
     # 2. the outside replay: kinematics from positions and rotations, parameters from the material set and the seed
     kin = ref.link_kinematics(rec["xy"], rec["theta"], links, radii, st.geo.xy)
-    lp = params.link_params(st.mat, st.geo.radius, st.spec.thickness * 1e-3, st.spec.assembly)
-    T, C = ref.link_strengths(lp.T, lp.C, len(links), st.spec.strength_cov, st.spec.seed)
-    L0 = np.hypot(*(st.geo.xy[links[:, 1]] - st.geo.xy[links[:, 0]]).T)
-    outside = compare(rec, ref.replay(kin["D"], kin["ds"], kin["L"], lp.kn, lp.ks, T, C, lp.mu, L0 + (lp.L_ut - lp.L0),
-                                      steps=rec["iter"], contact_factor=cf, overlap=kin["overlap"]), law, rec["iter"])
-    outside["strengths_equal_engine"] = bool(np.allclose(T, law.T, rtol=1e-12) and np.allclose(C, law.C, rtol=1e-12))
+    p = outside_parameters(st, links)
+    outside = compare(rec, ref.replay(kin["D"], kin["ds"], kin["L"], p["kn"], p["ks"], p["T"], p["C"], p["mu"], p["L_ut"],
+                                      state0=p["state0"], steps=rec["iter"], contact_factor=cf, overlap=kin["overlap"],
+                                      w_c=p["w_c"]), law, rec["iter"])
+    outside["parameters_equal_engine"] = bool(all(np.allclose(p[k], getattr(law, k), rtol=1e-12) for k in ("T", "C", "kn", "ks"))
+                                              and (p["state0"] == state0).all())
     bonded = rec["state"] != SEPARATED      # where YADE's interaction is the link itself
-    outside["max_ds_difference_rel"] = float(np.max(np.abs(kin["ds"] - rec["ds"])[bonded]) * lp.ks / max(lp.T, lp.C))
+    outside["max_ds_difference_rel"] = float(np.max(np.abs(kin["ds"] - rec["ds"])[bonded]) * law.lp.ks / max(law.lp.T, law.lp.C))
     # intact links breaking Table 1 in sampled snapshots (YADE's own forces)
     viol = 0
     for k in range(0, steps, int(cfg["snapshot_every"])):
@@ -197,17 +212,52 @@ def main(argv=None):
               and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
     summary = {"events": len(y_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev)), **engine,
                "outside_replay": outside, "steel": check_steel(rec, law, st), "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
-               "sweep_interval": loading["sweep_interval"],
+               "sweep_interval": case["loading"]["sweep_interval"], "material": case["material"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "
                        "(recorded from YADE) differ from what the reference would produce, so one early "
                        "difference shows as several"}
+    np.savez_compressed(out / ("links.npz" if tag == "plain" else f"links-{tag}.npz"), **links_file(rec, law, links, radii, st))
+    print(f"  [{tag}] " + json.dumps({k: summary[k] for k in ("events", "mode_agreement", "step_agreement", "snapshot_violations",
+                                                             "max_force_difference_rel", "switch_lag_breaks")}))
+    print(f"  [{tag}] outside replay: " + json.dumps({k: outside[k] for k in ("mode_agreement", "step_agreement",
+                                                                             "max_force_difference_rel", "parameters_equal_engine")}))
+    return summary
+
+
+def load_config(path):
+    """The config, its specimen and loading, and the material of each run (plain, then one per
+    mechanism): every field checked before any run."""
+    cfg = schema.load(path, SCHEMA)
+    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, path)
+    base = params.material_set(cfg["material_set"]).to_dict()
+    cases = {"plain": base}
+    for name, fields in cfg["mechanisms"].items():
+        mat = {**base, **fields, "name": f"{base['name']}-{name}"}
+        where = f"{path} (mechanisms.{name})"
+        mechanisms.check_aggregates(params.MaterialSet.from_dict(mat, where), spec["width"] * 1e-3, spec["height"] * 1e-3,
+                                    spec["seed"], where)
+        cases[name] = mat
+    return cfg, spec, loading, cases
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.check_law", description=__doc__.split("\n\n")[0])
+    ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
+    args = ap.parse_args(argv)
+    out = RESULTS / "check-law"
+    rc = yadeenv.working_folder(out, "yade_scripts.check_law", [Path(args.config).resolve()])
+    if rc is not None:
+        return rc
+    try:
+        cfg, spec, loading, cases = load_config(args.config)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    summaries = {tag: check_case({"case_id": f"check-law-{tag}", "specimen": spec, "loading": loading, "material": mat},
+                                 cfg, out, tag) for tag, mat in cases.items()}
+    summary = {**summaries.pop("plain"), "mechanisms": summaries}
     write_json(out / "summary.json", summary)
-    np.savez_compressed(out / "links.npz", **links_file(rec, law, links, radii, st))
-    print(json.dumps({k: summary[k] for k in ("events", "mode_agreement", "step_agreement", "snapshot_violations",
-                                              "max_force_difference_rel", "switch_lag_breaks")}))
-    print("outside replay: " + json.dumps({k: outside[k] for k in ("mode_agreement", "step_agreement",
-                                                                   "max_force_difference_rel", "strengths_equal_engine")}))
     return 0
 
 
