@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from materials import params, schema
-from materials.schema import integer, list_of, nullable, number, obj, optional, text
+from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.results_io import RESULTS, move_aside, write_json
 from yade_scripts import yadeenv
 from yade_scripts.cases import read_config, resolve_study
@@ -26,21 +26,30 @@ SCHEMA = {
     "packings": list_of(obj({"disks": integer(100, 10 ** 6), "packing_disorder": optional(number(0.0, 0.25), 0.0)}), 1, 20),
     "reference_disks": integer(100, 10 ** 6), "steps_per_block": integer(1, 10 ** 6), "blocks": integer(1, 100),
     "preload_steps": integer(0, 10 ** 7), "material_set": text(), "whole_case_study": optional(nullable(text())),
+    # each mechanism's cost (materials/mechanisms.py): name -> the material fields that switch it on, timed
+    # once cracking is under way (mechanism_events concrete events), when its links are there to visit
+    "mechanisms": optional(map_of(safe_name, map_of(text(), schema.anything)), {}),
+    "mechanism_disks": optional(integer(100, 10 ** 6), 3000), "mechanism_events": optional(integer(1, 10 ** 6), 200),
+    "mechanism_max_steps": optional(integer(1, 10 ** 7), 200000),
 }
 
 
-def measure(packing, cfg):
+def measure(packing, cfg, material=None, until_events=0, tag=""):
+    """ms per step with the Table 1 runners and without (plain JCFpm), alternating blocks, after
+    preload_steps of loading (or, with until_events, once the law has logged that many events)."""
     n_disks, disorder = packing["disks"], packing.get("packing_disorder", 0.0)
     spec = read_config("configs/specimen.json", "bench")
     spec.update(radius=spec["radius"] * (FULL_SIZE_DISKS / n_disks) ** 0.5, bar_rows=[], packing_disorder=disorder)
     loading = read_config("configs/loading.json", "bench")
-    name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "")
+    name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "") + (f"-{tag}" if tag else "")
     case = {"case_id": name, "specimen": spec, "loading": loading,
-            "material": params.material_set(cfg["material_set"]).to_dict()}
+            "material": material or params.material_set(cfg["material_set"]).to_dict()}
     st = ShearTest(case, RESULTS / "bench" / name)
     st.build()
     st.start_loading()
     O.run(cfg["preload_steps"], True)   # load the specimen so the law has work to do
+    while until_events and len(st.a.law.events) < until_events and O.iter < cfg["mechanism_max_steps"]:
+        O.run(500, True)
     full = list(O.engines)
     plain = [e for e in full if not e.label.startswith("table1")]
     t1, t0 = [], []
@@ -53,8 +62,9 @@ def measure(packing, cfg):
     O.engines = full
     m1, m0 = statistics.median(t1), statistics.median(t0)
     r = {"disks": len(st.geo.xy), "packing_disorder": disorder, "links": len(st.a.links),
-         "ms_per_step_table1": m1, "ms_per_step_plain": m0, "ratio": m1 / m0, "blocks_table1": t1, "blocks_plain": t0}
-    print(f"bench-law {r['disks']:6d} disks (disorder {disorder:g}): table1 {m1:.3f} ms/step, plain JCFpm "
+         "ms_per_step_table1": m1, "ms_per_step_plain": m0, "ratio": m1 / m0, "blocks_table1": t1, "blocks_plain": t0,
+         "events_when_timed": len(st.a.law.events), "step_when_timed": O.iter, "law_diagnostics": st.a.law.diagnostics()}
+    print(f"bench-law {r['disks']:6d} disks (disorder {disorder:g}{', ' + tag if tag else ''}): table1 {m1:.3f} ms/step, plain JCFpm "
           f"{m0:.3f} ms/step, ratio {r['ratio']:.3f}", flush=True)
     return r
 
@@ -83,11 +93,18 @@ def main(argv=None):
     if rc is not None:
         return rc
     cfg = schema.load(args.config, SCHEMA)
-    params.material_set(cfg["material_set"])
+    base = params.material_set(cfg["material_set"]).to_dict()
+    mats = {"none": base}
+    for name, fields in cfg["mechanisms"].items():   # every material checked before any run
+        mats[name] = {**base, **fields, "name": f"{base['name']}-{name}"}
+        params.MaterialSet.from_dict(mats[name], f"{args.config} (mechanisms.{name})")
     runs = [measure(p, cfg) for p in cfg["packings"]]
     ref = min((r for r in runs if not r["packing_disorder"]), key=lambda r: abs(r["disks"] - cfg["reference_disks"]))
     out = {**{k: ref[k] for k in ("disks", "ms_per_step_table1", "ms_per_step_plain", "ratio")},
            "sizes": runs, "yade_threads": O.numThreads}
+    if cfg["mechanisms"]:   # "none": the same regime without any mechanism, for comparison
+        out["mechanisms"] = {name: measure({"disks": cfg["mechanism_disks"]}, cfg, m, cfg["mechanism_events"], name)
+                             for name, m in mats.items()}
     if cfg.get("whole_case_study"):
         out["whole_case"] = whole_case(cfg["whole_case_study"])
     write_json(RESULTS / "bench" / "law.json", out)
