@@ -130,6 +130,7 @@ class Table1Law:
         self.fracture_energy = float(fracture_energy)
         self.bridging = {}     # bridging crack -> [largest opening so far, interaction, w_c]
         self.bridges_ended = 0
+        self.boundary = []     # per-step engines of the boundary, run after the law's own work
         self.sweep_interval = int(sweep_interval)
         self.steel = steel or []       # list of SteelLink
         self.events = []
@@ -208,6 +209,8 @@ class Table1Law:
             self.bridge_step()
         if self.steel:
             self.steel_step()
+        for hook in self.boundary:   # e.g. plate friction (yade_scripts/plates.py)
+            hook()
 
     def after_integration(self):
         """After the integrator: set each watched link's switch to the sign its Fn will have next step."""

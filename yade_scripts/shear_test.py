@@ -19,6 +19,7 @@ from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts import yadeenv
 from yade_scripts.loading import validate_loading
 from yade_scripts.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
+from yade_scripts.plates import PlateFriction
 from yade_scripts.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 
@@ -84,6 +85,11 @@ class ShearTest:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
         for k in g.load:
             O.bodies[ids[k]].state.blockedDOFs = "xyzXYZ"
+        self.plates = []
+        if self.spec.plate_friction is not None:   # the disks may slide along the plates
+            self.plates = [PlateFriction([ids[k] for k in g.load], +1, self.spec.plate_friction),
+                           PlateFriction([ids[k] for k in g.support], -1, self.spec.plate_friction)]
+            self.a.law.boundary += [p.step for p in self.plates]
         t = self.spec.thickness * MM
         f_ps = self.spec.prestress * params.MPA * g.row_spacing * t   # per edge disk
         f_lat = self.spec.lateral_stress * params.MPA * g.row_spacing * t
@@ -96,8 +102,9 @@ class ShearTest:
         self.gauges = g.gauge_points()
 
     def plate_velocity(self, v):
-        for k in self.geo.load:
-            O.bodies[self.a.ids[k]].state.vel = Vector3(0, -v, 0)
+        for k in self.geo.load:   # x is the plate's friction's (yade_scripts/plates.py) or held at 0
+            st = O.bodies[self.a.ids[k]].state
+            st.vel = Vector3(st.vel[0], -v, 0)
 
     def preload(self):
         """Ramp prestress and lateral stress up with the plates held, then let the specimen settle.

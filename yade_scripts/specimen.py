@@ -8,7 +8,7 @@ import numpy as np
 from materials import params, schema
 from materials.errors import ConfigError, require_number
 from materials.seeds import stream
-from materials.schema import integer, list_of, number, optional
+from materials.schema import integer, list_of, nullable, number, optional
 from yade_scripts.geometry import disordered_lattice
 
 MM = 1e-3
@@ -38,6 +38,7 @@ class SpecimenConfig:
     rotation_locked_fraction: float
     steel_stiffness_factor: float
     packing_disorder: float
+    plate_friction: float = None
 
     @property
     def assembly(self):
@@ -59,6 +60,7 @@ class SpecimenConfig:
         "strength_cov": number(0.0, 0.33), "seed": integer(0, 2 ** 32 - 1),
         "rotation_locked_fraction": number(0.0, 1.0), "steel_stiffness_factor": number(0.0, 10.0, lo_open=True),
         "packing_disorder": optional(number(0.0, 0.25), 0.0),
+        "plate_friction": optional(nullable(number(0.0, 2.0))),   # null: glued plates (yade_scripts/plates.py)
     }
 
     @classmethod
