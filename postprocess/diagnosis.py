@@ -6,8 +6,13 @@
   runs paired seed by seed with the baseline) is fitted to the experiment by its magnitude
   (scipy.optimize.minimize_scalar) under a Student-t likelihood (crack-path features jump);
   Akaike weights over the effects give the confidence.
-* decide: gap / attributed / unexplained against limits that calibrate() measures leave-one-seed-
-  out on the library's own runs (chi-square limits, scipy.stats, are the floor and the fallback).
+* decide: a gap exists when any regime (feature) lies beyond its limit (|z| above z_feature, a
+  family-wise limit over the features: the max-|z| statistic of the library's no-effect runs,
+  never below Sidak's normal limit) or the joint misfit does. Every gapped regime is named. An
+  effect explains the gap when, at its fitted magnitude, every regime is back inside z_feature
+  and its joint misfit is within what true effects show; the best such effect is attributed, and
+  "unexplained" is the answer when none does. Limits: calibrate(), leave-one-seed-out on the
+  library's own runs (chi-square and Sidak limits are the floor and the fallback).
 * shrink: how much of the gap beyond scatter the chosen effect removes, in the same loss.
 SciPy is used because the bounded scalar fit and the chi-square law are exactly what it does well."""
 import numpy as np
@@ -153,6 +158,12 @@ def detection_statistic(sig, base_mean, s, u):
     return baseline_nll(m, s, base_mean) - misfit(m, s, sig, u)[1]
 
 
+def revealable(m, s, base_mean, limits):
+    """Would noise-free features m show a gap under the verdict rule (any regime beyond z_feature,
+    or the joint misfit beyond its limit)? The data alone decide, not the effect's name."""
+    return gap_exists(np.asarray(m, float), s, base_mean, limits)[0]
+
+
 def detectable_from(sig, base_mean, s, limit, margin):
     """Smallest magnitude from which the effect's detection statistic stays >= margin x limit
     (None: not detectable at any magnitude in [0, 1] on this specimen)."""
@@ -164,39 +175,69 @@ def detectable_from(sig, base_mean, s, limit, margin):
     return float(grid[bad[-1] + 1]) if len(bad) else 0.0
 
 
+def sidak_z(n_features, q=Q_NULL):
+    """|z| that one of n independent normal features passes with probability 1 - q (family-wise)."""
+    alpha = 1.0 - q ** (1.0 / max(n_features, 1))
+    return float(stats.norm.isf(alpha / 2.0))
+
+
 def default_limits(n_features, n_effects):
-    """Limits from the chi-square law, scaled to the Student-t loss (used when no calibration is
-    given; the diagnosis proper calibrates them on the library's own runs, see calibrate)."""
+    """Limits from the chi-square and normal laws, the joint ones scaled to the Student-t loss
+    (used when no calibration is given; the diagnosis proper calibrates them, see calibrate)."""
     k = (NU_T + 1.0) / NU_T
     return {"nll_baseline": k * float(stats.chi2.isf(P_NULL, n_features)),
             "lr": k * float(stats.chi2.isf(P_NULL / max(n_effects, 1), 1)),
-            "nll_explains": k * float(stats.chi2.isf(P_EXPLAINS, max(n_features - 1, 1))), "source": "chi-square"}
+            "nll_explains": k * float(stats.chi2.isf(P_EXPLAINS, max(n_features - 1, 1))),
+            "z_feature": sidak_z(n_features), "source": "chi-square and Sidak"}
 
 
-def decide(x, s, base_mean, signatures, limits=None):
+def residual_z(x, s, sig, u):
+    """Per feature, the experiment's distance from the effect's mean at magnitude u, in the
+    scatter plus the effect's own seed spread."""
+    m, sd = sig(u)
+    return (x - m) / np.sqrt(s ** 2 + sd ** 2)
+
+
+def gap_exists(x, s, base_mean, limits, ranking=None):
+    """(gap?, the regimes beyond their limit): a feature beyond z_feature, or the joint misfit."""
+    z = np.nan_to_num((x - base_mean) / s)
+    beyond = np.abs(z) > limits["z_feature"]
+    joint = baseline_nll(x, s, base_mean) > limits["nll_baseline"] or bool(
+        ranking and ranking[0]["delta_nll"] > limits["lr"])
+    return bool(beyond.any() or joint), beyond, z
+
+
+def decide(x, s, base_mean, signatures, limits=None, features=None):
     """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'.
 
-    A gap exists when the baseline misfits (its -2 log-likelihood beyond limits['nll_baseline']) or
-    when the best effect's fitted magnitude lowers it by more than limits['lr'] (a likelihood
-    ratio). It is attributed when the best effect's misfit stays within limits['nll_explains'] (what
-    true effects show) and the effect carries MIN_CONFIDENCE of the Akaike weight."""
+    `gaps` names the regimes beyond their limit (with only the joint misfit beyond its limit, those
+    with |z| >= Z_GAP). An effect explains when at its fitted magnitude every feature is within
+    z_feature and its -2 log-likelihood within nll_explains; the attributed one is the best
+    explaining effect, its confidence its Akaike weight among the explaining ones."""
     limits = limits or default_limits(len(x), len(signatures))
+    features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
     ranking = rank_effects(x, s, base_mean, signatures)
     nll0 = baseline_nll(x, s, base_mean)
     chi0 = float(np.nansum(((x - base_mean) / s) ** 2))
     for r in ranking:
         r["delta_nll"] = nll0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
+        rz = np.nan_to_num(residual_z(x, s, signatures[r["effect"]], r["magnitude"]))
+        r["max_residual_z"] = float(np.max(np.abs(rz))) if len(rz) else 0.0
+        r["explains"] = bool(r["max_residual_z"] <= limits["z_feature"] and r["nll"] <= limits["nll_explains"])
+    gap, beyond, z = gap_exists(x, s, base_mean, limits, ranking)
+    named = beyond if beyond.any() else np.abs(z) >= Z_GAP
     d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,
-         "limits": limits, "ranking": ranking, "effect": None, "magnitude": None, "confidence": 0.0}
-    if nll0 <= limits["nll_baseline"] and not (ranking and ranking[0]["delta_nll"] > limits["lr"]):
+         "limits": limits, "ranking": ranking, "effect": None, "magnitude": None, "confidence": 0.0,
+         "gaps": [f for f, b in zip(features, named) if b] if gap else []}
+    explaining = [r for r in ranking if r["explains"]]
+    if not gap:
         d["verdict"] = "no gap"
-    elif ranking and ranking[0]["nll"] <= limits["nll_explains"] and ranking[0]["weight"] >= MIN_CONFIDENCE:
-        b = ranking[0]
-        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=b["weight"])
+    elif explaining:
+        w = np.exp(-0.5 * (np.array([r["nll"] for r in explaining]) - explaining[0]["nll"]))
+        b = explaining[0]
+        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=float(w[0] / w.sum()))
     else:
         d["verdict"] = "unexplained"
-        if ranking:
-            d["confidence"] = ranking[0]["weight"]
     return d
 
 
@@ -210,7 +251,7 @@ def calibrate(folds, noise, rng, n_noise=10):
     Q_EXPLAINS quantile of the true effects' misfits. Also returns how the rule does on the
     pseudo-experiments (leave-one-seed-out accuracy), for the report."""
     noise = np.asarray(noise, float)
-    null_nll, null_lr, true_nll, hits, trials = [], [], [], 0, 0
+    null_nll, null_lr, null_zmax, true_nll, hits, trials = [], [], [], [], 0, 0
     for base_mean, sd, sigs, null_xs, true_xs in folds:
         s = scatter(base_mean, sd, noise)
         for x0 in null_xs:
@@ -220,6 +261,7 @@ def calibrate(folds, noise, rng, n_noise=10):
                 nll0 = baseline_nll(x, s, base_mean)
                 null_nll.append(nll0)
                 null_lr.append(nll0 - ranking[0]["nll"])
+                null_zmax.append(float(np.max(np.abs(np.nan_to_num((x - base_mean) / s)))))
         for x0, effect, _u in true_xs:
             x = x0 + noise * rng.standard_normal(len(noise))
             true_nll.append(fit_effect(x, s, sigs[effect], refine=False)[2])
@@ -229,6 +271,7 @@ def calibrate(folds, noise, rng, n_noise=10):
     out = {"nll_baseline": max(lim["nll_baseline"], float(np.quantile(null_nll, Q_NULL))),
            "lr": max(lim["lr"], float(np.quantile(null_lr, Q_NULL))),
            "nll_explains": float(np.quantile(true_nll, Q_EXPLAINS)), "source": "leave-one-seed-out",
+           "z_feature": max(lim["z_feature"], float(np.quantile(null_zmax, Q_NULL))),
            "n_null": len(null_nll), "n_true": len(true_nll), "loo_top1": hits / trials if trials else float("nan")}
     return out
 

@@ -1,44 +1,98 @@
-"""Scores of a blind validation from its answer key and the diagnosis' verdicts (pure numpy)."""
+"""Scores of a blind validation from its answer key (with each case's revealability, judged by
+the data alone) and the diagnosis' verdicts: every way to be wrong is counted (pure numpy).
+
+Right answers: a revealable library effect attributed to itself; a revealable out-of-library
+effect "unexplained"; anything the data cannot reveal (and every null case) "no gap"."""
+from collections import Counter
+
 import numpy as np
 
 
+def truth_label(k):
+    if k["kind"] == "null":
+        return "null"
+    name = k["effect"] if k["kind"] == "library" else f"out-of-library: {k['effect']}"
+    return name if k["revealable"] else f"{name} (not revealable)"
+
+
+def verdict_label(v):
+    return f"attributed: {v['effect']}" if v["verdict"] == "attributed" else v["verdict"]
+
+
+def right(k, v):
+    if not k["revealable"]:
+        return v["verdict"] == "no gap"
+    if k["kind"] == "library":
+        return v["verdict"] == "attributed" and v["effect"] == k["effect"]
+    return v["verdict"] == "unexplained"
+
+
 def score(key, verdicts):
-    lib_cases = [k for k in key if k["kind"] == "library"]
-    hits = [k for k in lib_cases if verdicts[k["name"]]["effect"] == k["effect"]]
-    mag_err = [abs(verdicts[k["name"]]["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits]
-    shrinks = {m: [verdicts[k["name"]][m] for k in lib_cases if m in verdicts[k["name"]]]
-               for m in ("shrink", "shrink_squared", "shrink_raw")}
-    false = lambda kind: sum(1 for k in key if k["kind"] == kind and verdicts[k["name"]]["verdict"] == "attributed")  # noqa: E731
-    return {"cases": len(key), "library_cases": len(lib_cases),
-            "null_cases": sum(1 for k in key if k["kind"] == "null"),
-            "out_of_library_cases": sum(1 for k in key if k["kind"] == "out_of_library"),
-            "top1_accuracy": len(hits) / len(lib_cases) if lib_cases else float("nan"),
+    v = lambda k: verdicts[k["name"]]  # noqa: E731
+    lib_rev = [k for k in key if k["kind"] == "library" and k["revealable"]]
+    ool = [k for k in key if k["kind"] == "out_of_library"]
+    ool_rev = [k for k in ool if k["revealable"]]
+    revealable = [k for k in key if k["revealable"]]
+    hits = [k for k in lib_rev if v(k)["verdict"] == "attributed" and v(k)["effect"] == k["effect"]]
+    mag_err = [abs(v(k)["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits if k["magnitude"] > 0]
+    gapped = [k for k in key if v(k)["verdict"] == "attributed" and "shrink" in v(k)]   # a gap and an effect rerun
+    shrinks = {m: [v(k)[m] for k in gapped if m in v(k)] for m in ("shrink", "shrink_squared", "shrink_raw")}
+    confusion = Counter((truth_label(k), verdict_label(v(k))) for k in key)
+    power = {}
+    for k in key:
+        if k["kind"] == "library":
+            power.setdefault(k["effect"], []).append({"magnitude": k["magnitude"], "revealable": k["revealable"],
+                                                      "gap_found": v(k)["verdict"] != "no gap", "right": right(k, v(k))})
+    for rows in power.values():
+        rows.sort(key=lambda r: r["magnitude"])
+    return {"cases": len(key), "library_cases": sum(k["kind"] == "library" for k in key),
+            "revealable_library_cases": len(lib_rev), "null_cases": sum(k["kind"] == "null" for k in key),
+            "out_of_library_cases": len(ool), "revealable_out_of_library_cases": len(ool_rev),
+            "top1_accuracy": len(hits) / len(lib_rev) if lib_rev else float("nan"),
+            "missed_gaps": sum(v(k)["verdict"] == "no gap" for k in revealable),
+            "missed_gap_rate": (sum(v(k)["verdict"] == "no gap" for k in revealable) / len(revealable)
+                                if revealable else float("nan")),
+            "false_gaps": sum(v(k)["verdict"] != "no gap" for k in key if not k["revealable"]),
+            "null_false_attributions": sum(v(k)["verdict"] == "attributed" for k in key if k["kind"] == "null"),
+            "out_of_library_false_attributions": sum(v(k)["verdict"] == "attributed" for k in ool),
+            "out_of_library_unexplained_fraction": (sum(v(k)["verdict"] == "unexplained" for k in ool_rev) / len(ool_rev)
+                                                    if ool_rev else float("nan")),
+            "right_fraction": sum(right(k, v(k)) for k in key) / len(key) if key else float("nan"),
             "magnitude_rel_error_median": float(np.median(mag_err)) if mag_err else float("nan"),
-            "null_false_attributions": false("null"),
-            "out_of_library_false_attributions": false("out_of_library"),
-            **{f"median_{m}": float(np.median(v)) if v else float("nan") for m, v in shrinks.items()}}
+            "confusion": [{"truth": t, "verdict": w, "cases": c} for (t, w), c in sorted(confusion.items())],
+            "detection_power": power,
+            **{f"median_{m}": float(np.median(x)) if x else float("nan") for m, x in shrinks.items()}}
 
 
 def scores_markdown(s):
+    f = lambda x: "" if x is None else f"{x:.2f}"  # noqa: E731
     lines = [f"# Blind validation, SEED={s['seed']} ({s['cases']} cases, {s['specimen']['radius_mm']:g} mm disks, "
              f"{s['wall_time_s'] / 60:.1f} min)", "",
+             f"Compared regimes: {', '.join(s['features'])}. Every effect drawn over its whole range; whether a case "
+             "could be revealed is judged from the data (its noise-free features against the record's limits).", "",
              "| score | value | target |", "|---|---|---|",
-             f"| top-1 accuracy (library cases) | {s['top1_accuracy']:.2f} | >= 0.8 |",
-             f"| median relative magnitude error | {s['magnitude_rel_error_median']:.2f} | - |",
+             f"| top-1 accuracy (revealable library cases: {s['revealable_library_cases']}) | {f(s['top1_accuracy'])} | >= 0.8 |",
+             f"| missed gaps (revealable cases answered no gap) | {s['missed_gaps']} | <= 1 in 10 |",
+             f"| false gaps (unrevealable or null cases with a gap) | {s['false_gaps']} | - |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| out-of-library cases attributed | {s['out_of_library_false_attributions']} of "
              f"{s['out_of_library_cases']} | 0 |",
-             f"| median shrink (gap beyond scatter, Student-t loss) | {s['median_shrink']:.2f} | >= 0.5 |",
-             f"| median shrink, squared z beyond scatter | {s['median_shrink_squared']:.2f} | - |",
-             f"| median shrink, rms z with scatter | {s['median_shrink_raw']:.2f} | - |", "",
-             "Effects drawn from the magnitude the library shows detectable (statistic >= "
-             f"{s['detect_margin']:g} x the gap limit): " + ", ".join(
-                 f"{e} {'not detectable' if u is None else f'from {u:.2f}'}" for e, u in s["detectable_from"].items()), "",
-             "![detection statistic against magnitude](detectability.png)", "",
-             "| case | kind | hidden effect | magnitude | verdict | found | magnitude | confidence | shrink |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    f = lambda v: "" if v is None else f"{v:.2f}"  # noqa: E731
+             f"| revealable out-of-library cases answered unexplained | {f(s['out_of_library_unexplained_fraction'])} "
+             f"({s['revealable_out_of_library_cases']} cases) | >= 0.8 |",
+             f"| median shrink on held-out seeds (attributed cases) | {f(s['median_shrink'])} | >= 0.5 |",
+             f"| median relative magnitude error | {f(s['magnitude_rel_error_median'])} | - |", "",
+             "Limits (leave-one-seed-out on the library's runs): " + ", ".join(
+                 f"{k} {x:.3g}" for k, x in s.get("limits", {}).items() if isinstance(x, (int, float))), "",
+             "## Confusion (truth by verdict)", "", "| truth | verdict | cases |", "|---|---|---|"]
+    lines += [f"| {c['truth']} | {c['verdict']} | {c['cases']} |" for c in s["confusion"]]
+    lines += ["", "## Detection power (library effects, by magnitude)", "",
+              "| effect | magnitude | revealable | gap found | right |", "|---|---|---|---|---|"]
+    for e, rows in s["detection_power"].items():
+        lines += [f"| {e} | {r['magnitude']:.2f} | {r['revealable']} | {r['gap_found']} | {r['right']} |" for r in rows]
+    lines += ["", "## Cases", "", "| case | kind | hidden effect | magnitude | revealable | verdict | gaps | found | magnitude "
+              "| confidence | shrink |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for c in s["per_case"]:
-        lines.append(f"| {c['name']} | {c['kind']} | {c['effect'] or ''} | {f(c['magnitude'])} | {c['verdict']} | "
-                     f"{c['found'] or ''} | {f(c['found_magnitude'])} | {f(c['confidence'])} | {f(c['shrink'])} |")
+        lines.append(f"| {c['name']} | {c['kind']} | {c['effect'] or ''} | {f(c['magnitude'])} | {c['revealable']} | "
+                     f"{c['verdict']} | {', '.join(c['gaps'])} | {c['found'] or ''} | {f(c['found_magnitude'])} | "
+                     f"{f(c['confidence'])} | {f(c['shrink'])} |")
     return "\n".join(lines) + "\n"

@@ -14,6 +14,7 @@ BAND_RADII = 2.5             # a crack within this many disk radii of the shear 
 
 FEATURES = {   # name: (unit, what it measures)
     "initial_stiffness": ("N/mm2", "slope of tau against gamma below 30 % of the peak"),
+    "plate_stiffness": ("N/mm2 per mm", "slope of tau against the plate's travel below 30 % of the peak"),
     "onset_tau": ("N/mm2", "tau at the first concrete crack"),
     "peak_tau": ("N/mm2", "peak of tau = P / shear-plane area"),
     "gamma_peak": ("1e-6", "gauge shear strain at the peak"),
@@ -42,6 +43,16 @@ def initial_stiffness(hist):
     if sel.sum() < 3:
         return float("nan")
     return float(np.polyfit(h.gamma[sel], h.tau[sel], 1)[0]) / MPA
+
+
+def plate_stiffness(hist):
+    """Slope of tau against plate travel (N/mm2 per mm) below INITIAL_FIT_FRACTION of the peak:
+    a stiffness that does not depend on which disks a gauge's ends land on."""
+    h = hist
+    sel = (h.tau > 0) & (h.tau < INITIAL_FIT_FRACTION * h.tau.max()) & (h.displacement > 0)
+    if sel.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(h.displacement[sel] * 1e3, h.tau[sel], 1)[0]) / MPA
 
 
 def concrete_cracks(events):
@@ -74,7 +85,7 @@ def case_features(folder):
     ip = int(h.tau.idxmax())
     peak = float(h.tau[ip]) / MPA
     cracks = concrete_cracks(ev)
-    f = {"initial_stiffness": initial_stiffness(h), "peak_tau": peak, "gamma_peak": float(h.gamma[ip]) * 1e6}
+    f = {"initial_stiffness": initial_stiffness(h), "plate_stiffness": plate_stiffness(h), "peak_tau": peak, "gamma_peak": float(h.gamma[ip]) * 1e6}
     f["onset_tau"] = float("nan")
     if len(cracks):   # the history row at or just after the first crack
         after = h[h.step >= int(cracks.step.min())]

@@ -1,5 +1,10 @@
 """Statistics of the resolution study: per radius and regime feature, seed mean and sd, and
-whether it agrees with full size (the smallest radius) within one pooled seed sd. Pure numpy."""
+whether it agrees with full size (the smallest radius). Pure numpy.
+
+Agreement: the seed means differ by at most the larger of one pooled seed sd and tolerance_rel
+of the full-size mean (the smallest difference a record's stated noise lets the diagnosis see;
+on the regular lattice the seed changes strengths only, so elastic features have almost no seed
+scatter and one sd alone would ask for agreement to 0.1 %)."""
 import numpy as np
 
 from postprocess.features import FEATURES
@@ -12,25 +17,26 @@ def feature_stats(rows, feature):
             "n": int(len(v))}
 
 
-def agrees(st, full):
-    """Seed means within one pooled seed sd (both sd zero: equal means only)."""
+def agrees(st, full, tolerance_rel):
     if st["mean"] is None or full["mean"] is None:
         return False
     pooled = np.sqrt(0.5 * ((st["sd"] or 0.0) ** 2 + (full["sd"] or 0.0) ** 2))
-    return bool(abs(st["mean"] - full["mean"]) <= pooled + 1e-12 * max(abs(full["mean"]), 1.0))
+    return bool(abs(st["mean"] - full["mean"]) <= max(pooled, tolerance_rel * abs(full["mean"])) + 1e-12)
 
 
 def summarize(rows, cfg):
-    """rows: radius -> list of case feature dicts. The chosen radius is the coarsest one whose
-    features all agree with full size, and whose every finer radius does as well."""
+    """rows: radius -> list of case feature dicts. Per radius the features that agree with full
+    size; the chosen radius is the coarsest at which every feature agrees (and at every finer one)."""
     full_r = min(rows)
+    tol = cfg["tolerance_rel"]
     full = {f: feature_stats(rows[full_r], f) for f in FEATURES}
     table = {}
     for r in sorted(rows, reverse=True):
         st = {f: feature_stats(rows[r], f) for f in FEATURES}
         for f in FEATURES:
-            st[f]["agrees"] = agrees(st[f], full[f])
+            st[f]["agrees"] = agrees(st[f], full[f], tol)
         table[f"{r:g}"] = {"radius": r, "seeds": len(rows[r]), "features": st,
+                           "agree": [f for f in FEATURES if st[f]["agrees"]],
                            "disagree": [f for f in FEATURES if not st[f]["agrees"]]}
     chosen = full_r
     for r in sorted(rows):   # fine to coarse: stop at the first radius that disagrees
@@ -38,5 +44,14 @@ def summarize(rows, cfg):
             break
         chosen = r
     return {"material_set": cfg["material_set"], "seeds": cfg["seeds"], "full_radius": full_r,
-            "chosen_radius": chosen, "rule": "coarsest radius whose every regime feature (and every finer "
-            "radius') has its seed mean within one pooled seed sd of full size's", "radii": table}
+            "chosen_radius": chosen, "tolerance_rel": tol,
+            "rule": "a feature agrees when its seed mean is within max(one pooled seed sd, tolerance_rel x full "
+                    "size's mean) of full size's; the chosen radius is the coarsest at which every feature "
+                    "agrees (and at every finer radius)", "radii": table}
+
+
+def valid_features(summary, radius):
+    """The features a study at this radius may compare (those agreeing with full size), or None
+    when the resolution study did not run this radius."""
+    t = summary["radii"].get(f"{radius:g}")
+    return None if t is None else list(t["agree"])

@@ -76,19 +76,32 @@ def test_effects_move_the_target_field_only():
     alt = effects.library()["effects"]["eccentricity"]["alternative"]
     c = effects.apply(case, "eccentricity", 0.5)
     assert c["specimen"]["eccentricity"] == pytest.approx(1.0 + 0.5 * (alt - 1.0)) and case["specimen"]["eccentricity"] == 1.0
-    f = effects.library()["effects"]["particle_size"]["factor"]
+    lib = effects.library()
+    f = lib["model_checks"]["particle_size"]["factor"]
     assert effects.apply(case, "particle_size", 1.0)["specimen"]["radius"] == pytest.approx(5.0 * f)
     ps = effects.apply(case, "plane_strain", 1.0)["material"]
     assert ps["E"] == pytest.approx(25500.0 / (1 - 0.15 ** 2)) and ps["nu"] == pytest.approx(0.15 / 0.85)
-    fast = effects.apply(case, "loading_rate", 1.0)["loading"]
+    fast = effects.apply(case, "dynamic_loading", 1.0)["loading"]
     assert fast["plate_velocity"] == 100.0 and fast["max_steps"] == 101   # same plate travel
-    half = effects.apply(case, "loading_rate", 0.5)["loading"]["plate_velocity"]   # log scale: the same ratio per step in u
+    half = effects.apply(case, "dynamic_loading", 0.5)["loading"]["plate_velocity"]   # log scale: the same ratio per step in u
     assert half == pytest.approx(10.0 * 10.0 ** 0.5) and half / 10.0 == pytest.approx(100.0 / half)
+    # mechanisms the case lacks: from the effect's baseline (an absent field), a nested one from 'with'
+    soft = effects.apply(case, "tension_softening", 0.5)["material"]
+    assert soft["fracture_energy"] == pytest.approx(0.5 * lib["effects"]["tension_softening"]["alternative"])
+    meso = effects.apply(case, "meso_structure", 0.5)["material"]["aggregates"]
+    assert meso["volume_fraction"] == pytest.approx(0.5 * lib["effects"]["meso_structure"]["alternative"])
+    assert meso["diameter"] == lib["effects"]["meso_structure"]["with"]["aggregates"]["diameter"]
+    assert "aggregates" not in case["material"] and effects.apply(case, "meso_structure", 0.0) == case   # u = 0: the baseline
+    assert effects.apply(case, "plate_friction", 1.0)["specimen"]["plate_friction"] == pytest.approx(0.1)
+    assert effects.apply(case, "packing_disorder", 0.01)["specimen"]["packing_disorder"] == 0.1   # a switch
     with pytest.raises(ConfigError):
         effects.apply(case, "moon_phase", 0.5)
     with pytest.raises(ConfigError):
         effects.apply(case, "eccentricity", 1.5)
-    assert len(effects.names(effects.library(), "effects")) >= 10
+    # the library holds mechanisms and set-up effects; numerical knobs are checks, never causes
+    assert {"tension_softening", "meso_structure", "precracking", "plate_friction"} <= set(effects.names(lib, "effects"))
+    assert not {"particle_size", "gauge"} & set(effects.names(lib, "effects") + effects.names(lib, "out_of_library"))
+    assert len(effects.names(lib, "out_of_library")) >= 4
 
 
 def _synthetic_library(rng, n_seeds=4):
@@ -192,20 +205,71 @@ def test_blind_record_round_trip_carries_no_answer(tmp_path):
     assert abs(r["values"]["peak_tau"] - 4.0) < 5 * 0.08                   # noise of the stated size
 
 
-def test_score_counts_what_the_issue_asks():
+def test_score_counts_every_way_to_be_wrong():
     from postprocess.diagnosis_scores import score
-    key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5},
-           {"name": "b", "kind": "library", "effect": "e2", "magnitude": 0.8},
-           {"name": "c", "kind": "null", "effect": None, "magnitude": 0.0},
-           {"name": "d", "kind": "out_of_library", "effect": "x", "magnitude": 0.7}]
+    key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5, "revealable": True},
+           {"name": "b", "kind": "library", "effect": "e2", "magnitude": 0.8, "revealable": True},
+           {"name": "b2", "kind": "library", "effect": "e2", "magnitude": 0.1, "revealable": False},
+           {"name": "c", "kind": "null", "effect": None, "magnitude": 0.0, "revealable": False},
+           {"name": "d", "kind": "out_of_library", "effect": "x", "magnitude": 0.7, "revealable": True},
+           {"name": "e", "kind": "out_of_library", "effect": "y", "magnitude": 0.9, "revealable": True},
+           {"name": "f", "kind": "library", "effect": "e1", "magnitude": 0.9, "revealable": True}]
     v = {"a": {"verdict": "attributed", "effect": "e1", "magnitude": 0.6, "shrink": 0.8},
          "b": {"verdict": "attributed", "effect": "e3", "magnitude": 0.2, "shrink": 0.1},
+         "b2": {"verdict": "unexplained", "effect": None, "magnitude": None},      # a false gap
          "c": {"verdict": "no gap", "effect": None, "magnitude": None},
-         "d": {"verdict": "attributed", "effect": "e1", "magnitude": 0.9, "shrink": 0.3}}
+         "d": {"verdict": "attributed", "effect": "e1", "magnitude": 0.9, "shrink": 0.3},
+         "e": {"verdict": "no gap", "effect": None, "magnitude": None},            # a missed gap, not a pass
+         "f": {"verdict": "no gap", "effect": None, "magnitude": None}}            # a missed gap
     s = score(key, v)
-    assert s["top1_accuracy"] == 0.5 and s["magnitude_rel_error_median"] == pytest.approx(0.2)
+    assert s["top1_accuracy"] == pytest.approx(1 / 3) and s["magnitude_rel_error_median"] == pytest.approx(0.2)
     assert s["null_false_attributions"] == 0 and s["out_of_library_false_attributions"] == 1
-    assert s["median_shrink"] == pytest.approx(0.45)
+    assert s["missed_gaps"] == 2 and s["false_gaps"] == 1 and s["out_of_library_unexplained_fraction"] == 0.0
+    assert s["median_shrink"] == pytest.approx(0.3)      # over every attributed case, the false one included
+    assert {"truth": "e2 (not revealable)", "verdict": "unexplained", "cases": 1} in s["confusion"]
+    assert [r["gap_found"] for r in s["detection_power"]["e1"]] == [True, False]
+
+
+def _signatures(n):
+    """Effect 'a' moves feature 0, effect 'b' feature 1 (linear in u, 5 scatter units at u = 1)."""
+    def sig(j):
+        def f(u):
+            m = np.zeros(n)
+            m[j] = 5.0 * u
+            return m, np.zeros(n)
+        return f
+    return {"a": sig(0), "b": sig(1)}
+
+
+def test_a_gap_in_one_regime_is_a_gap_and_is_named():
+    n = 6
+    s, base = np.ones(n), np.zeros(n)
+    lim = dg.default_limits(n, 2)
+    x = np.zeros(n)
+    x[2] = lim["z_feature"] + 0.5          # one regime beyond its family-wise limit, the others exact
+    d = dg.decide(x, s, base, _signatures(n), lim, [f"f{j}" for j in range(n)])
+    assert d["verdict"] == "unexplained" and d["gaps"] == ["f2"]     # no effect moves feature 2
+    x[2] = lim["z_feature"] - 0.5
+    assert dg.decide(x, s, base, _signatures(n), lim)["verdict"] == "no gap"
+
+
+def test_an_effect_is_attributed_only_if_it_brings_every_regime_back():
+    n = 6
+    s, base, sigs = np.ones(n), np.zeros(n), _signatures(n)
+    lim = dg.default_limits(n, 2)
+    x = np.zeros(n)
+    x[0] = 4.0                              # effect a at u = 0.8
+    d = dg.decide(x, s, base, sigs, lim)
+    assert d["verdict"] == "attributed" and d["effect"] == "a" and d["magnitude"] == pytest.approx(0.8, abs=0.01)
+    x[3] = lim["z_feature"] + 1.0           # and a regime neither effect moves
+    d = dg.decide(x, s, base, sigs, lim)
+    assert d["verdict"] == "unexplained" and set(d["gaps"]) == {"f0", "f3"}
+    assert not dg.revealable(np.zeros(n), s, base, lim) and dg.revealable(x, s, base, lim)
+
+
+def test_sidak_limit_grows_with_the_number_of_regimes():
+    assert dg.sidak_z(1) == pytest.approx(2.5758, abs=1e-3)          # two-sided 1 %
+    assert dg.sidak_z(10) > dg.sidak_z(5) > dg.sidak_z(1)
 
 
 def test_library_folds_hold_each_seed_out_of_its_own_model():
@@ -226,24 +290,35 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
         assert len(true) == (1 if i < 3 else 0)                      # baseline-only seeds have no effect runs
 
 
-def test_blind_draws_give_n_cases_of_detectable_effects_above_their_detectable_magnitude():
+def test_blind_draws_cover_every_effect_over_its_whole_range():
     from types import SimpleNamespace
     from yade_scripts.diagnosis_blind import draw_experiments
-    lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"draw_min": 0.4, "out_of_library": {"x": {}}},
+    lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"out_of_library": {"x": {}, "y": {}}},
                           with_effect=lambda e, u, seed, series: {"effect": e, "u": u, "seed": seed})
     cfg = {"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]}
-    detectable = {"e1": 0.7, "e2": None, "e3": 0.1}
-    for n in (1, 2, 12, 13):
-        drawn = draw_experiments(cfg, lib, seed=n, n=n, detectable=detectable)
+    mags = []
+    for n in (1, 2, 12, 13, 200):
+        drawn = draw_experiments(cfg, lib, seed=n, n=n)
         kinds = [a["kind"] for _, a in drawn]
         assert len(drawn) == n
-        if n >= 12:
+        if n in (12, 13):
             assert kinds.count("null") == 2 and kinds.count("out_of_library") == 2
         for _, a in drawn:
-            if a["kind"] == "library":
-                assert a["effect"] in ("e1", "e3")                       # e2 is never detectable
-                assert a["magnitude"] >= max(0.4, detectable[a["effect"]])
             assert a["seed"] >= 10 ** 5                                     # not a library seed
+            if a["kind"] == "library":
+                mags.append(a["magnitude"])
+    assert min(mags) < 0.1 and max(mags) > 0.9                              # the whole range, small magnitudes too
+    assert {a["effect"] for _, a in draw_experiments(cfg, lib, 5, 200) if a["kind"] == "library"} == {"e1", "e2", "e3"}
+
+
+def test_blind_crack_sequence_is_misread_at_its_stated_noise(tmp_path):
+    from yade_scripts.diagnosis_blind import CRACK_SEQUENCE_NOISE, write_blind_record
+    flips = 0
+    for k in range(400):
+        ans = {"name": f"b{k}", "noise_rel": 0.02, "noise_seed": k}
+        r = load_record(write_blind_record(tmp_path, {"bending_first": 1.0, "peak_tau": 4.0}, ans, "wc0.6-test", 0.0))
+        flips += r["values"]["bending_first"] == 0.0
+    assert flips / 400 == pytest.approx(CRACK_SEQUENCE_NOISE ** 2, abs=0.04)   # rms error = the stated 0.3
 
 
 @pytest.mark.parametrize("cfg_name", ["diagnosis.json", "diagnosis-validation.json"])
@@ -251,16 +326,14 @@ def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
     (a range beyond a field's limits once failed 8 runs after the library had started)."""
     from yade_scripts import diagnosis_library as diagnose
-    from yade_scripts.loading import validate_loading
-    from yade_scripts.specimen import load_specimen
+    from yade_scripts.cases import check_case
     fields = diagnose.PAPER_SCHEMA if cfg_name == "diagnosis.json" else diagnose.VALIDATION_SCHEMA
     cfg, (spec, loading) = diagnose.load_config(ROOT / "configs" / cfg_name, fields)
     lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
-        for u in (0.0, lib.lib["draw_min"], 0.5, 1.0):
+        for u in (0.0, 0.01, 0.5, 1.0):
             c = lib.with_effect(name, u, 11, "check")
-            load_specimen(c["specimen"], name)
-            validate_loading(c["loading"], name)
+            check_case(c, name)
 
 
 def test_combined_z_is_stouffers_over_the_features_all_records_have():

@@ -17,38 +17,15 @@ from yade_scripts.cases import ROOT
 from yade_scripts.diagnosis_library import (RUNS, VALIDATION_SCHEMA, Library, diagnose_record, features_of,
                                             load_config, run_all)
 
-CRACK_SEQUENCE_NOISE = 0.3   # an observed crack sequence (0 / 1) is misread this often (the paper records' value)
-DETECT_MARGIN = 1.5   # a drawn effect must stand out by this x the gap limit (detectability)
+CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
 
 
-def detectability(cfg, lib, figure=None):
-    """Per library effect, the smallest magnitude the diagnosis specimen can reveal (None: none):
-    where the effect's noise-free detection statistic reaches DETECT_MARGIN x the gap limit, with
-    measurement noise at the middle of the validation's noise range. Measured on the library;
-    `figure`: a path for the statistic against magnitude."""
-    feats = lib.known(FEATURES)
-    mean, sd, sigs = lib.model(feats)
-    rel = float(np.mean(cfg["noise_rel"]))
-    noise = [CRACK_SEQUENCE_NOISE if f == "bending_first" else rel * abs(m) for f, m in zip(feats, mean)]
-    s = dg.scatter(mean, sd, noise)
-    limit = dg.default_limits(len(feats), len(sigs))["lr"]
-    if figure:
-        from postprocess.diagnosis_report import fig_detectability
-        u = np.linspace(0, 1, 51)
-        fig_detectability(u, {e: [dg.detection_statistic(sigs[e], mean, s, uu) for uu in u] for e in lib.names},
-                          DETECT_MARGIN * limit, figure)
-    return {e: dg.detectable_from(sigs[e], mean, s, limit, DETECT_MARGIN) for e in lib.names}
-
-
-def draw_experiments(cfg, lib, seed, n, detectable):
+def draw_experiments(cfg, lib, seed, n):
     """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads.
-    Library effects are drawn among those the specimen can reveal, each from the larger of
-    draw_min and its detectable magnitude up to 1."""
+    Every effect, library or not, is drawn over its whole range (u uniform on [0, 1]): the scorer,
+    not the draw, decides from the data whether a case could be revealed."""
     rng = np.random.default_rng(seed)
     ool = effects.names(lib.lib, "out_of_library")
-    drawable = [e for e in lib.names if detectable.get(e) is not None]
-    if not drawable:
-        raise SystemExit("no library effect is detectable on the diagnosis specimen: nothing to validate")
     least = 1 if n >= 3 else 0   # from N = 3 on, at least one null and one out-of-library case
     n_ool = max(least, int(round(cfg["fractions"]["out_of_library"] * n)))
     n_null = max(least, int(round(cfg["fractions"]["null"] * n)))
@@ -57,15 +34,31 @@ def draw_experiments(cfg, lib, seed, n, detectable):
     lo_noise, hi_noise = cfg["noise_rel"]
     drawn = []
     for i, kind in enumerate(kinds):
-        effect = None if kind == "null" else str(rng.choice(drawable if kind == "library" else ool))
-        u_lo = max(lib.lib["draw_min"], detectable.get(effect) or 0.0)
-        u = float(rng.uniform(u_lo, 1.0)) if effect else 0.0
+        effect = None if kind == "null" else str(rng.choice(lib.names if kind == "library" else ool))
+        u = float(rng.uniform(0.0, 1.0)) if effect else 0.0
         sim_seed = int(rng.integers(10 ** 5, 10 ** 6))   # never one of the library's seeds
         case = lib.with_effect(effect, u, sim_seed, "synthetic")
         drawn.append((case, {"name": f"blind-{seed}-{i:02d}", "kind": kind, "effect": effect, "magnitude": u,
                              "seed": sim_seed, "noise_rel": float(rng.uniform(lo_noise, hi_noise)),
                              "noise_seed": int(rng.integers(2 ** 31))}))
     return drawn
+
+
+def revealable(answer, verdict, lib, true_features):
+    """Could the data reveal this case (judged with the record's own limits and scatter, not the
+    verdict)? A library effect: its noise-free signature at the true magnitude; an out-of-library
+    one: the synthetic run's features before noise; a null case: never."""
+    if answer["kind"] == "null":
+        return False
+    feats = verdict["features"]
+    mean, s = np.array(verdict["baseline_mean"]), np.array(verdict["scatter"])
+    if answer["kind"] == "library":
+        _, _, sigs = lib.model(feats)
+        m = sigs[answer["effect"]](answer["magnitude"])[0]
+    else:
+        m = np.array([true_features.get(f, np.nan) for f in feats], float)
+        m = np.where(np.isnan(m), mean, m)
+    return bool(dg.revealable(m, s, mean, verdict["limits"]))
 
 
 def write_blind_record(folder, features, answer, material_set, sigma_n):
@@ -75,8 +68,9 @@ def write_blind_record(folder, features, answer, material_set, sigma_n):
     for f, v in features.items():
         if np.isnan(v):
             continue
-        if f == "bending_first":
-            measured[f] = {"value": v, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
+        if f == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
+            seen = 1.0 - v if rng.random() < CRACK_SEQUENCE_NOISE ** 2 else v
+            measured[f] = {"value": seen, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
             continue
         sd = answer["noise_rel"] * max(abs(v), 1e-9)
         measured[f] = {"value": float(v + sd * rng.standard_normal()), "noise": sd, "how": "synthetic measurement"}
@@ -101,8 +95,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     runs = RUNS
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
     out.mkdir(parents=True, exist_ok=True)
-    detectable = detectability(cfg, lib, figure=out / "detectability.png")
-    drawn = draw_experiments(cfg, lib, seed, n, detectable)
+    drawn = draw_experiments(cfg, lib, seed, n)
     run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
     for case, ans in drawn:
         write_blind_record(out / "experiments", features_of(runs, case), ans, lib.mat["name"], spec["lateral_stress"])
@@ -113,16 +106,21 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
         verdicts[rec["name"]] = diagnose_record(lib, rec)
     write_json(out / "diagnosis.json", verdicts)
     key = json.loads((out / "answers" / "key.json").read_text())
+    cases = {a["name"]: c for c, a in drawn}
+    for k in key:   # the truth's regimes judged by the data alone
+        k["revealable"] = revealable(k, verdicts[k["name"]], lib, features_of(runs, cases[k["name"]]))
+    write_json(out / "answers" / "key.json", key)
     scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
-              "detectable_from": detectable, "detect_margin": DETECT_MARGIN,
-              "specimen": {"radius_mm": spec["radius"], "reduced": True},
+              "features": cfg["features"], "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > 2.5},
+              "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
+                                                                                "nll_explains", "loo_top1")} if key else {},
               "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
                             "found_magnitude": verdicts[k["name"]]["magnitude"],
-                            "confidence": verdicts[k["name"]]["confidence"],
+                            "confidence": verdicts[k["name"]]["confidence"], "gaps": verdicts[k["name"]]["gaps"],
                             "shrink": verdicts[k["name"]].get("shrink")} for k in key]}
     write_json(out / "scores.json", scores)
     write_atomic(out / "scores.md", scores_markdown(scores))
-    print(json.dumps({k: scores[k] for k in ("cases", "top1_accuracy", "magnitude_rel_error_median",
+    print(json.dumps({k: scores[k] for k in ("cases", "top1_accuracy", "missed_gaps", "false_gaps",
                                              "null_false_attributions", "out_of_library_false_attributions",
-                                             "median_shrink", "wall_time_s")}))
+                                             "out_of_library_unexplained_fraction", "median_shrink", "wall_time_s")}))
     return 0

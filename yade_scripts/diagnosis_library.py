@@ -14,9 +14,7 @@ from postprocess.experiments import load_record
 from postprocess.features import FEATURES, case_features
 from postprocess.results_io import RESULTS
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
-from yade_scripts.loading import validate_loading
-from yade_scripts.specimen import load_specimen
+from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config
 from yade_scripts.study import run_sweep
 
 RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
@@ -27,6 +25,9 @@ COMMON_SCHEMA = {   # both diagnosis configs
     "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
     "seeds": list_of(SEED, 2, 50, distinct=True),
     "baseline_seeds": optional(list_of(SEED, 0, 50, distinct=True), []),
+    "heldout_seeds": list_of(SEED, 1, 50, distinct=True),   # the reruns of a fitted effect: used by nothing else
+    # the regime features compared: those the resolution study finds at full size on this specimen
+    "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True),
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
@@ -42,6 +43,8 @@ def load_config(path, fields):
     cfg = check_fields(read_config(path, src), fields, src)
     if set(cfg["baseline_seeds"]) & set(cfg["seeds"]):
         raise ConfigError(src, "baseline_seeds", "further seeds for the baseline only, none of 'seeds'", cfg["baseline_seeds"])
+    if set(cfg["heldout_seeds"]) & set(cfg["seeds"] + cfg["baseline_seeds"]):
+        raise ConfigError(src, "heldout_seeds", "seeds neither 'seeds' nor 'baseline_seeds' use", cfg["heldout_seeds"])
     if "records" in cfg:
         for j, name in enumerate(cfg["records"]):
             try:
@@ -84,7 +87,8 @@ class Library:
         return self.cfg["seeds"] + self.cfg["baseline_seeds"]
 
     def known(self, features):
-        """Those of the features that some baseline run has (the others cannot be compared)."""
+        """Those of the features that the config compares and some baseline run has."""
+        features = [f for f in features if f in self.cfg["features"]]
         return [f for f, m in zip(features, self.model(list(features))[0]) if not np.isnan(m)]
 
     def cases(self):
@@ -154,8 +158,7 @@ def run_all(cfg, cases, runs, label):
     for c in cases:   # a bad effect range stops here, before any run
         where = f"{label} case {c['case_id']}" + (f" (effect {c['effect']['name']} at {c['effect']['magnitude']:.3g}, "
                                                   f"materials/effects.json)" if c.get("effect") else "")
-        load_specimen(c["specimen"], where)
-        validate_loading(c["loading"], where)
+        check_case(c, where)   # specimen, loading, material (mechanisms too) and calibration
     runs.mkdir(parents=True, exist_ok=True)
     results, _ = run_sweep(cases, runs, int(cfg["workers"]), cfg.get("scheduler"), label=label)
     failed = [r["case_id"] for r in results if r["status"] == "failed"]
@@ -173,11 +176,14 @@ def diagnose_record(lib, rec):
     s = dg.scatter(mean, sd, noise)
     limits = dg.calibrate(lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED))
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
-    d = dg.decide(x, s, mean, sigs, limits)
+    d = dg.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
-           "detectable_from": {e: dg.detectable_from(g, mean, s, limits["lr"], 1.0) for e, g in sigs.items()}}
+           "baseline_mean": mean.tolist(), "scatter": s.tolist(),
+           "revealable_from": {e: revealable_from(g, mean, s, limits) for e, g in sigs.items()},
+           "not_compared": [f for f in rec["values"] if f in FEATURES and f not in feats]}
     if d["verdict"] == "attributed":
-        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["seeds"]]
+        # held out: the fitted effect rerun on seeds neither the record nor the library used
+        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
         run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
         after, _ = dg._mean_sd([features_of(lib.runs, c) for c in rerun], feats)
         z_before = (x - mean) / s
@@ -187,6 +193,17 @@ def diagnose_record(lib, rec):
         out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
         out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
     return out
+
+
+def revealable_from(sig, mean, s, limits):
+    """Smallest magnitude on a grid from which the effect's noise-free signature shows a gap by the
+    verdict rule (None: at no magnitude in [0, 1])."""
+    grid = np.linspace(0.0, 1.0, 51)
+    ok = [dg.revealable(sig(u)[0], s, mean, limits) for u in grid]
+    if not ok[-1]:
+        return None
+    bad = [k for k, v in enumerate(ok) if not v]
+    return float(grid[bad[-1] + 1]) if bad else 0.0
 
 
 def study_peak(material_set, sigma_n, study="default"):

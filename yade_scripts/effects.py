@@ -1,8 +1,10 @@
 """The effect library (materials/effects.json): apply a named effect with a magnitude to a case.
 
 Pure Python: a case dict in, a new case dict out. Magnitude u in [0, 1] moves the target field
-from its baseline value to the effect's alternative (or baseline x factor), linearly or, with
-"scale": "log", geometrically."""
+from its baseline value (the effect's 'baseline' where the case lacks the field) to the effect's
+alternative (or baseline x factor), linearly or, with "scale": "log", geometrically. u = 0 is the
+case unchanged. A target may be nested (material.aggregates.volume_fraction); 'with' supplies
+the parent object's other fields when the case lacks it."""
 import copy
 from pathlib import Path
 
@@ -13,7 +15,7 @@ from materials.schema import map_of, number, obj, optional, safe_name, text
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
 SECTIONS = ("specimen", "loading", "material")
-SCALES = ("linear", "log")
+SCALES = ("linear", "log", "switch")   # switch: the alternative for any u > 0 (a packing needs its calibration)
 
 
 def names(lib, group):
@@ -22,15 +24,17 @@ def names(lib, group):
 
 
 EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": optional(number(0.0, lo_open=True)),
+                 "baseline": optional(number()), "with": optional(map_of(safe_name, schema.anything)),
                  "scale": optional(text(SCALES), "linear"), "unit": text(), "mechanism": text()}
-LIBRARY_SCHEMA = {"draw_min": number(0.0, 1.0), "effects": map_of(safe_name, obj(EFFECT_SCHEMA)),
-                  "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA))}
+GROUPS = ("effects", "out_of_library", "model_checks")
+LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA)),
+                  "model_checks": optional(map_of(safe_name, obj(EFFECT_SCHEMA)), {})}
 
 
 def library(path=LIBRARY):
     src = str(path)
     d = schema.load(path, LIBRARY_SCHEMA)
-    for group in ("effects", "out_of_library"):
+    for group in GROUPS:
         for name, e in d[group].items():
             sec, _, field = e["target"].partition(".")
             if sec not in SECTIONS or not field:
@@ -44,10 +48,10 @@ def library(path=LIBRARY):
 
 def effect_spec(name, lib=None):
     lib = lib or library()
-    for group in ("effects", "out_of_library"):
+    for group in GROUPS:
         if name in names(lib, group):
             return lib[group][name]
-    known = [n for g in ("effects", "out_of_library") for n in names(lib, g)]
+    known = [n for g in GROUPS for n in names(lib, g)]
     raise ConfigError(str(LIBRARY), "effect", f"one of {known}", name)
 
 
@@ -61,6 +65,8 @@ def _plane_strain(material, u):
 
 def target_value(e, baseline, u):
     end = e["alternative"] if "alternative" in e else baseline * e["factor"]
+    if e.get("scale") == "switch":
+        return end if u > 0 else baseline
     if e.get("scale", "linear") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x
         return baseline * (end / baseline) ** u
     return baseline + u * (end - baseline)
@@ -70,12 +76,24 @@ def apply(case, name, u, lib=None):
     """A copy of case with effect `name` at magnitude u (0 = baseline)."""
     require_number("effect magnitude", name, u, 0.0, 1.0)
     e = effect_spec(name, lib)
-    sec, _, field = e["target"].partition(".")
     c = copy.deepcopy(case)
+    if u == 0:
+        return c
+    path = e["target"].split(".")
     if e["target"] == "material.plane_strain":
         c["material"] = _plane_strain(c["material"], u)
     else:
-        c[sec][field] = target_value(e, c[sec][field], u)
+        parent = c[path[0]]
+        for key in path[1:-1]:   # a nested target: its parent object, from 'with' if the case has none
+            if parent.get(key) is None:
+                parent[key] = copy.deepcopy(e.get("with", {}).get(key, {}))
+            parent = parent[key]
+        base = parent.get(path[-1])
+        if base is None:
+            if "baseline" not in e:
+                raise ConfigError(str(LIBRARY), f"{name}.baseline", f"the value an absent {e['target']} stands for")
+            base = e["baseline"]
+        parent[path[-1]] = target_value(e, base, u)
     if e["target"] == "loading.plate_velocity":   # the same plate travel at the new speed
         c["loading"]["max_steps"] = int(case["loading"]["max_steps"] * case["loading"]["plate_velocity"]
                                         / c["loading"]["plate_velocity"]) + 1

@@ -1,6 +1,7 @@
 """Resolution study: every regime feature (postprocess.features) per disk radius, mean and seed
-scatter, against the smallest radius (full size). The coarsest radius whose features all agree
-with full size within one pooled seed sd is the one a reduced-specimen study may use.
+scatter, against the smallest radius (full size). A feature agrees with full size when its mean
+is within max(one pooled seed sd, tolerance_rel of full size); a reduced specimen may compare only
+the features that agree at its radius (postprocess.resolution).
 
   /usr/bin/python3 -m yade_scripts.resolution [configs/resolution.json]
 
@@ -25,6 +26,7 @@ SCHEMA = {
     "material_set": text(),
     "radii": list_of(number(0.5, 20.0), 2, 8, distinct=True),           # mm; the smallest is full size
     "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
+    "tolerance_rel": number(0.0, 0.5),   # see postprocess.resolution
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
 
