@@ -9,7 +9,7 @@ import numpy as np
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.diagnosis_scores import score, scores_markdown
-from postprocess.experiments import load_record
+from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import FEATURES
 from postprocess.results_io import RESULTS, write_atomic, write_json
 from yade_scripts import effects
@@ -73,7 +73,9 @@ def write_blind_record(folder, features, answer, material_set, sigma_n):
             measured[f] = {"value": seen, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
             continue
         sd = answer["noise_rel"] * max(abs(v), 1e-9)
-        measured[f] = {"value": float(v + sd * rng.standard_normal()), "noise": sd, "how": "synthetic measurement"}
+        lo, hi = VALUE_RANGES[f]   # a measurement stays a possible value (a fraction in [0, 1], ...)
+        measured[f] = {"value": float(np.clip(v + sd * rng.standard_normal(), lo, hi)), "noise": sd,
+                       "how": "synthetic measurement"}
     rec = {"name": answer["name"], "specimen": "configs/specimen.json", "material_set": material_set,
            "sigma_n": sigma_n, "measured": measured, "curves": []}
     folder.mkdir(parents=True, exist_ok=True)
@@ -98,7 +100,8 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     drawn = draw_experiments(cfg, lib, seed, n)
     run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
     for case, ans in drawn:
-        write_blind_record(out / "experiments", features_of(runs, case), ans, lib.mat["name"], spec["lateral_stress"])
+        measured = {f: v for f, v in features_of(runs, case).items() if f in cfg["features"]}   # what the diagnosis compares
+        write_blind_record(out / "experiments", measured, ans, lib.mat["name"], spec["lateral_stress"])
     write_json(out / "answers" / "key.json", [a for _, a in drawn])   # written after, read only by the scorer
     verdicts = {}
     for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
