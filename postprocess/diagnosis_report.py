@@ -6,7 +6,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from postprocess.diagnosis import Z_GAP  # noqa: E402
 from postprocess.features import FEATURES  # noqa: E402
 from postprocess.results_io import write_atomic  # noqa: E402
 
@@ -16,8 +15,9 @@ def fig_gaps(r, path):
     z = [g["z"] for g in r["gap_table"]]
     y = np.arange(len(feats))
     fig, ax = plt.subplots(figsize=(6, 0.5 * len(feats) + 1.5))
-    ax.axvspan(-Z_GAP, Z_GAP, color="0.9", label=f"inside scatter (|z| < {Z_GAP:g})")
-    ax.barh(y - 0.18, z, 0.35, color=["tab:red" if abs(v) >= Z_GAP else "tab:gray" for v in z], label="baseline")
+    zl = r["limits"]["z_feature"]
+    ax.axvspan(-zl, zl, color="0.9", label=f"inside the per-regime limit (|z| <= {zl:.2f})")
+    ax.barh(y - 0.18, z, 0.35, color=["tab:red" if f in r.get("gaps", []) else "tab:gray" for f in feats], label="baseline")
     if "after" in r:
         ax.barh(y + 0.18, [a["z"] for a in r["after"]], 0.35, color="tab:green", label=f"with {r['effect']}")
     ax.set_yticks(y, feats)
@@ -49,8 +49,11 @@ def write_paper_report(out, summary):
              f"<p>Reduced specimen: {summary['specimen']['radius_mm']:g} mm disks (the study uses the "
              "configs/specimen.json radius); the effect library is materials/effects.json; computed in "
              f"{summary['wall_time_s'] / 60:.1f} min this time (runs already in results/diagnosis-runs/ are "
-             "reused). A gap inside the combined seed scatter and measurement "
-             f"noise (|z| &lt; {Z_GAP:g}) is reported as no gap.</p>"]
+             "reused). A regime has a gap when its z (gap over seed scatter and measurement noise combined) "
+             "passes the family-wise limit z_feature calibrated on the library's own runs, or when the joint misfit "
+             "does; an effect is attributed only if it brings every regime back inside its limit, otherwise the "
+             "answer is unexplained. Only the regimes the resolution study finds at full size on this specimen are "
+             f"compared: {', '.join(summary.get('features', []))}.</p>"]
     for r in summary["records"]:
         fig_gaps(r, figs / f"gaps_{r['record']}.png")
         parts.append(f"<h2>{html.escape(r['record'])}</h2>")
@@ -62,13 +65,16 @@ def write_paper_report(out, summary):
                         f"{100 * r['shrink_raw']:.0f} % in rms z with the scatter counted)")
         lim = r["limits"]
         best = r["ranking"][0] if r["ranking"] else None
-        flagged = [g["feature"] for g in r["gap_table"] if g["verdict"] == "gap"]
-        if r["verdict"] == "no gap" and flagged:
-            verdict += (f" overall, although {', '.join(flagged)} stand{'s' if len(flagged) == 1 else ''} out feature by "
-                        f"feature (|z| &ge; {Z_GAP:g}): over the record's {len(r['features'])} features the misfit "
-                        "stays within what runs without any effect show, so one specimen's scatter and the "
-                        "measurement noise can account for it")
-        parts.append(f"<p>Verdict: {verdict}.</p><p>Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
+        if r.get("gaps"):
+            verdict += f"; regimes with a gap: <b>{', '.join(r['gaps'])}</b>"
+        if r["verdict"] == "unexplained" and best:
+            verdict += (f" (the closest effect, {best['effect']}, leaves a regime at |z| = {best['max_residual_z']:.1f} "
+                        f"against the limit {lim['z_feature']:.2f})")
+        if r.get("not_compared"):
+            verdict += (f". Measured but not compared on this specimen (not at full size here, see the resolution "
+                        f"study): {', '.join(r['not_compared'])}")
+        parts.append(f"<p>Verdict: {verdict}.</p><p>Per-regime limit |z| &le; {lim['z_feature']:.2f}. "
+                     f"Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
                      f"the gap limit {lim['nll_baseline']:.1f}"
                      + (f"; the best effect ({best['effect']}) improves it by {best['delta_nll']:.1f} (limit "
                         f"{lim['lr']:.1f}) and leaves {best['nll']:.1f} (an effect explains up to "
@@ -102,13 +108,13 @@ def write_paper_report(out, summary):
             parts.append(f"<tr><td>{k['effect']}</td><td>{k['magnitude']:.2f}</td><td>{k['nll']:.1f}</td>"
                          f"<td>{k['delta_nll']:+.1f}</td><td>{k['chi2']:.1f}</td><td>{k['weight']:.2f}</td></tr>")
         parts.append("</table>")
-        if "detectable_from" in r:
-            seen = [f"{e} (from u = {u:.2f})" for e, u in r["detectable_from"].items() if u is not None]
-            parts.append("<p>With this record's features and noise, " + (
-                f"only these effects would reach the likelihood-ratio limit at all: {', '.join(seen)}; the others "
-                "cannot be told from scatter by this record, whatever their size.</p>" if seen else
-                "no library effect would reach the likelihood-ratio limit, whatever its size: the record cannot "
-                "tell any of them from scatter.</p>"))
+        if "revealable_from" in r:
+            seen = [f"{e} (from u = {u:.2f})" for e, u in r["revealable_from"].items() if u is not None]
+            parts.append("<p>With this record's regimes and noise, " + (
+                f"these effects would show as a gap: {', '.join(seen)}; the others cannot be told from scatter by "
+                "this record, whatever their size.</p>" if seen else
+                "no library effect would show as a gap, whatever its size: the record cannot tell any of them "
+                "from scatter.</p>"))
         parts.append(f"<img src='figures/gaps_{r['record']}.png' style='max-width:60%'>")
     if summary.get("combined"):
         parts.append("<h2>The records together</h2><p>Each record is one specimen; features measured in all of them "

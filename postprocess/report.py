@@ -507,6 +507,12 @@ def build(study):
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
+    res = RESULTS / "resolution" / "summary.json"
+    if res.exists():   # make resolution: which disk size a reduced specimen may use, regime by regime
+        from postprocess import resolution
+        summary_res = json.loads(res.read_text())
+        fig = resolution.figure(summary_res, figs / "resolution.png")
+        md += ["", "## Resolution study (make resolution)", ""] + resolution.markdown(summary_res, fig.relative_to(out))
     for title, imgs in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)]
     write_atomic(out / "index.md", "\n".join(md) + "\n")

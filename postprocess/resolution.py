@@ -55,3 +55,58 @@ def valid_features(summary, radius):
     when the resolution study did not run this radius."""
     t = summary["radii"].get(f"{radius:g}")
     return None if t is None else list(t["agree"])
+
+
+def markdown(summary, figure=None):
+    """The resolution table (mean +- seed sd per radius, a cross where it disagrees with full size)."""
+    radii = list(summary["radii"])
+    lines = [f"Material set {summary['material_set']} at sigma_n = 0, {len(summary['seeds'])} seeds per radius. "
+             f"Rule: {summary['rule']} (tolerance_rel = {summary['tolerance_rel']:g}). Coarsest radius with every "
+             f"regime of full size: **{summary['chosen_radius']:g} mm**.", "",
+             "| feature | " + " | ".join(f"R = {r} mm" for r in radii) + " |", "|---" * (len(radii) + 1) + "|"]
+    for f, (unit, _) in FEATURES.items():
+        cells = []
+        for r in radii:
+            st = summary["radii"][r]["features"][f]
+            if st["mean"] is None:
+                cells.append("-")
+                continue
+            cells.append(f"{st['mean']:.4g} ± {st['sd'] or 0:.2g}" + ("" if st["agrees"] else " ✗"))
+        lines.append(f"| {f} ({unit}) | " + " | ".join(cells) + " |")
+    lines += ["", "✗: differs from full size by more than the rule allows; a study at that radius does not compare "
+              "this regime."]
+    if figure:
+        lines += ["", f"![resolution]({figure})"]
+    return lines
+
+
+def figure(summary, path):
+    """Every feature's difference from full size in units of what the rule allows (|d| <= 1 agrees)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    full = summary["radii"][f"{summary['full_radius']:g}"]["features"]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.set_prop_cycle(color=plt.cm.tab20.colors[::2] + plt.cm.tab20.colors[1::2])   # one colour per feature
+    for f in FEATURES:
+        ref = full[f]
+        pts = []
+        for t in summary["radii"].values():
+            st = t["features"][f]
+            if st["mean"] is None or ref["mean"] is None:
+                continue
+            pooled = np.sqrt(0.5 * ((st["sd"] or 0.0) ** 2 + (ref["sd"] or 0.0) ** 2))
+            allowed = max(pooled, summary["tolerance_rel"] * abs(ref["mean"]), 1e-12)
+            pts.append((t["radius"], (st["mean"] - ref["mean"]) / allowed))
+        if pts:
+            r, d = zip(*sorted(pts))
+            ax.plot(r, np.clip(d, -10, 10), marker="o", label=f)
+    ax.axhspan(-1, 1, color="0.85", zorder=0, label="agrees with full size")
+    ax.set_xlabel("disk radius (mm)")
+    ax.set_ylabel("(mean - full-size mean) / allowed difference\n(clipped at +-10)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -58,6 +58,11 @@ def make_case(study_name, series, material, specimen, loading):
     return c
 
 
+def full_size_radius():
+    """The disk radius (mm) of the study's specimen, the full size every reduced one is measured against."""
+    return read_config("configs/specimen.json", "configs/specimen.json")["radius"]
+
+
 def read_base(cfg, src):
     """Specimen and loading of a study-like config (paths + overrides), validated."""
     spec = {**read_config(cfg["specimen"], src), **cfg.get("specimen_overrides", {})}

@@ -14,7 +14,7 @@ from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import RESULTS, write_json
-from yade_scripts.cases import ROOT
+from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts.diagnosis_blind import validate
 from yade_scripts.diagnosis_library import PAPER_SCHEMA, RUNS, Library, diagnose_record, load_config, study_peak
@@ -32,7 +32,7 @@ def paper(cfg_path="configs/diagnosis.json"):
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
         results.append(r)
     summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
-               "specimen": {"radius_mm": spec["radius"], "reduced": True},
+               "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": cfg["features"],
                "wall_time_s": time.time() - t0}
     write_json(out / "summary.json", summary)
     from postprocess.diagnosis_report import write_paper_report

@@ -13,7 +13,7 @@ from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import FEATURES
 from postprocess.results_io import RESULTS, write_atomic, write_json
 from yade_scripts import effects
-from yade_scripts.cases import ROOT
+from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.diagnosis_library import (RUNS, VALIDATION_SCHEMA, Library, diagnose_record, features_of,
                                             load_config, run_all)
 
@@ -114,7 +114,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
         k["revealable"] = revealable(k, verdicts[k["name"]], lib, features_of(runs, cases[k["name"]]))
     write_json(out / "answers" / "key.json", key)
     scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
-              "features": cfg["features"], "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > 2.5},
+              "features": cfg["features"], "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
               "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
                                                                                 "nll_explains", "loo_top1")} if key else {},
               "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
