@@ -66,6 +66,8 @@ def study_cases():
         ("eccentricity too large", {"specimen_overrides": {"eccentricity": 80.0}}, "eccentricity"),
         ("plane above top", {"specimen_overrides": {"shear_part_top": 50.0}}, "shear_part_top"),
         ("specimen path", {"specimen": "configs/nope.json"}, "path"),
+        ("plate friction negative", {"specimen_overrides": {"plate_friction": -0.2}}, "plate_friction"),
+        ("plate friction text", {"specimen_overrides": {"plate_friction": "rough"}}, "plate_friction"),
         ("loading path", {"loading": "configs/nope.json"}, "path"),
     ]
     return out
@@ -88,6 +90,17 @@ def material_cases():
     out = [(f"{f}={v!r}", {f: v}, f) for f in _numeric(params.MaterialSet.SCHEMA, MATERIAL) for v in BAD_VALUES[:6]]
     out += [("nu above 1/3", {"nu": 0.4}, "nu"), ("unknown key", {"youngs": 1.0}, "youngs"),
             ("name escapes", {"name": "../../x"}, "name"), ("no wc", {"wc": ""}, "wc")]
+    # the mechanisms: a magnitude out of range, or a parameter the mechanism needs left out
+    agg = {"volume_fraction": 0.3, "diameter": [10.0, 20.0], "stiffness_ratio": 2.0, "strength_ratio": 1.5, "itz_factor": 0.5}
+    for f, bad in (("fracture_energy", [-0.1, 2.0, "x", None, "NaN"]), ("precracked_fraction", [-0.1, 0.9, "x", "Infinity"])):
+        out += [(f"{f}={v!r}", {f: v}, f) for v in bad]
+    for k in agg:
+        out.append((f"aggregates without {k}", {"aggregates": {j: v for j, v in agg.items() if j != k}}, f"aggregates.{k}"))
+    out += [("aggregates fraction 0.9", {"aggregates": {**agg, "volume_fraction": 0.9}}, "aggregates.volume_fraction"),
+            ("aggregates diameters reversed", {"aggregates": {**agg, "diameter": [20.0, 10.0]}}, "aggregates.diameter"),
+            ("aggregates itz 0", {"aggregates": {**agg, "itz_factor": 0.0}}, "aggregates.itz_factor"),
+            ("aggregates unknown key", {"aggregates": {**agg, "grading": 1}}, "aggregates.grading"),
+            ("aggregates a number", {"aggregates": 0.3}, "aggregates")]
     return out
 
 
@@ -169,6 +182,9 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (VALID, {"fractions": {"out_of_library": 0.7, "null": 0.6}}, "fractions"),
     (VALID, {"fractions": {"out_of_library": 0.1}}, "fractions.null"),
     (VALID, {"material_set": "wc0.5-eq"}, "name"),
+    (DIAG, {"features": ["peak_tau", "peak_strength"]}, "features[1]"), (DIAG, {"features": []}, "features"),
+    (DIAG, {"heldout_seeds": [11, 99]}, "heldout_seeds"), (DIAG, {"heldout_seeds": []}, "heldout_seeds"),
+    (VALID, {"heldout_seeds": [15]}, "heldout_seeds"),
 ])
 def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     p = tmp_path / "diag.json"
@@ -193,6 +209,32 @@ def test_bad_effect_library_names_the_field(tmp_path, edit, field):
     p.write_text(json.dumps(d))
     with pytest.raises(ConfigError) as e:
         effects.library(p)
+    assert e.value.field == field, str(e.value)
+
+
+def test_aggregates_the_specimen_cannot_hold_stop_before_the_run(tmp_path):
+    p = tmp_path / "coarse.json"
+    p.write_text(json.dumps({**MATERIAL, "name": "coarse", "aggregates": {
+        "volume_fraction": 0.55, "diameter": [90.0, 100.0], "stiffness_ratio": 2.0, "strength_ratio": 1.0, "itz_factor": 0.5}}))
+    d = {**json.loads(json.dumps(STUDY)), "material_sets": [str(p)], "determined_sets": []}
+    q = tmp_path / "study.json"
+    q.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(q)
+    assert e.value.field == "aggregates.volume_fraction" and "study.json" in e.value.source, str(e.value)
+
+
+@pytest.mark.parametrize("over, field", [({"radii": [5.0]}, "radii"), ({"radii": [5.0, 0.1]}, "radii[1]"),
+                                         ({"tolerance_rel": -1}, "tolerance_rel"), ({"seed": [1, 2]}, "seed"),
+                                         ({"material_set": "wc0.5-test"}, "material_set"),
+                                         ({"radii": [5.0, 40.0]}, "radii[1]")])
+def test_bad_resolution_config_names_the_field(tmp_path, over, field):
+    from yade_scripts.resolution import load_config
+    d = {**json.loads((ROOT / "configs/resolution.json").read_text()), **over}
+    p = tmp_path / "res.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
     assert e.value.field == field, str(e.value)
 
 
