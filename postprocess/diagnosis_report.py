@@ -102,6 +102,16 @@ def write_paper_report(out, summary):
                          f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
                          f"<td>{with_effect}</td></tr>")
         parts.append("</table>")
+        if r.get("absorbed"):
+            parts.append(f"<p>Baseline: the determined set <b>{html.escape(r['material_set'])}</b> (make determine). What its "
+                         "parameters absorbed, regime by regime, against the record's own set; the gap left is the "
+                         "model-form gap the effects are asked about:</p><table><tr><th>regime</th><th>experiment</th>"
+                         "<th>record's set</th><th>z</th><th>determined set</th><th>z</th></tr>")
+            for a in r["absorbed"]:
+                parts.append(f"<tr><td>{a['feature']}</td><td>{r['gap_table'][r['features'].index(a['feature'])]['experiment']:.3g}</td>"
+                             f"<td>{a['paper_set']:.3g}</td><td>{a['z_paper_set']:+.2f}</td><td>{a['determined_set']:.3g}</td>"
+                             f"<td>{a['z_determined_set']:+.2f}</td></tr>")
+            parts.append("</table>")
         parts.append("<table><tr><th>effect</th><th>fitted magnitude</th><th>-2 log L</th><th>improvement</th>"
                      "<th>chi2</th><th>Akaike weight</th></tr>")
         for k in r["ranking"]:

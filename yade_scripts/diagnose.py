@@ -3,12 +3,17 @@
   /usr/bin/python3 -m yade_scripts.diagnose paper [configs/diagnosis.json]
   /usr/bin/python3 -m yade_scripts.diagnose validate SEED N [configs/diagnosis-validation.json]
 
+`paper` diagnoses each record against the model with its determined parameters where `make
+determine` has run (results/determine/<record>/material.json), and reports per regime what those
+parameters absorbed against the record's own set; otherwise against the record's own set.
 Both build the effect library's signatures from sensitivity runs (yade_scripts.diagnosis_library),
 run on the Dask sweep runner and reused by config hash; the blind validation is
 yade_scripts.diagnosis_blind; the numbers are computed by postprocess.diagnosis."""
 import argparse
 import sys
 import time
+
+import numpy as np
 
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
@@ -17,7 +22,8 @@ from postprocess.results_io import RESULTS, write_json
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts.diagnosis_blind import validate
-from yade_scripts.diagnosis_library import PAPER_SCHEMA, RUNS, Library, diagnose_record, load_config, study_peak
+from yade_scripts.diagnosis_library import (PAPER_SCHEMA, RUNS, Library, diagnose_record, features_of, load_config,
+                                            run_all, study_peak)
 
 
 def paper(cfg_path="configs/diagnosis.json"):
@@ -27,8 +33,17 @@ def paper(cfg_path="configs/diagnosis.json"):
     results = []
     for name in cfg["records"]:
         rec = load_record(name)
-        lib = Library(cfg, {**spec, "lateral_stress": rec["sigma_n"]}, loading, rec["material_set"], RUNS).build()
-        r = diagnose_record(lib, rec)
+        spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
+        det = RESULTS / "determine" / name / "material.json"
+        if det.exists():   # the determined model: its parameters absorb what they can; the rest is model form
+            lib = Library(cfg, spec_r, loading, str(det), RUNS).build()
+            r = diagnose_record(lib, rec)
+            r["absorbed"] = absorbed_by_parameters(cfg, spec_r, loading, rec, lib, r)
+        else:
+            lib = Library(cfg, spec_r, loading, rec["material_set"], RUNS).build()
+            r = diagnose_record(lib, rec)
+            r["absorbed"] = None
+        r["material_set"] = lib.mat["name"]
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
         results.append(r)
     summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
@@ -41,6 +56,25 @@ def paper(cfg_path="configs/diagnosis.json"):
     return 0
 
 
+
+
+def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
+    """Per regime, the gap with the record's own (paper) set against the gap left with the
+    determined set: what the determined parameters absorbed (Kennedy and O'Hagan's calibration),
+    the rest being the model-form gap the effects are asked about. Baseline runs of the paper set only."""
+    paper = Library(cfg, spec, loading, rec["material_set"], RUNS)
+    base = [paper.base_case(s) for s in paper.base_seeds]
+    run_all(cfg, base, RUNS, f"baseline of {rec['material_set']}")
+    mean, _ = dg._mean_sd([features_of(RUNS, c) for c in base], r["features"])
+    s = np.array(r["scatter"])
+    out = []
+    for j, f in enumerate(r["features"]):
+        z_paper = (rec["values"][f] - mean[j]) / s[j]
+        z_det = (rec["values"][f] - r["baseline_mean"][j]) / s[j]
+        out.append({"feature": f, "paper_set": float(mean[j]), "determined_set": r["baseline_mean"][j],
+                    "z_paper_set": float(z_paper), "z_determined_set": float(z_det),
+                    "absorbed": float(abs(z_paper) - abs(z_det))})
+    return out
 
 
 def main(argv=None):
