@@ -18,7 +18,7 @@ materials: setup
 	$(PY) -m postprocess.materials_table
 
 calibrate: setup
-	$(PY) -m yade_scripts.calibrate
+	$(PY) -m yade_scripts.model.calibrate
 
 study: setup materials calibrate
 	$(PY) -m yade_scripts.study configs/study.json
@@ -27,12 +27,12 @@ study-quick: setup materials
 	$(PY) -m yade_scripts.study configs/study-quick.json
 
 check-law: setup
-	$(PY) -m yade_scripts.check_law configs/check-law.json
+	$(PY) -m yade_scripts.model.check_law configs/check-law.json
 
 bench: bench-law
 
 bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json)
-	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.bench_law configs/bench-law.json
+	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.model.bench_law configs/bench-law.json
 
 diagnose: setup materials     ## the paper's records against the model and the effect library
 	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json

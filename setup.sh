@@ -12,7 +12,7 @@ if [ -n "$missing" ]; then
   apt-get update -q >/dev/null
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q $missing >/dev/null
 fi
-v=$(/usr/bin/python3 -c "import sys; sys.path.insert(0, '.'); from yade_scripts import yadeenv; print(yadeenv.version())" 2>/dev/null | tail -1) \
-  || die "YADE does not import from /usr/bin/python3 (see yade_scripts/yadeenv.py)"
+v=$(/usr/bin/python3 -c "import sys; sys.path.insert(0, '.'); from yade_scripts.model import yadeenv; print(yadeenv.version())" 2>/dev/null | tail -1) \
+  || die "YADE does not import from /usr/bin/python3 (see yade_scripts/model/yadeenv.py)"
 [ "$v" = "2023.02a" ] || die "YADE 2023.02a required, found '$v'"
 echo "setup: ok, YADE $v on $(/usr/bin/python3 --version)"

@@ -9,7 +9,6 @@ import pandas as pd
 from materials import params, strength
 from postprocess.results_io import RESULTS, write_atomic
 
-PRINTED_DECIMALS = 2  # Table 2 prints stresses to two decimals
 
 
 def table2_rows():

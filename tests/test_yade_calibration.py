@@ -3,7 +3,7 @@ import pytest
 
 from materials import params
 
-calibrate = pytest.importorskip("yade_scripts.calibrate")
+calibrate = pytest.importorskip("yade_scripts.model.calibrate")
 
 # closed form: materials/lattice.py (Griffiths & Mustoe 2001); bounds of the calibration issue
 E_TOL_PCT, NU_TOL = 3.0, 0.02
@@ -22,7 +22,7 @@ def test_block_hits_E_and_nu(wc, assembly):
 
 
 def test_range_below_one_rejected():
-    from yade_scripts.scene import Assembly
+    from yade_scripts.model.scene import Assembly
     lp = params.link_params(params.paper_set("0.6", "test"), 0.0025, 0.1)
     with pytest.raises(ValueError, match="interaction_range"):
         Assembly([[0, 0], [0.005, 0]], 0.0025, lp, interaction_range=0.9)

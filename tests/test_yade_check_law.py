@@ -24,7 +24,7 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))
     env = {**os.environ, "DEFA_RESULTS": str(tmp_path / "results"), "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
-    r = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.check_law", str(p)], env=env, cwd=ROOT,
+    r = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.model.check_law", str(p)], env=env, cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads((tmp_path / "results/check-law/summary.json").read_text())

@@ -5,8 +5,8 @@ import pytest
 
 from materials import params
 
-plates = pytest.importorskip("yade_scripts.plates")
-from yade_scripts.scene import Assembly  # noqa: E402
+plates = pytest.importorskip("yade_scripts.model.plates")
+from yade_scripts.model.scene import Assembly  # noqa: E402
 from yade import O, Vector3  # noqa: E402
 
 LP = params.link_params(params.paper_set("0.6", "test"), 0.0025, 0.1)

@@ -10,7 +10,7 @@ from materials import params
 from materials.table1 import INTACT, CRACKED, SEPARATED
 from postprocess import reference_law as ref
 
-sl = pytest.importorskip("yade_scripts.single_link")
+sl = pytest.importorskip("yade_scripts.model.single_link")
 
 REL_TOL = 1e-6  # forces relative to the link's strength scale max(T, C)
 LP = params.link_params(params.paper_set("0.6", "test"), 0.0025, 0.1)

@@ -5,7 +5,7 @@ import json
 import pandas as pd
 import pytest
 
-pytest.importorskip("yade_scripts.yadeenv").load()
+pytest.importorskip("yade_scripts.model.yadeenv").load()
 
 
 def tiny_study(tmp_path, **over):

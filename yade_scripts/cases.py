@@ -82,7 +82,7 @@ def check_case(case, source):
         params.calibration_factors(spec.assembly)
     except ConfigError as e:
         raise ConfigError(source, "packing_disorder", f"a packing with a stiffness calibration ({e}; "
-                          f"fit one: python3 -m yade_scripts.calibrate --fit {spec.assembly})", spec.packing_disorder) from None
+                          f"fit one: python3 -m yade_scripts.model.calibrate --fit {spec.assembly})", spec.packing_disorder) from None
     params.link_params(mat, spec.radius * MM, spec.thickness * MM, spec.assembly)
     mechanisms.check_aggregates(mat, spec.width * MM, spec.height * MM, spec.seed,
                                 f"{source} (case {case['case_id']}: material)")
@@ -149,7 +149,7 @@ def case_command(argv, module, doc, run_one, done):
     no traceback."""
     import argparse
     import sys
-    from yade_scripts.yadeenv import working_folder
+    from yade_scripts.model.yadeenv import working_folder
     ap = argparse.ArgumentParser(prog=f"python3 -m {module}", description=doc)
     ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")
     ap.add_argument("out", metavar="OUT_DIR", help="the case folder to write")

@@ -60,7 +60,7 @@ class SpecimenConfig:
         "strength_cov": number(0.0, 0.33), "seed": integer(0, 2 ** 32 - 1),
         "rotation_locked_fraction": number(0.0, 1.0), "steel_stiffness_factor": number(0.0, 10.0, lo_open=True),
         "packing_disorder": optional(number(0.0, 0.25), 0.0),
-        "plate_friction": optional(nullable(number(0.0, 2.0))),   # null: glued plates (yade_scripts/plates.py)
+        "plate_friction": optional(nullable(number(0.0, 2.0))),   # null: glued plates (yade_scripts/model/plates.py)
     }
 
     @classmethod

@@ -84,7 +84,7 @@ def run_case(case, folder):
             (folder / "case.json").write_text(json.dumps(case, indent=2))
             env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
             with open(folder / "log.txt", "w") as log:
-                module = "yade_scripts.tension_test" if case.get("test") == "tension" else "yade_scripts.shear_test"
+                module = "yade_scripts.model.tension_test" if case.get("test") == "tension" else "yade_scripts.model.shear_test"
                 p = subprocess.run([PY, "-m", module, str(folder / "case.json"), str(folder)],   # works in its folder
                                    stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(folder),
                                    preexec_fn=_die_with_parent, pass_fds=(lock.fileno(),))

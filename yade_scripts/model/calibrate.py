@@ -11,9 +11,9 @@ from materials import mechanisms, params, schema
 from materials.seeds import stream
 from materials.errors import ConfigError
 from materials.schema import integer, number
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.geometry import disordered_lattice
-from yade_scripts.scene import Assembly
+from yade_scripts.model.scene import Assembly
 
 yade = yadeenv.load()
 from yade import O  # noqa: E402

@@ -1,7 +1,7 @@
 """Direct tension test on the same assembly as the shear test: a block of the specimen's lattice,
 bottom row held, top row pulled up at the plate velocity; ft = peak force / (width x thickness).
 
-Usage: /usr/bin/python3 -m yade_scripts.tension_test CASE.json OUT_DIR (a resolved case whose
+Usage: /usr/bin/python3 -m yade_scripts.model.tension_test CASE.json OUT_DIR (a resolved case whose
 `tension` entry gives the block's width and height in mm; yade_scripts/determine.py makes them).
 Writes run.json (peak stress `ft` in Pa, completed) and history.csv (step, displacement m,
 stress Pa, events)."""
@@ -15,10 +15,10 @@ import numpy as np
 
 from materials import mechanisms, params
 from materials.seeds import stream
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.geometry import disordered_lattice
 from yade_scripts.loading import validate_loading
-from yade_scripts.scene import Assembly
+from yade_scripts.model.scene import Assembly
 from yade_scripts.specimen import MM, load_specimen
 
 yade = yadeenv.load()
@@ -72,7 +72,7 @@ def run(case, out):
 
 def main(argv=None):
     from yade_scripts.cases import case_command
-    return case_command(argv, "yade_scripts.tension_test", __doc__.split("\n\n")[0], run,
+    return case_command(argv, "yade_scripts.model.tension_test", __doc__.split("\n\n")[0], run,
                         lambda info: f"ft {info['ft'] / 1e6:.3f} N/mm2")
 
 

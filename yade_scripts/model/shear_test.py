@@ -1,6 +1,6 @@
 """Run one case of the one-plane shear test in YADE and write its result folder.
 
-Usage: /usr/bin/python3 -m yade_scripts.shear_test CASE.json OUT_DIR
+Usage: /usr/bin/python3 -m yade_scripts.model.shear_test CASE.json OUT_DIR
 CASE.json is a fully resolved case (see yade_scripts/cases.py). OUT_DIR receives run.json,
 history.csv (appended while running), events.csv and snapshots/*.npz."""
 import csv
@@ -16,11 +16,11 @@ import numpy as np
 from materials import mechanisms, params
 from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
-from yade_scripts.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
-from yade_scripts.plates import PlateFriction
-from yade_scripts.scene import Assembly
+from yade_scripts.model.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
+from yade_scripts.model.plates import PlateFriction
+from yade_scripts.model.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 
 yade = yadeenv.load()
@@ -100,9 +100,10 @@ class ShearTest:
                     self.edge_forces[ids[k]] = self.edge_forces.get(ids[k], 0.0) + sign * f
         self.plate_velocity(0.0)
         self.gauges = g.gauge_points()
+        self._link_set = set(self.a.links)   # snapshot() tells links from contacts by it
 
     def plate_velocity(self, v):
-        for k in self.geo.load:   # x is the plate's friction's (yade_scripts/plates.py) or held at 0
+        for k in self.geo.load:   # x is the plate's friction's (yade_scripts/model/plates.py) or held at 0
             st = O.bodies[self.a.ids[k]].state
             st.vel = Vector3(st.vel[0], -v, 0)
 
@@ -202,7 +203,6 @@ class ShearTest:
                          "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
         (self.out / "run.json").write_text(json.dumps(self.run_info, indent=2))
         self.build()
-        self._link_set = set(self.a.links)
         vtk = int(self.loading.get("vtk_interval", 0))
         if vtk:   # ParaView: the disks every vtk steps by YADE ("intr" crashes YADE 2023.02a here), links and cracks by us
             (self.out / "vtk").mkdir(exist_ok=True)
@@ -312,7 +312,7 @@ class ShearTest:
 
 def main(argv=None):
     from yade_scripts.cases import case_command
-    return case_command(argv, "yade_scripts.shear_test", __doc__.split("\n\n")[0],
+    return case_command(argv, "yade_scripts.model.shear_test", __doc__.split("\n\n")[0],
                         lambda case, out: ShearTest(case, out).run(),
                         lambda info: f"peak tau {info['peak_tau'] / 1e6:.3f} N/mm2")
 

@@ -4,9 +4,9 @@ import os
 
 import numpy as np
 
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.geometry import near_pairs
-from yade_scripts import law as table1
+from yade_scripts.model import law as table1
 
 yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
@@ -83,7 +83,7 @@ class Assembly:
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the
         # law itself visits few links
-        run = "__import__('yade_scripts.law').law.RUNNERS['{}']()"
+        run = "__import__('yade_scripts.model.law').model.law.RUNNERS['{}']()"
         O.engines = O.engines[:3] + [PyRunner(command=run.format("step"), iterPeriod=1, label="table1"), self.newton,
                                      PyRunner(command=run.format("after"), iterPeriod=1, label="table1_after")]
 

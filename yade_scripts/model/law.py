@@ -36,7 +36,7 @@ per-step Python engine applies them.
 """
 import math
 
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 
 yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402
@@ -209,7 +209,7 @@ class Table1Law:
             self.bridge_step()
         if self.steel:
             self.steel_step()
-        for hook in self.boundary:   # e.g. plate friction (yade_scripts/plates.py)
+        for hook in self.boundary:   # e.g. plate friction (yade_scripts/model/plates.py)
             hook()
 
     def after_integration(self):

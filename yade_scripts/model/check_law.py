@@ -18,10 +18,10 @@ from materials.schema import integer, map_of, text
 from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
 from postprocess import reference_law as ref
 from postprocess.results_io import RESULTS, write_json
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_base
-from yade_scripts.law import real_interaction, scalar_forces
-from yade_scripts.shear_test import ShearTest
+from yade_scripts.model.law import real_interaction, scalar_forces
+from yade_scripts.model.shear_test import ShearTest
 
 yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402
@@ -113,7 +113,7 @@ def compare(rec, r, law, steps_of):
                           "yade_step": y_ev[k]["step"], "reference_step": r_ev[k]["step"]}
                          for k in both if (y_ev[k]["mode"], y_ev[k]["step"]) != (r_ev[k]["mode"], r_ev[k]["step"])),
                         key=lambda m: m["reference_step"])
-    # the forces each event was judged with (a tension cut-off: Fn only, see yade_scripts.law.EVENT_FIELDS)
+    # the forces each event was judged with (a tension cut-off: Fn only, see yade_scripts.model.law.EVENT_FIELDS)
     ev_dF = [max(abs(y_ev[k]["Fn"] - r_ev[k]["Fn"]),
                  0.0 if y_ev[k]["Fs"] is None else abs(y_ev[k]["Fs"] - r_ev[k]["Fs"])) / scale
              for k in both if y_ev[k]["step"] == r_ev[k]["step"]]
@@ -242,11 +242,11 @@ def load_config(path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.check_law", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.check_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
     args = ap.parse_args(argv)
     out = RESULTS / "check-law"
-    rc = yadeenv.working_folder(out, "yade_scripts.check_law", [Path(args.config).resolve()])
+    rc = yadeenv.working_folder(out, "yade_scripts.model.check_law", [Path(args.config).resolve()])
     if rc is not None:
         return rc
     try:

@@ -2,9 +2,9 @@
 relative displacements; records what YADE's Table 1 composition did at every step."""
 import numpy as np
 
-from yade_scripts import yadeenv
-from yade_scripts.scene import Assembly
-from yade_scripts.law import SteelLink, scalar_forces
+from yade_scripts.model import yadeenv
+from yade_scripts.model.scene import Assembly
+from yade_scripts.model.law import SteelLink, scalar_forces
 
 yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402

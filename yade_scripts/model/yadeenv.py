@@ -41,7 +41,7 @@ def working_folder(folder, module, argv):
     folder.mkdir(parents=True, exist_ok=True)
     if Path.cwd().resolve() == folder:
         return None
-    root = str(Path(__file__).resolve().parent.parent)
+    root = str(Path(__file__).resolve().parents[2])   # the package root
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
     if env.get("DEFA_RESULTS"):   # a relative results folder means the caller's, not the child's
         env["DEFA_RESULTS"] = str(Path(env["DEFA_RESULTS"]).resolve())

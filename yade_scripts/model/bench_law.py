@@ -14,9 +14,9 @@ from pathlib import Path
 from materials import params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.results_io import RESULTS, move_aside, write_json
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_config, resolve_study
-from yade_scripts.shear_test import ShearTest
+from yade_scripts.model.shear_test import ShearTest
 
 yade = yadeenv.load()
 from yade import O  # noqa: E402
@@ -86,10 +86,10 @@ def whole_case(study_path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.bench_law", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.bench_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/bench-law.json", help="benchmark config (default: %(default)s)")
     args = ap.parse_args(argv)
-    rc = yadeenv.working_folder(RESULTS / "bench", "yade_scripts.bench_law", [Path(args.config).resolve()])
+    rc = yadeenv.working_folder(RESULTS / "bench", "yade_scripts.model.bench_law", [Path(args.config).resolve()])
     if rc is not None:
         return rc
     cfg = schema.load(args.config, SCHEMA)

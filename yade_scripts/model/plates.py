@@ -7,7 +7,7 @@ at most mu_p N, or mu_p N against the slip otherwise; N is the disk's push on th
 normal direction stays held: the plate moves the disk, or holds it, in y)."""
 import math
 
-from yade_scripts import yadeenv
+from yade_scripts.model import yadeenv
 
 yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402

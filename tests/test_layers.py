@@ -1,0 +1,31 @@
+"""The package's layers, read from the source: only yade_scripts/model imports YADE, postprocess and
+materials never import yade_scripts, the reference never imports the engine."""
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+YADE_IMPORT = re.compile(r"^\s*(from yade\b|import yade\b|.*yadeenv\.load\(\))", re.M)
+
+
+def modules(folder):
+    return [p for p in (ROOT / folder).rglob("*.py")]
+
+
+def test_only_the_model_drives_yade():
+    outside = [str(p.relative_to(ROOT)) for folder in ("yade_scripts", "postprocess", "materials")
+               for p in modules(folder) if "model" not in p.relative_to(ROOT).parts and YADE_IMPORT.search(p.read_text())]
+    assert outside == []
+    inside = [p.name for p in modules("yade_scripts/model") if YADE_IMPORT.search(p.read_text())]
+    assert {"law.py", "scene.py", "shear_test.py"} <= set(inside)
+
+
+def test_postprocess_and_materials_never_import_the_runner():
+    bad = [str(p.relative_to(ROOT)) for folder in ("postprocess", "materials") for p in modules(folder)
+           if re.search(r"^\s*(from|import) yade_scripts", p.read_text(), re.M)]
+    assert bad == []
+
+
+def test_the_reference_shares_only_table1_names_with_the_engine():
+    text = (ROOT / "postprocess/reference_law.py").read_text()
+    imports = {a or b for a, b in re.findall(r"^(?:from ([\w.]+) import|import ([\w.]+))", text, re.M)}
+    assert imports <= {"numpy", "materials.table1"}, imports
