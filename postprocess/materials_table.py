@@ -7,7 +7,7 @@ import sys
 import pandas as pd
 
 from materials import params, strength
-from postprocess.results_io import RESULTS, write_atomic
+from postprocess.results_io import results_root, write_atomic
 
 
 
@@ -54,7 +54,7 @@ def main(argv=None):
     argparse.ArgumentParser(prog="python3 -m postprocess.materials_table",
                             description="Write results/materials/table2.{csv,md}: Table 2, paper against computed.").parse_args(argv)
     df = table2_rows()
-    out = RESULTS / "materials"
+    out = results_root() / "materials"
     write_atomic(out / "table2.csv", df.to_csv(index=False))
     write_atomic(out / "table2.md", "# Table 2, paper against computed\n\n" + to_markdown(df))
     print(f"wrote {out / 'table2.csv'} and table2.md ({len(df)} rows)")

@@ -16,7 +16,7 @@ import pandas as pd  # noqa: E402
 
 from materials import params  # noqa: E402
 from postprocess import features  # noqa: E402
-from postprocess.results_io import RESULTS, write_atomic  # noqa: E402
+from postprocess.results_io import results_root, write_atomic  # noqa: E402
 
 MODE_COLORS = {"crack_slide": "tab:blue", "crack_separation": "tab:orange", "tension_cutoff": "tab:red",
                "separation": "tab:gray", "steel_yield": "tab:green", "steel_rupture": "black"}
@@ -54,7 +54,7 @@ class Case:
 
 
 def load_cases(study):
-    d = RESULTS / study
+    d = results_root() / study
     cases = [Case(f) for f in sorted(d.iterdir()) if f.is_dir() and (f / "run.json").exists()
              and json.loads((f / "run.json").read_text()).get("completed")] if d.exists() else []
     if not cases:
@@ -423,7 +423,7 @@ def to_html(md_lines, title):
 
 def build(study):
     cases = load_cases(study)
-    out = RESULTS / ("report" if study == "default" else f"report-{study}")
+    out = results_root() / ("report" if study == "default" else f"report-{study}")
     figs = out / "figures"
     main = [c for c in cases if c.series == "table2"]
     facts = params.paper_facts()["concrete"]
@@ -469,7 +469,7 @@ def build(study):
                                                    "rate_convergence": rc,
                                                    "cases": {r["case"]: {"peak_tau": r["peak_tau_N/mm2"], **r} for r in table}},
                                                   indent=2, default=str))
-    diag = RESULTS / "diagnosis" / "report.html"
+    diag = results_root() / "diagnosis" / "report.html"
     md = [f"# defa-yade study '{study}'", "", "Every number below is computed from the case folders under "
           f"`results/{study}/`; the case table is also in `cases.csv`.", ""]
     if diag.exists():
@@ -507,7 +507,7 @@ def build(study):
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
-    res = RESULTS / "resolution" / "summary.json"
+    res = results_root() / "resolution" / "summary.json"
     if res.exists():   # make resolution: which disk size a reduced specimen may use, regime by regime
         from postprocess import resolution
         summary_res = json.loads(res.read_text())
@@ -531,8 +531,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     try:
         safe_name(args.study, "command line", "STUDY")
-        if not any((RESULTS / args.study).glob("*/run.json")):
-            raise ConfigError("command line", "STUDY", f"a study with finished cases in {RESULTS} "
+        if not any((results_root() / args.study).glob("*/run.json")):
+            raise ConfigError("command line", "STUDY", f"a study with finished cases in {results_root()} "
                               f"(run: python3 -m yade_scripts.study configs/<study>.json)", args.study)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -5,11 +5,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
 
 
 def results_root():
-    """The results folder as the environment says now (RESULTS is the one at import)."""
+    """The results folder: DEFA_RESULTS as the environment says now, else results/ of the package."""
     return Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
 
 

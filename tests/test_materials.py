@@ -94,11 +94,7 @@ def test_broken_json_is_named(tmp_path):
 
 
 def test_table2_written(results_dir):
-    from postprocess import materials_table
-    import importlib
-    from postprocess import results_io
-    importlib.reload(results_io)
-    importlib.reload(materials_table)
+    from postprocess import materials_table   # the results folder is read when it writes, not at import
     materials_table.main([])
     import pandas as pd
     df = pd.read_csv(results_dir / "materials" / "table2.csv")

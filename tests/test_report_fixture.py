@@ -1,7 +1,6 @@
 """The study report from a committed set of case folders (tests/fixtures/study-tiny, made by a
 tiny study): no YADE. Its tables are real tables in a browser, its figures load, and its numbers
 are those of the case files."""
-import importlib
 import json
 import shutil
 from pathlib import Path
@@ -21,14 +20,10 @@ def report(tmp_path_factory):
     shutil.copytree(FIXTURE, root / "tiny")
     mp = pytest.MonkeyPatch()
     mp.setenv("DEFA_RESULTS", str(root))
-    from postprocess import results_io, report as rep
-    importlib.reload(results_io)
-    importlib.reload(rep)
+    from postprocess import report as rep
     out = rep.build("tiny")
     yield out, root
     mp.undo()
-    importlib.reload(results_io)
-    importlib.reload(rep)
 
 
 def test_every_case_in_the_table_with_its_own_numbers(report):
@@ -87,13 +82,9 @@ def test_a_custom_set_with_any_wc_reports(tmp_path):
     mp = pytest.MonkeyPatch()
     mp.setenv("DEFA_RESULTS", str(root))
     try:
-        from postprocess import results_io, report as rep
-        importlib.reload(results_io)
-        importlib.reload(rep)
+        from postprocess import report as rep
         out = rep.build("tiny")
         assert "No case of this study has a paper value" in (out / "index.md").read_text()
         assert len(pd.read_csv(out / "cases.csv")) == 4
     finally:
         mp.undo()
-        importlib.reload(results_io)
-        importlib.reload(rep)

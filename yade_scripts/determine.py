@@ -24,7 +24,7 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text
 from postprocess import determination as det
 from postprocess.experiments import load_record
-from postprocess.results_io import RESULTS, move_aside, write_json
+from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
@@ -41,7 +41,9 @@ SCHEMA = {
     "max_log_step": number(0.01, 2.0),                          # largest change of log k per check
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
-RUNS = RESULTS / "determine-runs"   # <record>/ and predict-<record>/: simulations, reused by config hash
+def runs_root():
+    """<record>/ and predict-<record>/: the simulations, reused by config hash."""
+    return results_root() / "determine-runs"
 NEEDED = {"peak_tau": "peak_tau", "mu": "friction", "ft": "ft"}   # quantity -> the record's field
 
 
@@ -126,8 +128,8 @@ def determine(record, cfg_path="configs/determine.json"):
     rec = load_record(record)
     target, noise = targets_of(rec)
     base = params.material_set(rec["material_set"]).to_dict()
-    out = RESULTS / "determine" / rec["name"]
-    tests = Tests(cfg, spec, loading, RUNS / rec["name"])   # one folder per record: records may run at once
+    out = results_root() / "determine" / rec["name"]
+    tests = Tests(cfg, spec, loading, runs_root() / rec["name"])   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
     d = cfg["log_step"]
     k0 = np.zeros(len(det.PARAMETERS))
@@ -195,7 +197,7 @@ def eq_mapping(summary):
 def predict(src, dst, cfg_path="configs/determine.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(cfg_path)
-    p = RESULTS / "determine" / src / "summary.json"
+    p = results_root() / "determine" / src / "summary.json"
     if not p.exists():
         raise ConfigError("make predict", "FROM", f"a determined record (run: make determine RECORD={src})", src)
     learnt = eq_mapping(json.loads(p.read_text()))
@@ -209,10 +211,10 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    tests = Tests(cfg, spec, loading, RUNS / f"predict-{rec['name']}")
+    tests = Tests(cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
-    out = RESULTS / "predict" / f"{src}-to-{rec['name']}"
+    out = results_root() / "predict" / f"{src}-to-{rec['name']}"
     move_aside(out)   # a finished prediction is kept, never overwritten
     summary = {"from": src, "to": rec["name"], "learnt_factors_on_eq_values": learnt, "material_set": mat,
                "uses_of_to": "f'c, E and nu of the record; tensile strain and density of its set; none of its C, mu or ft",

@@ -18,29 +18,29 @@ import numpy as np
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
-from postprocess.results_io import RESULTS, write_json
+from postprocess.results_io import results_root, write_json
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts.diagnosis_blind import validate
-from yade_scripts.diagnosis_library import (PAPER_SCHEMA, RUNS, Library, diagnose_record, features_of, load_config,
-                                            run_all, study_peak)
+from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, diagnose_record, features_of, load_config,
+                                            run_all, runs_root, study_peak)
 
 
 def paper(cfg_path="configs/diagnosis.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA)
-    out = RESULTS / "diagnosis"
+    out = results_root() / "diagnosis"
     results = []
     for name in cfg["records"]:
         rec = load_record(name)
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
-        det = RESULTS / "determine" / name / "material.json"
+        det = results_root() / "determine" / name / "material.json"
         if det.exists():   # the determined model: its parameters absorb what they can; the rest is model form
-            lib = Library(cfg, spec_r, loading, str(det), RUNS).build()
+            lib = Library(cfg, spec_r, loading, str(det), runs_root()).build()
             r = diagnose_record(lib, rec)
             r["absorbed"] = absorbed_by_parameters(cfg, spec_r, loading, rec, lib, r)
         else:
-            lib = Library(cfg, spec_r, loading, rec["material_set"], RUNS).build()
+            lib = Library(cfg, spec_r, loading, rec["material_set"], runs_root()).build()
             r = diagnose_record(lib, rec)
             r["absorbed"] = None
         r["material_set"] = lib.mat["name"]
@@ -62,10 +62,10 @@ def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
     """Per regime, the gap with the record's own (paper) set against the gap left with the
     determined set: what the determined parameters absorbed (Kennedy and O'Hagan's calibration),
     the rest being the model-form gap the effects are asked about. Baseline runs of the paper set only."""
-    paper = Library(cfg, spec, loading, rec["material_set"], RUNS)
+    paper = Library(cfg, spec, loading, rec["material_set"], runs_root())
     base = [paper.base_case(s) for s in paper.base_seeds]
-    run_all(cfg, base, RUNS, f"baseline of {rec['material_set']}")
-    mean, _ = dg._mean_sd([features_of(RUNS, c) for c in base], r["features"])
+    run_all(cfg, base, runs_root(), f"baseline of {rec['material_set']}")
+    mean, _ = dg._mean_sd([features_of(runs_root(), c) for c in base], r["features"])
     s = np.array(r["scatter"])
     out = []
     for j, f in enumerate(r["features"]):

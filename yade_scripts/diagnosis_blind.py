@@ -11,11 +11,11 @@ from postprocess import diagnosis as dg
 from postprocess.diagnosis_scores import score, scores_markdown
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import FEATURES
-from postprocess.results_io import RESULTS, write_atomic, write_json
+from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, full_size_radius
-from yade_scripts.diagnosis_library import (RUNS, VALIDATION_SCHEMA, Library, diagnose_record, features_of,
-                                            load_config, run_all)
+from yade_scripts.diagnosis_library import (VALIDATION_SCHEMA, Library, diagnose_record, features_of,
+                                            load_config, run_all, runs_root)
 
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
 
@@ -89,12 +89,12 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     cfg, (spec, loading) = load_config(ROOT / cfg_path, VALIDATION_SCHEMA)
     if n < 1:
         raise ConfigError("make validate-diagnosis", "N", "an integer >= 1", n)
-    top = RESULTS / "diagnosis-validation"
+    top = results_root() / "diagnosis-validation"
     out = top / str(seed)
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
                          f"(move it aside to redo it)")
-    runs = RUNS
+    runs = runs_root()
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
     out.mkdir(parents=True, exist_ok=True)
     drawn = draw_experiments(cfg, lib, seed, n)

@@ -12,12 +12,14 @@ from materials.schema import check_fields, integer, list_of, nullable, number, o
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.features import FEATURES, case_features
-from postprocess.results_io import RESULTS
+from postprocess.results_io import results_root
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config
 from yade_scripts.study import run_sweep
 
-RUNS = RESULTS / "diagnosis-runs"   # every library, synthetic and rerun case, reused by config hash
+def runs_root():
+    """Every library, synthetic and rerun case, reused by config hash."""
+    return results_root() / "diagnosis-runs"
 CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
 SEED = integer(0, 2 ** 32 - 1)
 COMMON_SCHEMA = {   # both diagnosis configs
@@ -208,7 +210,7 @@ def revealable_from(sig, mean, s, limits):
 
 def study_peak(material_set, sigma_n, study="default"):
     """Peak tau (N/mm2) of the full-size study case with this set, if `make study` has run."""
-    d = RESULTS / study
+    d = results_root() / study
     for f in sorted(d.glob("*/run.json")) if d.exists() else []:
         run = json.loads(f.read_text())
         c = run.get("case", {})

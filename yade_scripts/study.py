@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from materials.errors import ConfigError
-from postprocess.results_io import RESULTS, move_aside, write_json
+from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts.cases import resolve_study
 
 PY = "/usr/bin/python3"
@@ -198,7 +198,7 @@ def main(argv=None):
         return 2
     for note in study["notes"]:
         print(note)
-    out = RESULTS / study["name"]
+    out = results_root() / study["name"]
     t0 = time.time()
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from materials import params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
-from postprocess.results_io import RESULTS, move_aside, write_json
+from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_config, resolve_study
 from yade_scripts.model.shear_test import ShearTest
@@ -44,7 +44,7 @@ def measure(packing, cfg, material=None, until_events=0, tag=""):
     name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "") + (f"-{tag}" if tag else "")
     case = {"case_id": name, "specimen": spec, "loading": loading,
             "material": material or params.material_set(cfg["material_set"]).to_dict()}
-    st = ShearTest(case, RESULTS / "bench" / name)
+    st = ShearTest(case, results_root() / "bench" / name)
     st.build()
     st.start_loading()
     O.run(cfg["preload_steps"], True)   # load the specimen so the law has work to do
@@ -73,7 +73,7 @@ def whole_case(study_path):
     """The study's first case at full size, profiled: the share of its wall time in the law's Python runners."""
     _, cases = resolve_study(study_path)
     case = cases[0]
-    out = RESULTS / "bench" / "whole-case"
+    out = results_root() / "bench" / "whole-case"
     move_aside(out)
     print(f"bench-law: whole case {case['case_id']} ({study_path}) ...", flush=True)
     info = ShearTest(case, out).run(progress=False)
@@ -89,7 +89,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.bench_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/bench-law.json", help="benchmark config (default: %(default)s)")
     args = ap.parse_args(argv)
-    rc = yadeenv.working_folder(RESULTS / "bench", "yade_scripts.model.bench_law", [Path(args.config).resolve()])
+    rc = yadeenv.working_folder(results_root() / "bench", "yade_scripts.model.bench_law", [Path(args.config).resolve()])
     if rc is not None:
         return rc
     cfg = schema.load(args.config, SCHEMA)
@@ -107,8 +107,8 @@ def main(argv=None):
                              for name, m in mats.items()}
     if cfg.get("whole_case_study"):
         out["whole_case"] = whole_case(cfg["whole_case_study"])
-    write_json(RESULTS / "bench" / "law.json", out)
-    print(f"wrote {RESULTS / 'bench' / 'law.json'}")
+    write_json(results_root() / "bench" / "law.json", out)
+    print(f"wrote {results_root() / 'bench' / 'law.json'}")
     return 0
 
 

@@ -17,7 +17,7 @@ from materials.errors import ConfigError
 from materials.schema import integer, map_of, text
 from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
 from postprocess import reference_law as ref
-from postprocess.results_io import RESULTS, write_json
+from postprocess.results_io import results_root, write_json
 from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_base
 from yade_scripts.model.law import real_interaction, scalar_forces
@@ -245,7 +245,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.check_law", description=__doc__.split("\n\n")[0])
     ap.add_argument("config", nargs="?", default="configs/check-law.json", help="check-law config (default: %(default)s)")
     args = ap.parse_args(argv)
-    out = RESULTS / "check-law"
+    out = results_root() / "check-law"
     rc = yadeenv.working_folder(out, "yade_scripts.model.check_law", [Path(args.config).resolve()])
     if rc is not None:
         return rc
