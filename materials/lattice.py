@@ -69,3 +69,29 @@ def hashin_shtrikman_2d(E1, E2, nu, f2):
     soft, stiff = (E1, E2) if E1 <= E2 else (E2, E1)
     f_stiff = f2 if E2 >= E1 else 1.0 - f2
     return bound(soft, stiff, f_stiff), bound(stiff, soft, 1.0 - f_stiff)
+
+
+def max_frequency_squared(kn, ks, radius, mass, inertia, k_points=61):
+    """Largest omega^2 (1/s2) of the infinite regular triangular lattice of touching disks with
+    in-plane translation and rotation: the largest eigenvalue of M^-1/2 D(k) M^-1/2 over the
+    wave vectors k of a grid covering the Brillouin zone, D(k) the Bloch dynamical matrix of the
+    normal (kn) and shear (ks, lever R on both disks) springs. A finite block with free or held
+    edges has fewer springs, so its largest eigenvalue is not above this one."""
+    import numpy as np
+    a = 2.0 * radius
+    dirs = [np.array([np.cos(t), np.sin(t)]) for t in np.radians([0.0, 60.0, 120.0])]   # one link per direction and cell
+    m_half = np.diag(1.0 / np.sqrt([mass, mass, inertia]))
+    K = np.diag([kn, ks])
+    best = 0.0
+    for kx in np.linspace(-np.pi / a, np.pi / a, k_points) * 2:
+        for ky in np.linspace(-np.pi / a, np.pi / a, k_points) * 2:
+            D = np.zeros((3, 3), complex)
+            for n in dirs:
+                t = np.array([-n[1], n[0]])
+                phase = np.exp(1j * (kx * n[0] + ky * n[1]) * a)
+                # (normal, shear) opening of the link to the neighbour along n: u2 - u1 and -R (th1 + th2)
+                B = (np.array([[n[0], n[1], 0.0], [t[0], t[1], -radius]]) * phase
+                     - np.array([[n[0], n[1], 0.0], [t[0], t[1], radius]]))
+                D += B.conj().T @ K @ B
+            best = max(best, float(np.linalg.eigvalsh(m_half @ D @ m_half).max()))
+    return best

@@ -50,3 +50,30 @@ def test_disordered_lattice_keeps_disks_apart_and_reduces_to_hex():
     assert r.min() >= 0.8 * R - 1e-12 and r.max() <= 0.9 * R + 1e-12
     nominal = np.full(len(xy), R)                   # pore links between lattice neighbours only
     assert len(near_pairs(xy, nominal, 1.2)) == len(near_pairs(xy0, nominal, 1.2))
+
+
+def test_lattice_eigenfrequency_bounds_an_assembled_block():
+    import numpy as np
+    """The Bloch bound against the largest eigenvalue of a block's stiffness matrix assembled
+    spring by spring (free edges): never below it, and within a few % for a 14 x 14 block."""
+    from materials import lattice, params
+    from yade_scripts.geometry import hex_lattice, near_pairs
+    lp = params.link_params(params.paper_set("0.6", "test"), 0.0025, 0.1)
+    R = lp.L0 / 2
+    xy = hex_lattice(28 * R, 25 * R, R)
+    pairs = near_pairs(xy, np.full(len(xy), R), 1.2)
+    n = len(xy)
+    K = np.zeros((3 * n, 3 * n))
+    for a, b in pairs:
+        d = (xy[b] - xy[a]) / np.linalg.norm(xy[b] - xy[a])
+        t = np.array([-d[1], d[0]])
+        B = np.zeros((2, 3 * n))
+        B[0, 3 * a:3 * a + 2], B[0, 3 * b:3 * b + 2] = -d, d
+        B[1, 3 * a:3 * a + 2], B[1, 3 * b:3 * b + 2] = -t, t
+        B[1, 3 * a + 2] = B[1, 3 * b + 2] = -R
+        K += B.T @ np.diag([lp.kn, lp.ks]) @ B
+    m = np.tile([lp.disk_mass, lp.disk_mass, lp.disk_inertia], n)
+    block = np.linalg.eigvalsh(K / np.sqrt(np.outer(m, m))).max()
+    bound = lattice.max_frequency_squared(lp.kn, lp.ks, R, lp.disk_mass, lp.disk_inertia)
+    assert block <= bound * (1 + 1e-9)
+    assert block >= 0.95 * bound

@@ -39,7 +39,7 @@ def study_cases():
     for f in _numeric(LOADING_SCHEMA, load):
         for v in BAD_VALUES:
             out.append((f"loading.{f}={v!r}", {"loading_overrides": {f: v}}, f))
-    for f in ("sweep_interval", "history_interval", "max_steps", "preload_steps"):
+    for f in ("history_interval", "max_steps", "preload_steps"):
         out.append((f"loading.{f}=2.5", {"loading_overrides": {f: 2.5}}, f))
     out += [
         ("misspelled top key", {"specimen_overides": {"radius": 5.0}}, "specimen_overides"),
@@ -236,6 +236,18 @@ def test_bad_resolution_config_names_the_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         load_config(p)
     assert e.value.field == field, str(e.value)
+
+
+@pytest.mark.parametrize("over, field", [({"sweep_interval": 0}, "sweep_interval"), ({"sweep_interval": 2.5}, "sweep_interval"),
+                                         ({"unwatch_fraction": 1.0}, "unwatch_fraction"), ({"unwatch": 0.5}, "unwatch"),
+                                         ({"sweep_interval": "NaN"}, "sweep_interval")])
+def test_bad_numerics_file_names_the_field(tmp_path, over, field):
+    from materials import numerics
+    p = tmp_path / "numerics.json"
+    p.write_text(_dump({**json.loads(numerics.FILE.read_text()), **over}))
+    with pytest.raises(ConfigError) as e:
+        numerics.load(p)
+    assert e.value.field == field and "numerics.json" in e.value.source, str(e.value)
 
 
 def test_the_corpus_is_large():

@@ -19,7 +19,11 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     # fast enough to break the specimen in a few thousand steps, at the study's sweep interval
     # (configs/loading.json). The 31-disk random packing fails in one burst, where links flip
     # between tension and compression from one step to the next: the friction switch must follow.
+    # (configs/check-law.json steps the lattice at 0.35 of its exact critical step, the random packing
+    # keeps 0.8 of its Gershgorin one: both give per-step shear increments below C / ks at these speeds)
     cfg["loading_overrides"].update({"max_steps": 5000 if disorder else 2500, "plate_velocity": 100.0 if disorder else 400.0})
+    if disorder:
+        cfg["loading_overrides"]["dt_safety"] = 0.8
     cfg["mechanisms"]["meso_structure"]["aggregates"].update(diameter=[80.0, 100.0], volume_fraction=0.25)   # grains of a few 40 mm disks
     p = tmp_path / "check.json"
     p.write_text(json.dumps(cfg))

@@ -11,7 +11,7 @@ pytest.importorskip("yade_scripts.model.yadeenv").load()
 def tiny_study(tmp_path, **over):
     study = {"name": "e2e", "specimen": "configs/specimen.json", "loading": "configs/loading.json",
              "specimen_overrides": {"radius": 10.0, "gauge_length": 60.0, "bar_link_span": 2},
-             "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 200.0,
+             "loading_overrides": {"max_steps": 3000, "history_interval": 100, "plate_velocity": 100.0,
                                    "fast_factor": 1.0, "history_interval_cracking": 50,
                                    "vtk_interval": 1000},
              "material_sets": ["wc0.6-test"], "friction_series": {"material_kind": "test", "lateral_stress": [2.0]},
@@ -23,13 +23,7 @@ def tiny_study(tmp_path, **over):
 
 
 def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
-    import importlib
-    from postprocess import results_io
-    importlib.reload(results_io)
-    from postprocess import report
     from yade_scripts import study
-    importlib.reload(report)
-    importlib.reload(study)
     p = tiny_study(tmp_path)
     assert study.main([str(p)]) == 0
     cases = [d for d in (results_dir / "e2e").iterdir() if d.is_dir()]

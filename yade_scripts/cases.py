@@ -3,7 +3,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from materials import mechanisms, params, schema
+from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
 from postprocess.results_io import results_root
@@ -41,7 +41,8 @@ def read_config(path, source):
 # Bumped when a code change alters what a case computes, so cached runs of the old code are not reused.
 # 2: a slot narrower than the row pitch cuts the nearest row (5 mm disks had an uncut lower slot).
 # 3: every shear break judged by Table 1 with its own step's Fn (false JCFpm breaks undone).
-MODEL_VERSION = 3
+# 4: the time step from the lattice's exact largest eigenfrequency (2.26x the Gershgorin bound's step).
+MODEL_VERSION = 4
 
 
 def case_key(case):
@@ -51,9 +52,11 @@ def case_key(case):
 
 
 def make_case(study_name, series, material, specimen, loading):
-    """A resolved case dict, named by its material set, lateral stress and a hash of itself."""
+    """A resolved case dict, named by its material set, lateral stress and a hash of itself; the
+    law's numerics come from their one file (materials/numerics.json)."""
     c = {"study": study_name, "series": series, "material": dict(material), "specimen": dict(specimen),
-         "loading": dict(loading), "assembly": params.assembly_name(specimen.get("packing_disorder", 0.0))}
+         "loading": dict(loading), "numerics": numerics.load(),
+         "assembly": params.assembly_name(specimen.get("packing_disorder", 0.0))}
     c["case_id"] = f"{material['name']}-sn{specimen['lateral_stress']:g}-{case_key(c)}"
     return c
 
@@ -77,6 +80,7 @@ def check_case(case, source):
     entry of its packing and link parameters Table 1 accepts (L_ut beyond the tension cut-off)."""
     spec = load_specimen(case["specimen"], f"{source} (case {case['case_id']}: specimen)")
     validate_loading(case["loading"], f"{source} (case {case['case_id']}: loading)")
+    numerics.check(case["numerics"], f"{source} (case {case['case_id']}: numerics)")
     mat = params.MaterialSet.from_dict(case["material"], f"{source} (case {case['case_id']}: material)")
     try:
         params.calibration_factors(spec.assembly)
@@ -159,8 +163,8 @@ def case_command(argv, module, doc, run_one, done):
         if rc is not None:
             return rc
         case = schema.read_json(args.case)
-        if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material"} <= set(case):
-            raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading and material")
+        if not isinstance(case, dict) or not {"case_id", "specimen", "loading", "material", "numerics"} <= set(case):
+            raise ConfigError(args.case, "<root>", "a resolved case with case_id, specimen, loading, material and numerics")
         check_case(case, args.case)
         info = run_one(case, args.out)
     except ConfigError as e:

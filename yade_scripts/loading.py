@@ -9,7 +9,6 @@ SCHEMA = {
     "stop_fraction": number(0.0, 1.0, lo_open=True),
     "damping": number(0.0, 0.99),
     "dt_safety": number(0.0, 1.0, lo_open=True),
-    "sweep_interval": integer(1, 10 ** 6),
     "history_interval": integer(1, 10 ** 7),
     "max_steps": integer(1, 10 ** 9),
     "preload_steps": integer(0, 10 ** 7),

@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from materials import params, schema
+from materials import numerics, params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts.model import yadeenv
@@ -42,7 +42,7 @@ def measure(packing, cfg, material=None, until_events=0, tag=""):
     spec.update(radius=spec["radius"] * (FULL_SIZE_DISKS / n_disks) ** 0.5, bar_rows=[], packing_disorder=disorder)
     loading = read_config("configs/loading.json", "bench")
     name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "") + (f"-{tag}" if tag else "")
-    case = {"case_id": name, "specimen": spec, "loading": loading,
+    case = {"case_id": name, "specimen": spec, "loading": loading, "numerics": numerics.load(),
             "material": material or params.material_set(cfg["material_set"]).to_dict()}
     st = ShearTest(case, results_root() / "bench" / name)
     st.build()

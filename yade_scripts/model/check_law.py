@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import mechanisms, params, schema
+from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, map_of, text
 from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
@@ -212,7 +212,7 @@ def check_case(case, cfg, out, tag):
               and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
     summary = {"events": len(y_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev)), **engine,
                "outside_replay": outside, "steel": check_steel(rec, law, st), "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
-               "sweep_interval": case["loading"]["sweep_interval"], "material": case["material"],
+               "sweep_interval": case["numerics"]["sweep_interval"], "material": case["material"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "
                        "(recorded from YADE) differ from what the reference would produce, so one early "
@@ -254,7 +254,8 @@ def main(argv=None):
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    summaries = {tag: check_case({"case_id": f"check-law-{tag}", "specimen": spec, "loading": loading, "material": mat},
+    summaries = {tag: check_case({"case_id": f"check-law-{tag}", "specimen": spec, "loading": loading, "material": mat,
+                                  "numerics": numerics.load()},
                                  cfg, out, tag) for tag, mat in cases.items()}
     summary = {**summaries.pop("plain"), "mechanisms": summaries}
     write_json(out / "summary.json", summary)

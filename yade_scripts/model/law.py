@@ -16,7 +16,7 @@ How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictiona
     kept that way (compression, C < |Fs| <= C + mu Fn) is watched: after the integrator has moved
     the disks, its next Fn sign is computed from the new positions exactly as YADE's geometry will
     compute it, and its switch set to that row. It leaves the watch list (back to tan = 0) once
-    |Fs| < `UNWATCH_FRACTION` C. No pass over all intact links is needed.
+    |Fs| < `unwatch_fraction` C (materials/numerics.json). No pass over all intact links is needed.
   * Table 1 keeps a cracked link until its length passes L_ut; the engine erases it there.
   * At the step of a crack-slide JCFpm leaves Fs = C + tan Fn; Table 1 says Fs = mu Fn at once:
     the engine corrects that step's force.
@@ -54,7 +54,6 @@ EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "
 # PyRunner commands are strings run in YADE's namespace: they reach the law through this table
 # (one entry per built assembly), not through a global of __main__.
 RUNNERS = {}
-UNWATCH_FRACTION = 0.8   # hysteresis: a watched link whose |Fs| falls below this x C goes back to tan = 0
 
 
 def concrete_material(lp, label="concrete"):
@@ -103,7 +102,8 @@ class Table1Law:
     """Each pore link's Table 1 state and the event log; `step` runs every step as a YADE PyRunner,
     between the interaction loop and the integrator."""
 
-    def __init__(self, lp, links, law2, crack_file, setup=None, sweep_interval=1, steel=None, fracture_energy=0.0):
+    def __init__(self, lp, links, law2, crack_file, setup=None, sweep_interval=1, steel=None, fracture_energy=0.0,
+                 unwatch_fraction=0.8):
         """Built after the first step created the links: sets each one's stiffness and strengths.
 
         setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
@@ -132,6 +132,7 @@ class Table1Law:
         self.bridges_ended = 0
         self.boundary = []     # per-step engines of the boundary, run after the law's own work
         self.sweep_interval = int(sweep_interval)
+        self.unwatch_fraction = float(unwatch_fraction)   # hysteresis of the watch list (materials/numerics.json)
         self.steel = steel or []       # list of SteelLink
         self.events = []
         self.crack_offset, self.cracks_seen, self.crack_columns = 0, 0, None
@@ -218,7 +219,7 @@ class Table1Law:
         for k in list(self.watch):
             p, g, sa, sb, rsum = self.watch[k]
             fs = p.shearForce.dot(tangent(g.normal))
-            if self.state[k] != INTACT or abs(fs) < UNWATCH_FRACTION * self.C[k]:
+            if self.state[k] != INTACT or abs(fs) < self.unwatch_fraction * self.C[k]:
                 del self.watch[k]
                 self.fs_last.pop(k, None)
                 if self.state[k] == INTACT:

@@ -5,6 +5,7 @@ import os
 import numpy as np
 
 from yade_scripts.model import yadeenv
+from materials import lattice, numerics
 from yade_scripts.geometry import near_pairs
 from yade_scripts.model import law as table1
 
@@ -17,14 +18,21 @@ DT_SAFETY_DEFAULT = 0.8
 CRACK_KEY = "defa"   # JCFpm's crack file is cracks_<key>.txt in the process's working folder
 
 
-def critical_timestep(lp, links_per_disk=6, mass=None, stiffness_factor=1.0):
-    """Stable explicit step from a Gershgorin bound of the lattice's largest eigenfrequency.
+def critical_timestep(lp, links_per_disk=6, mass=None, stiffness_factor=1.0, regular=True, steel_stiffness=0.0):
+    """Stable explicit step 2 / omega_max of the assembly's largest eigenfrequency.
 
-    Translational rows: sum over links of 4 (kn + ks) / m; rotational: 8 ks / m per link
-    (I = m R2 / 2, shear spring lever R on both disks). dt_crit = 2 / omega_max. The stiffest
-    link (stiffness_factor x lp's) bounds a heterogeneous lattice."""
-    omega2 = stiffness_factor * links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / (mass or lp.disk_mass)
-    return 2.0 / math.sqrt(omega2)
+    regular: the triangular lattice of equal disks, whose omega_max^2 is computed exactly from its
+    Bloch waves (materials/lattice.py: max_frequency_squared); otherwise a Gershgorin bound (per
+    disk, links_per_disk links of 4 (kn + ks) / m translational and 8 ks / m rotational). The
+    stiffest link (stiffness_factor x lp's) bounds a heterogeneous lattice; steel links add at most
+    4 k / m (two per disk, Weyl's inequality: the largest eigenvalue of a sum is at most the sum)."""
+    m = mass or lp.disk_mass
+    if regular:
+        inertia = lp.disk_inertia * m / lp.disk_mass
+        omega2 = stiffness_factor * lattice.max_frequency_squared(lp.kn, lp.ks, lp.L0 / 2.0, m, inertia)
+    else:
+        omega2 = stiffness_factor * links_per_disk * (4.0 * (lp.kn + lp.ks) + 8.0 * lp.ks) / m
+    return 2.0 / math.sqrt(omega2 + 4.0 * steel_stiffness / m)
 
 
 class Assembly:
@@ -34,7 +42,8 @@ class Assembly:
     (Table1Law's `setup`: strength and stiffness factors, pre-cracks); fracture_energy J/m2."""
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, link_setup=None, sweep_interval=1,
-                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None, fracture_energy=0.0):
+                 damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None, fracture_energy=0.0,
+                 unwatch_fraction=None):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -68,7 +77,8 @@ class Assembly:
         setup = link_setup(np.array(self.links, int).reshape(-1, 2)) if link_setup else {}
         stiffest = float(np.max(setup["stiffness"])) if setup.get("stiffness") is not None and len(self.links) else 1.0
         self.dt_crit = critical_timestep(lp, mass=lp.disk_mass * float((radii.min() / self.radius) ** 2),
-                                         stiffness_factor=stiffest)
+                                         stiffness_factor=stiffest, regular=bool(np.all(radii == self.radius)),
+                                         steel_stiffness=max((s.k for s in steel or []), default=0.0))
         O.dt = dt_safety * self.dt_crit
         O.step()  # creates the links at their initial length: zero force
         if reach > interaction_range:   # the wider first-step reach also bonded some non-neighbours
@@ -78,7 +88,8 @@ class Assembly:
                     O.interactions.erase(i.id1, i.id2)
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
-        self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy)
+        self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy,
+                                    numerics.load()["unwatch_fraction"] if unwatch_fraction is None else unwatch_fraction)
         table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the

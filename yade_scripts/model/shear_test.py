@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import mechanisms, params
+from materials import mechanisms, numerics, params
 from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts.model import yadeenv
@@ -44,6 +44,7 @@ class ShearTest:
         self.case, self.out = case, Path(out_dir).resolve()
         self.spec = load_specimen(case["specimen"], "case specimen")
         self.loading = validate_loading(case["loading"], "case loading")
+        self.numerics = numerics.check(case["numerics"], "case numerics")
         self.mat = params.MaterialSet.from_dict(case["material"], "case material")
         self.geo = SpecimenGeometry(self.spec)
         t = self.spec.thickness * MM
@@ -74,8 +75,9 @@ class ShearTest:
                                                        self.spec.width * MM, self.spec.height * MM)
         steel = [SteelLink(a, b, L0, k, fy, eu) for a, b, L0, k, fy, eu in self.steel]
         self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, setup,
-                          int(L["sweep_interval"]), L["damping"], L["dt_safety"], steel, radii=g.radii,
-                          fracture_energy=self.mat.fracture_energy * 1e3)   # N/mm -> J/m2
+                          self.numerics["sweep_interval"], L["damping"], L["dt_safety"], steel, radii=g.radii,
+                          fracture_energy=self.mat.fracture_energy * 1e3,   # N/mm -> J/m2
+                          unwatch_fraction=self.numerics["unwatch_fraction"])
         ids = self.a.ids
         if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
             rng = stream(self.spec.seed, "rotation_locks")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from materials import mechanisms, params
+from materials import mechanisms, numerics, params
 from materials.seeds import stream
 from yade_scripts.model import yadeenv
 from yade_scripts.geometry import disordered_lattice
@@ -39,8 +39,10 @@ def run(case, out):
     lp = params.link_params(mat, R, t, spec.assembly)
     xy, radii = disordered_lattice(W, H, R, spec.packing_disorder, stream(spec.seed, "packing"))
     setup, _ = mechanisms.link_setup(mat, spec.strength_cov, spec.seed, xy, W, H)
-    a = Assembly(xy, R, lp, spec.interaction_range, setup, int(loading["sweep_interval"]), loading["damping"],
-                 loading["dt_safety"], radii=radii, fracture_energy=mat.fracture_energy * 1e3)   # N/mm -> J/m2
+    num = numerics.check(case["numerics"], "case numerics")
+    a = Assembly(xy, R, lp, spec.interaction_range, setup, num["sweep_interval"], loading["damping"],
+                 loading["dt_safety"], radii=radii, fracture_energy=mat.fracture_energy * 1e3,   # N/mm -> J/m2
+                 unwatch_fraction=num["unwatch_fraction"])
     y = a.xy[:, 1]
     bottom, top = np.flatnonzero(y < y.min() + 0.5 * R), np.flatnonzero(y > y.max() - 0.5 * R)
     v = loading["plate_velocity"] * MM
