@@ -100,8 +100,9 @@ def replay(D, ds, L, kn, ks, T, C, mu, L_ut, state0=None, fs0=None, steps=None, 
            w_c=None):
     """Run Table 1 over recorded kinematics (arrays of shape [steps, links]).
 
-    contact_factor scales kn and ks of the new frictional contact two separated disks make when
-    they touch again (YADE's Ip2 gives it 2 R1 R2 / ((R1 + R2) R) of the link's stiffness).
+    contact_factor (per link) scales kn and ks of the new frictional contact two separated disks
+    make when they touch again (YADE's Ip2 gives it 2 R1 R2 / ((R1 + R2) R) of the material's
+    stiffness, so a link stiffer than the material, an aggregate one, meets again softer).
     With `overlap` (R1 + R2 - L per step) a separated pair's approach is rebuilt: the contact forms
     at the first step the disks overlap and its approach counts from there; without it, D of a
     separated pair is taken as recorded.

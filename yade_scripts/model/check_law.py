@@ -186,14 +186,16 @@ def check_case(case, cfg, out, tag):
     state0 = np.full(len(links), INTACT)
     state0[law.precracked] = CRACKED
     # 1. the reference on YADE's own link kinematics and parameters
+    # a re-contact has Ip2's stiffness, the material's (the mortar's), whatever the link's own was
     engine = compare(rec, ref.replay(rec["D"], rec["ds"], rec["L"], law.kn, law.ks, law.T, law.C, law.lp.mu,
                                      [l0 + law.lp.L_ut - law.lp.L0 for l0 in law.L0], state0=state0, steps=rec["iter"],
-                                     contact_factor=cf, w_c=w_c_engine), law, rec["iter"])
+                                     contact_factor=cf * law.lp.kn / np.array(law.kn), w_c=w_c_engine), law, rec["iter"])
     # 2. the outside replay: kinematics from positions and rotations, parameters from the material set and the seed
     kin = ref.link_kinematics(rec["xy"], rec["theta"], links, radii, st.geo.xy)
     p = outside_parameters(st, links)
     outside = compare(rec, ref.replay(kin["D"], kin["ds"], kin["L"], p["kn"], p["ks"], p["T"], p["C"], p["mu"], p["L_ut"],
-                                      state0=p["state0"], steps=rec["iter"], contact_factor=cf, overlap=kin["overlap"],
+                                      state0=p["state0"], steps=rec["iter"], contact_factor=cf * law.lp.kn / p["kn"],
+                                      overlap=kin["overlap"],
                                       w_c=p["w_c"]), law, rec["iter"])
     outside["parameters_equal_engine"] = bool(all(np.allclose(p[k], getattr(law, k), rtol=1e-12) for k in ("T", "C", "kn", "ks"))
                                               and (p["state0"] == state0).all())
