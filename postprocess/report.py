@@ -54,8 +54,13 @@ class Case:
 
 
 def load_cases(study):
+    """The finished cases of the study's last run (study.json lists them: a folder of an earlier
+    model version or config stays on disk, reused if asked for again, but is not reported)."""
     d = results_root() / study
+    listed = d / "study.json"
+    wanted = set(json.loads(listed.read_text())["cases"]) if listed.exists() else None
     cases = [Case(f) for f in sorted(d.iterdir()) if f.is_dir() and (f / "run.json").exists()
+             and (wanted is None or f.name in wanted)
              and json.loads((f / "run.json").read_text()).get("completed")] if d.exists() else []
     if not cases:
         raise SystemExit(f"no finished cases under {d}: run `make study` first")

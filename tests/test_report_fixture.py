@@ -88,3 +88,14 @@ def test_a_custom_set_with_any_wc_reports(tmp_path):
         assert len(pd.read_csv(out / "cases.csv")) == 4
     finally:
         mp.undo()
+
+
+def test_a_case_folder_the_study_did_not_list_is_not_reported(tmp_path, monkeypatch):
+    """An earlier model version's folder stays on disk (reused if asked for) but is not the study's."""
+    shutil.copytree(FIXTURE, tmp_path / "tiny")
+    stale = tmp_path / "tiny" / "wc0.6-test-sn0-0000000000"
+    shutil.copytree(FIXTURE / "wc0.6-test-sn0-0873f1fc7a", stale)
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
+    from postprocess import report as rep
+    assert stale.name not in {c.id for c in rep.load_cases("tiny")}
+    assert len(rep.load_cases("tiny")) == len(json.loads((FIXTURE / "study.json").read_text())["cases"])
