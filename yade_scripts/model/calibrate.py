@@ -119,3 +119,82 @@ def aggregate_fraction_bounds(a, circles, box):
             n_sure += all(s)
             n_some += any(s)
     return (n_sure / n_all, n_some / n_all) if n_all else (0.0, 0.0)
+
+
+def fit_factors(assembly, spec):
+    """Stiffness factors that make a packing hit E and nu: one test at factors 1, then the
+    closed-form lattice relations solved for the measured offsets (the disorder is taken to scale
+    E and shift nu), then a check run with the fitted factors."""
+    mat = params.paper_set("0.6", "test")
+    r0 = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"], spec["strain"],
+                       assembly, factors=(1.0, 1.0))
+    kn0, ks0 = params.lattice.link_stiffness(mat.E * params.MPA, mat.nu, spec["thickness_m"])
+    rho0 = ks0 / kn0
+    g = lambda rho: (1 + rho) / (3 + rho)                     # E = 2 sqrt(3) kn g(rho) / t  # noqa: E731
+    nu_shift = r0["nu_measured"] - (1 - rho0) / (3 + rho0)
+    nu_want = mat.nu - nu_shift
+    rho1 = (1 - 3 * nu_want) / (1 + nu_want)
+    fkn = (r0["E_target"] / r0["E_measured"]) * g(rho0) / g(rho1)
+    fks = fkn * rho1 / rho0
+    r1 = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"], spec["strain"],
+                       assembly, factors=(fkn, fks))
+    return {"kn_factor": fkn, "ks_factor": fks, "first": r0, "check": r1}
+
+
+CONFIG_SCHEMA = {"radius_m": number(0.0, 0.1, lo_open=True), "thickness_m": number(0.0, 1.0, lo_open=True),
+                 "n_cols": integer(6, 200), "n_rows": integer(6, 200), "strain": number(0.0, 0.01, lo_open=True),
+                 "E_tolerance_pct": number(0.0, 100.0, lo_open=True), "nu_tolerance": number(0.0, 1.0, lo_open=True)}
+
+
+def main(argv=None):
+    """make calibrate: every paper set's E and nu measured for every stored assembly type;
+    --fit ASSEMBLY fits the stiffness factors of a packing instead."""
+    import argparse
+    import json
+    from postprocess.results_io import results_root, write_json
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.calibrate",
+                                 description="Virtual uniaxial compression: E and nu of the disk assembly against "
+                                             "their targets (configs/calibration.json).")
+    ap.add_argument("--fit", metavar="ASSEMBLY", help="fit the stiffness factors of a packing, e.g. disordered-0.1")
+    args = ap.parse_args(argv)
+    rc = yadeenv.working_folder(results_root() / "materials", "yade_scripts.model.calibrate", ["--fit", args.fit] if args.fit else [])
+    if rc is not None:
+        return rc
+    try:
+        spec = schema.load(params.ROOT_CONFIGS / "calibration.json", CONFIG_SCHEMA)
+        if args.fit:
+            params.assembly_disorder(args.fit)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.fit:
+        r = fit_factors(args.fit, spec)
+        write_json(results_root() / "materials" / f"calibration-fit-{args.fit}.json", r)
+        print(json.dumps({"kn_factor": r["kn_factor"], "ks_factor": r["ks_factor"],
+                          "E_error_pct_first": 100 * (r["first"]["E_measured"] / r["first"]["E_target"] - 1),
+                          "nu_first": r["first"]["nu_measured"],
+                          "E_error_pct_check": 100 * (r["check"]["E_measured"] / r["check"]["E_target"] - 1),
+                          "nu_check": r["check"]["nu_measured"]}))
+        return 0
+    factors = schema.read_json(params.CALIBRATION_FILE)["assemblies"]
+    rows = []
+    for assembly in factors:
+        for wc in params.WC_VALUES:
+            mat = params.paper_set(wc, "test")
+            r = uniaxial_test(mat, spec["radius_m"], spec["thickness_m"], spec["n_cols"], spec["n_rows"],
+                              spec["strain"], assembly)
+            r["E_error_pct"] = 100 * (r["E_measured"] / r["E_target"] - 1)
+            r["nu_error"] = r["nu_measured"] - r["nu_target"]
+            r["within_bounds"] = bool(abs(r["E_error_pct"]) <= spec["E_tolerance_pct"] and \
+                abs(r["nu_error"]) <= spec["nu_tolerance"])
+            rows.append(r)
+            print(f"calibrate {assembly} w/c={wc}: E {r['E_measured'] / 1e9:.3f} GPa (target "
+                  f"{r['E_target'] / 1e9:.3f}, {r['E_error_pct']:+.2f}%), nu {r['nu_measured']:.4f} "
+                  f"(target {r['nu_target']:.2f})", flush=True)
+    write_json(results_root() / "materials" / "calibration.json", {"spec": spec, "cases": rows})
+    print(f"wrote {results_root() / 'materials' / 'calibration.json'}")
+    return 0 if all(r["within_bounds"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
