@@ -19,7 +19,6 @@ them: pure numpy, no YADE. Each is off at its default; the parameters live in th
 import numpy as np
 
 MORTAR, AGGREGATE, ITZ = 0, 1, 2
-LINK_CLASS_NAMES = {MORTAR: "mortar", AGGREGATE: "aggregate", ITZ: "itz"}
 PLACEMENT_TRIES = 20000   # random positions tried per aggregate before the fraction is declared unreachable
 
 
@@ -72,16 +71,18 @@ def precracked(n, fraction, rng):
 
 
 def bridging_length(T, area, fracture_energy):
-    """w_c (m) of each link: the opening beyond the cut-off at which the bridging traction is gone."""
-    return 2.0 * fracture_energy * area / np.asarray(T, float)
+    """w_c (m) of each link (T a number or an array): the opening beyond the cut-off at which the
+    bridging traction is gone."""
+    return 2.0 * fracture_energy * area / T
 
 
 def bridging_force(opening, opening_max, T, kn, w_c):
-    """Tensile force (> 0) of a bridging crack at this opening (elongation from the bonded length),
-    with opening_max the largest so far (>= the cut-off opening T / kn)."""
-    peak = T / kn
-    env = T * max(1.0 - (opening_max - peak) / w_c, 0.0)
-    return env * opening / opening_max if opening > 0.0 else 0.0
+    """(Tensile force > 0 of a bridging crack at this opening, whether its bridging has ended), the
+    opening an elongation from the bonded length, opening_max the largest so far (>= T / kn)."""
+    env = T * (1.0 - (opening_max - T / kn) / w_c)
+    if env <= 0.0:
+        return 0.0, True
+    return (env * opening / opening_max if opening > 0.0 else 0.0), False
 
 
 def strength_factors(n, cov, seed):

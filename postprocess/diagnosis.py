@@ -25,7 +25,6 @@ P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if it
 NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
 Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
 Q_EXPLAINS = 0.95      # an effect explains a gap if its misfit is within this quantile of true effects' misfits
-MIN_CONFIDENCE = 0.5   # Akaike weight of the best effect needed for an attribution
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
 
@@ -151,28 +150,21 @@ def rank_effects(x, s, base_mean, signatures, refine=True):
     return out
 
 
-def detection_statistic(sig, base_mean, s, u):
-    """The likelihood-ratio statistic an experiment exactly on the effect's mean at magnitude u
-    would give (no scatter of its own): how far the effect stands out of the scatter."""
-    m, _ = sig(u)
-    return baseline_nll(m, s, base_mean) - misfit(m, s, sig, u)[1]
-
-
 def revealable(m, s, base_mean, limits):
     """Would noise-free features m show a gap under the verdict rule (any regime beyond z_feature,
     or the joint misfit beyond its limit)? The data alone decide, not the effect's name."""
     return gap_exists(np.asarray(m, float), s, base_mean, limits)[0]
 
 
-def detectable_from(sig, base_mean, s, limit, margin):
-    """Smallest magnitude from which the effect's detection statistic stays >= margin x limit
-    (None: not detectable at any magnitude in [0, 1] on this specimen)."""
-    grid = np.linspace(0.0, 1.0, 101)
-    ok = np.array([detection_statistic(sig, base_mean, s, u) >= margin * limit for u in grid])
+def revealable_from(sig, base_mean, s, limits):
+    """Smallest magnitude on a grid from which the effect's noise-free signature shows a gap by the
+    verdict rule (None: at no magnitude in [0, 1])."""
+    grid = np.linspace(0.0, 1.0, 51)
+    ok = [revealable(sig(u)[0], s, base_mean, limits) for u in grid]
     if not ok[-1]:
         return None
-    bad = np.flatnonzero(~ok)
-    return float(grid[bad[-1] + 1]) if len(bad) else 0.0
+    bad = [k for k, v in enumerate(ok) if not v]
+    return float(grid[bad[-1] + 1]) if bad else 0.0
 
 
 def sidak_z(n_features, q=Q_NULL):

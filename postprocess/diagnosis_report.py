@@ -28,20 +28,6 @@ def fig_gaps(r, path):
     plt.close(fig)
 
 
-def fig_detectability(u, stats, threshold, path):
-    """Each effect's noise-free detection statistic against magnitude, and the draw threshold."""
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for e, v in stats.items():
-        ax.plot(u, v, label=e)
-    ax.axhline(threshold, color="k", ls="--", lw=1, label="detectable from here")
-    ax.set_xlabel("effect magnitude u")
-    ax.set_ylabel("detection statistic (-2 log L ratio)")
-    ax.set_title("What the diagnosis specimen can reveal")
-    ax.legend(fontsize=7, ncol=2)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-
-
 def write_paper_report(out, summary):
     figs = out / "figures"
     figs.mkdir(parents=True, exist_ok=True)

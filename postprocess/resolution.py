@@ -50,13 +50,6 @@ def summarize(rows, cfg):
                     "agrees (and at every finer radius)", "radii": table}
 
 
-def valid_features(summary, radius):
-    """The features a study at this radius may compare (those agreeing with full size), or None
-    when the resolution study did not run this radius."""
-    t = summary["radii"].get(f"{radius:g}")
-    return None if t is None else list(t["agree"])
-
-
 def markdown(summary, figure=None):
     """The resolution table (mean +- seed sd per radius, a cross where it disagrees with full size)."""
     radii = list(summary["radii"])

@@ -182,13 +182,14 @@ def test_calibrated_limits_separate_null_from_true_effects():
     assert nulls.count("attributed") <= 1
 
 
-def test_detectability_is_the_magnitude_where_the_effect_leaves_the_scatter():
+def test_revealable_from_is_the_magnitude_where_a_regime_leaves_its_limit():
     base, s = np.array([1.0, 1.0]), np.array([0.1, 0.1])
     sig = dg.signature([0.0, 1.0], [base, base + np.array([2.0, 0.0])])   # feature a moves 20 sd at u = 1
-    # noise-free statistic (NU_T + 1) log(1 + (20 u)^2 / NU_T) reaches 10 at u = sqrt(3 (e^2.5 - 1)) / 20
-    u = dg.detectable_from(sig, base, s, limit=10.0, margin=1.0)
-    assert u == pytest.approx(np.sqrt(dg.NU_T * (np.exp(10.0 / (dg.NU_T + 1)) - 1)) / 20, abs=0.011)
-    assert dg.detectable_from(sig, base, s, limit=1e3, margin=1.0) is None
+    lim = dg.default_limits(2, 1)
+    # z = 20 u passes the per-regime limit (Sidak, 2 regimes) before the joint one: at u = z_feature / 20
+    u = dg.revealable_from(sig, base, s, lim)
+    assert u == pytest.approx(lim["z_feature"] / 20, abs=0.021)
+    assert dg.revealable_from(sig, base, s, {**lim, "z_feature": 50.0, "nll_baseline": 1e3}) is None
 
 
 def test_blind_record_round_trip_carries_no_answer(tmp_path):

@@ -181,7 +181,7 @@ def diagnose_record(lib, rec):
     d = dg.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
-           "revealable_from": {e: revealable_from(g, mean, s, limits) for e, g in sigs.items()},
+           "revealable_from": {e: dg.revealable_from(g, mean, s, limits) for e, g in sigs.items()},
            "not_compared": [f for f in rec["values"] if f in FEATURES and f not in feats]}
     if d["verdict"] == "attributed":
         # held out: the fitted effect rerun on seeds neither the record nor the library used
@@ -195,17 +195,6 @@ def diagnose_record(lib, rec):
         out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
         out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
     return out
-
-
-def revealable_from(sig, mean, s, limits):
-    """Smallest magnitude on a grid from which the effect's noise-free signature shows a gap by the
-    verdict rule (None: at no magnitude in [0, 1])."""
-    grid = np.linspace(0.0, 1.0, 51)
-    ok = [dg.revealable(sig(u)[0], s, mean, limits) for u in grid]
-    if not ok[-1]:
-        return None
-    bad = [k for k, v in enumerate(ok) if not v]
-    return float(grid[bad[-1] + 1]) if bad else 0.0
 
 
 def study_peak(material_set, sigma_n, study="default"):

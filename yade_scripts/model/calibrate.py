@@ -8,7 +8,6 @@ import sys
 import numpy as np
 
 from materials import mechanisms, params, schema
-from materials.seeds import stream
 from materials.errors import ConfigError
 from materials.schema import integer, number
 from yade_scripts.model import yadeenv
@@ -54,14 +53,10 @@ def uniaxial_test(mat, radius, thickness, n_cols=24, n_rows=24, strain=1e-4, ass
     xy, radii = disordered_lattice(width, height, radius, params.assembly_disorder(assembly),
                                    np.random.default_rng(1))   # the packing the stored calibration was fitted on
     # strong links: the elastic test must not crack
-    circles = (mechanisms.aggregate_circles(width, height, mat.aggregates, stream(1, "aggregates"))
-               if mat.aggregates else np.zeros((0, 3)))
+    meso, circles = mechanisms.link_setup(mat, 0.0, 1, xy, width, height)   # a meso-structure's stiffness, seed 1
 
-    def setup(links):   # strong links (the elastic test must not crack); a meso-structure's stiffness
-        out = {"strength": [1e6] * len(links)}
-        if mat.aggregates:
-            out["stiffness"] = mechanisms.class_factors(mechanisms.link_classes(xy, links, circles), mat.aggregates)[0]
-        return out
+    def setup(links):   # strong links: the elastic test must not crack
+        return {**meso(links), "strength": [1e6] * len(links)}
     a = Assembly(xy, radius, lp, link_setup=setup, damping=damping, sweep_interval=10 ** 6, radii=radii)
     y = a.xy[:, 1]
     bottom = np.where(y < y.min() + 0.5 * radius)[0]

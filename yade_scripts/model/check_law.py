@@ -182,7 +182,7 @@ def check_case(case, cfg, out, tag):
     radii = np.array([b.shape.radius for b in O.bodies])
     cf = contact_factor(law.lp.L0 / 2, links, radii)
     y_ev = [e for e in law.events if e["link_class"] == "concrete"]
-    w_c_engine = np.array([2.0 * law.fracture_energy * law.lp.area / t for t in law.T])
+    w_c_engine = mechanisms.bridging_length(np.array(law.T), law.lp.area, law.fracture_energy)
     state0 = np.full(len(links), INTACT)
     state0[law.precracked] = CRACKED
     # 1. the reference on YADE's own link kinematics and parameters

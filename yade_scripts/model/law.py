@@ -43,6 +43,7 @@ from yade import O, Vector3  # noqa: E402
 from yade.wrapper import (JCFpmMat, Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM,  # noqa: E402
                           Ip2_JCFpmMat_JCFpmMat_JCFpmPhys, Ig2_Sphere_Sphere_ScGeom)
 
+from materials import mechanisms  # noqa: E402
 from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEPARATION,  # noqa: E402
                               TENSION_CUTOFF, SEPARATION, STEEL_YIELD, STEEL_RUPTURE, ALL_MODES)
 
@@ -103,7 +104,7 @@ class Table1Law:
     between the interaction loop and the integrator."""
 
     def __init__(self, lp, links, law2, crack_file, setup=None, sweep_interval=1, steel=None, fracture_energy=0.0,
-                 unwatch_fraction=0.8):
+                 *, unwatch_fraction):
         """Built after the first step created the links: sets each one's stiffness and strengths.
 
         setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
@@ -288,21 +289,18 @@ class Table1Law:
     # -- tension softening ------------------------------------------------------------------
     def _start_bridging(self, k, i):
         """A tension cut-off becomes a bridging crack; it may not separate before its bridging ends."""
-        w_c = 2.0 * self.fracture_energy * self.lp.area / self.T[k]
+        w_c = mechanisms.bridging_length(self.T[k], self.lp.area, self.fracture_energy)
         self.L_ut[k] = max(self.L_ut[k], self.L0[k] + self.T[k] / self.kn[k] + w_c)
         self.bridging[k] = [-(i.geom.penetrationDepth - i.phys.initD), i, w_c]
 
     def bridge_force(self, k):
         """This step's tensile force of bridging crack k and whether its bridging has ended
-        (materials/mechanisms.py: envelope T (1 - w / w_c), secant unloading)."""
+        (materials/mechanisms.py: bridging_force)."""
         rec = self.bridging[k]
         i = rec[1]
         opening = -(i.geom.penetrationDepth - i.phys.initD)
         rec[0] = max(rec[0], opening)
-        env = self.T[k] * (1.0 - (rec[0] - self.T[k] / self.kn[k]) / rec[2])
-        if env <= 0.0:
-            return 0.0, True
-        return (env * opening / rec[0] if opening > 0.0 else 0.0), False
+        return mechanisms.bridging_force(opening, rec[0], self.T[k], self.kn[k], rec[2])
 
     def bridge_step(self):
         """Apply each open bridging crack's traction (JCFpm gives a broken open link no force)."""

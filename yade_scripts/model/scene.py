@@ -89,7 +89,8 @@ class Assembly:
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
         self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy,
-                                    numerics.load()["unwatch_fraction"] if unwatch_fraction is None else unwatch_fraction)
+                                    unwatch_fraction=(numerics.load()["unwatch_fraction"] if unwatch_fraction is None
+                                                      else unwatch_fraction))
         table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the
