@@ -37,3 +37,20 @@ def energy_growth(factor, steps=3000):
 def test_stable_just_below_the_critical_step_unstable_above():
     assert energy_growth(0.95) < 1.5
     assert energy_growth(1.2) > 1e3
+
+
+def test_yade_runs_one_thread_unless_asked():
+    """JCFpm writes its crack records from every thread into one unlocked file (a burst of breaks in
+    one step garbled it and the law could not read it): YADE loads with one thread by default."""
+    import os
+    import subprocess
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    code = "from yade_scripts.model import yadeenv; yadeenv.load(); from yade import O; print('threads', O.numThreads)"
+    for env_threads, want in ((None, 1), ("2", 2)):
+        env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+        env["PYTHONPATH"] = str(root)
+        if env_threads:
+            env["OMP_NUM_THREADS"] = env_threads
+        out = subprocess.run(["/usr/bin/python3", "-c", code], env=env, capture_output=True, text=True, timeout=120).stdout
+        assert f"threads {want}" in out, out
