@@ -1,5 +1,10 @@
+import os
 import sys
 from pathlib import Path
+
+# YADE in the tests runs one OpenMP thread, as every case does (yade_scripts/model/__init__.py);
+# set before any test module imports numpy or scipy, which can load OpenMP first
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import pytest
 

@@ -41,12 +41,14 @@ def test_stable_just_below_the_critical_step_unstable_above():
 
 def test_yade_runs_one_thread_unless_asked():
     """JCFpm writes its crack records from every thread into one unlocked file (a burst of breaks in
-    one step garbled it and the law could not read it): YADE loads with one thread by default."""
+    one step garbled it and the law could not read it): YADE runs one thread unless asked."""
     import os
     import subprocess
     from pathlib import Path
     root = Path(__file__).resolve().parent.parent
-    code = "from yade_scripts.model import yadeenv; yadeenv.load(); from yade import O; print('threads', O.numThreads)"
+    # the package first (as `python3 -m yade_scripts.model.<command>` does), then what could load OpenMP
+    code = ("import yade_scripts.model, numpy, scipy.spatial, pandas, matplotlib; from yade_scripts.model import yadeenv; "
+            "yadeenv.load(); from yade import O; print('threads', O.numThreads)")
     for env_threads, want in ((None, 1), ("2", 2)):
         env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
         env["PYTHONPATH"] = str(root)

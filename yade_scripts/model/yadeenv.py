@@ -20,10 +20,6 @@ def load():
     """Return the yade module, importing it once; quiet about its banner."""
     if "yade" not in sys.modules:
         sys.path.insert(0, yade_py_dir())
-        # JCFpm appends its crack records to one file from every OpenMP thread, unlocked: several
-        # breaks in one step garble it. One thread, as the study runs each case, unless the caller
-        # chose a number (OpenMP reads it when YADE loads)
-        os.environ.setdefault("OMP_NUM_THREADS", "1")
     import yade  # noqa: E402
     import yade.config
     if yade.config.version != YADE_VERSION_REQUIRED:
