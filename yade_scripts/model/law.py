@@ -26,8 +26,9 @@ How the composition works (JCFpm source read in pkg/dem/JointedCohesiveFrictiona
 
 Mechanisms concrete adds (materials/mechanisms.py; each off by default): per-link stiffness and
 strength factors (meso-structure) and pre-cracked links (shrinkage) are set when the links are;
-tension softening turns a tension cut-off into a bridging crack whose normal traction the engine
-applies while it opens (only those links are visited, every step).
+tension softening turns a tension cut-off into a bridging crack that JCFpm carries as a bond of
+its own (see "tension softening" below): the engine visits a bridging crack only at the steps
+JCFpm reports it, when it opens past its largest opening, closes, slides closed or opens again.
 
 Steel links (the paper's double-pore reinforcement) join two disks of one bar row that lie
 `bar_link_span` disk spacings apart, in parallel with the concrete links between them: elastic
@@ -50,6 +51,9 @@ from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEP
 # Fn and Fs are the forces Table 1 judged at the step of the event (Fs: the trial shear force).
 # A tension cut-off leaves Fs empty: JCFpm's tension branch returns before it computes that step's
 # shear force, and the cut-off does not depend on it.
+# A closed bridging crack's bond breaks in tension at any opening: a positive FnMax below every force
+# (JCFpm only tests tension for FnMax > 0), whose FnMax / kn is far below any length in the model.
+CLOSED_BRIDGE_FNMAX = 1e-200
 EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
 
 # PyRunner commands are strings run in YADE's namespace: they reach the law through this table
@@ -104,10 +108,10 @@ class Table1Law:
     between the interaction loop and the integrator."""
 
     def __init__(self, lp, links, law2, crack_file, setup=None, sweep_interval=1, steel=None, fracture_energy=0.0,
-                 *, unwatch_fraction):
+                 *, numerics):
         """Built after the first step created the links: sets each one's stiffness and strengths.
 
-        setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
+        numerics: the law's settings (materials/numerics.json). setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
         'precracked' (bool), each optional; fracture_energy in J/m2 (0: brittle cut-off)."""
         self.lp, self.law2, self.crack_file = lp, law2, str(crack_file)
         self.links = [tuple(sorted(map(int, ab))) for ab in links]
@@ -133,7 +137,9 @@ class Table1Law:
         self.bridges_ended = 0
         self.boundary = []     # per-step engines of the boundary, run after the law's own work
         self.sweep_interval = int(sweep_interval)
-        self.unwatch_fraction = float(unwatch_fraction)   # hysteresis of the watch list (materials/numerics.json)
+        # materials/numerics.json: the watch list's hysteresis, and how near L_ut a cracked link is tested every step
+        self.unwatch_fraction = float(numerics["unwatch_fraction"])
+        self.near_rate_factor, self.near_margin = float(numerics["near_rate_factor"]), float(numerics["near_margin"])
         self.steel = steel or []       # list of SteelLink
         self.events = []
         self.crack_offset, self.cracks_seen, self.crack_columns = 0, 0, None
@@ -149,6 +155,7 @@ class Table1Law:
         self.false_breaks_undone = 0          # ... of which Table 1 rejects these: restored
         self.separations_off_near_list = 0    # found by a pass over `cracked`, not on near_ut
         self.ambiguous_trials = 0             # breaks whose trial Fs had two possible signs (see trial_shear)
+        self.unjudged_rows = 0                # crack records of steps the law did not run (none in a study)
         self.max_watched = 0
         self.precracked = [k for k, c in enumerate(per_link["precracked"]) if c]
         for k in self.precracked:
@@ -166,7 +173,7 @@ class Table1Law:
 
     def _apply_link_parameters(self):
         missing, L0, L_ut = [], [], []
-        gap = self.lp.L_ut - self.lp.L0       # the same separation opening for every link
+        gap = self.gap = self.lp.L_ut - self.lp.L0       # the same separation opening for every link
         for k, (a, b) in enumerate(self.links):
             i = real_interaction(a, b)
             if i is None:
@@ -206,9 +213,7 @@ class Table1Law:
         if it - self.last_cracked >= self.sweep_interval:
             self._cracked_pass(it)
         elif self.near_ut:
-            self.near_ut = [k for k in self.near_ut if not self._separate_if_beyond(k, it)]
-        if self.bridging:
-            self.bridge_step()
+            self.near_ut = [k for k in self.near_ut if self.state[k] == CRACKED and not self._separate_if_beyond(k, it)]
         if self.steel:
             self.steel_step()
         for hook in self.boundary:   # e.g. plate friction (yade_scripts/model/plates.py)
@@ -259,8 +264,14 @@ class Table1Law:
         """Judge each break JCFpm reported this step by Table 1; name it after its row or undo it."""
         self.cracks_seen = self.law2.nbTensCracks + self.law2.nbShearCracks
         for row in self._crack_rows():
+            if int(row["iter"]) != it:   # written while the law's runners were off (bench-law's plain JCFpm blocks)
+                self.unjudged_rows += 1
+                continue
             k, i = self._link_at(float(row["p0"]), float(row["p1"]))
             if k is None:
+                continue
+            if k in self.bridging:      # a bridging crack's bond, not a Table 1 event
+                self._bridging_reported(k, i, int(row["type"]) == 1)
                 continue
             p, g = i.phys, i.geom
             if int(row["type"]) == 1:              # 2023.02a: 1 = tensile, 2 = shear
@@ -287,37 +298,65 @@ class Table1Law:
                 self._start_bridging(k, i)
 
     # -- tension softening ------------------------------------------------------------------
+    # A bridging crack is handed back to JCFpm as a bond that JCFpm computes every step by itself,
+    # set up so that each change of the bridging rule's branch is a JCFpm break the engine reads
+    # from the crack file (materials/mechanisms.py: bridging_force):
+    #   open:   a secant spring kn' = envelope(w_max) / w_max from zero opening, FnMax = envelope
+    #           (so a tension break = opening past w_max: the engine moves along the envelope and
+    #           sets the new secant), no shear (ks = 0), tan = -1 (the first compressive step gives
+    #           a cap below zero: a "shear" break = the crack closed);
+    #   closed: the cracked link's contact (kn, ks, tan = mu, no cohesion) with a tensile strength
+    #           below any force (the first opening step breaks it = reopened); a slip breaks it at
+    #           the friction force JCFpm applies itself, and the engine only restores the bond.
+    # A crack at rest costs nothing; one that opens further costs one visit per step it does so.
     def _start_bridging(self, k, i):
         """A tension cut-off becomes a bridging crack; it may not separate before its bridging ends."""
         w_c = mechanisms.bridging_length(self.T[k], self.lp.area, self.fracture_energy)
         self.L_ut[k] = max(self.L_ut[k], self.L0[k] + self.T[k] / self.kn[k] + w_c)
-        self.bridging[k] = [-(i.geom.penetrationDepth - i.phys.initD), i, w_c]
+        self.bridging[k] = [0.0, i, w_c, True]   # largest opening, interaction, w_c, open
+        self._bridging_reported(k, i, True)
 
-    def bridge_force(self, k):
-        """This step's tensile force of bridging crack k and whether its bridging has ended
-        (materials/mechanisms.py: bridging_force)."""
+    def _bridging_reported(self, k, i, tension):
+        """JCFpm broke bridging crack k's bond this step (tension: it opened past what its bond
+        allows; else in shear: it closed, or slid closed): this step's force and the next bond."""
         rec = self.bridging[k]
-        i = rec[1]
-        opening = -(i.geom.penetrationDepth - i.phys.initD)
-        rec[0] = max(rec[0], opening)
-        return mechanisms.bridging_force(opening, rec[0], self.T[k], self.kn[k], rec[2])
+        p, g = i.phys, i.geom
+        D = g.penetrationDepth - p.initD
+        if not tension and not rec[3]:   # closed and sliding: JCFpm applied the friction force
+            self._closed_bond(p)
+            return
+        if not tension:                  # closed this step: the cracked link's contact force
+            n, t = g.normal, tangent(g.normal)
+            fn = self.kn[k] * D
+            fs = -self.ks[k] * g.shearInc.dot(t)        # JCFpm's shear of a broken link: from zero
+            fs = math.copysign(min(abs(fs), self.mu * fn), fs)
+            force = n * fn + t * fs
+            self._add_link_force(i, force - (p.normalForce + p.shearForce))
+            p.normalForce, p.shearForce = n * fn, t * fs
+            rec[3] = False
+            self._closed_bond(p, k)
+            return
+        rec[0] = max(rec[0], -D)         # opened: JCFpm applied no force this step
+        f, ended = mechanisms.bridging_force(-D, rec[0], self.T[k], self.kn[k], rec[2])
+        if ended:                        # a plain cracked link from here (JCFpm's broken state)
+            p.kn, p.ks, p.tanFrictionAngle = self.kn[k], self.ks[k], self.mu
+            del self.bridging[k]
+            self.bridges_ended += 1
+            self._separate_if_beyond(k, O.iter)   # its L_ut is where the bridging ends: this step, as a rule
+            return
+        pull = g.normal * (-f)           # Fn < 0: tension pulls the disks together
+        self._add_link_force(i, pull)
+        p.normalForce, p.shearForce = pull, Vector3(0.0, 0.0, 0.0)
+        rec[3] = True
+        env, _ = mechanisms.bridging_force(rec[0], rec[0], self.T[k], self.kn[k], rec[2])   # the force at w_max
+        p.kn, p.ks, p.FnMax, p.FsMax, p.tanFrictionAngle = env / rec[0], 0.0, env, 0.0, -1.0
+        p.isCohesive, p.isBroken = True, False
 
-    def bridge_step(self):
-        """Apply each open bridging crack's traction (JCFpm gives a broken open link no force)."""
-        for k in list(self.bridging):
-            if self.state[k] != CRACKED:
-                del self.bridging[k]
-                continue
-            f, ended = self.bridge_force(k)
-            if ended:
-                del self.bridging[k]
-                self.bridges_ended += 1
-                continue
-            if f > 0.0:
-                i = self.bridging[k][1]
-                pull = i.geom.normal * (-f)     # Fn < 0: tension pulls the disks together
-                self._add_link_force(i, pull)
-                i.phys.normalForce = pull
+    def _closed_bond(self, p, k=None):
+        if k is not None:
+            p.kn, p.ks, p.tanFrictionAngle = self.kn[k], self.ks[k], self.mu
+        p.FnMax, p.FsMax = CLOSED_BRIDGE_FNMAX, 0.0
+        p.isCohesive, p.isBroken = True, False
 
     def trial_shear(self, k, i, crack_energy):
         """(Fn, trial Fs along t) of this step for a link JCFpm just broke in shear.
@@ -374,11 +413,11 @@ class Table1Law:
         p.shearForce = target
 
     def _link_at(self, x, y):
-        """The intact link that JCFpm just broke at contact point (x, y)."""
+        """The intact link (or bridging crack's bond) that JCFpm just broke at contact point (x, y)."""
         best, best_d = (None, None), float("inf")
         cx, cy = int(x // self.grid_cell), int(y // self.grid_cell)
         for k in (k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])):
-            if self.state[k] != INTACT:
+            if self.state[k] != INTACT and k not in self.bridging:
                 continue
             i = real_interaction(*self.links[k])
             if i is None or i.phys.isCohesive:
@@ -403,6 +442,7 @@ class Table1Law:
         self._event(it, O.time, a, b, 0.0, 0.0, SEPARATION, opening=L - self.L0[k])
         O.interactions.erase(a, b)
         self.state[k] = SEPARATED
+        self.bridging.pop(k, None)
         return True
 
     def _cracked_pass(self, it):
@@ -421,10 +461,12 @@ class Table1Law:
                 continue
             rate = abs(L - L_prev) / (it - it_prev)
             self.L_last[k] = (L, it)
-            # an open crack, or a closed one within one L0..L_ut gap of opening, can reach L_ut
-            # within a few steps: watched every step; the others only if their rate could take them there
-            gap = self.L_ut[k] - self.L0[k]
-            if L > self.L0[k] - gap or L + 5.0 * rate * self.sweep_interval >= self.L0[k] - gap:
+            # tested every step if it could reach L_ut before the next pass: at several times its rate,
+            # or when already within a margin (a share of the bonded link's L0..L_ut gap) of it; a crack
+            # at rest (a shrinkage pre-crack, say) stays off the list. A miss is counted, not lost: the
+            # next pass finds it (separations_off_near_list).
+            reach = self.near_rate_factor * rate * self.sweep_interval + self.near_margin * self.gap
+            if L + reach >= self.L_ut[k]:
                 near.append(k)
         self.cracked, self.near_ut, self.last_cracked = keep, near, it
 
@@ -441,7 +483,7 @@ class Table1Law:
         return {"other_row_breaks": self.other_row_breaks, "false_breaks_undone": self.false_breaks_undone, "ambiguous_trials": self.ambiguous_trials,
                 "max_watched_links": self.max_watched, "separations_off_near_list": self.separations_off_near_list,
                 "precracked_links": len(self.precracked), "bridges_open": len(self.bridging),
-                "bridges_ended": self.bridges_ended}
+                "bridges_ended": self.bridges_ended, "unjudged_rows": self.unjudged_rows}
 
     # -- steel ----------------------------------------------------------------------------
     def steel_step(self):

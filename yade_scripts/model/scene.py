@@ -5,7 +5,8 @@ import os
 import numpy as np
 
 from yade_scripts.model import yadeenv
-from materials import lattice, numerics
+from materials import lattice
+from materials import numerics as numerics_file
 from yade_scripts.geometry import near_pairs
 from yade_scripts.model import law as table1
 
@@ -43,7 +44,7 @@ class Assembly:
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, link_setup=None, sweep_interval=1,
                  damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None, fracture_energy=0.0,
-                 unwatch_fraction=None):
+                 numerics=None):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -89,8 +90,7 @@ class Assembly:
         self.bo1.aabbEnlargeFactor = 1.0
         self.ig2.interactionDetectionFactor = 1.0
         self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy,
-                                    unwatch_fraction=(numerics.load()["unwatch_fraction"] if unwatch_fraction is None
-                                                      else unwatch_fraction))
+                                    numerics=numerics if numerics is not None else numerics_file.load())
         table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the
