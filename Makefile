@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis determine predict resolution worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded determine predict resolution worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -41,6 +41,9 @@ SEED ?= 1
 N ?= 12
 validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int>
 	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) configs/diagnosis-validation.json
+
+validate-confounded: setup     ## parameter offsets + hidden effects, determination in the loop: make validate-confounded SEED=<int> N=<int>
+	$(PY) -m yade_scripts.diagnose confounded $(SEED) $(N) configs/confounded-validation.json
 
 RECORD ?= paper-wc0.6
 determine: setup materials     ## link parameters from a record: make determine RECORD=<name>

@@ -6,7 +6,7 @@ import pandas as pd
 
 from materials import params, schema
 from materials.errors import ConfigError, require_number
-from materials.schema import SAFE_NAME, list_of, map_of, number, obj, optional, safe_name, text
+from materials.schema import SAFE_NAME, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.features import FEATURES, initial_stiffness
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,6 +40,8 @@ RECORD_SCHEMA = {
     "sigma_n": number(0.0, 20.0),           # lateral compression across the shear plane, N/mm2
     "measured": map_of(text(tuple(FEATURES) + MATERIAL_QUANTITIES), obj(MEASURED_SCHEMA)),
     "curves": list_of(obj(CURVE_SCHEMA), 0, 10),
+    # how many specimens the values are the mean of (their scatter is then part of the values' uncertainty)
+    "specimens": optional(nullable(integer(1, 1000)), None),
 }
 
 
@@ -112,7 +114,8 @@ def load_record(name_or_path):
             if q not in values and np.isfinite(v):   # a value the record states itself wins
                 values[q], noise[q], how[q] = v, c["noise_rel"] * abs(v), c.get("how", f"from {c['file']}")
     return {"name": d["name"], "material_set": d["material_set"], "sigma_n": d["sigma_n"],
-            "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src}
+            "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src,
+            "specimens": d.get("specimens")}
 
 
 def paper_records():

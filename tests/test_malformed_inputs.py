@@ -282,3 +282,25 @@ def test_study_command_gives_one_line_no_traceback(tmp_path, over):
 def test_help_has_no_side_effects(tmp_path, module):
     r = _cli(module, "--help", env={"DEFA_RESULTS": str(tmp_path / "results")})
     assert r.returncode == 0 and "usage:" in r.stdout and not (tmp_path / "results").exists(), r.stderr
+
+
+CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"offsets": {"cohesion": [1.1, 1.3], "friction": [0.8, 1.2], "ft": [0.8, 1.2]}}, "offsets.cohesion"),   # 1 not inside
+    ({"offsets": {"cohesion": [0.8, 1.2], "friction": [0.8, 1.2]}}, "offsets"),                              # ft missing
+    ({"offsets": {**CONF["offsets"], "kn": [0.8, 1.2]}}, "offsets"),                                          # unknown key
+    ({"fractions": {"null": 0.7, "parameters_only": 0.5}}, "fractions"),
+    ({"noise_rel": [0.05, 0.01]}, "noise_rel"),
+    ({"effect_magnitudes": [0.0]}, "effect_magnitudes"),
+    ({"determine": "configs/nothing.json"}, "path"),
+    ({"magnitudes": [1.0]}, "magnitudes"),                                                                    # misspelt
+])
+def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
+    from yade_scripts.diagnosis_confounded import load_config
+    p = tmp_path / "conf.json"
+    p.write_text(json.dumps({**CONF, **over}))
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
+    assert field in str(e.value)

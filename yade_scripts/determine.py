@@ -25,6 +25,7 @@ from materials.schema import check_fields, integer, list_of, nullable, number, o
 from postprocess import determination as det
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, move_aside, write_json
+from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
@@ -78,21 +79,26 @@ class Tests:
         self.cfg, self.spec, self.loading, self.dir = cfg, spec, loading, runs_dir
         self.runs = 0
 
-    def cases(self, mat):
+    def cases(self, mat, effect=None):
+        """The cases of one material set; effect (name, u): every case with it (materials/effects.json)."""
         out = []
         for seed in self.cfg["seeds"]:
             sp = {**self.spec, "seed": seed}
             for sn in [0.0] + list(self.cfg["lateral_stress"]):
-                out.append(make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading))
+                c = make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading)
+                c["series_sigma_n"] = sn   # its place in the friction series, whatever an effect does to the specimen
+                out.append(c)
             c = make_case(self.cfg["name"], "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading)
             c["test"], c["tension"] = "tension", dict(self.cfg["tension"])
             c["case_id"] = c["case_id"].replace("-sn0-", "-tension-")
             out.append(c)
+        if effect:
+            out = [with_effect(c, *effect) for c in out]
         return out
 
-    def run(self, mats, label):
+    def run(self, mats, label, effect=None):
         """Per-seed macro values of each material set (dicts), running what is not finished."""
-        groups = [self.cases(m) for m in mats]
+        groups = [self.cases(m, effect) for m in mats]
         results, todo = run_sweep([c for g in groups for c in g], self.dir, self.cfg["workers"], self.cfg.get("scheduler"),
                                   label=label)
         self.runs += len(todo)
@@ -109,8 +115,22 @@ class Tests:
             if c.get("test") == "tension":
                 tension[seed] = r["ft"] / params.MPA
             else:
-                shear.setdefault(seed, {})[float(c["specimen"]["lateral_stress"])] = r["peak_tau"] / params.MPA
+                sn = c.get("series_sigma_n", c["specimen"]["lateral_stress"])
+                shear.setdefault(seed, {})[float(sn)] = r["peak_tau"] / params.MPA
         return det.per_seed_macro(shear, tension)
+
+
+def with_effect(case, name, u):
+    """A determination case with effect `name` at magnitude u, named by its new hash."""
+    c = effects.apply(case, name, u)
+    out = make_case(c["study"], c["series"], c["material"], c["specimen"], c["loading"])
+    for key in ("test", "tension", "series_sigma_n"):
+        if key in case:
+            out[key] = case[key]
+    if case.get("test") == "tension":
+        out["case_id"] = out["case_id"].replace(f"-sn{c['specimen']['lateral_stress']:g}-", "-tension-")
+    out["effect"] = {"name": name, "magnitude": u}
+    return out
 
 
 def scaled(mat, logk, name):
@@ -122,6 +142,64 @@ def scaled(mat, logk, name):
     return m
 
 
+def search(tests, base, target, noise, cfg, name, label, effect=None, start=None, specimens=None):
+    """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
+    meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point, a trust
+    region, Broyden updates, at most cfg['max_iterations'] checks. A Jacobian at this start and
+    effect is made once and reused (`start`: (log factors, Jacobian) to begin from instead).
+
+    Returns the checked point nearest the record, its simulated values and misfit, and 95 %
+    intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
+    around the surrogate's solution from that point. A record that states how many specimens its
+    values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n)."""
+    k0 = np.zeros(len(det.PARAMETERS))
+    if start is None:
+        d = cfg["log_step"]
+        steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
+        center, *moved = tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect)
+        J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+        lk = k0
+        lq = mean_log(center)
+    else:
+        lk, J = start
+        lq = None
+    logq_t = np.log([target[q] for q in det.QUANTITIES])
+    history, checked = [], []
+    for it in range(cfg["max_iterations"]):
+        if lq is None:   # a start point without its simulated values: check it first
+            new_lk, at_bound = lk, []
+        else:
+            new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
+        (m,) = tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect)
+        sim = det.summary(m)
+        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
+        history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
+                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound})
+        print(f"{label}: check {it + 1}: " + ", ".join(
+            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
+        checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
+        if lq is not None:
+            J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
+        lq, lk = mean_log(m), new_lk
+        if all(f["within"] for f in fit.values()):
+            break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
+    _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record
+    # interval: seed scatter of the simulated means and the record's noise, both relative (log), around
+    # the point the surrogate reaches from the chosen check (the check itself misses by up to the tolerance)
+    own = (lambda q: sim[q]["sd"] / sim[q]["mean"] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
+    sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
+    solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
+    lo, hi, _ = det.intervals(J, solved, sd_logq)
+    return {"logk": lk, "solved_logk": solved, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
+            "history": history, "best": best, "within": all(f["within"] for f in fit.values())}
+
+
+def mean_log(macro):
+    """log of each quantity's mean over the seeds."""
+    return np.log([np.mean(macro[q]) for q in det.QUANTITIES])
+
+
 def determine(record, cfg_path="configs/determine.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(cfg_path)
@@ -131,35 +209,10 @@ def determine(record, cfg_path="configs/determine.json"):
     out = results_root() / "determine" / rec["name"]
     tests = Tests(cfg, spec, loading, runs_root() / rec["name"])   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
-    d = cfg["log_step"]
-    k0 = np.zeros(len(det.PARAMETERS))
-    steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
-    center, *moved = tests.run([scaled(base, k0, name)] + steps, f"determine {rec['name']}: Jacobian")
-    J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
-    logq_t = np.log([target[q] for q in det.QUANTITIES])
-    mean = lambda m: np.log([np.mean(m[q]) for q in det.QUANTITIES])  # noqa: E731
-    lq, lk, history, checked = mean(center), k0, [], []
-    for it in range(cfg["max_iterations"]):
-        new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
-        new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
-        (m,) = tests.run([scaled(base, new_lk, name)], f"determine {rec['name']}: check {it + 1}")
-        sim = det.summary(m)
-        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
-        history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
-                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound})
-        print(f"determine {rec['name']}: check {it + 1}: " + ", ".join(
-            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
-        checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
-        J = det.broyden(J, new_lk - lk, mean(m) - lq)
-        lq, lk = mean(m), new_lk
-        if all(f["within"] for f in fit.values()):
-            break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
-    _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record
-    # interval: seed scatter of the simulated means and the record's noise, both relative (log)
-    sd_logq = [np.hypot(sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q]) for q in det.QUANTITIES]
-    lo, hi, _ = det.intervals(J, lk, sd_logq)
+    r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']}", specimens=rec.get("specimens"))
+    lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
-    verdict = "determined" if all(f["within"] for f in fit.values()) else \
+    verdict = "determined" if r["within"] else \
         (f"unreachable: {', '.join(q for q, f in fit.items() if not f['within'])} of {rec['path']} "
          f"not met within the bounds {cfg['bounds']} (at a bound: {at_bound})" if at_bound else "not converged")
     summary = {
@@ -172,7 +225,7 @@ def determine(record, cfg_path="configs/determine.json"):
         "strength_cov": {"value": spec["strength_cov"], "determined": False,
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
-        "iterations": history, "chosen_iteration": best + 1, "material_set": fin, "base_set": base,
+        "iterations": r["history"], "chosen_iteration": r["best"] + 1, "material_set": fin, "base_set": base,
         "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": tests.runs, "wall_s": time.time() - t0,

@@ -2,13 +2,15 @@
 
   /usr/bin/python3 -m yade_scripts.diagnose paper [configs/diagnosis.json]
   /usr/bin/python3 -m yade_scripts.diagnose validate SEED N [configs/diagnosis-validation.json]
+  /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
 
 `paper` diagnoses each record against the model with its determined parameters where `make
 determine` has run (results/determine/<record>/material.json), and reports per regime what those
 parameters absorbed against the record's own set; otherwise against the record's own set.
 Both build the effect library's signatures from sensitivity runs (yade_scripts.diagnosis_library),
 run on the Dask sweep runner and reused by config hash; the blind validation is
-yade_scripts.diagnosis_blind; the numbers are computed by postprocess.diagnosis."""
+yade_scripts.diagnosis_blind, the one with parameter offsets and determination in the loop
+yade_scripts.diagnosis_confounded; the numbers are computed by postprocess.diagnosis."""
 import argparse
 import sys
 import time
@@ -21,6 +23,7 @@ from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_json
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
+from yade_scripts import diagnosis_confounded
 from yade_scripts.diagnosis_blind import validate
 from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, diagnose_record, features_of, load_config,
                                             run_all, runs_root, study_peak)
@@ -86,12 +89,20 @@ def main(argv=None):
     v.add_argument("seed", type=int, help="seed of the draws (an integer >= 0)")
     v.add_argument("n", type=int, help="number of synthetic records (an integer >= 1)")
     v.add_argument("config", nargs="?", default="configs/diagnosis-validation.json")
+    c = sub.add_parser("confounded", help="validation with parameter offsets and hidden effects, determination in the loop "
+                                          "(make validate-confounded)")
+    c.add_argument("seed", type=int, help="seed of the draws (an integer >= 0)")
+    c.add_argument("n", type=int, help="number of synthetic records (an integer >= 1)")
+    c.add_argument("config", nargs="?", default="configs/confounded-validation.json")
     args = ap.parse_args(argv)
     try:
         if args.command == "paper":
             return paper(args.config)
         if args.seed < 0:
-            raise ConfigError("make validate-diagnosis", "SEED", "an integer >= 0", args.seed)
+            raise ConfigError(f"make validate-{'confounded' if args.command == 'confounded' else 'diagnosis'}", "SEED",
+                              "an integer >= 0", args.seed)
+        if args.command == "confounded":
+            return diagnosis_confounded.validate(args.seed, args.n, args.config)
         return validate(args.seed, args.n, args.config)
     except (ConfigError, FolderBusy, WorkersNotReady) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -73,12 +73,18 @@ class Library:
         self.spec, self.loading = spec, loading
 
     def base_case(self, seed, series="baseline"):
-        return make_case(self.cfg["name"], series, self.mat, {**self.spec, "seed": int(seed)}, self.loading)
+        return self.case_of(self.mat, seed, series)
+
+    def case_of(self, material, seed, series):
+        """A case of this library's specimen and loading with another material set."""
+        return make_case(self.cfg["name"], series, material, {**self.spec, "seed": int(seed)}, self.loading)
 
     def with_effect(self, name, u, seed, series):
         c = self.base_case(seed, series)
-        if not name:
-            return c
+        return self.add_effect(c, name, u, series) if name else c
+
+    def add_effect(self, c, name, u, series=None):
+        series = series or c["series"]
         c = effects.apply(c, name, u, self.lib)
         c = make_case(c["study"], series, c["material"], c["specimen"], c["loading"])   # id of the changed case
         c["effect"] = {"name": name, "magnitude": u}

@@ -3,7 +3,8 @@
 Pure Python: a case dict in, a new case dict out. Magnitude u in [0, 1] moves the target field
 from its baseline value (the effect's 'baseline' where the case lacks the field) to the effect's
 alternative (or baseline x factor), linearly or, with "scale": "log", geometrically. u = 0 is the
-case unchanged. A target may be nested (material.aggregates.volume_fraction); 'with' supplies
+case unchanged; "shift" adds to the baseline instead (a confinement adds to whatever lateral
+stress a test has). A target may be nested (material.aggregates.volume_fraction); 'with' supplies
 the parent object's other fields when the case lacks it."""
 import copy
 from pathlib import Path
@@ -24,6 +25,7 @@ def names(lib, group):
 
 
 EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": optional(number(0.0, lo_open=True)),
+                 "shift": optional(number()),
                  "baseline": optional(number()), "with": optional(map_of(safe_name, schema.anything)),
                  "scale": optional(text(SCALES), "linear"), "unit": text(), "mechanism": text()}
 GROUPS = ("effects", "out_of_library", "model_checks")
@@ -39,8 +41,10 @@ def library(path=LIBRARY):
             sec, _, field = e["target"].partition(".")
             if sec not in SECTIONS or not field:
                 raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e["target"])
-            if ("alternative" in e) == ("factor" in e):
-                raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative' or 'factor'")
+            if sum(k in e for k in ("alternative", "factor", "shift")) != 1:
+                raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative', 'factor' or 'shift'")
+            if "shift" in e and e["scale"] != "linear":
+                raise ConfigError(src, f"{group}.{name}.scale", "'linear' for a shift", e["scale"])
             if e["scale"] == "log" and e.get("alternative", 1.0) <= 0:
                 raise ConfigError(src, f"{group}.{name}.alternative", "a positive value on a log scale", e["alternative"])
     return d
@@ -64,7 +68,7 @@ def _plane_strain(material, u):
 
 
 def target_value(e, baseline, u):
-    end = e["alternative"] if "alternative" in e else baseline * e["factor"]
+    end = e["alternative"] if "alternative" in e else baseline + e["shift"] if "shift" in e else baseline * e["factor"]
     if e.get("scale") == "switch":
         return end if u > 0 else baseline
     if e.get("scale", "linear") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x

@@ -1,0 +1,50 @@
+"""The confounded validation's draws and scores (no YADE): the truths cover the configured range,
+and the scorer counts coverage, top-1 and false attributions as defined."""
+import json
+
+import numpy as np
+
+from yade_scripts.cases import ROOT
+from yade_scripts.diagnosis_confounded import draw_cases, score
+
+CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
+NAMES = ["tension_softening", "meso_structure", "eccentricity"]
+
+
+def test_draws_cover_the_offset_range_and_keep_null_cases_at_the_base_set():
+    key = draw_cases(CONF, NAMES, 5, 200)
+    kinds = [a["kind"] for a in key]
+    assert kinds.count("null") == round(CONF["fractions"]["null"] * 200)
+    assert kinds.count("parameters_only") == round(CONF["fractions"]["parameters_only"] * 200)
+    for a in key:
+        if a["kind"] == "null":
+            assert all(v == 1.0 for v in a["factors"].values()) and a["effect"] is None
+        else:
+            for p, v in a["factors"].items():
+                lo, hi = CONF["offsets"][p]
+                assert lo <= v <= hi
+        assert (a["effect"] is not None) == (a["kind"] == "effect")
+    for p, (lo, hi) in CONF["offsets"].items():   # the whole range is drawn, both sides of 1
+        v = np.array([a["factors"][p] for a in key if a["kind"] != "null"])
+        assert v.min() < lo * 1.05 and v.max() > hi / 1.05
+    assert len({a["seed"] for a in key}) == 200
+    assert draw_cases(CONF, NAMES, 5, 200) == key   # the seed decides
+
+
+def test_score_counts_coverage_top1_and_false_attributions():
+    f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
+    key = [{"name": "a", "kind": "null", "factors": {p: 1.0 for p in f}, "effect": None},
+           {"name": "b", "kind": "parameters_only", "factors": f, "effect": None},
+           {"name": "c", "kind": "effect", "factors": f, "effect": "eccentricity", "revealable": True},
+           {"name": "d", "kind": "effect", "factors": f, "effect": "meso_structure", "revealable": False}]
+    inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
+    res = {"a": {"verdict": "no gap", "effect": None, "factors": {p: 1.0 for p in f},
+                 "interval": {p: [0.9, 1.1] for p in f}},
+           "b": {"verdict": "attributed", "effect": "eccentricity", "factors": f, "interval": inside},
+           "c": {"verdict": "attributed", "effect": "eccentricity", "factors": f,
+                 "interval": {**inside, "ft": [1.2, 1.3]}},
+           "d": {"verdict": "no gap", "effect": None, "factors": f, "interval": inside}}
+    s = score(key, res, None)
+    assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
+    assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
+    assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1

@@ -1,0 +1,304 @@
+"""Validation with confounding: synthetic records whose truth has link-parameter offsets and a
+hidden library effect (or none), run through the whole pipeline blind.
+
+The pipeline on each record: determine the link parameters from its macro values (shear strength,
+friction slope, tensile strength; yade_scripts.determine.search), then diagnose only what the
+determined parameters cannot fit. That is the split of calibration and discrepancy (Kennedy and
+O'Hagan): near the determined set the targets q and the other regimes f move with the log factors
+k as dq = J_q dk and df = J_f dk, so an effect whose change is (S_q, S_f) leaves, once the
+parameters have absorbed its share of the targets, the discrepancy P = S_f - J_f J_q^-1 S_q in the
+other regimes; and the record's own regimes are compared with the determined model corrected the
+same way for what the determination left of its targets. The verdict rule is postprocess.diagnosis'
+with these projected signatures. An attributed effect is then taken out of the targets and the
+parameters solved again: k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
+
+Sensitivities, each measured once and reused by config hash: J_q from the determination's own
+Jacobian (Broyden-updated per record), J_f from one-at-a-time parameter steps on the diagnosis
+specimen (paired seeds), S_f from the effect library, S_q from each effect's determination tests at
+the config's magnitudes (piecewise linear in u through 0).
+
+  /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
+writes results/confounded-validation/<SEED>/ (records, answer key, verdicts, scores.json, scores.md)."""
+import json
+import time
+
+import numpy as np
+
+from materials import params
+from materials.errors import ConfigError
+from materials.schema import check_fields, list_of, number, obj, text
+from postprocess import confounding as cf
+from postprocess import determination as det
+from postprocess import diagnosis as dg
+from postprocess.experiments import load_record
+from postprocess.results_io import results_root, write_atomic, write_json
+from yade_scripts import determine
+from yade_scripts.cases import ROOT, read_config
+from yade_scripts.diagnosis_blind import write_blind_record
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, features_of, run_all
+from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
+from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
+
+FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
+SCHEMA = {
+    "name": text(), "determine": text(), "diagnosis": text(),
+    # truth: each link parameter times a factor drawn log-uniform in its range
+    "offsets": obj({p: FACTOR_RANGE for p in det.PARAMETERS}),
+    "fractions": obj({"null": number(0.0, 1.0), "parameters_only": number(0.0, 1.0)}),   # the rest: offsets + an effect
+    "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2),
+    "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
+}
+
+
+def load_config(path):
+    src = str(path)
+    cfg = check_fields(read_config(path, src), SCHEMA, src)
+    for p, (lo, hi) in cfg["offsets"].items():
+        if not lo <= 1.0 <= hi:
+            raise ConfigError(src, f"offsets.{p}", "[low, high] with low <= 1 <= high", [lo, hi])
+    if sum(cfg["fractions"].values()) > 1.0:
+        raise ConfigError(src, "fractions", "null + parameters_only <= 1", cfg["fractions"])
+    if cfg["noise_rel"][0] > cfg["noise_rel"][1]:
+        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
+    det_cfg, det_base = determine.load_config(cfg["determine"])
+    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA)
+    feats = compared_features(diag_cfg)
+    if not feats:
+        raise ConfigError(src, "diagnosis", "a diagnosis config that compares a regime besides the determination's targets",
+                          cfg["diagnosis"])
+    return cfg, (det_cfg, det_base), (diag_cfg, diag_base)
+
+
+def compared_features(diag_cfg):
+    """The regimes the diagnosis compares after determination: its features but the targets."""
+    return [f for f in diag_cfg["features"] if f not in det.QUANTITIES]
+
+
+class Pipeline:
+    """Everything the blind pipeline knows before it reads a record: the library, the tests and
+    the sensitivities (J_f, S_q) at the base set."""
+
+    def __init__(self, cfg, det_cfg, det_base, diag_cfg, diag_base):
+        self.cfg, self.det_cfg, self.diag_cfg = cfg, det_cfg, diag_cfg
+        self.spec, self.loading = diag_base
+        self.base = params.material_set(diag_cfg["material_set"]).to_dict()
+        self.feats = compared_features(diag_cfg)
+        self.lib = Library(diag_cfg, self.spec, self.loading, diag_cfg["material_set"], diagnosis_runs()).build()
+        self.tests = determine.Tests(det_cfg, *det_base, determine.runs_root() / cfg["name"])
+        self.name = f"conf-{self.base['name']}"
+
+    def sensitivities(self):
+        """J_f (regimes per log factor, paired seeds) and S_q (log targets per effect and magnitude)."""
+        d = self.det_cfg["log_step"]
+        seeds = self.diag_cfg["seeds"]
+        steps = {p: [self.lib.case_of(determine.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
+                     for s in seeds] for j, p in enumerate(det.PARAMETERS)}
+        effect_runs = [(e, u) for e in self.lib.names for u in self.cfg["effect_magnitudes"]]
+        run_all(self.diag_cfg, [c for g in steps.values() for c in g], self.lib.runs, "parameter steps")
+        base_rows = self.lib.base_rows[:len(seeds)]   # the library's paired baseline runs
+        b = dg.feature_matrix(base_rows, self.feats)
+        self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([features_of(self.lib.runs, c) for c in steps[p]], self.feats) - b, 0) / d
+                                    for p in det.PARAMETERS])
+        macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
+        self.base_macro = macros[0]
+        self.S_q = {e: [(0.0, np.zeros(3))] for e in self.lib.names}
+        for e, u in effect_runs:
+            (m,) = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
+            shift = np.array([np.mean(np.log(m[q]) - np.log(self.base_macro[q])) for q in det.QUANTITIES])   # paired seeds
+            self.S_q[e].append((u, shift))
+        return self
+
+    def s_q(self, effect, u):
+        pts = sorted(self.S_q[effect], key=lambda t: t[0])
+        us = np.array([p[0] for p in pts])
+        return np.array([np.interp(u, us, [p[1][i] for p in pts]) for i in range(3)])
+
+    def diagnose(self, rec, logk_d, sim_d, J_q):
+        """The record's regimes against the determined model, with projected signatures."""
+        mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
+        runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
+        run_all(self.diag_cfg, runs, self.lib.runs, f"{rec['name']}: determined set")
+        f_d, _ = dg._mean_sd([features_of(self.lib.runs, c) for c in runs], self.feats)
+        mean0, sd, sigs0 = self.lib.model(self.feats)
+        A = cf.carried(self.J_f, J_q)
+        logq_rec = np.log([rec["values"][NEEDED[q]] for q in det.QUANTITIES])
+        logq_d = np.log([sim_d[q]["mean"] for q in det.QUANTITIES])
+        base_mean = cf.determined_regimes(f_d, A, logq_rec, logq_d)
+        us = [0.0] + list(self.diag_cfg["sensitivity"]["magnitudes"])
+        sigs = {}
+        for e, g in sigs0.items():
+            means, sds = zip(*[g(u) for u in us])
+            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), A)
+                                        for u, m in zip(us, means)], sds)
+        x = np.array([rec["values"][f] for f in self.feats])
+        noise = [rec["noise"].get(f, 0.0) for f in self.feats]
+        s = dg.scatter(base_mean, sd, noise)
+        limits = dg.calibrate(self.lib.folds(self.feats), noise, np.random.default_rng(CALIBRATION_SEED))
+        d = dg.decide(x, s, base_mean, sigs, limits, self.feats)
+        return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
+                "determined_regimes": f_d.tolist()}, sigs
+
+    def run_record(self, rec):
+        """Determination, diagnosis after it, and the parameters once an attributed effect is out."""
+        target, noise = determine.targets_of(rec)
+        r = determine.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
+                             specimens=rec.get("specimens"))
+        verdict, sigs = self.diagnose(rec, r["logk"], r["sim"], r["J"])
+        logq_rec = np.log([target[q] for q in det.QUANTITIES])
+        logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
+        shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
+        logk = cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift)
+        half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
+        return {"record": rec["name"], "verdict": verdict["verdict"], "effect": verdict["effect"],
+                "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
+                "determination_within": r["within"], "checks": len(r["history"]),
+                "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
+                "interval": {p: [float(np.exp(logk[j] - half[j])), float(np.exp(logk[j] + half[j]))]
+                             for j, p in enumerate(det.PARAMETERS)},
+                "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
+                "scatter": verdict["scatter"]}, sigs
+
+
+NEEDED = determine.NEEDED
+
+
+def draw_cases(cfg, names, seed, n):
+    """N truths: (kind, factors, effect, u, seed, noise). Parameter offsets log-uniform over the
+    whole configured range; effects drawn over their whole magnitude range."""
+    rng = np.random.default_rng(seed)
+    n_null = int(round(cfg["fractions"]["null"] * n))
+    n_par = int(round(cfg["fractions"]["parameters_only"] * n))
+    kinds = (["null"] * n_null + ["parameters_only"] * n_par + ["effect"] * max(n - n_null - n_par, 0))[:n]
+    rng.shuffle(kinds)
+    out = []
+    for i, kind in enumerate(kinds):
+        factors = {p: 1.0 if kind == "null" else float(np.exp(rng.uniform(*np.log(cfg["offsets"][p]))))
+                   for p in det.PARAMETERS}
+        effect = str(rng.choice(names)) if kind == "effect" else None
+        out.append({"name": f"confounded-{seed}-{i:02d}", "kind": kind, "factors": factors, "effect": effect,
+                    "magnitude": float(rng.uniform(0.0, 1.0)) if effect else 0.0,
+                    "seed": int(rng.integers(10 ** 5, 10 ** 6)),
+                    "noise_rel": float(rng.uniform(*cfg["noise_rel"])), "noise_seed": int(rng.integers(2 ** 31))})
+    return out
+
+
+def truth_record(pl, ans, folder):
+    """The synthetic experiment: one specimen of the truth (factors and effect), its macro values
+    from the determination's tests and its regimes from the diagnosis specimen, with noise."""
+    mat = determine.scaled(pl.base, np.log([ans["factors"][p] for p in det.PARAMETERS]), f"truth-{ans['name']}")
+    effect = (ans["effect"], ans["magnitude"]) if ans["effect"] else None
+    tests = determine.Tests({**pl.det_cfg, "seeds": [ans["seed"]]}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
+    (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
+    case = pl.lib.case_of(mat, ans["seed"], "truth")
+    if effect:
+        case = pl.lib.add_effect(case, *effect)
+    run_all(pl.diag_cfg, [case], pl.lib.runs, f"{ans['name']}: truth regimes")
+    values = {f: v for f, v in features_of(pl.lib.runs, case).items() if f in pl.feats}
+    values.update(peak_tau=float(m["peak_tau"][0]), ft=float(m["ft"][0]))
+    p = write_blind_record(folder, values, ans, pl.base["name"], 0.0)
+    rec = json.loads(p.read_text())
+    rng = np.random.default_rng(ans["noise_seed"] + 1)
+    mu = float(m["mu"][0])
+    sd = ans["noise_rel"] * abs(mu)
+    rec["measured"]["friction"] = {"value": float(max(mu + sd * rng.standard_normal(), 0.0)), "noise": sd,
+                                   "how": "synthetic friction series slope"}
+    rec["specimens"] = 1
+    p.write_text(json.dumps(rec, indent=2))
+    return p
+
+
+def score(key, results, pl):
+    """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
+    attributions on null and parameter-only cases."""
+    cover, all3, top, reveal, false_null, false_par = [], [], [], [], [], []
+    for a in key:
+        r = results[a["name"]]
+        inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
+        cover += inside
+        all3.append(all(inside))
+        attributed = r["verdict"] == "attributed"
+        if a["kind"] == "null":
+            false_null.append(attributed)
+        elif a["kind"] == "parameters_only":
+            false_par.append(attributed)
+        elif a["revealable"]:
+            reveal.append(a["name"])
+            top.append(attributed and r["effect"] == a["effect"])
+    frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
+    return {"cases": len(key), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
+            "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
+            "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
+            "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
+            "median_abs_log_error": {p: float(np.median([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
+                                                         for a in key])) for p in det.PARAMETERS} if key else {}}
+
+
+def scores_markdown(s):
+    lines = [f"# Confounded validation, seed {s['seed']}", "",
+             f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}.", "",
+             "| score | value | target |", "|---|---|---|",
+             f"| parameters inside their intervals | {s['parameter_coverage']} | >= 0.9 |",
+             f"| cases with all three inside | {s['cases_all_parameters_covered']} | - |",
+             f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
+             f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
+             f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
+             f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "
+             f"{s['null_cases'] + s['parameter_only_cases']} | (contrast) |", "",
+             "| case | kind | true factors C / mu / ft | effect (u) | revealable | verdict | found (u) | determined factors | intervals |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for c in s["per_case"]:
+        tf = " / ".join(f"{c['factors'][p]:.3f}" for p in det.PARAMETERS)
+        df = " / ".join(f"{c['determined'][p]:.3f}" for p in det.PARAMETERS)
+        iv = " / ".join(f"[{c['interval'][p][0]:.3f}, {c['interval'][p][1]:.3f}]" for p in det.PARAMETERS)
+        eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
+        found = f"{c['found']} ({c['found_magnitude']:.2f})" if c["found"] else "-"
+        lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {c['verdict']} | {found} | {df} | {iv} |")
+    return "\n".join(lines) + "\n"
+
+
+def validate(seed, n, cfg_path="configs/confounded-validation.json"):
+    t0 = time.time()
+    cfg, (det_cfg, det_base), (diag_cfg, diag_base) = load_config(cfg_path)
+    if n < 1:
+        raise ConfigError("make validate-confounded", "N", "an integer >= 1", n)
+    out = results_root() / "confounded-validation" / str(seed)
+    if (out / "scores.json").exists():
+        raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
+    pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
+    key = draw_cases(cfg, pl.lib.names, seed, n)
+    for a in key:
+        truth_record(pl, a, out / "experiments")
+    write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
+    results, sigs_of = {}, {}
+    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
+        rec = load_record(p)
+        results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
+        write_json(out / "results.json", results)
+    without = 0   # contrast: the same records diagnosed on the base set, no determination
+    for a in key:
+        r = results[a["name"]]
+        if a["effect"]:   # revealable: the truth's projected signature shows a gap by the verdict rule
+            m = sigs_of[a["name"]][a["effect"]](a["magnitude"])[0]
+            a["revealable"] = bool(dg.revealable(m, np.array(r["scatter"]), np.array(r["baseline_mean"]), r["limits"]))
+        else:
+            rec = load_record(out / "experiments" / f"{a['name']}.json")
+            feats = pl.lib.known(list(rec["values"]))
+            mean, sd, sigs = pl.lib.model(feats)
+            noise = [rec["noise"].get(f, 0.0) for f in feats]
+            d = dg.decide(np.array([rec["values"][f] for f in feats]), dg.scatter(mean, sd, noise), mean, sigs,
+                          dg.calibrate(pl.lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED)), feats)
+            a["without_determination"] = d["verdict"] + (f" ({d['effect']})" if d["effect"] else "")
+            without += d["verdict"] == "attributed"
+    write_json(out / "answers" / "key.json", key)
+    s = {**score(key, results, pl), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
+         "without_determination_false": without, "offsets": cfg["offsets"],
+         "specimen": {"radius_mm": diag_base[0]["radius"]},
+         "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
+                       "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
+                       "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"]} for a in key]}
+    write_json(out / "scores.json", s)
+    write_atomic(out / "scores.md", scores_markdown(s))
+    print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "top1_accuracy", "revealable_effect_cases",
+                                         "null_false_attributions", "parameter_only_false_attributions",
+                                         "without_determination_false", "wall_time_s")}))
+    return 0
