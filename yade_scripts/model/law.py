@@ -54,6 +54,9 @@ from materials.table1 import (INTACT, CRACKED, SEPARATED, CRACK_SLIDE, CRACK_SEP
 # A closed bridging crack's bond breaks in tension at any opening: a positive FnMax below every force
 # (JCFpm only tests tension for FnMax > 0), whose FnMax / kn is far below any length in the model.
 CLOSED_BRIDGE_FNMAX = 1e-200
+# A crack record's point is its link's contact point as JCFpm printed it (every digit): within this
+# share of L0 it is that link.
+EXACT_MATCH = 1e-9
 EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "link_class", "mode"]
 
 # PyRunner commands are strings run in YADE's namespace: they reach the law through this table
@@ -192,12 +195,17 @@ class Table1Law:
         return L0, L_ut
 
     def _link_grid(self):
-        """Links by the grid cell of their midpoint, to find the link at a crack's contact point."""
+        """Links by the grid cell of their midpoint, to find the link at a crack's contact point; and
+        each link's interaction (kept while the link is intact or bridging: never erased then)
+        and its initial midpoint."""
         grid = {}
+        self.interaction, self.midpoint = [], []
         for k, (a, b) in enumerate(self.links):
             pa, pb = O.bodies[a].state.refPos, O.bodies[b].state.refPos
-            key = (int((pa[0] + pb[0]) / 2 // self.grid_cell), int((pa[1] + pb[1]) / 2 // self.grid_cell))
-            grid.setdefault(key, []).append(k)
+            mx, my = (pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2
+            grid.setdefault((int(mx // self.grid_cell), int(my // self.grid_cell)), []).append(k)
+            self.interaction.append(real_interaction(a, b))
+            self.midpoint.append((mx, my))
         return grid
 
     # -- every step -------------------------------------------------------------------------
@@ -416,16 +424,22 @@ class Table1Law:
         """The intact link (or bridging crack's bond) that JCFpm just broke at contact point (x, y)."""
         best, best_d = (None, None), float("inf")
         cx, cy = int(x // self.grid_cell), int(y // self.grid_cell)
-        for k in (k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])):
-            if self.state[k] != INTACT and k not in self.bridging:
-                continue
-            i = real_interaction(*self.links[k])
-            if i is None or i.phys.isCohesive:
+        near = [k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])
+                if self.state[k] == INTACT or k in self.bridging]
+        # nearest initial midpoint first: the record's point is the link's own contact point to the
+        # last digit, so the first exact match ends the search (else the nearest one is taken)
+        near.sort(key=lambda k: (self.midpoint[k][0] - x) ** 2 + (self.midpoint[k][1] - y) ** 2)
+        exact = (EXACT_MATCH * self.lp.L0) ** 2
+        for k in near:
+            i = self.interaction[k]
+            if i.phys.isCohesive:
                 continue
             c = i.geom.contactPoint
             d = (c[0] - x) ** 2 + (c[1] - y) ** 2
             if d < best_d:
                 best, best_d = (k, i), d
+                if d <= exact:
+                    break
         return best
 
     def _length(self, k):
