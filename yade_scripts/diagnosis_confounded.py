@@ -33,12 +33,13 @@ from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
-from yade_scripts.cases import ROOT, read_config
+from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
 from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, features_of, run_all
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
+PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
     "name": text(), "determine": text(), "diagnosis": text(),
@@ -187,11 +188,18 @@ def truth_record(pl, ans, folder):
     from the determination's tests and its regimes from the diagnosis specimen, with noise."""
     mat = determine.scaled(pl.base, np.log([ans["factors"][p] for p in det.PARAMETERS]), f"truth-{ans['name']}")
     effect = (ans["effect"], ans["magnitude"]) if ans["effect"] else None
+    rng = np.random.default_rng(ans["noise_seed"] + 2)
+    for _ in range(PLACEMENT_SEEDS):   # a specimen whose grains can be placed (the tension block has its outline)
+        case = pl.lib.case_of(mat, ans["seed"], "truth")
+        if effect:
+            case = pl.lib.add_effect(case, *effect)
+        try:
+            check_case(case, f"truth of {ans['name']}")
+            break
+        except ConfigError:
+            ans["seed"] = int(rng.integers(10 ** 5, 10 ** 6))
     tests = determine.Tests({**pl.det_cfg, "seeds": [ans["seed"]]}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
     (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
-    case = pl.lib.case_of(mat, ans["seed"], "truth")
-    if effect:
-        case = pl.lib.add_effect(case, *effect)
     run_all(pl.diag_cfg, [case], pl.lib.runs, f"{ans['name']}: truth regimes")
     values = {f: v for f, v in features_of(pl.lib.runs, case).items() if f in pl.feats}
     values.update(peak_tau=float(m["peak_tau"][0]), ft=float(m["ft"][0]))
