@@ -304,3 +304,20 @@ def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         load_config(p)
     assert field in str(e.value)
+
+
+@pytest.mark.parametrize("field, value", [("friction", 0.0), ("ft", None), ("peak_tau", None)])
+def test_determination_target_missing_or_not_positive_names_record_and_field(tmp_path, field, value):
+    """A record the determination cannot fit (a target absent, or <= 0: it fits logarithms) stops
+    before any run, naming the record and the field."""
+    from yade_scripts.determine import targets_of
+    rec = json.loads(json.dumps(RECORD))
+    if value is None:
+        rec["measured"].pop(field)
+    else:
+        rec["measured"][field] = {"value": value, "noise": 0.05}
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps(rec))
+    with pytest.raises(ConfigError) as e:
+        targets_of(load_record(p))
+    assert "mine.json" in str(e.value) and f"measured.{field}" in str(e.value)

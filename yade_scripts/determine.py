@@ -66,6 +66,8 @@ def targets_of(rec):
         if field not in rec["values"]:
             raise ConfigError(rec["path"], f"measured.{field}", "present: the determination targets it")
         t[q], noise[q] = rec["values"][field], rec["noise"].get(field, 0.0)
+        if t[q] <= 0:
+            raise ConfigError(rec["path"], f"measured.{field}", "a value > 0: the determination fits its logarithm", t[q])
         if noise[q] <= 0:
             raise ConfigError(rec["path"], f"measured.{field}.noise", "a measurement uncertainty > 0")
     return t, noise
