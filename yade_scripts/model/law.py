@@ -159,6 +159,7 @@ class Table1Law:
         self.separations_off_near_list = 0    # found by a pass over `cracked`, not on near_ut
         self.ambiguous_trials = 0             # breaks whose trial Fs had two possible signs (see trial_shear)
         self.unjudged_rows = 0                # crack records of steps the law did not run (none in a study)
+        self.inexact_matches = 0              # crack records matched to the nearest link, not to its exact point
         self.max_watched = 0
         self.precracked = [k for k, c in enumerate(per_link["precracked"]) if c]
         for k in self.precracked:
@@ -195,18 +196,22 @@ class Table1Law:
         return L0, L_ut
 
     def _link_grid(self):
-        """Links by the grid cell of their midpoint, to find the link at a crack's contact point; and
-        each link's interaction (kept while the link is intact or bridging: never erased then)
-        and its initial midpoint."""
-        grid = {}
-        self.interaction, self.midpoint = [], []
+        """Links by the grid cell of their initial midpoint (a coarse grid and one of half-link
+        cells), to find the link at a crack's contact point; and each link's interaction (kept: a
+        link is never erased while intact or bridging)."""
+        grid, self.fine = {}, {}
+        self.interaction = []
         for k, (a, b) in enumerate(self.links):
             pa, pb = O.bodies[a].state.refPos, O.bodies[b].state.refPos
             mx, my = (pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2
             grid.setdefault((int(mx // self.grid_cell), int(my // self.grid_cell)), []).append(k)
+            self.fine.setdefault(self._fine_cell(mx, my), []).append(k)
             self.interaction.append(real_interaction(a, b))
-            self.midpoint.append((mx, my))
         return grid
+
+    def _fine_cell(self, x, y):
+        """A cell of half a link length: about one link midpoint each."""
+        return int(x // (0.5 * self.lp.L0)), int(y // (0.5 * self.lp.L0))
 
     # -- every step -------------------------------------------------------------------------
     # A Python visit of every link costs ~5 us, so the engine visits few: breaks come from JCFpm's
@@ -346,6 +351,7 @@ class Table1Law:
             return
         rec[0] = max(rec[0], -D)         # opened: JCFpm applied no force this step
         f, ended = mechanisms.bridging_force(-D, rec[0], self.T[k], self.kn[k], rec[2])
+        env = f if -D >= rec[0] else mechanisms.bridging_force(rec[0], rec[0], self.T[k], self.kn[k], rec[2])[0]
         if ended:                        # a plain cracked link from here (JCFpm's broken state)
             p.kn, p.ks, p.tanFrictionAngle = self.kn[k], self.ks[k], self.mu
             del self.bridging[k]
@@ -353,10 +359,10 @@ class Table1Law:
             self._separate_if_beyond(k, O.iter)   # its L_ut is where the bridging ends: this step, as a rule
             return
         pull = g.normal * (-f)           # Fn < 0: tension pulls the disks together
-        self._add_link_force(i, pull)
+        O.forces.addF(i.id1, -pull)      # a force along the normal: no torque
+        O.forces.addF(i.id2, pull)
         p.normalForce, p.shearForce = pull, Vector3(0.0, 0.0, 0.0)
         rec[3] = True
-        env, _ = mechanisms.bridging_force(rec[0], rec[0], self.T[k], self.kn[k], rec[2])   # the force at w_max
         p.kn, p.ks, p.FnMax, p.FsMax, p.tanFrictionAngle = env / rec[0], 0.0, env, 0.0, -1.0
         p.isCohesive, p.isBroken = True, False
 
@@ -422,15 +428,21 @@ class Table1Law:
 
     def _link_at(self, x, y):
         """The intact link (or bridging crack's bond) that JCFpm just broke at contact point (x, y)."""
+        exact = (EXACT_MATCH * self.lp.L0) ** 2
+        # the record's point is the link's own contact point to the last digit: first the links whose
+        # initial midpoint shares its half-link cell or touches it, then the nearest of all around
+        fx, fy = self._fine_cell(x, y)
+        for k in (k for dx in (0, -1, 1) for dy in (0, -1, 1) for k in self.fine.get((fx + dx, fy + dy), [])):
+            if self.state[k] == INTACT or k in self.bridging:
+                i = self.interaction[k]
+                c = i.geom.contactPoint
+                if (c[0] - x) ** 2 + (c[1] - y) ** 2 <= exact and not i.phys.isCohesive:
+                    return k, i
         best, best_d = (None, None), float("inf")
         cx, cy = int(x // self.grid_cell), int(y // self.grid_cell)
-        near = [k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])
-                if self.state[k] == INTACT or k in self.bridging]
-        # nearest initial midpoint first: the record's point is the link's own contact point to the
-        # last digit, so the first exact match ends the search (else the nearest one is taken)
-        near.sort(key=lambda k: (self.midpoint[k][0] - x) ** 2 + (self.midpoint[k][1] - y) ** 2)
-        exact = (EXACT_MATCH * self.lp.L0) ** 2
-        for k in near:
+        for k in (k for dx in (-1, 0, 1) for dy in (-1, 0, 1) for k in self.grid.get((cx + dx, cy + dy), [])):
+            if self.state[k] != INTACT and k not in self.bridging:
+                continue
             i = self.interaction[k]
             if i.phys.isCohesive:
                 continue
@@ -438,8 +450,7 @@ class Table1Law:
             d = (c[0] - x) ** 2 + (c[1] - y) ** 2
             if d < best_d:
                 best, best_d = (k, i), d
-                if d <= exact:
-                    break
+        self.inexact_matches += 1
         return best
 
     def _length(self, k):
@@ -497,7 +508,8 @@ class Table1Law:
         return {"other_row_breaks": self.other_row_breaks, "false_breaks_undone": self.false_breaks_undone, "ambiguous_trials": self.ambiguous_trials,
                 "max_watched_links": self.max_watched, "separations_off_near_list": self.separations_off_near_list,
                 "precracked_links": len(self.precracked), "bridges_open": len(self.bridging),
-                "bridges_ended": self.bridges_ended, "unjudged_rows": self.unjudged_rows}
+                "bridges_ended": self.bridges_ended, "unjudged_rows": self.unjudged_rows,
+                "inexact_matches": self.inexact_matches}
 
     # -- steel ----------------------------------------------------------------------------
     def steel_step(self):
