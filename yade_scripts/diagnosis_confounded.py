@@ -280,12 +280,22 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     results, sigs_of = {}, {}
     for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
         rec = load_record(p)
-        results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
+        try:
+            results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
+        except ConfigError as e:   # a record the determination cannot take: its verdict, not the end of the run
+            nan = float("nan")
+            results[rec["name"]] = {"record": rec["name"], "verdict": f"not determined: {e}", "effect": None,
+                                    "magnitude": None, "confidence": 0.0, "gaps": [],
+                                    "factors": {q: nan for q in det.PARAMETERS},
+                                    "interval": {q: [nan, nan] for q in det.PARAMETERS}}
+            sigs_of[rec["name"]] = None
         write_json(out / "results.json", results)
     without = 0   # contrast: the same records diagnosed on the base set, no determination
     for a in key:
         r = results[a["name"]]
-        if a["effect"]:   # revealable: the truth's projected signature shows a gap by the verdict rule
+        if a["effect"] and sigs_of[a["name"]] is None:
+            a["revealable"] = False
+        elif a["effect"]:   # revealable: the truth's projected signature shows a gap by the verdict rule
             m = sigs_of[a["name"]][a["effect"]](a["magnitude"])[0]
             a["revealable"] = bool(dg.revealable(m, np.array(r["scatter"]), np.array(r["baseline_mean"]), r["limits"]))
         else:
