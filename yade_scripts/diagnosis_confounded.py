@@ -237,7 +237,7 @@ def score(key, results, pl):
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
-            "median_abs_log_error": {p: float(np.median([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
+            "median_abs_log_error": {p: float(np.nanmedian([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
                                                          for a in key])) for p in det.PARAMETERS} if key else {}}
 
 
