@@ -158,7 +158,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
     if start is None:
         d = cfg["log_step"]
         steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
-        center, *moved = tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect)
+        center, *moved = positive(tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect), label)
         J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
         lk = k0
         lq = mean_log(center)
@@ -173,7 +173,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
         else:
             new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
-        (m,) = tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect)
+        (m,) = positive(tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
         history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
@@ -200,6 +200,17 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
 def mean_log(macro):
     """log of each quantity's mean over the seeds."""
     return np.log([np.mean(macro[q]) for q in det.QUANTITIES])
+
+
+def positive(macros, label):
+    """The simulated macro values, each > 0 in every seed (the determination works on logarithms)."""
+    for m in macros:
+        for q in det.QUANTITIES:
+            if not np.all(np.asarray(m[q]) > 0):
+                raise ConfigError(label, f"simulated {q}", "> 0 in every seed (the determination fits logarithms; "
+                                  "a friction series needs a specimen whose peak grows with the lateral stress)",
+                                  [round(float(v), 4) for v in m[q]])
+    return macros
 
 
 def determine(record, cfg_path="configs/determine.json"):
