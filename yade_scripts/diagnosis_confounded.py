@@ -26,7 +26,7 @@ import numpy as np
 
 from materials import params
 from materials.errors import ConfigError
-from materials.schema import check_fields, list_of, number, obj, text
+from materials.schema import check_fields, integer, list_of, number, obj, text
 from postprocess import confounding as cf
 from postprocess import determination as det
 from postprocess import diagnosis as dg
@@ -48,6 +48,7 @@ SCHEMA = {
     "fractions": obj({"null": number(0.0, 1.0), "parameters_only": number(0.0, 1.0)}),   # the rest: offsets + an effect
     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2),
     "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
+    "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
 }
 
 
@@ -62,6 +63,7 @@ def load_config(path):
     if cfg["noise_rel"][0] > cfg["noise_rel"][1]:
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     det_cfg, det_base = determine.load_config(cfg["determine"])
+    det_cfg = {**det_cfg, "max_iterations": cfg["max_checks"]}
     diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA)
     feats = compared_features(diag_cfg)
     if not feats:
