@@ -48,3 +48,9 @@ def test_score_counts_coverage_top1_and_false_attributions():
     assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
     assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
     assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1
+
+
+def test_log_change_of_an_effect_and_its_first_order_value_where_the_log_is_undefined():
+    from yade_scripts.diagnosis_confounded import log_change
+    assert log_change([2.0, 2.2], [1.0, 1.1]) == np.log(2.0)
+    assert log_change([-0.05, 0.01], [0.8, 0.7]) == (-0.02 / 0.75) - 1.0

@@ -107,8 +107,7 @@ class Pipeline:
         self.S_q = {e: [(0.0, np.zeros(3))] for e in self.lib.names}
         for e, u in effect_runs:
             (m,) = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
-            shift = np.array([np.mean(np.log(m[q]) - np.log(self.base_macro[q])) for q in det.QUANTITIES])   # paired seeds
-            self.S_q[e].append((u, shift))
+            self.S_q[e].append((u, np.array([log_change(m[q], self.base_macro[q]) for q in det.QUANTITIES])))
         return self
 
     def s_q(self, effect, u):
@@ -163,6 +162,13 @@ class Pipeline:
 
 
 NEEDED = determine.NEEDED
+
+
+def log_change(with_effect, without):
+    """The change of log(mean over the seeds) an effect makes; where its mean is not positive (a
+    friction series the effect flattens), the relative change, its first-order value."""
+    a, b = float(np.mean(with_effect)), float(np.mean(without))
+    return float(np.log(a / b)) if a > 0 else a / b - 1.0
 
 
 def draw_cases(cfg, names, seed, n):
