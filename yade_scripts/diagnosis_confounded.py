@@ -39,6 +39,7 @@ from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, 
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
+UNREVEALED_GRID = 21   # magnitudes tried per effect for the band of unrevealed effects
 PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
@@ -140,6 +141,22 @@ class Pipeline:
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
 
+    def unrevealed_band(self, verdict, sigs, J_q):
+        """Per log factor, the range of shifts that an effect other than the attributed one could have
+        put into the determined parameters while its signature stays below the gap limits: a truth
+        with effect e at u has k = k_d - J_q^-1 S_q(u), for every u below the one that shows."""
+        base_mean, s = np.array(verdict["baseline_mean"]), np.array(verdict["scatter"])
+        lo, hi = np.zeros(3), np.zeros(3)
+        for e, g in sigs.items():
+            if e == verdict["effect"]:
+                continue
+            for u in np.linspace(0.0, 1.0, UNREVEALED_GRID):
+                if dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
+                    break
+                d = -np.linalg.pinv(J_q) @ self.s_q(e, u)
+                lo, hi = np.minimum(lo, d), np.maximum(hi, d)
+        return lo, hi
+
     def run_record(self, rec):
         """Determination, diagnosis after it, and the parameters once an attributed effect is out."""
         target, noise = determine.targets_of(rec)
@@ -151,12 +168,17 @@ class Pipeline:
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
         logk = cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift)
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
+        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, r["J"])
         return {"record": rec["name"], "verdict": verdict["verdict"], "effect": verdict["effect"],
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": len(r["history"]),
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
                 "interval": {p: [float(np.exp(logk[j] - half[j])), float(np.exp(logk[j] + half[j]))]
                              for j, p in enumerate(det.PARAMETERS)},
+                # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
+                "interval_with_unrevealed": {p: [float(np.exp(logk[j] + lo_mf[j] - half[j])),
+                                                 float(np.exp(logk[j] + hi_mf[j] + half[j]))]
+                                             for j, p in enumerate(det.PARAMETERS)},
                 "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"]}, sigs
 
@@ -226,12 +248,15 @@ def truth_record(pl, ans, folder):
 def score(key, results, pl):
     """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
     attributions on null and parameter-only cases."""
-    cover, all3, top, reveal, false_null, false_par = [], [], [], [], [], []
+    cover, all3, cover_mf, top, reveal, false_null, false_par, width = [], [], [], [], [], [], [], []
     for a in key:
         r = results[a["name"]]
         inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
         cover += inside
         all3.append(all(inside))
+        iv = r.get("interval_with_unrevealed", r["interval"])
+        cover_mf += [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in det.PARAMETERS]
+        width += [np.log(iv[p][1] / iv[p][0]) for p in det.PARAMETERS]
         attributed = r["verdict"] == "attributed"
         if a["kind"] == "null":
             false_null.append(attributed)
@@ -242,6 +267,8 @@ def score(key, results, pl):
             top.append(attributed and r["effect"] == a["effect"])
     frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {"cases": len(key), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
+            "parameter_coverage_with_unrevealed": frac(cover_mf),
+            "median_log_width_with_unrevealed": float(np.nanmedian(width)) if width else None,
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
@@ -253,22 +280,26 @@ def scores_markdown(s):
     lines = [f"# Confounded validation, seed {s['seed']}", "",
              f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}.", "",
              "| score | value | target |", "|---|---|---|",
-             f"| parameters inside their intervals | {s['parameter_coverage']} | >= 0.9 |",
+             f"| parameters inside their intervals (seed scatter and noise) | {s['parameter_coverage']} | >= 0.9 |",
+             f"| ... inside the intervals widened by unrevealed effects | {s['parameter_coverage_with_unrevealed']} "
+             f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
              f"| cases with all three inside | {s['cases_all_parameters_covered']} | - |",
              f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
              f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "
              f"{s['null_cases'] + s['parameter_only_cases']} | (contrast) |", "",
-             "| case | kind | true factors C / mu / ft | effect (u) | revealable | verdict | found (u) | determined factors | intervals |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| case | kind | true factors C / mu / ft | effect (u) | revealable | verdict | found (u) | determined factors | intervals | with unrevealed effects |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for c in s["per_case"]:
         tf = " / ".join(f"{c['factors'][p]:.3f}" for p in det.PARAMETERS)
         df = " / ".join(f"{c['determined'][p]:.3f}" for p in det.PARAMETERS)
         iv = " / ".join(f"[{c['interval'][p][0]:.3f}, {c['interval'][p][1]:.3f}]" for p in det.PARAMETERS)
+        ivu = " / ".join(f"[{c['interval_with_unrevealed'][p][0]:.3f}, {c['interval_with_unrevealed'][p][1]:.3f}]"
+                         for p in det.PARAMETERS)
         eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
         found = f"{c['found']} ({c['found_magnitude']:.2f})" if c["found"] else "-"
-        lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {c['verdict']} | {found} | {df} | {iv} |")
+        lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {c['verdict']} | {found} | {df} | {iv} | {ivu} |")
     return "\n".join(lines) + "\n"
 
 
@@ -295,7 +326,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             results[rec["name"]] = {"record": rec["name"], "verdict": f"not determined: {e}", "effect": None,
                                     "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "factors": {q: nan for q in det.PARAMETERS},
-                                    "interval": {q: [nan, nan] for q in det.PARAMETERS}}
+                                    "interval": {q: [nan, nan] for q in det.PARAMETERS},
+                                    "interval_with_unrevealed": {q: [nan, nan] for q in det.PARAMETERS}}
             sigs_of[rec["name"]] = None
         write_json(out / "results.json", results)
     without = 0   # contrast: the same records diagnosed on the base set, no determination
@@ -321,10 +353,11 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
          "specimen": {"radius_mm": diag_base[0]["radius"]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
-                       "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"]} for a in key]}
+                       "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
+                       "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"]} for a in key]}
     write_json(out / "scores.json", s)
     write_atomic(out / "scores.md", scores_markdown(s))
-    print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "top1_accuracy", "revealable_effect_cases",
+    print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
                                          "null_false_attributions", "parameter_only_false_attributions",
                                          "without_determination_false", "wall_time_s")}))
     return 0
