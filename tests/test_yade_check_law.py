@@ -65,6 +65,8 @@ def agrees_with_reference(s):
     assert s["mode_agreement"] == 1.0 and s["step_agreement"] == 1.0, s["mismatches"]
     assert s["events_only_in_yade"] == 0 and s["events_only_in_reference"] == 0 and s["switch_lag_breaks"] == 0, s
     assert s["snapshot_violations"] == 0 and s["max_force_difference_rel"] < 1e-3, s
+    # every crack record judged at its step and matched to its link by its exact contact point
+    assert s["unjudged_rows"] == 0 and s["inexact_matches"] == 0, s
     o = s["outside_replay"]   # kinematics from positions and rotations, parameters from the material set and the seed
     assert o["parameters_equal_engine"] and o["max_ds_difference_rel"] < 1e-9, o
     assert o["mode_agreement"] == 1.0 and o["step_agreement"] == 1.0 and o["max_force_difference_rel"] < 1e-3, o["mismatches"]
