@@ -35,6 +35,7 @@ Steel links (the paper's double-pore reinforcement) join two disks of one bar ro
 to the yield force, then perfectly plastic, broken past the ultimate strain. They are few, so the
 per-step Python engine applies them.
 """
+import itertools
 import math
 
 from yade_scripts.model import yadeenv
@@ -257,7 +258,7 @@ class Table1Law:
             self.max_watched = max(self.max_watched, len(self.watch))
 
     def _crack_rows(self):
-        """JCFpm's new crack records, each a dict by the file's own header."""
+        """JCFpm's new crack records, each (iter, x, y, type, energy) by the file's own header."""
         with open(self.crack_file) as f:
             f.seek(self.crack_offset)
             lines = f.readlines()
@@ -268,29 +269,30 @@ class Table1Law:
             if not cols:
                 continue
             if cols[0] == "iter":
-                self.crack_columns = cols
+                self.crack_columns = [cols.index(c) for c in ("iter", "p0", "p1", "type", "nrg")]
                 continue
-            rows.append(dict(zip(self.crack_columns, cols)))
+            j = self.crack_columns
+            rows.append((int(cols[j[0]]), float(cols[j[1]]), float(cols[j[2]]), int(cols[j[3]]), cols[j[4]]))
         return rows
 
     def _new_cracks(self, it):
         """Judge each break JCFpm reported this step by Table 1; name it after its row or undo it."""
         self.cracks_seen = self.law2.nbTensCracks + self.law2.nbShearCracks
-        for row in self._crack_rows():
-            if int(row["iter"]) != it:   # written while the law's runners were off (bench-law's plain JCFpm blocks)
+        for step, x, y, kind, energy in self._crack_rows():
+            if step != it:   # written while the law's runners were off (bench-law's plain JCFpm blocks)
                 self.unjudged_rows += 1
                 continue
-            k, i = self._link_at(float(row["p0"]), float(row["p1"]))
+            k, i = self._link_at(x, y)
             if k is None:
                 continue
             if k in self.bridging:      # a bridging crack's bond, not a Table 1 event
-                self._bridging_reported(k, i, int(row["type"]) == 1)
+                self._bridging_reported(k, i, kind == 1)
                 continue
             p, g = i.phys, i.geom
-            if int(row["type"]) == 1:              # 2023.02a: 1 = tensile, 2 = shear
+            if kind == 1:              # 2023.02a: 1 = tensile, 2 = shear
                 fn, fs, mode = p.kn * (g.penetrationDepth - p.initD), None, TENSION_CUTOFF
             else:
-                fn, fs = self.trial_shear(k, i, float(row["nrg"]))
+                fn, fs = self.trial_shear(k, i, float(energy))
                 if (fn >= 0.0) != (self.tan[k] == self.mu):
                     self.other_row_breaks += 1
                 cap = self.C[k] + self.mu * fn if fn >= 0.0 else self.C[k]   # Table 1's intact rows
@@ -326,7 +328,7 @@ class Table1Law:
         """A tension cut-off becomes a bridging crack; it may not separate before its bridging ends."""
         w_c = mechanisms.bridging_length(self.T[k], self.lp.area, self.fracture_energy)
         self.L_ut[k] = max(self.L_ut[k], self.L0[k] + self.T[k] / self.kn[k] + w_c)
-        self.bridging[k] = [0.0, i, w_c, True]   # largest opening, interaction, w_c, open
+        self.bridging[k] = [0.0, i, w_c, False]   # largest opening, interaction, w_c, open (set next)
         self._bridging_reported(k, i, True)
 
     def _bridging_reported(self, k, i, tension):
@@ -361,9 +363,12 @@ class Table1Law:
         pull = g.normal * (-f)           # Fn < 0: tension pulls the disks together
         O.forces.addF(i.id1, -pull)      # a force along the normal: no torque
         O.forces.addF(i.id2, pull)
-        p.normalForce, p.shearForce = pull, Vector3(0.0, 0.0, 0.0)
-        rec[3] = True
-        p.kn, p.ks, p.FnMax, p.FsMax, p.tanFrictionAngle = env / rec[0], 0.0, env, 0.0, -1.0
+        p.normalForce = pull             # JCFpm's break zeroed both forces and FsMax
+        if not rec[3]:                   # from the closed bond (or the cut-off): the open one's stiffness and friction
+            p.ks, p.tanFrictionAngle = 0.0, -1.0
+            p.shearForce = Vector3(0.0, 0.0, 0.0)
+            rec[3] = True
+        p.kn, p.FnMax = env / rec[0], env
         p.isCohesive, p.isBroken = True, False
 
     def _closed_bond(self, p, k=None):
@@ -432,7 +437,9 @@ class Table1Law:
         # the record's point is the link's own contact point to the last digit: first the links whose
         # initial midpoint shares its half-link cell or touches it, then the nearest of all around
         fx, fy = self._fine_cell(x, y)
-        for k in (k for dx in (0, -1, 1) for dy in (0, -1, 1) for k in self.fine.get((fx + dx, fy + dy), [])):
+        own = self.fine.get((fx, fy), [])
+        around = (k for dx in (0, -1, 1) for dy in (0, -1, 1) if dx or dy for k in self.fine.get((fx + dx, fy + dy), []))
+        for k in itertools.chain(own, around):
             if self.state[k] == INTACT or k in self.bridging:
                 i = self.interaction[k]
                 c = i.geom.contactPoint
