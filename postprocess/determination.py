@@ -10,6 +10,7 @@ factors that bring it to the record are found by a bounded least-squares solve
 until the rerun meets the tolerances. The interval of each parameter propagates the seed scatter
 of the simulated means and the record's noise through the Jacobian (delta method, 95 %)."""
 import numpy as np
+from scipy import stats
 from scipy.optimize import least_squares
 
 QUANTITIES = ("peak_tau", "mu", "ft")              # what the tests give (N/mm2, -, N/mm2)
@@ -79,12 +80,14 @@ def broyden(J, dlogk, dlogq):
     return J + np.outer(np.asarray(dlogq, float) - J @ dk, dk) / float(dk @ dk)
 
 
-def intervals(J, logk, sd_logq):
-    """95 % intervals of the factors: Var(log k) = J^-1 diag(sd_logq^2) J^-T."""
+def intervals(J, logk, sd_logq, dof=None):
+    """95 % intervals of the factors: Var(log k) = J^-1 diag(sd_logq^2) J^-T; with dof, Student's
+    quantile for a scatter estimated from dof + 1 seeds (1.96 for a known one)."""
     Jinv = np.linalg.pinv(J)
     cov = Jinv @ np.diag(np.asarray(sd_logq, float) ** 2) @ Jinv.T
     sd = np.sqrt(np.diag(cov))
-    return np.exp(logk - Z95 * sd), np.exp(logk + Z95 * sd), sd
+    z = float(stats.t.ppf(0.975, dof)) if dof else Z95
+    return np.exp(logk - z * sd), np.exp(logk + z * sd), sd
 
 
 def misfit(sim, target, tolerance):

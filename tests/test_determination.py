@@ -55,3 +55,13 @@ def test_capped_step_keeps_direction():
     s = det.capped([0.9, -0.3, 0.0], 0.3)
     assert s == pytest.approx([0.3, -0.1, 0.0])
     assert det.capped([0.1, 0.2], 0.3) == pytest.approx([0.1, 0.2])
+
+
+def test_interval_quantile_is_students_for_a_scatter_from_few_seeds():
+    """Identity Jacobian: the interval is exp(+-q sd) with q = 1.96 for a known scatter and
+    Student's 97.5 % quantile for one estimated from dof + 1 seeds (3.182 for 4)."""
+    lo, hi, sd = det.intervals(np.eye(3), np.zeros(3), [0.1, 0.1, 0.1])
+    assert np.log(hi) == pytest.approx(1.959964 * 0.1 * np.ones(3))
+    lo, hi, sd = det.intervals(np.eye(3), np.zeros(3), [0.1, 0.1, 0.1], dof=3)
+    assert np.log(hi) == pytest.approx(3.182446 * 0.1 * np.ones(3), rel=1e-6)
+    assert np.log(lo) == pytest.approx(-np.log(hi))

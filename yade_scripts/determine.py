@@ -192,7 +192,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
     own = (lambda q: sim[q]["sd"] / sim[q]["mean"] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
     solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
-    lo, hi, _ = det.intervals(J, solved, sd_logq)
+    lo, hi, _ = det.intervals(J, solved, sd_logq, dof=min(sim[q]["n"] for q in det.QUANTITIES) - 1)   # scatter from these seeds
     return {"logk": lk, "solved_logk": solved, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "history": history, "best": best, "within": all(f["within"] for f in fit.values())}
 
