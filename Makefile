@@ -31,8 +31,9 @@ check-law: setup
 
 bench: bench-law
 
-bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json)
-	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.model.bench_law configs/bench-law.json
+BENCH ?= configs/bench-law.json
+bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json); BENCH=configs/bench-mechanisms.json for the mechanisms only
+	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.model.bench_law $(BENCH)
 
 diagnose: setup materials     ## the paper's records against the model and the effect library
 	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json
