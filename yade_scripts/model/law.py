@@ -115,8 +115,9 @@ class Table1Law:
                  *, numerics):
         """Built after the first step created the links: sets each one's stiffness and strengths.
 
-        numerics: the law's settings (materials/numerics.json). setup: per-link arrays 'strength' and 'stiffness' (factors on lp's T, C and kn, ks) and
-        'precracked' (bool), each optional; fracture_energy in J/m2 (0: brittle cut-off)."""
+        numerics: the law's settings (materials/numerics.json). setup: per-link arrays 'strength'
+        and 'stiffness' (factors on lp's T, C and kn, ks) and 'precracked' (bool), each optional;
+        fracture_energy in J/m2 (0: brittle cut-off)."""
         self.lp, self.law2, self.crack_file = lp, law2, str(crack_file)
         self.links = [tuple(sorted(map(int, ab))) for ab in links]
         n = len(self.links)
@@ -217,8 +218,8 @@ class Table1Law:
     # -- every step -------------------------------------------------------------------------
     # A Python visit of every link costs ~5 us, so the engine visits few: breaks come from JCFpm's
     # crack file (exact step and position), separation beyond L_ut is tested every step for the
-    # open cracked links and the closed ones that may reach L_ut before the next pass over all
-    # cracked links (every sweep_interval steps).
+    # cracked links that may reach L_ut before the next pass over all cracked links (every
+    # sweep_interval steps; see _cracked_pass), bridging cracks only when JCFpm reports them.
     def step(self):
         """Between the interaction loop and the integrator: judge this step's breaks, separations."""
         it = O.iter
