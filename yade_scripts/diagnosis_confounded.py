@@ -166,10 +166,13 @@ class Pipeline:
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
         logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
-        logk = cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift)
+        # within the determination's bounds: a linear step out of them is no answer
+        logk = np.clip(cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, r["J"])
+        unmet = [q for q, f in r["fit"].items() if not f["within"]]
         return {"record": rec["name"], "verdict": verdict["verdict"], "effect": verdict["effect"],
+                "targets_not_met": unmet,   # a target no parameter in the bounds reaches: a gap of its own
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": len(r["history"]),
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
@@ -299,7 +302,8 @@ def scores_markdown(s):
                          for p in det.PARAMETERS)
         eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
         found = f"{c['found']} ({c['found_magnitude']:.2f})" if c["found"] else "-"
-        lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {c['verdict']} | {found} | {df} | {iv} | {ivu} |")
+        verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "")
+        lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {verdict} | {found} | {df} | {iv} | {ivu} |")
     return "\n".join(lines) + "\n"
 
 
@@ -354,7 +358,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
-                       "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"]} for a in key]}
+                       "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
+                       "targets_not_met": results[a["name"]].get("targets_not_met", [])} for a in key]}
     write_json(out / "scores.json", s)
     write_atomic(out / "scores.md", scores_markdown(s))
     print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
