@@ -144,35 +144,27 @@ def scaled(mat, logk, name):
     return m
 
 
-def search(tests, base, target, noise, cfg, name, label, effect=None, start=None, specimens=None):
+def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None):
     """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
     meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point, a trust
-    region, Broyden updates, at most cfg['max_iterations'] checks. A Jacobian at this start and
-    effect is made once and reused (`start`: (log factors, Jacobian) to begin from instead).
+    region, Broyden updates, at most cfg['max_iterations'] checks. Every run is reused by hash, so
+    the Jacobian at one base set and effect is made once for all records.
 
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
     intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
     around the surrogate's solution from that point. A record that states how many specimens its
     values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n)."""
     k0 = np.zeros(len(det.PARAMETERS))
-    if start is None:
-        d = cfg["log_step"]
-        steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
-        center, *moved = positive(tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect), label)
-        J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
-        lk = k0
-        lq = mean_log(center)
-    else:
-        lk, J = start
-        lq = None
+    d = cfg["log_step"]
+    steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
+    center, *moved = positive(tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect), label)
+    J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+    lk, lq = k0, mean_log(center)
     logq_t = np.log([target[q] for q in det.QUANTITIES])
     history, checked = [], []
     for it in range(cfg["max_iterations"]):
-        if lq is None:   # a start point without its simulated values: check it first
-            new_lk, at_bound = lk, []
-        else:
-            new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
-            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
+        new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+        new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
         (m,) = positive(tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
@@ -181,8 +173,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
         print(f"{label}: check {it + 1}: " + ", ".join(
             f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
         checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
-        if lq is not None:
-            J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
+        J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
         lq, lk = mean_log(m), new_lk
         if all(f["within"] for f in fit.values()):
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
@@ -193,7 +184,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, start=None
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
     solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
     lo, hi, _ = det.intervals(J, solved, sd_logq, dof=min(sim[q]["n"] for q in det.QUANTITIES) - 1)   # scatter from these seeds
-    return {"logk": lk, "solved_logk": solved, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
+    return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "history": history, "best": best, "within": all(f["within"] for f in fit.values())}
 
 
