@@ -44,7 +44,7 @@ def test_score_counts_coverage_top1_and_false_attributions():
            "c": {"verdict": "attributed", "effect": "eccentricity", "factors": f,
                  "interval": {**inside, "ft": [1.2, 1.3]}},
            "d": {"verdict": "no gap", "effect": None, "factors": f, "interval": inside}}
-    s = score(key, res, None)
+    s = score(key, res)
     assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
     assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
     assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1

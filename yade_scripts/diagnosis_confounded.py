@@ -35,7 +35,7 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, features_of, run_all
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
@@ -116,16 +116,15 @@ class Pipeline:
         us = np.array([p[0] for p in pts])
         return np.array([np.interp(u, us, [p[1][i] for p in pts]) for i in range(3)])
 
-    def diagnose(self, rec, logk_d, sim_d, J_q):
-        """The record's regimes against the determined model, with projected signatures."""
+    def diagnose(self, rec, logk_d, logq_rec, logq_d, J_q):
+        """The record's regimes against the determined model (log factors logk_d, simulated log
+        targets logq_d against the record's logq_rec), with projected signatures."""
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         run_all(self.diag_cfg, runs, self.lib.runs, f"{rec['name']}: determined set")
         f_d, _ = dg._mean_sd([features_of(self.lib.runs, c) for c in runs], self.feats)
         mean0, sd, sigs0 = self.lib.model(self.feats)
         A = cf.carried(self.J_f, J_q)
-        logq_rec = np.log([rec["values"][NEEDED[q]] for q in det.QUANTITIES])
-        logq_d = np.log([sim_d[q]["mean"] for q in det.QUANTITIES])
         base_mean = cf.determined_regimes(f_d, A, logq_rec, logq_d)
         us = [0.0] + list(self.diag_cfg["sensitivity"]["magnitudes"])
         sigs = {}
@@ -162,9 +161,9 @@ class Pipeline:
         target, noise = determine.targets_of(rec)
         r = determine.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
                              specimens=rec.get("specimens"))
-        verdict, sigs = self.diagnose(rec, r["logk"], r["sim"], r["J"])
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
         logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
+        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d, r["J"])
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
         # within the determination's bounds: a linear step out of them is no answer
         logk = np.clip(cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
@@ -185,8 +184,6 @@ class Pipeline:
                 "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"]}, sigs
 
-
-NEEDED = determine.NEEDED
 
 
 def log_change(with_effect, without):
@@ -248,7 +245,7 @@ def truth_record(pl, ans, folder):
     return p
 
 
-def score(key, results, pl):
+def score(key, results):
     """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
     attributions on null and parameter-only cases."""
     cover, all3, cover_mf, top, reveal, false_null, false_par, width = [], [], [], [], [], [], [], []
@@ -343,16 +340,11 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             m = sigs_of[a["name"]][a["effect"]](a["magnitude"])[0]
             a["revealable"] = bool(dg.revealable(m, np.array(r["scatter"]), np.array(r["baseline_mean"]), r["limits"]))
         else:
-            rec = load_record(out / "experiments" / f"{a['name']}.json")
-            feats = pl.lib.known(list(rec["values"]))
-            mean, sd, sigs = pl.lib.model(feats)
-            noise = [rec["noise"].get(f, 0.0) for f in feats]
-            d = dg.decide(np.array([rec["values"][f] for f in feats]), dg.scatter(mean, sd, noise), mean, sigs,
-                          dg.calibrate(pl.lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED)), feats)
+            d = diagnose_record(pl.lib, load_record(out / "experiments" / f"{a['name']}.json"), rerun=False)
             a["without_determination"] = d["verdict"] + (f" ({d['effect']})" if d["effect"] else "")
             without += d["verdict"] == "attributed"
     write_json(out / "answers" / "key.json", key)
-    s = {**score(key, results, pl), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
+    s = {**score(key, results), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
          "without_determination_false": without, "offsets": cfg["offsets"],
          "specimen": {"radius_mm": diag_base[0]["radius"]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],

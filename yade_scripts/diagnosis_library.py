@@ -174,9 +174,9 @@ def run_all(cfg, cases, runs, label):
         raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
 
 
-def diagnose_record(lib, rec):
+def diagnose_record(lib, rec, rerun=True):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
-    and the gap once the chosen effect is added (rerun over the seeds)."""
+    and the gap once the chosen effect is added (rerun over the seeds, unless rerun is False)."""
     feats = lib.known([f for f in FEATURES if f in rec["values"]])
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
@@ -189,7 +189,7 @@ def diagnose_record(lib, rec):
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
            "revealable_from": {e: dg.revealable_from(g, mean, s, limits) for e, g in sigs.items()},
            "not_compared": [f for f in rec["values"] if f in FEATURES and f not in feats]}
-    if d["verdict"] == "attributed":
+    if d["verdict"] == "attributed" and rerun:
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
         run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
