@@ -59,10 +59,15 @@ def write_report(out, s):
                    {k: "{:.3f}" for k in ("record_set", "value", "lo", "hi", "factor")})
     md += ["", f"Strength CoV: {s['strength_cov']['value']} (not determined: {s['strength_cov']['why']}).", "",
            "## Iterations", ""]
-    md += md_table([{"iteration": h["iteration"], **{f"{q}": h["simulated"][q] for q in QUANTITIES},
-                     **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for h in s["iterations"]],
-                   ["iteration"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
-                   {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]})
+    stages = s.get("stages") or [{"radius_mm": s["specimen"]["radius_mm"], "iterations": s["iterations"]}]
+    if len(stages) > 1:
+        md += [f"The search ran on {stages[0]['radius_mm']:g} mm disks; its answer and Jacobian started the checks "
+               f"on {stages[-1]['radius_mm']:g} mm disks, where the determined set and its intervals come from. "
+               "Each row is one check: the seed means at those factors.", ""]
+    md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"], **{f"{q}": h["simulated"][q] for q in QUANTITIES},
+                     **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for st in stages for h in st["iterations"]],
+                   ["radius_mm", "check"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
+                   {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]} | {"radius_mm": "{:g}"})
     md += ["", f"![targets]({fig_targets(s, figs)}) ![parameters]({fig_parameters(s, figs)})"]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
     write_atomic(out / "index.html", to_html(md, f"determination {s['record']}"))

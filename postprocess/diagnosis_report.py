@@ -53,7 +53,11 @@ def write_paper_report(out, summary):
         best = r["ranking"][0] if r["ranking"] else None
         if r.get("gaps"):
             verdict += f"; regimes with a gap: <b>{', '.join(r['gaps'])}</b>"
-        if r["verdict"] == "unexplained" and best:
+        full = r.get("full_size")
+        if full and full["gaps"] and r["verdict"] == "unexplained":
+            verdict += (f" at full size ({full['radius_mm']:g} mm disks), where the effect library is not run: a gap "
+                        "named, no effect asked")
+        elif r["verdict"] == "unexplained" and best:
             verdict += (f" (the closest effect, {best['effect']}, leaves a regime at |z| = {best['max_residual_z']:.1f} "
                         f"against the limit {lim['z_feature']:.2f})")
         if r.get("not_compared"):
@@ -88,6 +92,17 @@ def write_paper_report(out, summary):
                          f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
                          f"<td>{with_effect}</td></tr>")
         parts.append("</table>")
+        if full:
+            parts.append(f"<p>Regimes this specimen does not reproduce, compared on the full-size specimen "
+                         f"({full['radius_mm']:g} mm disks, seeds {full['seeds']}, set {html.escape(full['material_set'])}; "
+                         f"limit |z| &le; {full['z_limit']:.2f}, family-wise for {len(full['features'])}):</p>"
+                         "<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
+                         "<th>z</th><th>verdict</th></tr>")
+            for g in full["gap_table"]:
+                parts.append(f"<tr><td>{g['feature']} ({FEATURES[g['feature']][0]})</td><td>{g['experiment']:.3g}</td>"
+                             f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
+                             f"<td>{g['z']:+.2f}</td><td>{g['verdict']}</td></tr>")
+            parts.append("</table>")
         if r.get("absorbed"):
             parts.append(f"<p>Baseline: the determined set <b>{html.escape(r['material_set'])}</b> (make determine). What its "
                          "parameters absorbed, regime by regime, against the record's own set; the gap left is the "

@@ -65,3 +65,41 @@ def test_interval_quantile_is_students_for_a_scatter_from_few_seeds():
     lo, hi, sd = det.intervals(np.eye(3), np.zeros(3), [0.1, 0.1, 0.1], dof=3)
     assert np.log(hi) == pytest.approx(3.182446 * 0.1 * np.ones(3), rel=1e-6)
     assert np.log(lo) == pytest.approx(-np.log(hi))
+
+
+class FakeTests:
+    """determine.search's simulator, from `model` with a resolution bias: this specimen's log q
+    is the coarse one's plus `bias`."""
+
+    def __init__(self, base, bias=np.zeros(3)):
+        self.base, self.bias, self.labels = base, np.asarray(bias), []
+
+    def run(self, mats, label, effect=None):
+        self.labels.append(label)
+        out = []
+        for m in mats:
+            m0 = model(np.log([m[p] / self.base[p] for p in det.PARAMETERS]), np.random.default_rng(len(self.labels)))
+            out.append({q: v * np.exp(self.bias[i]) for i, (q, v) in enumerate(m0.items())})
+        return out
+
+
+def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the_target():
+    """The coarse search meets the target on its specimen; the finer one, 8-12 % off in log q,
+    starts with the coarse answer as its first check (no Jacobian runs) and ends within tolerance."""
+    from yade_scripts.determine import search
+    base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
+    truth = np.log([1.3, 0.8, 1.1])
+    target = dict(zip(det.QUANTITIES, np.exp(Q0 + A @ truth + 0.1 * truth ** 2)))
+    noise = {q: 0.02 * v for q, v in target.items()}
+    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
+           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
+    assert coarse["within"]
+    fine_tests = FakeTests(base, bias=[0.12, -0.08, 0.1])
+    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4}, "f", "fine",
+                  start=(coarse["logk"], coarse["J"]))
+    assert not any("Jacobian" in lb for lb in fine_tests.labels)
+    assert fine["history"][0]["factors"] == pytest.approx(dict(zip(det.PARAMETERS, np.exp(coarse["logk"]))))
+    assert not fine["history"][0]["misfit"]["peak_tau"]["within"]   # the bias shows at the first check
+    assert fine["within"] and len(fine["history"]) >= 2
+    assert np.all(np.abs(fine["logk"] - coarse["logk"]) > 0.02)     # the finer specimen moved every factor

@@ -343,3 +343,22 @@ def test_combined_z_is_stouffers_over_the_features_all_records_have():
     c = dg.combined_z(recs)
     assert [r["feature"] for r in c] == ["peak_tau"]
     assert c[0]["z"] == pytest.approx(4.4 / np.sqrt(2)) and c[0]["verdict"] == "gap"
+
+
+@pytest.mark.parametrize("full_size_runs, verdict", [(1.0, "no gap"), (0.0, "unexplained")])
+def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, full_size_runs, verdict):
+    """The paper record's crack sequence (bending first, noise 0.3) is not a feature of the reduced
+    diagnosis; at full size 4 runs that all bend first leave no gap, 4 that never do leave one
+    (|z| 3.3 over the Sidak limit for one regime), named and unexplained: no library runs there."""
+    from yade_scripts import diagnosis_library as dl
+    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis.json", dl.PAPER_SCHEMA)
+    assert "bending_first" not in cfg["features"]
+    ran = []
+    monkeypatch.setattr(dl, "run_all", lambda cfg, cases, runs, label: ran.extend(cases))
+    monkeypatch.setattr(dl, "features_of", lambda runs, case: {"bending_first": full_size_runs})
+    full_spec = dl.full_size_specimen(cfg, "diagnosis.json")
+    out = dl.full_size_check(cfg, full_spec, loading, load_record("paper-wc0.6"), "wc0.6-test", ROOT / "nowhere")
+    assert out["features"] == ["bending_first"] and out["verdict"] == verdict
+    assert out["gaps"] == ([] if verdict == "no gap" else ["bending_first"])
+    assert [c["specimen"]["radius"] for c in ran] == [2.5] * 4
+    assert [c["specimen"]["seed"] for c in ran] == cfg["full_size"]["seeds"]

@@ -185,6 +185,9 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (DIAG, {"features": ["peak_tau", "peak_strength"]}, "features[1]"), (DIAG, {"features": []}, "features"),
     (DIAG, {"heldout_seeds": [11, 99]}, "heldout_seeds"), (DIAG, {"heldout_seeds": []}, "heldout_seeds"),
     (VALID, {"heldout_seeds": [15]}, "heldout_seeds"),
+    (DIAG, {"full_size": {"specimen_overrides": {"radius": 0.0}, "seeds": [1, 2]}}, "radius"),
+    (DIAG, {"full_size": {"specimen_overrides": {}, "seeds": [1]}}, "full_size.seeds"),
+    (DIAG, {"full_size": {"specimen_override": {}, "seeds": [1, 2]}}, "full_size.specimen_override"),
 ])
 def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     p = tmp_path / "diag.json"
@@ -321,3 +324,22 @@ def test_determination_target_missing_or_not_positive_names_record_and_field(tmp
     with pytest.raises(ConfigError) as e:
         targets_of(load_record(p))
     assert "mine.json" in str(e.value) and f"measured.{field}" in str(e.value)
+
+
+DET = json.loads((ROOT / "configs/determine.json").read_text())
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"refine": {"specimen_overrides": {"radius": -1.0}, "max_iterations": 3}}, "radius"),
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iters": 3}}, "refine.max_iters"),     # misspelt
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 0}}, "refine.max_iterations"),
+    ({"bounds": [1.2, 5.0]}, "bounds"),
+])
+def test_bad_determination_config_names_file_and_field(tmp_path, over, field):
+    """The refine stage's specimen is checked with the rest, before the coarse search runs."""
+    from yade_scripts.determine import load_config
+    p = tmp_path / "det.json"
+    p.write_text(json.dumps({**DET, **over}))
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
+    assert field in str(e.value) and "det.json" in str(e.value)

@@ -41,6 +41,8 @@ SCHEMA = {
                       "ft": number(0.0, 1.0, lo_open=True)}),   # relative (mu: absolute)
     "max_log_step": number(0.01, 2.0),                          # largest change of log k per check
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+    # checks on a finer specimen from the coarse one's answer: the determined set holds at that resolution
+    "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10)})), None),
 }
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
@@ -53,7 +55,17 @@ def load_config(path):
     cfg = check_fields(read_config(path, src), SCHEMA, src)
     if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
         raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
-    return cfg, read_base(cfg, src)
+    base = read_base(cfg, src)
+    final_specimen(cfg, base[0], src)   # a bad refine specimen is named before any run
+    return cfg, base
+
+
+def final_specimen(cfg, spec, src):
+    """The specimen the determined set is meant for: the refine stage's, or the search's own."""
+    if not cfg.get("refine"):
+        return spec
+    over = {**cfg["specimen_overrides"], **cfg["refine"]["specimen_overrides"]}
+    return read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0]
 
 
 def targets_of(rec):
@@ -144,27 +156,34 @@ def scaled(mat, logk, name):
     return m
 
 
-def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None):
+def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None, start=None):
     """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
     meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point, a trust
     region, Broyden updates, at most cfg['max_iterations'] checks. Every run is reused by hash, so
-    the Jacobian at one base set and effect is made once for all records.
+    the Jacobian at one base set and effect is made once for all records. `start` = (log k, J),
+    from a search on a cheaper specimen: the first check is that point, the Jacobian that one's.
 
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
     intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
     around the surrogate's solution from that point. A record that states how many specimens its
     values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n)."""
-    k0 = np.zeros(len(det.PARAMETERS))
-    d = cfg["log_step"]
-    steps = [scaled(base, k0 + d * np.eye(len(k0))[j], name) for j in range(len(k0))]
-    center, *moved = positive(tests.run([scaled(base, k0, name)] + steps, f"{label}: Jacobian", effect), label)
-    J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
-    lk, lq = k0, mean_log(center)
     logq_t = np.log([target[q] for q in det.QUANTITIES])
+    if start is None:
+        lk = np.zeros(len(det.PARAMETERS))
+        d = cfg["log_step"]
+        steps = [scaled(base, lk + d * np.eye(len(lk))[j], name) for j in range(len(lk))]
+        center, *moved = positive(tests.run([scaled(base, lk, name)] + steps, f"{label}: Jacobian", effect), label)
+        J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+        lq = mean_log(center)
+    else:
+        lk, J = np.asarray(start[0], float), np.asarray(start[1], float)
     history, checked = [], []
     for it in range(cfg["max_iterations"]):
-        new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
-        new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
+        if it == 0 and start is not None:
+            new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
+        else:
+            new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
         (m,) = positive(tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
@@ -173,7 +192,8 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         print(f"{label}: check {it + 1}: " + ", ".join(
             f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
         checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
-        J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
+        if it > 0 or start is None:   # a secant needs two points on this specimen
+            J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
         lq, lk = mean_log(m), new_lk
         if all(f["within"] for f in fit.values()):
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
@@ -211,9 +231,20 @@ def determine(record, cfg_path="configs/determine.json"):
     target, noise = targets_of(rec)
     base = params.material_set(rec["material_set"]).to_dict()
     out = results_root() / "determine" / rec["name"]
-    tests = Tests(cfg, spec, loading, runs_root() / rec["name"])   # one folder per record: records may run at once
+    folder = runs_root() / rec["name"]   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
-    r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']}", specimens=rec.get("specimens"))
+    tests = Tests(cfg, spec, loading, folder)
+    r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
+               specimens=rec.get("specimens"))
+    stages = [stage_record(spec, r, tests.runs)]
+    if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
+        spec = final_specimen(cfg, spec, cfg_path)
+        fine = Tests(cfg, spec, loading, folder)
+        r = search(fine, base, target, noise, {**cfg, "max_iterations": cfg["refine"]["max_iterations"]}, name,
+                   f"determine {rec['name']} ({spec['radius']:g} mm)", specimens=rec.get("specimens"),
+                   start=(r["logk"], r["J"]))
+        stages.append(stage_record(spec, r, fine.runs))
+    runs = sum(st["runs"] for st in stages)
     lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
     verdict = "determined" if r["within"] else \
@@ -229,18 +260,24 @@ def determine(record, cfg_path="configs/determine.json"):
         "strength_cov": {"value": spec["strength_cov"], "determined": False,
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
-        "iterations": r["history"], "chosen_iteration": r["best"] + 1, "material_set": fin, "base_set": base,
+        "iterations": r["history"], "chosen_iteration": r["best"] + 1, "stages": stages, "material_set": fin, "base_set": base,
         "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
-        "runs": tests.runs, "wall_s": time.time() - t0,
+        "runs": runs, "wall_s": time.time() - t0,
     }
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
     write_json(out / "material.json", {k: fin[k] for k in params.MaterialSet.SCHEMA})
     from postprocess.determination_report import write_report
     write_report(out, summary)
-    print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({tests.runs} runs, {summary['wall_s']:.0f} s)")
+    print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({runs} runs, {summary['wall_s']:.0f} s)")
     return summary
+
+
+def stage_record(spec, r, runs):
+    """One specimen's part of a determination: its checks, the one chosen, its runs."""
+    return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["best"] + 1,
+            "within": r["within"], "runs": runs}
 
 
 def eq_mapping(summary):
@@ -268,7 +305,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    tests = Tests(cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
+    tests = Tests(cfg, final_specimen(cfg, spec, cfg_path), loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = results_root() / "predict" / f"{src}-to-{rec['name']}"

@@ -25,8 +25,8 @@ from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts import diagnosis_confounded
 from yade_scripts.diagnosis_blind import validate
-from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, diagnose_record, features_of, load_config,
-                                            run_all, runs_root, study_peak)
+from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, diagnose_record, features_of, full_size_check,
+                                            full_size_specimen, load_config, run_all, runs_root, study_peak)
 
 
 def paper(cfg_path="configs/diagnosis.json"):
@@ -48,6 +48,14 @@ def paper(cfg_path="configs/diagnosis.json"):
             r["absorbed"] = None
         r["material_set"] = lib.mat["name"]
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
+        if cfg["full_size"]:   # what this specimen cannot compare, at full size
+            full = full_size_check(cfg, {**full_size_specimen(cfg, cfg_path), "lateral_stress": rec["sigma_n"]}, loading,
+                                   rec, str(det) if det.exists() else rec["material_set"], runs_root())
+            r["full_size"] = full
+            if full:
+                r["not_compared"] = [f for f in r["not_compared"] if f not in full["features"]]
+                if full["gaps"] and r["verdict"] == "no gap":   # a gap the library cannot be asked about
+                    r["verdict"], r["gaps"] = "unexplained", full["gaps"]
         results.append(r)
     summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": cfg["features"],

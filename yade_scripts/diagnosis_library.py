@@ -33,7 +33,10 @@ COMMON_SCHEMA = {   # both diagnosis configs
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
-PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(safe_name, 1, 20, distinct=True)}
+PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(safe_name, 1, 20, distinct=True),
+                # a record's regimes that the reduced specimen does not reproduce, compared on this one
+                "full_size": optional(nullable(obj({"specimen_overrides": OVERRIDES,
+                                                    "seeds": list_of(SEED, 2, 50, distinct=True)})), None)}
 VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
                      "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
                      "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
@@ -59,7 +62,15 @@ def load_config(path, fields):
         raise ConfigError(src, "fractions", "out_of_library + null <= 1", cfg["fractions"])
     if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
-    return cfg, read_base(cfg, src)
+    base = read_base(cfg, src)
+    if cfg.get("full_size"):
+        full_size_specimen(cfg, src)   # named before any run
+    return cfg, base
+
+
+def full_size_specimen(cfg, src):
+    """The specimen of the full-size check: the config's specimen with full_size's overrides."""
+    return read_base({**cfg, "specimen_overrides": cfg["full_size"]["specimen_overrides"]}, f"{src} (full_size)")[0]
 
 
 class Library:
@@ -201,6 +212,29 @@ def diagnose_record(lib, rec, rerun=True):
         out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
         out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
     return out
+
+
+def full_size_check(cfg, spec, loading, rec, material_set, runs):
+    """The record's regimes that the reduced specimen does not reproduce (the resolution study), on
+    the full-size specimen `spec` with `material_set` over cfg['full_size']['seeds']: a gap table
+    with the family-wise normal limit for that many regimes. The effect library is not run at full
+    size, so a gap there is named and left unexplained, never attributed. None when nothing is left."""
+    feats = [f for f in FEATURES if f in rec["values"] and f not in cfg["features"]]
+    if not feats:
+        return None
+    mat = params.material_set(material_set).to_dict()
+    cases = [make_case(cfg["name"], "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
+             for seed in cfg["full_size"]["seeds"]]
+    run_all(cfg, cases, runs, f"{rec['name']}: full size")
+    mean, sd = dg._mean_sd([features_of(runs, c) for c in cases], feats)
+    z_limit = dg.sidak_z(len(feats))
+    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
+    for g in table:
+        g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
+    gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
+    return {"radius_mm": spec["radius"], "seeds": cfg["full_size"]["seeds"], "material_set": mat["name"],
+            "features": feats, "gap_table": table, "z_limit": z_limit, "gaps": gaps,
+            "verdict": "unexplained" if gaps else "no gap"}
 
 
 def study_peak(material_set, sigma_n, study="default"):
