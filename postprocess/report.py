@@ -403,6 +403,30 @@ def rate_convergence(cases):
     return out
 
 
+def determination_rows(records):
+    """Each record's determination (its final resolution's seed means against the record) and each
+    blind prediction between these records, from their summary.json; [] where none has run."""
+    det, pred = [], []
+    for rec in records:
+        p = results_root() / "determine" / rec / "summary.json"
+        if p.exists():
+            s = json.loads(p.read_text())
+            for q, v in s["simulated"].items():
+                det.append({"record": f"[{rec}](../determine/{rec}/index.html)", "quantity": q,
+                            "radius_mm": s["specimen"]["radius_mm"], "record_value": s["targets"][q],
+                            "simulated": v["mean"], "seed_sd": v["sd"], "difference_pct": pct(v["mean"], s["targets"][q]),
+                            "verdict": s["verdict"]})
+        for dst in records:
+            p = results_root() / "predict" / f"{rec}-to-{dst}" / "summary.json"
+            if dst != rec and p.exists():
+                s = json.loads(p.read_text())
+                for q, v in s["predicted"].items():
+                    pred.append({"from": rec, "to": dst, "quantity": q, "radius_mm": s.get("radius_mm"),
+                                 "predicted": v["mean"], "seed_sd": v["sd"], "measured": s["measured"][q],
+                                 "error_pct": 100 * s["error_rel"][q]})
+    return det, pred
+
+
 def md_table(rows, cols, fmt=None):
     """A Markdown table of dict rows: header, separator, one line per row."""
     fmt = fmt or {}
@@ -512,6 +536,20 @@ def build(study):
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
+    listed = results_root() / study / "study.json"
+    det, pred = determination_rows(json.loads(listed.read_text())["study"].get("determined_sets", []) if listed.exists() else [])
+    if det:
+        md += ["", "## Determined link parameters (make determine) and blind prediction (make predict)", "",
+               "Seed means of the determination's tests (shear at sigma_n = 0, the friction series' slope, direct "
+               "tension) with the determined set, at the determination's final resolution, against the record:", ""]
+        md += md_table(det, ["record", "quantity", "radius_mm", "record_value", "simulated", "seed_sd", "difference_pct",
+                             "verdict"], {"radius_mm": "{:g}", "record_value": "{:.3f}", "simulated": "{:.3f}",
+                                          "seed_sd": "{:.3f}", "difference_pct": "{:+.1f}"})
+    if pred:
+        md += ["", "One concrete predicted from the other's determination, with only its f'c, E and nu:", ""]
+        md += md_table(pred, ["from", "to", "quantity", "radius_mm", "predicted", "seed_sd", "measured", "error_pct"],
+                       {"radius_mm": "{:g}", "predicted": "{:.3f}", "seed_sd": "{:.3f}", "measured": "{:.3f}",
+                        "error_pct": "{:+.1f}"})
     res = results_root() / "resolution" / "summary.json"
     if res.exists():   # make resolution: which disk size a reduced specimen may use, regime by regime
         from postprocess import resolution

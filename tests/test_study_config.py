@@ -58,3 +58,24 @@ def test_determined_sets_join_the_study_where_they_exist(results_dir):
     new = [c for c in after if c["material"]["name"] == "det-paper-wc0.6"]
     assert len(after) == len(before) + 1 and new[0]["material"]["cohesion"] == 6.0
     assert any("paper-wc0.9" in n for n in study["notes"])     # the other record has no determination yet
+
+
+def test_report_lists_each_determination_and_prediction_from_its_summary(results_dir):
+    """The study report's determination table is read from the summaries, per quantity, with the
+    difference computed (here +4 % and -10 %)."""
+    from postprocess.report import determination_rows
+    d = results_dir / "determine" / "paper-wc0.6"
+    d.mkdir(parents=True)
+    sim = {"peak_tau": {"mean": 5.616, "sd": 0.2, "n": 4}, "mu": {"mean": 0.45, "sd": 0.05, "n": 4},
+           "ft": {"mean": 2.65, "sd": 0.1, "n": 4}}
+    (d / "summary.json").write_text(json.dumps({"simulated": sim, "targets": {"peak_tau": 5.4, "mu": 0.43, "ft": 2.65},
+                                                "specimen": {"radius_mm": 2.5}, "verdict": "determined"}))
+    p = results_dir / "predict" / "paper-wc0.6-to-paper-wc0.9"
+    p.mkdir(parents=True)
+    (p / "summary.json").write_text(json.dumps({"predicted": {"peak_tau": {"mean": 3.69, "sd": 0.1}},
+                                                "measured": {"peak_tau": 4.1}, "error_rel": {"peak_tau": -0.1},
+                                                "radius_mm": 2.5}))
+    det, pred = determination_rows(["paper-wc0.6", "paper-wc0.9"])
+    peak = next(r for r in det if r["quantity"] == "peak_tau")
+    assert len(det) == 3 and peak["difference_pct"] == pytest.approx(4.0) and peak["radius_mm"] == 2.5
+    assert [(r["from"], r["to"], r["error_pct"]) for r in pred] == [("paper-wc0.6", "paper-wc0.9", pytest.approx(-10.0))]

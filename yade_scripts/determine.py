@@ -6,10 +6,12 @@
 `determine` finds the factors on the record's own material set (cohesion, friction, ft) for
 which the simulated one-plane shear strength at sigma_n = 0, the friction series' slope and the
 direct tension strength, each a mean over the config's seeds, meet the record
-(postprocess.determination); writes results/determine/<record>/summary.json, index.html and
+(postprocess.determination): a search on a reduced specimen, then checks at full size from its
+answer (`refine`); writes results/determine/<record>/summary.json, index.html and
 material.json (the determined set, which a study can run). `predict` maps FROM's determined
 set onto TO through Eqs. 1 and 4 and TO's f'c, E and nu only (none of TO's measured C, mu or ft),
-simulates TO and compares: results/predict/<from>-to-<to>/summary.json.
+simulates TO at the determination's final resolution and compares:
+results/predict/<from>-to-<to>/summary.json.
 Every simulation runs on the study's sweep runner and is reused by config hash: a stopped
 determination resumes without redoing finished runs."""
 import argparse
@@ -305,7 +307,8 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    tests = Tests(cfg, final_specimen(cfg, spec, cfg_path), loading, runs_root() / f"predict-{rec['name']}")
+    spec = final_specimen(cfg, spec, cfg_path)
+    tests = Tests(cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = results_root() / "predict" / f"{src}-to-{rec['name']}"
@@ -315,7 +318,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
                "predicted": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"]} for q in det.QUANTITIES},
                "measured": measured,
                "error_rel": {q: sim[q]["mean"] / measured[q] - 1.0 for q in det.QUANTITIES},
-               "runs": tests.runs, "wall_s": time.time() - t0}
+               "radius_mm": spec["radius"], "runs": tests.runs, "wall_s": time.time() - t0}
     write_json(out / "summary.json", summary)
     print(f"predict {src} -> {rec['name']}: " + ", ".join(
         f"{q} {sim[q]['mean']:.3f} vs {measured[q]:.3f} ({100 * summary['error_rel'][q]:+.1f} %)" for q in det.QUANTITIES))
