@@ -103,3 +103,18 @@ def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the
     assert not fine["history"][0]["misfit"]["peak_tau"]["within"]   # the bias shows at the first check
     assert fine["within"] and len(fine["history"]) >= 2
     assert np.all(np.abs(fine["logk"] - coarse["logk"]) > 0.02)     # the finer specimen moved every factor
+
+
+def test_determined_set_file_is_a_material_set_the_study_can_load(tmp_path):
+    """material.json of a determination: the scaled set minus what a set file does not hold
+    (mechanisms at their default are left out, as the paper sets leave them out)."""
+    import json
+    from materials import params
+    from yade_scripts.determine import material_file, scaled
+    base = params.paper_set("0.6", "test").to_dict()
+    fin = scaled(base, np.log([1.1, 0.9, 1.2]), "det-x")
+    p = tmp_path / "material.json"
+    p.write_text(json.dumps(material_file(fin)))
+    m = params.material_set(str(p)).to_dict()
+    assert m["name"] == "det-x" and m["cohesion"] == pytest.approx(1.1 * base["cohesion"])
+    assert m["ft"] == pytest.approx(1.2 * base["ft"]) and m["friction"] == pytest.approx(0.9 * base["friction"])

@@ -269,11 +269,17 @@ def determine(record, cfg_path="configs/determine.json"):
     }
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
-    write_json(out / "material.json", {k: fin[k] for k in params.MaterialSet.SCHEMA})
+    write_json(out / "material.json", material_file(fin))
     from postprocess.determination_report import write_report
     write_report(out, summary)
     print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({runs} runs, {summary['wall_s']:.0f} s)")
     return summary
+
+
+def material_file(mat):
+    """The determined set as a material file holds it (a mechanism off is left out, as in the sets)."""
+    return params.MaterialSet.from_dict({k: v for k, v in mat.items() if k in params.MaterialSet.SCHEMA},
+                                        "determined set").to_dict()
 
 
 def stage_record(spec, r, runs):
