@@ -7,8 +7,9 @@
 which the simulated one-plane shear strength at sigma_n = 0, the friction series' slope and the
 direct tension strength, each a mean over the config's seeds, meet the record
 (postprocess.determination): a search on a reduced specimen, then checks at full size from its
-answer (`refine`); writes results/determine/<record>/summary.json, index.html and
-material.json (the determined set, which a study can run). `predict` maps FROM's determined
+answer (`refine`); writes results/determine/<record>/summary.json, index.html,
+material.json (the determined set, which a study can run) and material-r<radius>.json (the set
+each stage determined on its disks). `predict` maps FROM's determined
 set onto TO through Eqs. 1 and 4 and TO's f'c, E and nu only (none of TO's measured C, mu or ft),
 simulates TO at the determination's final resolution and compares:
 results/predict/<from>-to-<to>/summary.json.
@@ -239,6 +240,7 @@ def determine(record, cfg_path="configs/determine.json"):
     r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
                specimens=rec.get("specimens"))
     stages = [stage_record(spec, r, tests.runs)]
+    per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
     if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
         spec = final_specimen(cfg, spec, cfg_path)
         fine = Tests(cfg, spec, loading, folder)
@@ -246,6 +248,7 @@ def determine(record, cfg_path="configs/determine.json"):
                    f"determine {rec['name']} ({spec['radius']:g} mm)", specimens=rec.get("specimens"),
                    start=(r["logk"], r["J"]))
         stages.append(stage_record(spec, r, fine.runs))
+        per_radius[spec["radius"]] = scaled(base, r["logk"], name)
     runs = sum(st["runs"] for st in stages)
     lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
@@ -270,10 +273,17 @@ def determine(record, cfg_path="configs/determine.json"):
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
     write_json(out / "material.json", material_file(fin))
+    for radius, mat in per_radius.items():   # a diagnosis on a reduced specimen runs the set determined on it
+        write_json(out / set_file_name(radius), material_file(mat))
     from postprocess.determination_report import write_report
     write_report(out, summary)
     print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({runs} runs, {summary['wall_s']:.0f} s)")
     return summary
+
+
+def set_file_name(radius):
+    """The file of the set determined on disks of this radius (mm), beside material.json (the final one)."""
+    return f"material-r{radius:g}.json"
 
 
 def material_file(mat):

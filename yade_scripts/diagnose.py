@@ -5,7 +5,8 @@
   /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
 
 `paper` diagnoses each record against the model with its determined parameters where `make
-determine` has run (results/determine/<record>/material.json), and reports per regime what those
+determine` has run (results/determine/<record>/: the set determined on the diagnosis' own disks,
+material-r<radius>.json, else the final material.json), and reports per regime what those
 parameters absorbed against the record's own set; otherwise against the record's own set.
 Both build the effect library's signatures from sensitivity runs (yade_scripts.diagnosis_library),
 run on the Dask sweep runner and reused by config hash; the blind validation is
@@ -22,6 +23,7 @@ from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_json
 from yade_scripts.cases import ROOT, full_size_radius
+from yade_scripts.determine import set_file_name
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts import diagnosis_confounded
 from yade_scripts.diagnosis_blind import validate
@@ -37,7 +39,7 @@ def paper(cfg_path="configs/diagnosis.json"):
     for name in cfg["records"]:
         rec = load_record(name)
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
-        det = results_root() / "determine" / name / "material.json"
+        det = determined_set(name, spec["radius"])
         if det.exists():   # the determined model: its parameters absorb what they can; the rest is model form
             lib = Library(cfg, spec_r, loading, str(det), runs_root()).build()
             r = diagnose_record(lib, rec)
@@ -49,8 +51,10 @@ def paper(cfg_path="configs/diagnosis.json"):
         r["material_set"] = lib.mat["name"]
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
         if cfg["full_size"]:   # what this specimen cannot compare, at full size
-            full = full_size_check(cfg, {**full_size_specimen(cfg, cfg_path), "lateral_stress": rec["sigma_n"]}, loading,
-                                   rec, str(det) if det.exists() else rec["material_set"], runs_root())
+            full_spec = {**full_size_specimen(cfg, cfg_path), "lateral_stress": rec["sigma_n"]}
+            full_det = determined_set(name, full_spec["radius"])
+            full = full_size_check(cfg, full_spec, loading, rec, str(full_det) if full_det.exists() else rec["material_set"],
+                                   runs_root())
             r["full_size"] = full
             if full:
                 r["not_compared"] = [f for f in r["not_compared"] if f not in full["features"]]
@@ -67,6 +71,14 @@ def paper(cfg_path="configs/diagnosis.json"):
     return 0
 
 
+
+
+def determined_set(record, radius):
+    """The record's set determined on disks of this radius, else its final determined set (a path
+    that may not exist: no determination yet)."""
+    d = results_root() / "determine" / record
+    own = d / set_file_name(radius)
+    return own if own.exists() else d / "material.json"
 
 
 def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
