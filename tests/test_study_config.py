@@ -79,3 +79,15 @@ def test_report_lists_each_determination_and_prediction_from_its_summary(results
     peak = next(r for r in det if r["quantity"] == "peak_tau")
     assert len(det) == 3 and peak["difference_pct"] == pytest.approx(4.0) and peak["radius_mm"] == 2.5
     assert [(r["from"], r["to"], r["error_pct"]) for r in pred] == [("paper-wc0.6", "paper-wc0.9", pytest.approx(-10.0))]
+
+
+def test_diagnosis_takes_the_set_determined_on_its_own_disks(results_dir):
+    from yade_scripts.diagnose import determined_set
+    d = results_dir / "determine" / "paper-wc0.6"
+    d.mkdir(parents=True)
+    assert determined_set("paper-wc0.6", 5.0) == d / "material.json" and not determined_set("paper-wc0.6", 5.0).exists()
+    for f in ("material.json", "material-r5.json", "material-r2.5.json"):
+        (d / f).write_text("{}")
+    assert determined_set("paper-wc0.6", 5.0).name == "material-r5.json"
+    assert determined_set("paper-wc0.6", 2.5).name == "material-r2.5.json"
+    assert determined_set("paper-wc0.6", 4.0).name == "material.json"
