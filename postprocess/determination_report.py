@@ -44,7 +44,9 @@ def fig_parameters(s, figs):
 def write_report(out, s):
     figs = out / "figures"
     md = [f"# Determination of the link parameters: {s['record']}", "",
-          f"Verdict: **{s['verdict']}**. {s['runs']} simulator runs in this invocation, {s['wall_s']:.0f} s; "
+          f"Verdict: **{s['verdict']}**. {s['runs']} simulator runs in this invocation, {s['wall_s']:.0f} s"
+          + (f"; the answer rests on {s['runs_used']} runs ({s['cpu_s'] / 60:.0f} core-minutes, reused ones included)"
+             if "runs_used" in s else "") + "; "
           f"disks of radius {s['specimen']['radius_mm']} mm, seeds {s['specimen']['seeds']}, friction series at "
           f"sigma_n = 0 and {s['specimen']['lateral_stress']} N/mm2, direct tension on a "
           f"{s['specimen']['tension_block_mm']['width']:g} x {s['specimen']['tension_block_mm']['height']:g} mm block.", "",

@@ -94,7 +94,8 @@ class Tests:
 
     def __init__(self, cfg, spec, loading, runs_dir):
         self.cfg, self.spec, self.loading, self.dir = cfg, spec, loading, runs_dir
-        self.runs = 0
+        self.runs = 0                    # simulations this invocation ran
+        self.used, self.cpu_s = set(), 0.0   # every simulation the answer rests on (reused ones too), their run time
 
     def cases(self, mat, effect=None):
         """The cases of one material set; effect (name, u): every case with it (materials/effects.json)."""
@@ -128,6 +129,9 @@ class Tests:
         shear, tension = {}, {}
         for c in group:
             r = json.loads((self.dir / c["case_id"] / "run.json").read_text())
+            if c["case_id"] not in self.used:
+                self.used.add(c["case_id"])
+                self.cpu_s += r["wall_time_s"]
             seed = c["specimen"]["seed"]
             if c.get("test") == "tension":
                 tension[seed] = r["ft"] / params.MPA
@@ -239,7 +243,7 @@ def determine(record, cfg_path="configs/determine.json"):
     tests = Tests(cfg, spec, loading, folder)
     r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
                specimens=rec.get("specimens"))
-    stages = [stage_record(spec, r, tests.runs)]
+    stages = [stage_record(spec, r, tests)]
     per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
     if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
         spec = final_specimen(cfg, spec, cfg_path)
@@ -247,7 +251,7 @@ def determine(record, cfg_path="configs/determine.json"):
         r = search(fine, base, target, noise, {**cfg, "max_iterations": cfg["refine"]["max_iterations"]}, name,
                    f"determine {rec['name']} ({spec['radius']:g} mm)", specimens=rec.get("specimens"),
                    start=(r["logk"], r["J"]))
-        stages.append(stage_record(spec, r, fine.runs))
+        stages.append(stage_record(spec, r, fine))
         per_radius[spec["radius"]] = scaled(base, r["logk"], name)
     runs = sum(st["runs"] for st in stages)
     lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
@@ -269,6 +273,7 @@ def determine(record, cfg_path="configs/determine.json"):
         "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
+        "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
     }
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
@@ -277,7 +282,8 @@ def determine(record, cfg_path="configs/determine.json"):
         write_json(out / set_file_name(radius), material_file(mat))
     from postprocess.determination_report import write_report
     write_report(out, summary)
-    print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({runs} runs, {summary['wall_s']:.0f} s)")
+    print(f"determine {rec['name']}: {verdict}; {out / 'summary.json'} ({runs} runs now, {summary['wall_s']:.0f} s; "
+          f"the answer rests on {summary['runs_used']} runs, {summary['cpu_s'] / 60:.0f} core-min)")
     return summary
 
 
@@ -292,10 +298,11 @@ def material_file(mat):
                                         "determined set").to_dict()
 
 
-def stage_record(spec, r, runs):
-    """One specimen's part of a determination: its checks, the one chosen, its runs."""
+def stage_record(spec, r, tests):
+    """One specimen's part of a determination: its checks, the one chosen, the simulations run now,
+    those it used (reused ones too) and their summed run time (one core each)."""
     return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["best"] + 1,
-            "within": r["within"], "runs": runs}
+            "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used), "cpu_s": tests.cpu_s}
 
 
 def eq_mapping(summary):
