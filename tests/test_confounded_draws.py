@@ -48,6 +48,9 @@ def test_score_counts_coverage_top1_and_false_attributions():
     assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
     assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
     assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1
+    assert s["coverage_by_kind"] == {"effect": {"factors": 6, "statistical": 5 / 6, "widened": 5 / 6},
+                                     "null": {"factors": 3, "statistical": 1.0, "widened": 1.0},
+                                     "parameters_only": {"factors": 3, "statistical": 1.0, "widened": 1.0}}
 
 
 def test_log_change_of_an_effect_and_its_first_order_value_where_the_log_is_undefined():

@@ -249,13 +249,18 @@ def score(key, results):
     """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
     attributions on null and parameter-only cases."""
     cover, all3, cover_mf, top, reveal, false_null, false_par, width = [], [], [], [], [], [], [], []
+    by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
     for a in key:
         r = results[a["name"]]
         inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
         cover += inside
         all3.append(all(inside))
         iv = r.get("interval_with_unrevealed", r["interval"])
-        cover_mf += [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in det.PARAMETERS]
+        inside_mf = [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in det.PARAMETERS]
+        cover_mf += inside_mf
+        k = by_kind.setdefault(a["kind"], {"statistical": [], "widened": []})
+        k["statistical"] += inside
+        k["widened"] += inside_mf
         width += [np.log(iv[p][1] / iv[p][0]) for p in det.PARAMETERS]
         attributed = r["verdict"] == "attributed"
         if a["kind"] == "null":
@@ -268,6 +273,8 @@ def score(key, results):
     frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {"cases": len(key), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
             "parameter_coverage_with_unrevealed": frac(cover_mf),
+            "coverage_by_kind": {kind: {"factors": len(v["statistical"]), "statistical": frac(v["statistical"]),
+                                        "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
             "median_log_width_with_unrevealed": float(np.nanmedian(width)) if width else None,
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
@@ -284,6 +291,8 @@ def scores_markdown(s):
              f"| ... inside the intervals widened by unrevealed effects | {s['parameter_coverage_with_unrevealed']} "
              f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
              f"| cases with all three inside | {s['cases_all_parameters_covered']} | - |",
+             *[f"| ... {kind} cases ({v['factors']} factors): statistical / widened | {v['statistical']:.2f} / "
+               f"{v['widened']:.2f} | - |" for kind, v in s.get("coverage_by_kind", {}).items()],
              f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
