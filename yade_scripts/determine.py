@@ -45,7 +45,8 @@ SCHEMA = {
     "max_log_step": number(0.01, 2.0),                          # largest change of log k per check
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
     # checks on a finer specimen from the coarse one's answer: the determined set holds at that resolution
-    "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10)})), None),
+    "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10),
+                                     "seeds": optional(list_of(SEED, 4, 20, distinct=True), None)})), None),
 }
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
@@ -61,6 +62,11 @@ def load_config(path):
     base = read_base(cfg, src)
     final_specimen(cfg, base[0], src)   # a bad refine specimen is named before any run
     return cfg, base
+
+
+def final_seeds(cfg):
+    """The seeds of the determination's last stage: refine's own, or the search's."""
+    return (cfg.get("refine") or {}).get("seeds") or cfg["seeds"]
 
 
 def final_specimen(cfg, spec, src):
@@ -247,7 +253,7 @@ def determine(record, cfg_path="configs/determine.json"):
     per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
     if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
         spec = final_specimen(cfg, spec, cfg_path)
-        fine = Tests(cfg, spec, loading, folder)
+        fine = Tests({**cfg, "seeds": final_seeds(cfg)}, spec, loading, folder)
         r = search(fine, base, target, noise, {**cfg, "max_iterations": cfg["refine"]["max_iterations"]}, name,
                    f"determine {rec['name']} ({spec['radius']:g} mm)", specimens=rec.get("specimens"),
                    start=(r["logk"], r["J"]))
@@ -270,7 +276,7 @@ def determine(record, cfg_path="configs/determine.json"):
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
         "iterations": r["history"], "chosen_iteration": r["best"] + 1, "stages": stages, "material_set": fin, "base_set": base,
-        "specimen": {"radius_mm": spec["radius"], "seeds": cfg["seeds"], "lateral_stress": cfg["lateral_stress"],
+        "specimen": {"radius_mm": spec["radius"], "seeds": final_seeds(cfg), "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
         "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
@@ -302,7 +308,8 @@ def stage_record(spec, r, tests):
     """One specimen's part of a determination: its checks, the one chosen, the simulations run now,
     those it used (reused ones too) and their summed run time (one core each)."""
     return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["best"] + 1,
-            "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used), "cpu_s": tests.cpu_s}
+            "seeds": tests.cfg["seeds"], "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
+            "cpu_s": tests.cpu_s}
 
 
 def eq_mapping(summary):
@@ -331,7 +338,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
     spec = final_specimen(cfg, spec, cfg_path)
-    tests = Tests(cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
+    tests = Tests({**cfg, "seeds": final_seeds(cfg)}, spec, loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = results_root() / "predict" / f"{src}-to-{rec['name']}"
