@@ -118,3 +118,25 @@ def test_determined_set_file_is_a_material_set_the_study_can_load(tmp_path):
     m = params.material_set(str(p)).to_dict()
     assert m["name"] == "det-x" and m["cohesion"] == pytest.approx(1.1 * base["cohesion"])
     assert m["ft"] == pytest.approx(1.2 * base["ft"]) and m["friction"] == pytest.approx(0.9 * base["friction"])
+
+
+def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
+    """The refine block gives the last stage its specimen, checks and seeds; without its own seeds
+    it keeps the search's, and without a refine block the search is the last stage."""
+    import json
+    from yade_scripts.cases import ROOT
+    from yade_scripts.determine import final_stage, load_config
+    cfg, (spec, _) = load_config(ROOT / "configs/determine.json")
+    stage, fine = final_stage(cfg, spec, "determine.json")
+    assert fine["radius"] == cfg["refine"]["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
+    assert stage["seeds"] == cfg["refine"]["seeds"] and stage["max_iterations"] == cfg["refine"]["max_iterations"]
+    raw = json.loads((ROOT / "configs/determine.json").read_text())
+    raw["refine"].pop("seeds")
+    p = tmp_path / "det.json"
+    p.write_text(json.dumps(raw))
+    cfg2, (spec2, _) = load_config(p)
+    assert final_stage(cfg2, spec2, "det.json")[0]["seeds"] == cfg2["seeds"]
+    raw["refine"] = None
+    p.write_text(json.dumps(raw))
+    cfg3, (spec3, _) = load_config(p)
+    assert final_stage(cfg3, spec3, "det.json") == (cfg3, spec3)

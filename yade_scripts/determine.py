@@ -60,21 +60,19 @@ def load_config(path):
     if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
         raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
     base = read_base(cfg, src)
-    final_specimen(cfg, base[0], src)   # a bad refine specimen is named before any run
+    final_stage(cfg, base[0], src)   # a bad refine specimen is named before any run
     return cfg, base
 
 
-def final_seeds(cfg):
-    """The seeds of the determination's last stage: refine's own, or the search's."""
-    return (cfg.get("refine") or {}).get("seeds") or cfg["seeds"]
-
-
-def final_specimen(cfg, spec, src):
-    """The specimen the determined set is meant for: the refine stage's, or the search's own."""
-    if not cfg.get("refine"):
-        return spec
-    over = {**cfg["specimen_overrides"], **cfg["refine"]["specimen_overrides"]}
-    return read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0]
+def final_stage(cfg, spec, src):
+    """The config and specimen of the determination's last stage, the one the determined set is
+    meant for: the refine stage's (its seeds, checks and specimen), or the search's own."""
+    ref = cfg.get("refine")
+    if not ref:
+        return cfg, spec
+    over = {**cfg["specimen_overrides"], **ref["specimen_overrides"]}
+    return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"]},
+            read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0])
 
 
 def targets_of(rec):
@@ -252,11 +250,10 @@ def determine(record, cfg_path="configs/determine.json"):
     stages = [stage_record(spec, r, tests)]
     per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
     if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
-        spec = final_specimen(cfg, spec, cfg_path)
-        fine = Tests({**cfg, "seeds": final_seeds(cfg)}, spec, loading, folder)
-        r = search(fine, base, target, noise, {**cfg, "max_iterations": cfg["refine"]["max_iterations"]}, name,
-                   f"determine {rec['name']} ({spec['radius']:g} mm)", specimens=rec.get("specimens"),
-                   start=(r["logk"], r["J"]))
+        fine_cfg, spec = final_stage(cfg, spec, cfg_path)
+        fine = Tests(fine_cfg, spec, loading, folder)
+        r = search(fine, base, target, noise, fine_cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
+                   specimens=rec.get("specimens"), start=(r["logk"], r["J"]))
         stages.append(stage_record(spec, r, fine))
         per_radius[spec["radius"]] = scaled(base, r["logk"], name)
     runs = sum(st["runs"] for st in stages)
@@ -276,7 +273,7 @@ def determine(record, cfg_path="configs/determine.json"):
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
         "iterations": r["history"], "chosen_iteration": r["best"] + 1, "stages": stages, "material_set": fin, "base_set": base,
-        "specimen": {"radius_mm": spec["radius"], "seeds": final_seeds(cfg), "lateral_stress": cfg["lateral_stress"],
+        "specimen": {"radius_mm": spec["radius"], "seeds": stages[-1]["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
         "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
@@ -337,8 +334,8 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    spec = final_specimen(cfg, spec, cfg_path)
-    tests = Tests({**cfg, "seeds": final_seeds(cfg)}, spec, loading, runs_root() / f"predict-{rec['name']}")
+    stage_cfg, spec = final_stage(cfg, spec, cfg_path)
+    tests = Tests(stage_cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = results_root() / "predict" / f"{src}-to-{rec['name']}"

@@ -35,6 +35,7 @@ def paper(cfg_path="configs/diagnosis.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA)
     out = results_root() / "diagnosis"
+    full_spec = full_size_specimen(cfg, cfg_path) if cfg["full_size"] else None
     results = []
     for name in cfg["records"]:
         rec = load_record(name)
@@ -50,11 +51,10 @@ def paper(cfg_path="configs/diagnosis.json"):
             r["absorbed"] = None
         r["material_set"] = lib.mat["name"]
         r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
-        if cfg["full_size"]:   # what this specimen cannot compare, at full size
-            full_spec = {**full_size_specimen(cfg, cfg_path), "lateral_stress": rec["sigma_n"]}
+        if full_spec:   # what this specimen cannot compare, at full size
             full_det = determined_set(name, full_spec["radius"])
-            full = full_size_check(cfg, full_spec, loading, rec, str(full_det) if full_det.exists() else rec["material_set"],
-                                   runs_root())
+            full = full_size_check(cfg, {**full_spec, "lateral_stress": rec["sigma_n"]}, loading, rec,
+                                   str(full_det) if full_det.exists() else rec["material_set"], runs_root())
             r["full_size"] = full
             if full:
                 r["not_compared"] = [f for f in r["not_compared"] if f not in full["features"]]
