@@ -57,14 +57,18 @@ def pooled_sd(groups, features):
     return np.array([np.quantile(np.abs(r), 0.9) / 1.645 if r else 0.0 for r in res])
 
 
-def scatter(base_mean, sd, noise):
+def scatter(base_mean, sd, noise, specimens=1, model_runs=None):
+    """A record's scatter about the model: the seed sd of one specimen, over sqrt(n) for a record
+    that is the mean of n specimens, the error of the model's mean of model_runs seeds (left out if
+    not given), and the record's measurement noise."""
     floor = SD_FLOOR_REL * np.maximum(np.abs(base_mean), 1e-9)
-    return np.sqrt(np.maximum(sd, floor) ** 2 + np.asarray(noise, float) ** 2)
+    share = 1.0 / specimens + (1.0 / model_runs if model_runs else 0.0)
+    return np.sqrt(np.maximum(sd, floor) ** 2 * share + np.asarray(noise, float) ** 2)   # the floor is on one specimen's sd
 
 
-def gap_table(exp_values, exp_noise, base_mean, sd, features):
+def gap_table(exp_values, exp_noise, base_mean, sd, features, specimens=1, model_runs=None):
     rows = []
-    s = scatter(base_mean, sd, [exp_noise.get(f, 0.0) for f in features])
+    s = scatter(base_mean, sd, [exp_noise.get(f, 0.0) for f in features], specimens, model_runs)
     for j, f in enumerate(features):
         x = exp_values[f]
         gap = x - base_mean[j]
@@ -233,7 +237,7 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
     return d
 
 
-def calibrate(folds, noise, rng, n_noise=10):
+def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
     """Limits of decide() measured on the library's own runs, leave-one-seed-out.
 
     folds: one per held-out seed, (base_mean, sd, signatures, null_xs, true_xs) built without that
@@ -241,11 +245,19 @@ def calibrate(folds, noise, rng, n_noise=10):
     The null runs get n_noise draws of the record's measurement noise, the others one. The gap limits are the
     Q_NULL quantiles of the null statistics (at least the chi-square ones), the explains limit the
     Q_EXPLAINS quantile of the true effects' misfits. Also returns how the rule does on the
-    pseudo-experiments (leave-one-seed-out accuracy), for the report."""
+    pseudo-experiments (leave-one-seed-out accuracy), for the report. For a record of n specimens
+    a held-out run stands for their mean: its deviation from its fold's mean (of model_runs seeds)
+    scaled from one specimen's variance, sd^2 (1 + 1/m), to that of a mean of n, sd^2 (1/n + 1/m)
+    (independent normal scatter, as scatter() assumes)."""
     noise = np.asarray(noise, float)
+    inv_m = 1.0 / model_runs if model_runs else 0.0
+    k = np.sqrt((1.0 / specimens + inv_m) / (1.0 + inv_m))
+    mean_of_n = lambda x0, m: m + (np.asarray(x0, float) - m) * k  # noqa: E731
     null_nll, null_lr, null_zmax, true_nll, hits, trials = [], [], [], [], 0, 0
     for base_mean, sd, sigs, null_xs, true_xs in folds:
-        s = scatter(base_mean, sd, noise)
+        s = scatter(base_mean, sd, noise, specimens, model_runs)
+        null_xs = [mean_of_n(x0, base_mean) for x0 in null_xs]
+        true_xs = [(mean_of_n(x0, sigs[e](u)[0]), e, u) for x0, e, u in true_xs]
         for x0 in null_xs:
             for _ in range(n_noise):
                 x = x0 + noise * rng.standard_normal(len(noise))

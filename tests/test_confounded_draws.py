@@ -43,8 +43,12 @@ def test_score_counts_coverage_top1_and_false_attributions():
            "b": {"verdict": "attributed", "effect": "eccentricity", "factors": f, "interval": inside},
            "c": {"verdict": "attributed", "effect": "eccentricity", "factors": f,
                  "interval": {**inside, "ft": [1.2, 1.3]}},
-           "d": {"verdict": "no gap", "effect": None, "factors": f, "interval": inside}}
+           "d": {"verdict": "no gap", "effect": None, "factors": f, "interval": inside,
+                 "revealable_from": {"eccentricity": 0.4, "meso_structure": None}}}
+    res["c"]["revealable_from"] = {"eccentricity": 0.6, "meso_structure": None}
     s = score(key, res)
+    assert s["power"] == {"eccentricity": {"records": 2, "revealable": 2, "median_from": 0.5},
+                          "meso_structure": {"records": 2, "revealable": 0, "median_from": None}}
     assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
     assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
     assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1

@@ -362,3 +362,26 @@ def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, 
     assert out["gaps"] == ([] if verdict == "no gap" else ["bending_first"])
     assert [c["specimen"]["radius"] for c in ran] == [2.5] * 4
     assert [c["specimen"]["seed"] for c in ran] == cfg["full_size"]["seeds"]
+
+
+def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_cannot():
+    # by hand: seed sd 0.4 of one specimen, mean of 4 -> 0.2, with noise 0.3: sqrt(0.04 + 0.09);
+    # against a model mean of 16 seeds (0.1) too: sqrt(0.04 + 0.01 + 0.09)
+    assert dg.scatter(np.array([10.0]), np.array([0.4]), [0.3], specimens=4)[0] == pytest.approx(np.sqrt(0.13))
+    assert dg.scatter(np.array([10.0]), np.array([0.4]), [0.3], 4, model_runs=16)[0] == pytest.approx(np.sqrt(0.14))
+    rng = np.random.default_rng(11)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng, n_seeds=16)
+    folds = _folds(rng)
+    # the folds' means are of 3 seeds, the model's of 16: their error is part of the scatter
+    one, nine = (dg.calibrate(folds, np.zeros(4), np.random.default_rng(0), specimens=n, model_runs=3) for n in (1, 9))
+    s1, s9 = (dg.scatter(mean, sdp, np.zeros(4), n, model_runs=16) for n in (1, 9))
+    # e2 at u = 0.06 moves b by 0.12: 2.3 of one specimen's scatter, below the family-wise limit (3.0);
+    # 5.8 of the scatter of a mean of nine
+    x = base + 0.06 * slopes["e2"] + sd * rng.standard_normal((9, 4))
+    assert dg.decide(x[0], s1, mean, sigs, one)["verdict"] == "no gap"
+    d = dg.decide(x.mean(0), s9, mean, sigs, nine)
+    assert d["verdict"] == "attributed" and d["effect"] == "e2" and d["gaps"] == ["f1"]
+    # and the mean of nine no-effect specimens stays inside the limits calibrated for nine
+    nulls = [dg.decide((base + sd * rng.standard_normal((9, 4))).mean(0), s9, mean, sigs, nine)["verdict"]
+             for _ in range(50)]
+    assert nulls.count("no gap") >= 48

@@ -61,8 +61,9 @@ def revealable(answer, verdict, lib, true_features):
     return bool(dg.revealable(m, s, mean, verdict["limits"]))
 
 
-def write_blind_record(folder, features, answer, material_set, sigma_n):
-    """The experiment as a user would record it: measured values with noise, no hint of the cause."""
+def write_blind_record(folder, features, answer, material_set, sigma_n, measured_extra=None, specimens=None):
+    """The experiment as a user would record it: measured values with noise, no hint of the cause
+    (measured_extra: further measured entries, already noisy; specimens: how many it averages)."""
     rng = np.random.default_rng(answer["noise_seed"])
     measured = {}
     for f, v in features.items():
@@ -76,8 +77,11 @@ def write_blind_record(folder, features, answer, material_set, sigma_n):
         lo, hi = VALUE_RANGES[f]   # a measurement stays a possible value (a fraction in [0, 1], ...)
         measured[f] = {"value": float(np.clip(v + sd * rng.standard_normal(), lo, hi)), "noise": sd,
                        "how": "synthetic measurement"}
+    measured.update(measured_extra or {})
     rec = {"name": answer["name"], "specimen": "configs/specimen.json", "material_set": material_set,
            "sigma_n": sigma_n, "measured": measured, "curves": []}
+    if specimens is not None:
+        rec["specimens"] = specimens
     folder.mkdir(parents=True, exist_ok=True)
     p = folder / f"{answer['name']}.json"
     p.write_text(json.dumps(rec, indent=2))

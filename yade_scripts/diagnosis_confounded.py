@@ -35,7 +35,7 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, diagnose_record, features_of, run_all
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
@@ -50,6 +50,7 @@ SCHEMA = {
     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2),
     "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
     "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
+    "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
 }
 
 
@@ -134,8 +135,9 @@ class Pipeline:
                                         for u, m in zip(us, means)], sds)
         x = np.array([rec["values"][f] for f in self.feats])
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
-        s = dg.scatter(base_mean, sd, noise)
-        limits = dg.calibrate(self.lib.folds(self.feats), noise, np.random.default_rng(CALIBRATION_SEED))
+        n = rec.get("specimens") or 1
+        s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
+        limits = self.lib.limits(self.feats, noise, n)
         d = dg.decide(x, s, base_mean, sigs, limits, self.feats)
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
@@ -182,7 +184,10 @@ class Pipeline:
                                                  float(np.exp(logk[j] + hi_mf[j] + half[j]))]
                                              for j, p in enumerate(det.PARAMETERS)},
                 "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
-                "scatter": verdict["scatter"]}, sigs
+                "scatter": verdict["scatter"],
+                # per effect, the smallest magnitude whose signature after determination shows a gap here
+                "revealable_from": {e: dg.revealable_from(g, np.array(verdict["baseline_mean"]), np.array(verdict["scatter"]),
+                                                          verdict["limits"]) for e, g in sigs.items()}}, sigs
 
 
 
@@ -213,36 +218,43 @@ def draw_cases(cfg, names, seed, n):
     return out
 
 
-def truth_record(pl, ans, folder):
-    """The synthetic experiment: one specimen of the truth (factors and effect), its macro values
-    from the determination's tests and its regimes from the diagnosis specimen, with noise."""
+def truth_seeds(ans, specimens):
+    """The specimens' seeds of a truth: its drawn seed, then further ones from its noise seed (so a
+    record of one specimen is the one drawn)."""
+    more = np.random.default_rng(ans["noise_seed"] + 3).integers(10 ** 5, 10 ** 6, specimens - 1)
+    return [ans["seed"]] + [int(s) for s in more]
+
+
+def truth_record(pl, ans, folder, specimens):
+    """The synthetic experiment: `specimens` specimens of the truth (factors and effect), their mean
+    macro values from the determination's tests and mean regimes from the diagnosis specimen, with noise."""
     mat = determine.scaled(pl.base, np.log([ans["factors"][p] for p in det.PARAMETERS]), f"truth-{ans['name']}")
     effect = (ans["effect"], ans["magnitude"]) if ans["effect"] else None
     rng = np.random.default_rng(ans["noise_seed"] + 2)
-    for _ in range(PLACEMENT_SEEDS):   # a specimen whose grains can be placed (the tension block has its outline)
-        case = pl.lib.case_of(mat, ans["seed"], "truth")
-        if effect:
-            case = pl.lib.add_effect(case, *effect)
-        try:
-            check_case(case, f"truth of {ans['name']}")
-            break
-        except ConfigError:
-            ans["seed"] = int(rng.integers(10 ** 5, 10 ** 6))
-    tests = determine.Tests({**pl.det_cfg, "seeds": [ans["seed"]]}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
+    seeds, cases = truth_seeds(ans, specimens), []
+    for i in range(specimens):
+        for _ in range(PLACEMENT_SEEDS):   # a specimen whose grains can be placed (the tension block has its outline)
+            case = pl.lib.case_of(mat, seeds[i], "truth")
+            if effect:
+                case = pl.lib.add_effect(case, *effect)
+            try:
+                check_case(case, f"truth of {ans['name']}")
+                break
+            except ConfigError:
+                seeds[i] = int(rng.integers(10 ** 5, 10 ** 6))
+        cases.append(case)
+    ans["seed"], ans["seeds"] = seeds[0], seeds
+    tests = determine.Tests({**pl.det_cfg, "seeds": seeds}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
     (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
-    run_all(pl.diag_cfg, [case], pl.lib.runs, f"{ans['name']}: truth regimes")
-    values = {f: v for f, v in features_of(pl.lib.runs, case).items() if f in pl.feats}
-    values.update(peak_tau=float(m["peak_tau"][0]), ft=float(m["ft"][0]))
-    p = write_blind_record(folder, values, ans, pl.base["name"], 0.0)
-    rec = json.loads(p.read_text())
-    rng = np.random.default_rng(ans["noise_seed"] + 1)
-    mu = float(m["mu"][0])
+    run_all(pl.diag_cfg, cases, pl.lib.runs, f"{ans['name']}: truth regimes")
+    mean, _ = dg._mean_sd([features_of(pl.lib.runs, c) for c in cases], pl.feats)
+    values = dict(zip(pl.feats, mean.tolist()))
+    values.update(peak_tau=float(np.mean(m["peak_tau"])), ft=float(np.mean(m["ft"])))
+    rng = np.random.default_rng(ans["noise_seed"] + 1)   # the slope's own noise stream
+    mu = float(np.mean(m["mu"]))
     sd = ans["noise_rel"] * abs(mu)
-    rec["measured"]["friction"] = {"value": float(max(mu + sd * rng.standard_normal(), 0.0)), "noise": sd,
-                                   "how": "synthetic friction series slope"}
-    rec["specimens"] = 1
-    p.write_text(json.dumps(rec, indent=2))
-    return p
+    friction = {"value": float(max(mu + sd * rng.standard_normal(), 0.0)), "noise": sd, "how": "synthetic friction series slope"}
+    return write_blind_record(folder, values, ans, pl.base["name"], 0.0, {"friction": friction}, specimens=specimens)
 
 
 def score(key, results):
@@ -271,7 +283,7 @@ def score(key, results):
             reveal.append(a["name"])
             top.append(attributed and r["effect"] == a["effect"])
     frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
-    return {"cases": len(key), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
+    return {"cases": len(key), "power": power(results), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
             "parameter_coverage_with_unrevealed": frac(cover_mf),
             "coverage_by_kind": {kind: {"factors": len(v["statistical"]), "statistical": frac(v["statistical"]),
                                         "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
@@ -281,6 +293,18 @@ def score(key, results):
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
             "median_abs_log_error": {p: float(np.nanmedian([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
                                                          for a in key])) for p in det.PARAMETERS} if key else {}}
+
+
+def power(results):
+    """Per effect, over the records: from which magnitude its signature after determination would
+    show a gap (None: at no magnitude up to 1). What top-1 can be scored on at this resolution."""
+    out = {}
+    for r in results.values():
+        for e, u in r.get("revealable_from", {}).items():
+            out.setdefault(e, []).append(u)
+    return {e: {"records": len(v), "revealable": sum(u is not None for u in v),
+                "median_from": float(np.median([u for u in v if u is not None])) if any(u is not None for u in v) else None}
+            for e, v in sorted(out.items())}
 
 
 def scores_markdown(s):
@@ -298,6 +322,7 @@ def scores_markdown(s):
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
              f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "
              f"{s['null_cases'] + s['parameter_only_cases']} | (contrast) |", "",
+             *power_markdown(s.get("power", {})),
              "| case | kind | true factors C / mu / ft | effect (u) | revealable | verdict | found (u) | determined factors | intervals | with unrevealed effects |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c in s["per_case"]:
@@ -313,6 +338,16 @@ def scores_markdown(s):
     return "\n".join(lines) + "\n"
 
 
+def power_markdown(pw):
+    if not pw:
+        return []
+    return ["Effects after determination: in how many records a gap would show at some magnitude up to 1, and from "
+            "which (median), by the verdict rule on each record's scatter.", "",
+            "| effect | records where revealable | from magnitude (median) |", "|---|---|---|",
+            *[f"| {e} | {v['revealable']} of {v['records']} | "
+              f"{'-' if v['median_from'] is None else format(v['median_from'], '.2f')} |" for e, v in pw.items()], ""]
+
+
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     t0 = time.time()
     cfg, (det_cfg, det_base), (diag_cfg, diag_base) = load_config(cfg_path)
@@ -324,7 +359,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
-        truth_record(pl, a, out / "experiments")
+        truth_record(pl, a, out / "experiments", cfg["specimens"])
     write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
     results, sigs_of = {}, {}
     for p in sorted((out / "experiments").glob("*.json")):   # blind: records only

@@ -152,6 +152,11 @@ class Library:
             sigs[e] = dg.signature(us, means, sds)
         return mean, sd, sigs
 
+    def limits(self, features, noise, specimens=1):
+        """The verdict's limits for a record of `specimens` with this noise, on the leave-one-seed-out folds."""
+        return dg.calibrate(self.folds(features), noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
+                            model_runs=len(self.base_seeds) - 1)
+
     def folds(self, features):
         """Leave-one-seed-out pseudo-experiments for dg.calibrate: per held-out seed the model
         without it, its baseline run (no effect) and its runs of known effect. (Seed deviations of
@@ -192,9 +197,10 @@ def diagnose_record(lib, rec, rerun=True):
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
-    s = dg.scatter(mean, sd, noise)
-    limits = dg.calibrate(lib.folds(feats), noise, np.random.default_rng(CALIBRATION_SEED))
-    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
+    n = rec.get("specimens") or 1   # a record that does not say is one specimen
+    s = dg.scatter(mean, sd, noise, n, len(lib.base_seeds))
+    limits = lib.limits(feats, noise, n)
+    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n, len(lib.base_seeds))
     d = dg.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
@@ -228,7 +234,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
     mean, sd = dg._mean_sd([features_of(runs, c) for c in cases], feats)
     z_limit = dg.sidak_z(len(feats))
-    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats)
+    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, rec.get("specimens") or 1, len(cases))
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
