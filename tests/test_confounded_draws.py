@@ -61,3 +61,12 @@ def test_log_change_of_an_effect_and_its_first_order_value_where_the_log_is_unde
     from yade_scripts.diagnosis_confounded import log_change
     assert log_change([2.0, 2.2], [1.0, 1.1]) == np.log(2.0)
     assert log_change([-0.05, 0.01], [0.8, 0.7]) == (-0.02 / 0.75) - 1.0
+
+
+def test_a_truth_of_n_specimens_keeps_its_drawn_seed_first_and_adds_distinct_ones():
+    from yade_scripts.diagnosis_confounded import truth_seeds
+    a = {"seed": 123456, "noise_seed": 99}
+    assert truth_seeds(a, 1) == [123456]   # a record of one specimen is the one drawn
+    three = truth_seeds(a, 3)
+    assert three[0] == 123456 and len(set(three)) == 3 and truth_seeds(a, 3) == three
+    assert truth_seeds(a, 5)[:3] == three   # more specimens add seeds, they do not redraw them

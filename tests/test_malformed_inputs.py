@@ -299,6 +299,8 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"effect_magnitudes": [0.0]}, "effect_magnitudes"),
     ({"determine": "configs/nothing.json"}, "path"),
     ({"magnitudes": [1.0]}, "magnitudes"),                                                                    # misspelt
+    ({"specimens": 0}, "specimens"),
+    ({"specimens": 2.5}, "specimens"),
 ])
 def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
     from yade_scripts.diagnosis_confounded import load_config
