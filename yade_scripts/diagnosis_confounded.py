@@ -124,15 +124,9 @@ class Pipeline:
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         run_all(self.diag_cfg, runs, self.lib.runs, f"{rec['name']}: determined set")
         f_d, _ = dg._mean_sd([features_of(self.lib.runs, c) for c in runs], self.feats)
-        mean0, sd, sigs0 = self.lib.model(self.feats)
         A = cf.carried(self.J_f, J_q)
         base_mean = cf.determined_regimes(f_d, A, logq_rec, logq_d)
-        us = [0.0] + list(self.diag_cfg["sensitivity"]["magnitudes"])
-        sigs = {}
-        for e, g in sigs0.items():
-            means, sds = zip(*[g(u) for u in us])
-            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), A)
-                                        for u, m in zip(us, means)], sds)
+        sd, sigs = self.projected(base_mean, A)
         x = np.array([rec["values"][f] for f in self.feats])
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
         n = rec.get("specimens") or 1
@@ -141,6 +135,35 @@ class Pipeline:
         d = dg.decide(x, s, base_mean, sigs, limits, self.feats)
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
+
+    def projected(self, base_mean, A):
+        """The library's seed sd and each effect's signature after determination, about base_mean:
+        its change of the regimes less what the parameters carry of its change of the targets."""
+        mean0, sd, sigs0 = self.lib.model(self.feats)
+        us = [0.0] + list(self.diag_cfg["sensitivity"]["magnitudes"])
+        sigs = {}
+        for e, g in sigs0.items():
+            means, sds = zip(*[g(u) for u in us])
+            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), A)
+                                        for u, m in zip(us, means)], sds)
+        return sd, sigs
+
+    def base_jacobian(self):
+        """J_q at the base set: the one-at-a-time steps every record's determination starts from."""
+        d = self.det_cfg["log_step"]
+        sets = [determine.scaled(self.base, d * step, self.name) for step in np.vstack([np.zeros(3), np.eye(3)])]
+        center, *moved = self.tests.run(sets, "Jacobian at the base set")
+        return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+
+    def power(self, J_q, noise_rel, specimens):
+        """Per effect, the smallest magnitude from which its signature after determination at the
+        base set shows a gap on a record of `specimens` with relative noise noise_rel (None: no u <= 1)."""
+        mean0, _, _ = self.lib.model(self.feats)
+        sd, sigs = self.projected(mean0, cf.carried(self.J_f, J_q))
+        noise = noise_rel * np.abs(mean0)
+        s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
+        limits = self.lib.limits(self.feats, noise.tolist(), specimens)
+        return {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()}
 
     def unrevealed_band(self, verdict, sigs, J_q):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
@@ -322,7 +345,7 @@ def scores_markdown(s):
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
              f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "
              f"{s['null_cases'] + s['parameter_only_cases']} | (contrast) |", "",
-             *power_markdown(s.get("power", {})),
+             *power_markdown(s),
              "| case | kind | true factors C / mu / ft | effect (u) | revealable | verdict | found (u) | determined factors | intervals | with unrevealed effects |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c in s["per_case"]:
@@ -338,14 +361,22 @@ def scores_markdown(s):
     return "\n".join(lines) + "\n"
 
 
-def power_markdown(pw):
-    if not pw:
+def power_markdown(s):
+    """Per effect: from which magnitude it shows after determination at the base set (per specimens
+    count), and in how many of the records, from which magnitude (median)."""
+    pw, base = s.get("power", {}), s.get("power_at_base_set", {}).get("from_magnitude", {})
+    if not pw and not base:
         return []
-    return ["Effects after determination: in how many records a gap would show at some magnitude up to 1, and from "
-            "which (median), by the verdict rule on each record's scatter.", "",
-            "| effect | records where revealable | from magnitude (median) |", "|---|---|---|",
-            *[f"| {e} | {v['revealable']} of {v['records']} | "
-              f"{'-' if v['median_from'] is None else format(v['median_from'], '.2f')} |" for e, v in pw.items()], ""]
+    fmt = lambda u: "-" if u is None else f"{u:.2f}"  # noqa: E731
+    names = sorted(set(pw) | {e for v in base.values() for e in v})
+    return ["Effects after determination: from which magnitude each would show a gap by the verdict rule at the base set "
+            f"(noise {s.get('power_at_base_set', {}).get('noise_rel', 0):.3f}; '-': at no magnitude up to 1), and in how "
+            "many of the records (on each one's scatter), from which magnitude (median).", "",
+            "| effect | " + " | ".join(f"base set, {k} specimen(s)" for k in base) + " | records where revealable | from (median) |",
+            "|---|" + "---|" * len(base) + "---|---|",
+            *[f"| {e} | " + " | ".join(fmt(v.get(e)) for v in base.values()) +
+              (f" | {pw[e]['revealable']} of {pw[e]['records']} | {fmt(pw[e]['median_from'])} |" if e in pw else " | - | - |")
+              for e in names], ""]
 
 
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
@@ -357,6 +388,12 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
     pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
+    # what the regimes can reveal after determination at all, before any record: one specimen and the config's
+    J0, noise_mid = pl.base_jacobian(), float(np.mean(cfg["noise_rel"]))
+    power_base = {"noise_rel": noise_mid, "from_magnitude": {str(k): pl.power(J0, noise_mid, k)
+                                                             for k in sorted({1, cfg["specimens"]})}}
+    write_json(out / "power_at_base_set.json", power_base)
+    print("revealable after determination at the base set (from magnitude, per specimens):", json.dumps(power_base), flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
         truth_record(pl, a, out / "experiments", cfg["specimens"])
@@ -389,6 +426,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             without += d["verdict"] == "attributed"
     write_json(out / "answers" / "key.json", key)
     s = {**score(key, results), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
+         "specimens": cfg["specimens"], "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg["offsets"],
          "specimen": {"radius_mm": diag_base[0]["radius"]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
