@@ -315,3 +315,32 @@ def shrink_raw(z_before, z_after):
     rms = lambda z: float(np.sqrt(np.mean(np.square(np.asarray(z, float)[sel]))))  # noqa: E731
     b = rms(z_before)
     return 1.0 - rms(z_after) / b if b > 0 else 0.0
+
+
+def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=100, specimens=1):
+    """The verdict rule on emulated records, no simulation: per effect `draws` records at u ~ U(0, 1),
+    the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread over
+    sqrt(n), the noise), and `draws` records without effect. Top-1 counts over the records whose
+    noise-free mean shows a gap (revealable), as a validation scores it.
+    -> {effect: {cases, revealable, hits, unexplained, other_effect}}, null attributions, top-1."""
+    noise = np.asarray(noise, float)
+    seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
+    draw = lambda m, extra: m + np.sqrt(seed_part ** 2 + extra ** 2) * rng.standard_normal(len(m)) \
+        + noise * rng.standard_normal(len(m))  # noqa: E731
+    per = {}
+    for e, g in sigs.items():
+        c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0}
+        for u in rng.uniform(0.0, 1.0, draws):
+            m, sd_e = g(u)
+            if not revealable(m, s, base_mean, limits):
+                continue
+            d = decide(draw(m, sd_e / np.sqrt(specimens)), s, base_mean, sigs, limits, features)
+            c["revealable"] += 1
+            c["hits"] += d["verdict"] == "attributed" and d["effect"] == e
+            c["unexplained"] += d["verdict"] == "unexplained"
+            c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
+    null = sum(decide(draw(np.asarray(base_mean, float), 0.0), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
+               for _ in range(draws))
+    rev = sum(c["revealable"] for c in per.values())
+    return {"per_effect": per, "null_cases": draws, "null_attributed": int(null),
+            "revealable": rev, "top1": sum(c["hits"] for c in per.values()) / rev if rev else None}

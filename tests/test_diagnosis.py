@@ -385,3 +385,17 @@ def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_c
     nulls = [dg.decide((base + sd * rng.standard_normal((9, 4))).mean(0), s9, mean, sigs, nine)["verdict"]
              for _ in range(50)]
     assert nulls.count("no gap") >= 48
+
+
+def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones():
+    rng = np.random.default_rng(12)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+    s = dg.scatter(mean, sdp, np.zeros(4))
+    lim = dg.default_limits(4, 3)
+    out = dg.emulated_verdicts(sigs, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
+    # signatures 10-60 sd apart at u = 1: nearly every record shows, and the rule names its effect
+    assert out["revealable"] >= 100 and out["top1"] > 0.9 and out["null_attributed"] <= 2
+    # two effects with one signature cannot be told apart: about half of their records go to the other
+    twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
+    t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
+    assert 0.3 < t["top1"] < 0.7

@@ -35,12 +35,13 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, diagnose_record, features_of, run_all
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
 UNREVEALED_GRID = 21   # magnitudes tried per effect for the band of unrevealed effects
 PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
+EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
     "name": text(), "determine": text(), "diagnosis": text(),
@@ -155,15 +156,18 @@ class Pipeline:
         center, *moved = self.tests.run(sets, "Jacobian at the base set")
         return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
 
-    def power(self, J_q, noise_rel, specimens):
-        """Per effect, the smallest magnitude from which its signature after determination at the
-        base set shows a gap on a record of `specimens` with relative noise noise_rel (None: no u <= 1)."""
+    def at_base_set(self, J_q, noise_rel, specimens):
+        """What the verdict rule can see after determination at the base set, on a record of
+        `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
+        signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
         mean0, _, _ = self.lib.model(self.feats)
         sd, sigs = self.projected(mean0, cf.carried(self.J_f, J_q))
         noise = noise_rel * np.abs(mean0)
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
-        return {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()}
+        return {"from_magnitude": {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
+                "emulated": dg.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
+                                                 np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens)}
 
     def unrevealed_band(self, verdict, sigs, J_q):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
@@ -364,7 +368,8 @@ def scores_markdown(s):
 def power_markdown(s):
     """Per effect: from which magnitude it shows after determination at the base set (per specimens
     count), and in how many of the records, from which magnitude (median)."""
-    pw, base = s.get("power", {}), s.get("power_at_base_set", {}).get("from_magnitude", {})
+    at_base = s.get("power_at_base_set", {}).get("specimens", {})
+    pw, base = s.get("power", {}), {k: v["from_magnitude"] for k, v in at_base.items()}
     if not pw and not base:
         return []
     fmt = lambda u: "-" if u is None else f"{u:.2f}"  # noqa: E731
@@ -376,7 +381,11 @@ def power_markdown(s):
             "|---|" + "---|" * len(base) + "---|---|",
             *[f"| {e} | " + " | ".join(fmt(v.get(e)) for v in base.values()) +
               (f" | {pw[e]['revealable']} of {pw[e]['records']} | {fmt(pw[e]['median_from'])} |" if e in pw else " | - | - |")
-              for e in names], ""]
+              for e in names], "",
+            *[f"Emulated records after determination at the base set ({k} specimen(s), {v['emulated']['null_cases']} per "
+              f"effect at u ~ U(0, 1), normal scatter, no simulation): top-1 {fmt(v['emulated']['top1'])} over "
+              f"{v['emulated']['revealable']} revealable; null records attributed {v['emulated']['null_attributed']} of "
+              f"{v['emulated']['null_cases']}." for k, v in at_base.items()], ""]
 
 
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
@@ -390,10 +399,13 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
     J0, noise_mid = pl.base_jacobian(), float(np.mean(cfg["noise_rel"]))
-    power_base = {"noise_rel": noise_mid, "from_magnitude": {str(k): pl.power(J0, noise_mid, k)
-                                                             for k in sorted({1, cfg["specimens"]})}}
+    power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(J0, noise_mid, k)
+                                                        for k in sorted({1, cfg["specimens"]})}}
     write_json(out / "power_at_base_set.json", power_base)
-    print("revealable after determination at the base set (from magnitude, per specimens):", json.dumps(power_base), flush=True)
+    for k, v in power_base["specimens"].items():
+        print(f"after determination at the base set, {k} specimen(s): shows from magnitude {json.dumps(v['from_magnitude'])}; "
+              f"emulated records: top-1 {v['emulated']['top1']} over {v['emulated']['revealable']} revealable, "
+              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
         truth_record(pl, a, out / "experiments", cfg["specimens"])
