@@ -12,9 +12,11 @@ same way for what the determination left of its targets. The verdict rule is pos
 with these projected signatures. An attributed effect is then taken out of the targets and the
 parameters solved again: k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
 
-Sensitivities, each measured once and reused by config hash: J_q from the determination's own
-Jacobian (Broyden-updated per record), J_f from one-at-a-time parameter steps on the diagnosis
-specimen (paired seeds), S_f from the effect library, S_q from each effect's determination tests at
+Sensitivities, each measured once and reused by config hash: J_q and J_f from the same one-at-a-time
+parameter steps at the base set (paired seeds; J_q on the determination's tests, J_f on the diagnosis
+specimen), so that A = J_f J_q^-1 pairs two slopes taken alike (a record's Broyden-updated J_q, from
+checks whose seed means are noisy, inflated A: effects showed from u 0.06 on a record that showed
+from 0.5 or never at the base set), S_f from the effect library, S_q from each effect's determination tests at
 the config's magnitudes (piecewise linear in u through 0).
 
   /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
@@ -94,7 +96,8 @@ class Pipeline:
         self.name = f"conf-{self.base['name']}"
 
     def sensitivities(self):
-        """J_f (regimes per log factor, paired seeds) and S_q (log targets per effect and magnitude)."""
+        """J_f (regimes per log factor) and J_q (log targets per log factor), both from the same steps
+        at the base set on paired seeds, and S_q (log targets per effect and magnitude)."""
         d = self.det_cfg["log_step"]
         seeds = self.diag_cfg["seeds"]
         steps = {p: [self.lib.case_of(determine.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
@@ -105,6 +108,7 @@ class Pipeline:
         b = dg.feature_matrix(base_rows, self.feats)
         self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([features_of(self.lib.runs, c) for c in steps[p]], self.feats) - b, 0) / d
                                     for p in det.PARAMETERS])
+        self.J_q = self.base_jacobian()
         macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
         self.S_q = {e: [(0.0, np.zeros(3))] for e in self.lib.names}
@@ -156,12 +160,12 @@ class Pipeline:
         center, *moved = self.tests.run(sets, "Jacobian at the base set")
         return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
 
-    def at_base_set(self, J_q, noise_rel, specimens):
+    def at_base_set(self, noise_rel, specimens):
         """What the verdict rule can see after determination at the base set, on a record of
         `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
         signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
         mean0, _, _ = self.lib.model(self.feats)
-        sd, sigs = self.projected(mean0, cf.carried(self.J_f, J_q))
+        sd, sigs = self.projected(mean0, cf.carried(self.J_f, self.J_q))
         noise = noise_rel * np.abs(mean0)
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
@@ -192,12 +196,12 @@ class Pipeline:
                              specimens=rec.get("specimens"))
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
         logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
-        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d, r["J"])
+        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d, self.J_q)
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
         # within the determination's bounds: a linear step out of them is no answer
-        logk = np.clip(cf.parameters(r["logk"], r["J"], logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
+        logk = np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
-        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, r["J"])
+        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, self.J_q)
         unmet = [q for q, f in r["fit"].items() if not f["within"]]
         return {"record": rec["name"], "verdict": verdict["verdict"], "effect": verdict["effect"],
                 "targets_not_met": unmet,   # a target no parameter in the bounds reaches: a gap of its own
@@ -398,8 +402,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
     pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
-    J0, noise_mid = pl.base_jacobian(), float(np.mean(cfg["noise_rel"]))
-    power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(J0, noise_mid, k)
+    noise_mid = float(np.mean(cfg["noise_rel"]))
+    power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(noise_mid, k)
                                                         for k in sorted({1, cfg["specimens"]})}}
     write_json(out / "power_at_base_set.json", power_base)
     for k, v in power_base["specimens"].items():
