@@ -203,7 +203,10 @@ class Pipeline:
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, self.J_q)
         unmet = [q for q, f in r["fit"].items() if not f["within"]]
-        return {"record": rec["name"], "verdict": verdict["verdict"], "effect": verdict["effect"],
+        # a target missed with a factor at its bound is out of reach: a gap in the targets, which no
+        # effect is fitted to, so not "no gap" (missed within the bounds, the search only stopped)
+        name = "unexplained" if unmet and r["at_bound"] and verdict["verdict"] == "no gap" else verdict["verdict"]
+        return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": unmet,   # a target no parameter in the bounds reaches: a gap of its own
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": len(r["history"]),
