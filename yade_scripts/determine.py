@@ -181,10 +181,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     logq_t = np.log([target[q] for q in det.QUANTITIES])
     if start is None:
         lk = np.zeros(len(det.PARAMETERS))
-        d = cfg["log_step"]
-        steps = [scaled(base, lk + d * np.eye(len(lk))[j], name) for j in range(len(lk))]
-        center, *moved = positive(tests.run([scaled(base, lk, name)] + steps, f"{label}: Jacobian", effect), label)
-        J = det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
+        J, center = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
         lq = mean_log(center)
     else:
         lk, J = np.asarray(start[0], float), np.asarray(start[1], float)
@@ -217,6 +214,14 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     lo, hi, _ = det.intervals(J, solved, sd_logq, dof=min(sim[q]["n"] for q in det.QUANTITIES) - 1)   # scatter from these seeds
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "history": history, "best": best, "within": all(f["within"] for f in fit.values())}
+
+
+def jacobian_at(tests, base, lk, d, name, label, effect=None):
+    """d log q / d log k at the log factors lk, from one-at-a-time steps of d on paired seeds, and
+    the macro values at lk."""
+    steps = [scaled(base, lk + d * np.eye(len(lk))[j], name) for j in range(len(lk))]
+    center, *moved = positive(tests.run([scaled(base, lk, name)] + steps, f"{label}: Jacobian", effect), label)
+    return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d), center
 
 
 def mean_log(macro):

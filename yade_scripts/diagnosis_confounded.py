@@ -37,7 +37,7 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all, specimens_of
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
@@ -108,7 +108,8 @@ class Pipeline:
         b = dg.feature_matrix(base_rows, self.feats)
         self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([features_of(self.lib.runs, c) for c in steps[p]], self.feats) - b, 0) / d
                                     for p in det.PARAMETERS])
-        self.J_q = self.base_jacobian()
+        self.J_q, _ = determine.jacobian_at(self.tests, self.base, np.zeros(3), d, self.name, "base set")
+        self.A = cf.carried(self.J_f, self.J_q)
         macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
         self.S_q = {e: [(0.0, np.zeros(3))] for e in self.lib.names}
@@ -122,26 +123,25 @@ class Pipeline:
         us = np.array([p[0] for p in pts])
         return np.array([np.interp(u, us, [p[1][i] for p in pts]) for i in range(3)])
 
-    def diagnose(self, rec, logk_d, logq_rec, logq_d, J_q):
+    def diagnose(self, rec, logk_d, logq_rec, logq_d):
         """The record's regimes against the determined model (log factors logk_d, simulated log
         targets logq_d against the record's logq_rec), with projected signatures."""
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         run_all(self.diag_cfg, runs, self.lib.runs, f"{rec['name']}: determined set")
         f_d, _ = dg._mean_sd([features_of(self.lib.runs, c) for c in runs], self.feats)
-        A = cf.carried(self.J_f, J_q)
-        base_mean = cf.determined_regimes(f_d, A, logq_rec, logq_d)
-        sd, sigs = self.projected(base_mean, A)
+        base_mean = cf.determined_regimes(f_d, self.A, logq_rec, logq_d)
+        sd, sigs = self.projected(base_mean)
         x = np.array([rec["values"][f] for f in self.feats])
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
-        n = rec.get("specimens") or 1
+        n = specimens_of(rec)
         s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
         limits = self.lib.limits(self.feats, noise, n)
         d = dg.decide(x, s, base_mean, sigs, limits, self.feats)
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
 
-    def projected(self, base_mean, A):
+    def projected(self, base_mean):
         """The library's seed sd and each effect's signature after determination, about base_mean:
         its change of the regimes less what the parameters carry of its change of the targets."""
         mean0, sd, sigs0 = self.lib.model(self.feats)
@@ -149,23 +149,16 @@ class Pipeline:
         sigs = {}
         for e, g in sigs0.items():
             means, sds = zip(*[g(u) for u in us])
-            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), A)
+            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), self.A)
                                         for u, m in zip(us, means)], sds)
         return sd, sigs
-
-    def base_jacobian(self):
-        """J_q at the base set: the one-at-a-time steps every record's determination starts from."""
-        d = self.det_cfg["log_step"]
-        sets = [determine.scaled(self.base, d * step, self.name) for step in np.vstack([np.zeros(3), np.eye(3)])]
-        center, *moved = self.tests.run(sets, "Jacobian at the base set")
-        return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d)
 
     def at_base_set(self, noise_rel, specimens):
         """What the verdict rule can see after determination at the base set, on a record of
         `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
         signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
         mean0, _, _ = self.lib.model(self.feats)
-        sd, sigs = self.projected(mean0, cf.carried(self.J_f, self.J_q))
+        sd, sigs = self.projected(mean0)
         noise = noise_rel * np.abs(mean0)
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
@@ -173,7 +166,7 @@ class Pipeline:
                 "emulated": dg.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
                                                  np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens)}
 
-    def unrevealed_band(self, verdict, sigs, J_q):
+    def unrevealed_band(self, verdict, sigs):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
         put into the determined parameters while its signature stays below the gap limits: a truth
         with effect e at u has k = k_d - J_q^-1 S_q(u), for every u below the one that shows."""
@@ -185,7 +178,7 @@ class Pipeline:
             for u in np.linspace(0.0, 1.0, UNREVEALED_GRID):
                 if dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
                     break
-                d = -np.linalg.pinv(J_q) @ self.s_q(e, u)
+                d = -np.linalg.pinv(self.J_q) @ self.s_q(e, u)
                 lo, hi = np.minimum(lo, d), np.maximum(hi, d)
         return lo, hi
 
@@ -196,12 +189,12 @@ class Pipeline:
                              specimens=rec.get("specimens"))
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
         logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
-        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d, self.J_q)
+        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d)
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
         # within the determination's bounds: a linear step out of them is no answer
         logk = np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
-        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, self.J_q)
+        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs)
         unmet = [q for q, f in r["fit"].items() if not f["within"]]
         # a target missed with a factor at its bound is out of reach: a gap in the targets, which no
         # effect is fitted to, so not "no gap" (missed within the bounds, the search only stopped)

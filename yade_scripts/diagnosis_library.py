@@ -174,6 +174,11 @@ class Library:
         return out
 
 
+def specimens_of(rec):
+    """How many specimens a record's values are the mean of, for its scatter: one if it does not say."""
+    return rec.get("specimens") or 1
+
+
 def features_of(runs, case):
     return case_features(runs / case["case_id"])
 
@@ -197,7 +202,7 @@ def diagnose_record(lib, rec, rerun=True):
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
-    n = rec.get("specimens") or 1   # a record that does not say is one specimen
+    n = specimens_of(rec)
     s = dg.scatter(mean, sd, noise, n, len(lib.base_seeds))
     limits = lib.limits(feats, noise, n)
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n, len(lib.base_seeds))
@@ -234,7 +239,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
     mean, sd = dg._mean_sd([features_of(runs, c) for c in cases], feats)
     z_limit = dg.sidak_z(len(feats))
-    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, rec.get("specimens") or 1, len(cases))
+    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec), len(cases))
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
