@@ -140,3 +140,20 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     p.write_text(json.dumps(raw))
     cfg3, (spec3, _) = load_config(p)
     assert final_stage(cfg3, spec3, "det.json") == (cfg3, spec3)
+
+
+@pytest.mark.parametrize("ft_factor, out_of_reach", [(1.1, False), (40.0, True)])
+def test_search_names_a_target_no_factor_in_the_bounds_reaches(ft_factor, out_of_reach):
+    """One predicate for 'out of reach' (make determine's 'unreachable', the confounded validation's
+    'unexplained'): ft 40 times the model's needs a factor far beyond the bound 5 (d log ft / d log T
+    is 1), so the search ends at the bound with ft unmet (the peak, which ft moves too, may be missed with it);
+    1.1 times is met within the bounds."""
+    from yade_scripts.determine import search
+    base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
+    target = dict(zip(det.QUANTITIES, np.exp(Q0) * [1.0, 1.0, ft_factor]))
+    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.5, "max_iterations": 6,
+           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    r = search(FakeTests(base), base, target, {q: 0.02 * v for q, v in target.items()}, cfg, "s", "search")
+    assert r["out_of_reach"] is out_of_reach
+    assert ("ft" in r["unmet"]) is out_of_reach and bool(r["unmet"]) is out_of_reach
+    assert ("ft" in r["at_bound"]) is out_of_reach

@@ -212,8 +212,11 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
     solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
     lo, hi, _ = det.intervals(J, solved, sd_logq, dof=min(sim[q]["n"] for q in det.QUANTITIES) - 1)   # scatter from these seeds
+    unmet = [q for q, f in fit.items() if not f["within"]]
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
-            "history": history, "best": best, "within": all(f["within"] for f in fit.values())}
+            "history": history, "best": best, "within": not unmet, "unmet": unmet,
+            # missed with a factor at its bound: no parameter in range reaches it (missed within the bounds, the search only stopped)
+            "out_of_reach": bool(unmet and at_bound)}
 
 
 def jacobian_at(tests, base, lk, d, name, label, effect=None):
@@ -265,8 +268,8 @@ def determine(record, cfg_path="configs/determine.json"):
     lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
     verdict = "determined" if r["within"] else \
-        (f"unreachable: {', '.join(q for q, f in fit.items() if not f['within'])} of {rec['path']} "
-         f"not met within the bounds {cfg['bounds']} (at a bound: {at_bound})" if at_bound else "not converged")
+        (f"unreachable: {', '.join(r['unmet'])} of {rec['path']} "
+         f"not met within the bounds {cfg['bounds']} (at a bound: {at_bound})" if r["out_of_reach"] else "not converged")
     summary = {
         "record": rec["name"], "verdict": verdict,
         "targets": target, "noise": noise,

@@ -195,12 +195,10 @@ class Pipeline:
         logk = np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
         half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs)
-        unmet = [q for q, f in r["fit"].items() if not f["within"]]
-        # a target missed with a factor at its bound is out of reach: a gap in the targets, which no
-        # effect is fitted to, so not "no gap" (missed within the bounds, the search only stopped)
-        name = "unexplained" if unmet and r["at_bound"] and verdict["verdict"] == "no gap" else verdict["verdict"]
+        # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
+        name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
-                "targets_not_met": unmet,   # a target no parameter in the bounds reaches: a gap of its own
+                "targets_not_met": r["unmet"],   # a target no parameter in the bounds reaches: a gap of its own
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": len(r["history"]),
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
