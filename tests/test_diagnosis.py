@@ -10,6 +10,7 @@ import pytest
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record, paper_records
+from postprocess.features import FEATURES
 from yade_scripts import effects
 
 
@@ -333,8 +334,8 @@ def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
         for u in (0.0, 0.01, 0.5, 1.0):
-            c = lib.with_effect(name, u, 11, "check")
-            check_case(c, name)
+            for c in lib.with_effect(name, u, 11, "check"):   # a case per specimen of the run
+                check_case(c, name)
 
 
 def test_combined_z_is_stouffers_over_the_features_all_records_have():
@@ -399,3 +400,24 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
     t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     assert 0.3 < t["top1"] < 0.7
+
+
+def test_a_run_on_several_specimens_takes_each_regime_from_the_specimen_that_compares_it(monkeypatch):
+    """further_specimens: one run is a case per specimen (the main one's fields, then the further
+    overrides on top), an effect moves each, and its regimes merge: the further specimen's for the
+    regimes it compares, the main one's for the rest."""
+    from yade_scripts import diagnosis_library as dl
+    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA)
+    cfg = {**cfg, "further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["residual", "band_angle"]}]}
+    lib = dl.Library(cfg, {**spec, "lateral_stress": 2.0}, loading, "wc0.6-test", ROOT / "nowhere")
+    assert lib.features == cfg["features"] + ["residual", "band_angle"]
+    run = lib.with_effect("eccentricity", 0.5, 11, "check")
+    assert [c["specimen"]["radius"] for c in run] == [spec["radius"], 4.0]
+    assert all(c["specimen"]["lateral_stress"] == 2.0 and c["specimen"]["seed"] == 11 for c in run)
+    assert run[0]["specimen"]["eccentricity"] == run[1]["specimen"]["eccentricity"] > spec["eccentricity"]
+    assert run[0]["case_id"] != run[1]["case_id"]
+    own = {c["case_id"]: c["specimen"]["radius"] for c in run}
+    monkeypatch.setattr(dl, "features_of", lambda runs, case: {f: own[case["case_id"]] for f in FEATURES})
+    merged = lib.features_of(run)
+    assert merged["residual"] == merged["band_angle"] == 4.0
+    assert merged["peak_tau"] == merged["bending_first"] == spec["radius"]   # the main specimen's, compared or not

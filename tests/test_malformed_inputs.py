@@ -188,6 +188,14 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (DIAG, {"full_size": {"specimen_overrides": {"radius": 0.0}, "seeds": [1, 2]}}, "radius"),
     (DIAG, {"full_size": {"specimen_overrides": {}, "seeds": [1]}}, "full_size.seeds"),
     (DIAG, {"full_size": {"specimen_override": {}, "seeds": [1, 2]}}, "full_size.specimen_override"),
+    (VALID, {"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["peak_tau"]}]},
+     "further_specimens[0].features"),   # compared on the main specimen already
+    (VALID, {"further_specimens": [{"specimen_overrides": {"radius": -4.0}, "features": ["residual"]}]}, "radius"),
+    (VALID, {"further_specimens": [{"specimen_overrides": {}, "features": ["residual"], "seeds": [1]}]},
+     "further_specimens[0].seeds"),
+    (VALID, {"further_specimens": [{"specimen_overrides": {}, "features": ["residual"]},
+                                   {"specimen_overrides": {}, "features": ["residual", "band_angle"]}]},
+     "further_specimens[1].features"),
 ])
 def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     p = tmp_path / "diag.json"

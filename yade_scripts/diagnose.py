@@ -27,8 +27,8 @@ from yade_scripts.determine import set_file_name
 from yade_scripts.study import FolderBusy, WorkersNotReady
 from yade_scripts import diagnosis_confounded
 from yade_scripts.diagnosis_blind import validate
-from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, diagnose_record, features_of, full_size_check,
-                                            full_size_specimen, load_config, run_all, runs_root, study_peak)
+from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, compared_features, diagnose_record, full_size_check,
+                                            full_size_specimen, load_config, runs_root, study_peak)
 
 
 def paper(cfg_path="configs/diagnosis.json"):
@@ -62,7 +62,7 @@ def paper(cfg_path="configs/diagnosis.json"):
                     r["verdict"], r["gaps"] = "unexplained", full["gaps"]
         results.append(r)
     summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
-               "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": cfg["features"],
+               "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}
     write_json(out / "summary.json", summary)
     from postprocess.diagnosis_report import write_paper_report
@@ -87,8 +87,8 @@ def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
     the rest being the model-form gap the effects are asked about. Baseline runs of the paper set only."""
     paper = Library(cfg, spec, loading, rec["material_set"], runs_root())
     base = [paper.base_case(s) for s in paper.base_seeds]
-    run_all(cfg, base, runs_root(), f"baseline of {rec['material_set']}")
-    mean, _ = dg._mean_sd([features_of(runs_root(), c) for c in base], r["features"])
+    paper.run(base, f"baseline of {rec['material_set']}")
+    mean, _ = dg._mean_sd([paper.features_of(b) for b in base], r["features"])
     s = np.array(r["scatter"])
     out = []
     for j, f in enumerate(r["features"]):

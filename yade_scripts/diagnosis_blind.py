@@ -14,8 +14,7 @@ from postprocess.features import FEATURES
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, full_size_radius
-from yade_scripts.diagnosis_library import (VALIDATION_SCHEMA, Library, diagnose_record, features_of,
-                                            load_config, run_all, runs_root)
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, diagnose_record, load_config, runs_root
 
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
 
@@ -102,9 +101,9 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
     out.mkdir(parents=True, exist_ok=True)
     drawn = draw_experiments(cfg, lib, seed, n)
-    run_all(cfg, [c for c, _ in drawn], runs, "synthetic experiments")
+    lib.run([c for c, _ in drawn], "synthetic experiments")
     for case, ans in drawn:
-        measured = {f: v for f, v in features_of(runs, case).items() if f in cfg["features"]}   # what the diagnosis compares
+        measured = {f: v for f, v in lib.features_of(case).items() if f in lib.features}   # what the diagnosis compares
         write_blind_record(out / "experiments", measured, ans, lib.mat["name"], spec["lateral_stress"])
     write_json(out / "answers" / "key.json", [a for _, a in drawn])   # written after, read only by the scorer
     verdicts = {}
@@ -115,10 +114,10 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     key = json.loads((out / "answers" / "key.json").read_text())
     cases = {a["name"]: c for c, a in drawn}
     for k in key:   # the truth's regimes judged by the data alone
-        k["revealable"] = revealable(k, verdicts[k["name"]], lib, features_of(runs, cases[k["name"]]))
+        k["revealable"] = revealable(k, verdicts[k["name"]], lib, lib.features_of(cases[k["name"]]))
     write_json(out / "answers" / "key.json", key)
     scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
-              "features": cfg["features"], "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
+              "features": lib.features, "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
               "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
                                                                                 "nll_explains", "loo_top1")} if key else {},
               "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],

@@ -37,7 +37,8 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, features_of, run_all, specimens_of
+from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, specimens_of
+from yade_scripts.diagnosis_library import compared_features as diagnosis_features
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
@@ -79,7 +80,7 @@ def load_config(path):
 
 def compared_features(diag_cfg):
     """The regimes the diagnosis compares after determination: its features but the targets."""
-    return [f for f in diag_cfg["features"] if f not in det.QUANTITIES]
+    return [f for f in diagnosis_features(diag_cfg) if f not in det.QUANTITIES]
 
 
 class Pipeline:
@@ -103,10 +104,10 @@ class Pipeline:
         steps = {p: [self.lib.case_of(determine.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
                      for s in seeds] for j, p in enumerate(det.PARAMETERS)}
         effect_runs = [(e, u) for e in self.lib.names for u in self.cfg["effect_magnitudes"]]
-        run_all(self.diag_cfg, [c for g in steps.values() for c in g], self.lib.runs, "parameter steps")
+        self.lib.run([r for g in steps.values() for r in g], "parameter steps")
         base_rows = self.lib.base_rows[:len(seeds)]   # the library's paired baseline runs
         b = dg.feature_matrix(base_rows, self.feats)
-        self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([features_of(self.lib.runs, c) for c in steps[p]], self.feats) - b, 0) / d
+        self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([self.lib.features_of(r) for r in steps[p]], self.feats) - b, 0) / d
                                     for p in det.PARAMETERS])
         self.J_q, _ = determine.jacobian_at(self.tests, self.base, np.zeros(3), d, self.name, "base set")
         self.A = cf.carried(self.J_f, self.J_q)
@@ -128,8 +129,8 @@ class Pipeline:
         targets logq_d against the record's logq_rec), with projected signatures."""
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
-        run_all(self.diag_cfg, runs, self.lib.runs, f"{rec['name']}: determined set")
-        f_d, _ = dg._mean_sd([features_of(self.lib.runs, c) for c in runs], self.feats)
+        self.lib.run(runs, f"{rec['name']}: determined set")
+        f_d, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
         base_mean = cf.determined_regimes(f_d, self.A, logq_rec, logq_d)
         sd, sigs = self.projected(base_mean)
         x = np.array([rec["values"][f] for f in self.feats])
@@ -259,20 +260,21 @@ def truth_record(pl, ans, folder, specimens):
     seeds, cases = truth_seeds(ans, specimens), []
     for i in range(specimens):
         for _ in range(PLACEMENT_SEEDS):   # a specimen whose grains can be placed (the tension block has its outline)
-            case = pl.lib.case_of(mat, seeds[i], "truth")
+            run = pl.lib.case_of(mat, seeds[i], "truth")
             if effect:
-                case = pl.lib.add_effect(case, *effect)
+                run = pl.lib.add_effect(run, *effect)
             try:
-                check_case(case, f"truth of {ans['name']}")
+                for c in run:
+                    check_case(c, f"truth of {ans['name']}")
                 break
             except ConfigError:
                 seeds[i] = int(rng.integers(10 ** 5, 10 ** 6))
-        cases.append(case)
+        cases.append(run)
     ans["seed"], ans["seeds"] = seeds[0], seeds
     tests = determine.Tests({**pl.det_cfg, "seeds": seeds}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
     (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
-    run_all(pl.diag_cfg, cases, pl.lib.runs, f"{ans['name']}: truth regimes")
-    mean, _ = dg._mean_sd([features_of(pl.lib.runs, c) for c in cases], pl.feats)
+    pl.lib.run(cases, f"{ans['name']}: truth regimes")
+    mean, _ = dg._mean_sd([pl.lib.features_of(r) for r in cases], pl.feats)
     values = dict(zip(pl.feats, mean.tolist()))
     values.update(peak_tau=float(np.mean(m["peak_tau"])), ft=float(np.mean(m["ft"])))
     rng = np.random.default_rng(ans["noise_seed"] + 1)   # the slope's own noise stream
@@ -438,7 +440,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     s = {**score(key, results), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
          "specimens": cfg["specimens"], "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg["offsets"],
-         "specimen": {"radius_mm": diag_base[0]["radius"]},
+         "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _ in pl.lib.specimens]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],

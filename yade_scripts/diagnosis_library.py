@@ -30,6 +30,11 @@ COMMON_SCHEMA = {   # both diagnosis configs
     "heldout_seeds": list_of(SEED, 1, 50, distinct=True),   # the reruns of a fitted effect: used by nothing else
     # the regime features compared: those the resolution study finds at full size on this specimen
     "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True),
+    # regimes compared on further specimens (the specimen above with these overrides on top), each
+    # where the resolution study finds it at full size: one run of the diagnosis is a case on each
+    "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES,
+                                               "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True)}),
+                                          0, 5), []),
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
@@ -63,9 +68,21 @@ def load_config(path, fields):
     if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     base = read_base(cfg, src)
+    seen = list(cfg["features"])
+    for j, more in enumerate(cfg["further_specimens"]):   # each named before any run
+        field = f"further_specimens[{j}]"
+        read_base({**cfg, "specimen_overrides": {**cfg["specimen_overrides"], **more["specimen_overrides"]}}, f"{src} ({field})")
+        if set(more["features"]) & set(seen):
+            raise ConfigError(src, f"{field}.features", f"regimes no other specimen compares (already: {seen})", more["features"])
+        seen += more["features"]
     if cfg.get("full_size"):
         full_size_specimen(cfg, src)   # named before any run
     return cfg, base
+
+
+def compared_features(cfg):
+    """Every regime a diagnosis config compares: its specimen's, then each further specimen's."""
+    return list(cfg["features"]) + [f for more in cfg.get("further_specimens", []) for f in more["features"]]
 
 
 def full_size_specimen(cfg, src):
@@ -81,25 +98,46 @@ class Library:
         self.lib = effects.library()
         self.names = effects.names(self.lib, "effects")
         self.mat = params.material_set(material_set).to_dict()
-        self.spec, self.loading = spec, loading
+        self.loading = loading
+        # (specimen, its regimes): the main one as the caller set it up, then each further one on top of it
+        self.specimens = [(spec, list(cfg["features"]))] + [({**spec, **more["specimen_overrides"]}, more["features"])
+                                                           for more in cfg.get("further_specimens", [])]
+        self.features = compared_features(cfg)
 
     def base_case(self, seed, series="baseline"):
         return self.case_of(self.mat, seed, series)
 
     def case_of(self, material, seed, series):
-        """A case of this library's specimen and loading with another material set."""
-        return make_case(self.cfg["name"], series, material, {**self.spec, "seed": int(seed)}, self.loading)
+        """One run of the diagnosis with this material set: a case per specimen (the main one first)
+        with this library's loading; features_of merges their regimes."""
+        return [make_case(self.cfg["name"], series, material, {**spec, "seed": int(seed)}, self.loading)
+                for spec, _ in self.specimens]
 
     def with_effect(self, name, u, seed, series):
-        c = self.base_case(seed, series)
-        return self.add_effect(c, name, u, series) if name else c
+        run = self.base_case(seed, series)
+        return self.add_effect(run, name, u, series) if name else run
 
-    def add_effect(self, c, name, u, series=None):
-        series = series or c["series"]
-        c = effects.apply(c, name, u, self.lib)
-        c = make_case(c["study"], series, c["material"], c["specimen"], c["loading"])   # id of the changed case
-        c["effect"] = {"name": name, "magnitude": u}
-        return c
+    def add_effect(self, run, name, u, series=None):
+        out = []
+        for c in run:
+            c = effects.apply(c, name, u, self.lib)
+            c = make_case(c["study"], series or c["series"], c["material"], c["specimen"], c["loading"])   # id of the changed case
+            c["effect"] = {"name": name, "magnitude": u}
+            out.append(c)
+        return out
+
+    def run(self, runs, label):
+        """Every case of these runs (through the sweep runner, reused by hash)."""
+        run_all(self.cfg, [c for r in runs for c in r], self.runs, label)
+
+    def features_of(self, run):
+        """A run's regimes, each from the specimen that compares it (the main one's for the rest)."""
+        main, *more = run
+        out = features_of(self.runs, main)
+        for c, (_, feats) in zip(more, self.specimens[1:]):
+            f = features_of(self.runs, c)
+            out.update({k: f[k] for k in feats})
+        return out
 
     @property
     def base_seeds(self):
@@ -107,7 +145,7 @@ class Library:
 
     def known(self, features):
         """Those of the features that the config compares and some baseline run has."""
-        features = [f for f in features if f in self.cfg["features"]]
+        features = [f for f in features if f in self.features]
         return [f for f, m in zip(features, self.model(list(features))[0]) if not np.isnan(m)]
 
     def cases(self):
@@ -120,9 +158,9 @@ class Library:
 
     def build(self):
         base, sens = self.cases()
-        run_all(self.cfg, base + [c for g in sens.values() for c in g], self.runs, "library")
-        self.base_rows = [features_of(self.runs, c) for c in base]
-        self.sens_rows = {k: [features_of(self.runs, c) for c in g] for k, g in sens.items()}
+        self.run(base + [r for g in sens.values() for r in g], "library")
+        self.base_rows = [self.features_of(r) for r in base]
+        self.sens_rows = {k: [self.features_of(r) for r in g] for k, g in sens.items()}
         return self
 
     def model(self, features, exclude=None):
@@ -214,8 +252,8 @@ def diagnose_record(lib, rec, rerun=True):
     if d["verdict"] == "attributed" and rerun:
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
-        run_all(lib.cfg, rerun, lib.runs, f"rerun with {d['effect']}")
-        after, _ = dg._mean_sd([features_of(lib.runs, c) for c in rerun], feats)
+        lib.run(rerun, f"rerun with {d['effect']}")
+        after, _ = dg._mean_sd([lib.features_of(r) for r in rerun], feats)
         z_before = (x - mean) / s
         z_after = (x - after) / s
         out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
@@ -230,7 +268,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     the full-size specimen `spec` with `material_set` over cfg['full_size']['seeds']: a gap table
     with the family-wise normal limit for that many regimes. The effect library is not run at full
     size, so a gap there is named and left unexplained, never attributed. None when nothing is left."""
-    feats = [f for f in FEATURES if f in rec["values"] and f not in cfg["features"]]
+    feats = [f for f in FEATURES if f in rec["values"] and f not in compared_features(cfg)]
     if not feats:
         return None
     mat = params.material_set(material_set).to_dict()
