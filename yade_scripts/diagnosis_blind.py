@@ -19,6 +19,12 @@ from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, diagnose_
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
 
 
+def stated_noise(feature, value, noise_rel):
+    """The noise a synthetic record states for a regime: the crack sequence's rms misreading, else
+    noise_rel of the value."""
+    return CRACK_SEQUENCE_NOISE if feature == "bending_first" else noise_rel * max(abs(value), 1e-9)
+
+
 def draw_experiments(cfg, lib, seed, n):
     """N synthetic experiments: (case, answer). The answer key never goes where the diagnosis reads.
     Every effect, library or not, is drawn over its whole range (u uniform on [0, 1]): the scorer,
@@ -70,9 +76,9 @@ def write_blind_record(folder, features, answer, material_set, sigma_n, measured
             continue
         if f == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
             seen = 1.0 - v if rng.random() < CRACK_SEQUENCE_NOISE ** 2 else v
-            measured[f] = {"value": seen, "noise": CRACK_SEQUENCE_NOISE, "how": "observed crack sequence"}
+            measured[f] = {"value": seen, "noise": stated_noise(f, v, answer["noise_rel"]), "how": "observed crack sequence"}
             continue
-        sd = answer["noise_rel"] * max(abs(v), 1e-9)
+        sd = stated_noise(f, v, answer["noise_rel"])
         lo, hi = VALUE_RANGES[f]   # a measurement stays a possible value (a fraction in [0, 1], ...)
         measured[f] = {"value": float(np.clip(v + sd * rng.standard_normal(), lo, hi)), "noise": sd,
                        "how": "synthetic measurement"}

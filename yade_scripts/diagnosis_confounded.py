@@ -36,7 +36,7 @@ from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
-from yade_scripts.diagnosis_blind import write_blind_record
+from yade_scripts.diagnosis_blind import stated_noise, write_blind_record
 from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, specimens_of
 from yade_scripts.diagnosis_library import compared_features as diagnosis_features
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
@@ -160,7 +160,7 @@ class Pipeline:
         signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
         mean0, _, _ = self.lib.model(self.feats)
         sd, sigs = self.projected(mean0)
-        noise = noise_rel * np.abs(mean0)
+        noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(self.feats, mean0)])   # as truth_record's records state it
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
         return {"from_magnitude": {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
