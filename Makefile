@@ -40,11 +40,11 @@ diagnose: setup materials     ## the paper's records against the model and the e
 
 SEED ?= 1
 N ?= 12
-validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int>
-	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) configs/diagnosis-validation.json
+validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int> [CONFIG=<diagnosis validation config>]
+	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) $(or $(CONFIG),configs/diagnosis-validation.json)
 
-validate-confounded: setup     ## parameter offsets + hidden effects, determination in the loop: make validate-confounded SEED=<int> N=<int>
-	$(PY) -m yade_scripts.diagnose confounded $(SEED) $(N) configs/confounded-validation.json
+validate-confounded: setup     ## parameter offsets + hidden effects, determination in the loop: make validate-confounded SEED=<int> N=<int> [CONFIG=...]
+	$(PY) -m yade_scripts.diagnose confounded $(SEED) $(N) $(or $(CONFIG),configs/confounded-validation.json)
 
 RECORD ?= paper-wc0.6
 determine: setup materials     ## link parameters from a record: make determine RECORD=<name>

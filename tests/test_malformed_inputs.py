@@ -319,6 +319,19 @@ def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
     assert field in str(e.value)
 
 
+def test_a_confounded_validation_folder_resumes_only_with_its_own_configs(tmp_path):
+    """A stopped validation resumes; the same seed with another config (here its noise) is refused,
+    naming the config and the changed field, before any run, and the folder keeps its first configs."""
+    from yade_scripts.diagnosis_confounded import claim_folder
+    configs = {"confounded": CONF, "determine": DET, "diagnosis": VALID}
+    claim_folder(tmp_path, "conf.json", configs)
+    claim_folder(tmp_path, "conf.json", json.loads(json.dumps(configs)))   # a resume
+    with pytest.raises(ConfigError) as e:
+        claim_folder(tmp_path, "other.json", {**configs, "confounded": {**CONF, "noise_rel": [0.02, 0.04]}})
+    assert e.value.source == "other.json" and e.value.field == "confounded.noise_rel", str(e.value)
+    assert json.loads((tmp_path / "configs.json").read_text())["confounded"]["noise_rel"] == CONF["noise_rel"]
+
+
 @pytest.mark.parametrize("field, value", [("friction", 0.0), ("ft", None), ("peak_tau", None)])
 def test_determination_target_missing_or_not_positive_names_record_and_field(tmp_path, field, value):
     """A record the determination cannot fit (a target absent, or <= 0: it fits logarithms) stops

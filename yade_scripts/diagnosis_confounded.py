@@ -388,6 +388,20 @@ def power_markdown(s):
               f"{v['emulated']['null_cases']}." for k, v in at_base.items()], ""]
 
 
+def claim_folder(out, cfg_path, configs):
+    """The folder of one validation: resumed only with the configs it was started with (a stopped
+    run resumes; another config would mix its records with the first one's)."""
+    configs = json.loads(json.dumps(configs, sort_keys=True))
+    p = out / "configs.json"
+    if p.exists() and json.loads(p.read_text()) != configs:
+        old = json.loads(p.read_text())
+        changed = sorted(f"{k}.{f}" for k in configs for f in set(configs[k]) | set(old.get(k, {}))
+                         if configs[k].get(f) != old.get(k, {}).get(f))
+        raise ConfigError(cfg_path, ", ".join(changed), f"as when {out} was started ({p}; move that folder aside to start "
+                          "another validation with this seed)")
+    write_json(p, configs)
+
+
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     t0 = time.time()
     cfg, (det_cfg, det_base), (diag_cfg, diag_base) = load_config(cfg_path)
@@ -396,6 +410,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     out = results_root() / "confounded-validation" / str(seed)
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
+    claim_folder(out, cfg_path, {"confounded": cfg, "determine": det_cfg, "diagnosis": diag_cfg})
     pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
     noise_mid = float(np.mean(cfg["noise_rel"]))
