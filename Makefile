@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded determine predict resolution worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded determine predict resolution check-signatures worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -57,6 +57,9 @@ predict: setup     ## blind prediction of a record from another's determination:
 
 resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius)
 	$(PY) -m yade_scripts.resolution configs/resolution.json
+
+check-signatures: setup materials     ## whether the effects' changes on the diagnosis' reduced specimens are the full-size ones
+	$(PY) -m yade_scripts.signature_check configs/signature-check.json
 
 ADDR ?=
 worker: setup     ## a Dask worker for a study on a cluster: make worker ADDR=tcp://scheduler:8786

@@ -17,11 +17,14 @@ def feature_stats(rows, feature):
             "n": int(len(v))}
 
 
-def agrees(st, full, tolerance_rel):
+def agrees(st, full, tolerance_rel, level=None):
+    """st's mean within max(one pooled sd, tolerance_rel x |level|) of full's; level: full's mean
+    unless given (a change an effect makes is judged against the regime's level, not its change)."""
     if st["mean"] is None or full["mean"] is None:
         return False
     pooled = np.sqrt(0.5 * ((st["sd"] or 0.0) ** 2 + (full["sd"] or 0.0) ** 2))
-    return bool(abs(st["mean"] - full["mean"]) <= max(pooled, tolerance_rel * abs(full["mean"])) + 1e-12)
+    ref = full["mean"] if level is None else level
+    return bool(abs(st["mean"] - full["mean"]) <= max(pooled, tolerance_rel * abs(ref)) + 1e-12)
 
 
 def summarize(rows, cfg):

@@ -367,3 +367,22 @@ def test_bad_determination_config_names_file_and_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         load_config(p)
     assert field in str(e.value) and "det.json" in str(e.value)
+
+
+SIGCHECK = json.loads((ROOT / "configs/signature-check.json").read_text())
+
+
+@pytest.mark.parametrize("over, field", [
+    ({"effects": [{"effect": "tension_softenning", "magnitude": 1.0}]}, "effects[0].effect"),
+    ({"effects": [{"effect": "eccentricity", "magnitude": 0.0}]}, "effects[0].magnitude"),
+    ({"effects": [{"effect": "eccentricity", "magnitude": 1.0, "u": 1}]}, "effects[0].u"),
+    ({"full_size": {"specimen_overrides": {"radius": -1.0}}}, "radius"),
+    ({"seeds": [11]}, "seeds"), ({"diagnosis": "configs/none.json"}, "diagnosis"), ({"tolerance": 0.05}, "tolerance"),
+])
+def test_bad_signature_check_config_names_file_and_field(tmp_path, over, field):
+    from yade_scripts.signature_check import load_config
+    p = tmp_path / "sig.json"
+    p.write_text(json.dumps({**SIGCHECK, **over}))
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
+    assert e.value.field == field and "sig.json" in e.value.source, str(e.value)
