@@ -37,9 +37,17 @@ def read_case(folder):
     return run, hist, events
 
 
+def rising_part(hist):
+    """The rows before tau first reaches INITIAL_FIT_FRACTION of its peak: the loading branch a
+    stiffness is fitted on. (A post-peak tail that falls below that level again is not part of it: a
+    run whose residual ended below 30 % once gave a plate stiffness of 7.4 against 36.8.)"""
+    reached = np.flatnonzero(hist.tau.to_numpy() >= INITIAL_FIT_FRACTION * hist.tau.max())
+    return hist.iloc[:reached[0]] if len(reached) else hist
+
+
 def initial_stiffness(hist):
-    h = hist
-    sel = (h.tau > 0) & (h.tau < INITIAL_FIT_FRACTION * h.tau.max()) & (h.gamma.abs() > 0)
+    h = rising_part(hist)
+    sel = (h.tau > 0) & (h.gamma.abs() > 0)
     if sel.sum() < 3:
         return float("nan")
     return float(np.polyfit(h.gamma[sel], h.tau[sel], 1)[0]) / MPA
@@ -48,8 +56,8 @@ def initial_stiffness(hist):
 def plate_stiffness(hist):
     """Slope of tau against plate travel (N/mm2 per mm) below INITIAL_FIT_FRACTION of the peak:
     a stiffness that does not depend on which disks a gauge's ends land on."""
-    h = hist
-    sel = (h.tau > 0) & (h.tau < INITIAL_FIT_FRACTION * h.tau.max()) & (h.displacement > 0)
+    h = rising_part(hist)
+    sel = (h.tau > 0) & (h.displacement > 0)
     if sel.sum() < 3:
         return float("nan")
     return float(np.polyfit(h.displacement[sel] * 1e3, h.tau[sel], 1)[0]) / MPA

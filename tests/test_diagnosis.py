@@ -434,3 +434,18 @@ def test_signature_check_judges_an_effects_change_against_the_regimes_level():
     level = {"a": 40.0, "b": 1.0}
     assert all(c["agrees"] for c in compare(red, close, level, 0.05).values())
     assert not any(c["agrees"] for c in compare(red, far, level, 0.05).values())
+
+
+def test_stiffness_is_fitted_on_the_loading_branch_only():
+    """tau rises at 40 N/mm2 per mm of plate travel (gamma 1e-6 per 0.01 N/mm2), peaks at 4, and its
+    post-peak tail falls to 0.5, below 30 % of the peak again: the tail must not enter the fit (it once
+    turned a plate stiffness of 36.8 into 7.4)."""
+    import pandas as pd
+    from postprocess.features import initial_stiffness, plate_stiffness
+    d = np.linspace(0.0, 0.1, 51)                                 # mm, rising to the peak
+    tail = np.linspace(0.11, 0.4, 30)
+    tau = np.concatenate([40.0 * d, np.linspace(3.5, 0.5, 30)])   # N/mm2
+    h = pd.DataFrame({"displacement": np.concatenate([d, tail]) * 1e-3, "tau": tau * 1e6,
+                      "gamma": np.concatenate([40.0 * d * 1e-4, np.linspace(5e-4, 2e-3, 30)])})
+    assert plate_stiffness(h) == pytest.approx(40.0)
+    assert initial_stiffness(h) == pytest.approx(1e4)
