@@ -240,22 +240,25 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
 def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
     """Limits of decide() measured on the library's own runs, leave-one-seed-out.
 
-    folds: one per held-out seed, (base_mean, sd, signatures, null_xs, true_xs) built without that
-    seed: null_xs its no-effect runs, true_xs its (x, effect, magnitude) runs of known effect.
-    The null runs get n_noise draws of the record's measurement noise, the others one. The gap limits are the
-    Q_NULL quantiles of the null statistics (at least the chi-square ones), the explains limit the
-    Q_EXPLAINS quantile of the true effects' misfits. Also returns how the rule does on the
-    pseudo-experiments (leave-one-seed-out accuracy), for the report. For a record of n specimens
-    a held-out run stands for their mean: its deviation from its fold's mean (of model_runs seeds)
-    scaled from one specimen's variance, sd^2 (1 + 1/m), to that of a mean of n, sd^2 (1/n + 1/m)
-    (independent normal scatter, as scatter() assumes)."""
+    folds: (base_mean, sd, signatures, null_xs, true_xs[, means_of, model_runs]) each built without
+    its held-out seeds: null_xs their no-effect runs, true_xs their (x, effect, magnitude) runs of
+    known effect. The null runs get n_noise draws of the record's measurement noise, the others one.
+    The gap limits are the Q_NULL quantiles of the null statistics (at least the chi-square ones),
+    the explains limit the Q_EXPLAINS quantile of the true effects' misfits. Also returns how the
+    rule does on the pseudo-experiments (leave-one-seed-out accuracy), for the report. For a record
+    of n specimens a held-out x that is the mean of `means_of` runs (1 unless the fold says) against
+    its fold's mean of m seeds (the fold's model_runs, else model_runs) has its deviation scaled
+    from the variance sd^2 (1/means_of + 1/m) to that of a mean of n, sd^2 (1/n + 1/m): exact for a
+    fold whose null runs are real means of n (means_of = n), normal scatter assumed otherwise."""
     noise = np.asarray(noise, float)
-    inv_m = 1.0 / model_runs if model_runs else 0.0
-    k = np.sqrt((1.0 / specimens + inv_m) / (1.0 + inv_m))
-    mean_of_n = lambda x0, m: m + (np.asarray(x0, float) - m) * k  # noqa: E731
     null_nll, null_lr, null_zmax, true_nll, hits, trials = [], [], [], [], 0, 0
-    for base_mean, sd, sigs, null_xs, true_xs in folds:
-        s = scatter(base_mean, sd, noise, specimens, model_runs)
+    for fold in folds:
+        base_mean, sd, sigs, null_xs, true_xs = fold[:5]
+        means_of, m = fold[5:7] if len(fold) > 5 else (1, model_runs)
+        inv_m = 1.0 / m if m else 0.0
+        k = np.sqrt((1.0 / specimens + inv_m) / (1.0 / means_of + inv_m))
+        mean_of_n = lambda x0, ref: ref + (np.asarray(x0, float) - ref) * k  # noqa: E731
+        s = scatter(base_mean, sd, noise, specimens, m)
         null_xs = [mean_of_n(x0, base_mean) for x0 in null_xs]
         true_xs = [(mean_of_n(x0, sigs[e](u)[0]), e, u) for x0, e, u in true_xs]
         for x0 in null_xs:

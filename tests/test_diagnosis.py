@@ -292,6 +292,27 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
         assert len(true) == (1 if i < 3 else 0)                      # baseline-only seeds have no effect runs
 
 
+def test_limits_for_a_record_of_several_specimens_come_from_real_means_of_held_out_runs():
+    """Records of 3 specimens: every set of 3 of the 5 baseline seeds that leaves a paired seed for the
+    signatures (9 of 10) is held out of its model and their mean is a no-effect pseudo-record; a crack sequence of 0 / 1 keeps its own steps
+    (means 1/3, 2/3, 1), which a scaled single run would not. One specimen: leave-one-seed-out as before."""
+    from yade_scripts.diagnosis_library import Library
+    lib = Library.__new__(Library)
+    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.names = ["e1"]
+    lib.base_rows = [{"a": v} for v in (1.0, 1.0, 0.0, 1.0, 1.0)]
+    lib.sens_rows = {("e1", 1.0): [{"a": 0.0} for _ in range(3)]}
+    folds = lib.mean_folds(["a"], 3)
+    assert len(folds) == 9
+    for mean, sd, sigs, null, true, means_of, m in folds:
+        assert means_of == 3 and m == 2 and true == []
+        assert null[0][0] in (pytest.approx(2 / 3), pytest.approx(1.0))
+        assert mean[0] * 2 + null[0][0] * 3 == pytest.approx(4.0)   # model and held-out runs are the 5 runs
+    assert len(lib.folds(["a"])) == 5
+    assert lib.limits(["a"], [0.01], specimens=3)["n_null"] == 9 * 10     # the means, 10 noise draws each
+    assert lib.limits(["a"], [0.01], specimens=1)["n_null"] == 5 * 10     # one held-out run per fold
+
+
 def test_blind_draws_cover_every_effect_over_its_whole_range():
     from types import SimpleNamespace
     from yade_scripts.diagnosis_blind import draw_experiments

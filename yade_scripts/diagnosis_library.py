@@ -1,6 +1,7 @@
 """The diagnosis' simulations: the effect library's baseline and sensitivity runs of one
 material set, the signatures they give, and one record diagnosed against them (the statistics
 are postprocess.diagnosis). Runs go through the study's sweep runner, reused by config hash."""
+import itertools
 import json
 import warnings
 
@@ -21,6 +22,7 @@ def runs_root():
     """Every library, synthetic and rerun case, reused by config hash."""
     return results_root() / "diagnosis-runs"
 CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
+MEAN_FOLDS = 60        # sets of held-out seeds whose means calibrate the limits for a record of several specimens
 SEED = integer(0, 2 ** 32 - 1)
 COMMON_SCHEMA = {   # both diagnosis configs
     "name": safe_name, "specimen": text(), "loading": text(),
@@ -163,14 +165,14 @@ class Library:
         self.sens_rows = {k: [self.features_of(r) for r in g] for k, g in sens.items()}
         return self
 
-    def model(self, features, exclude=None):
+    def model(self, features, exclude=()):
         """Baseline mean, seed scatter and one signature per effect over these features, from every
-        seed but `exclude`.
+        seed but those in `exclude`.
 
         A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
         so the seeds' own scatter cancels out of it."""
-        keep = [i for i, seed in enumerate(self.base_seeds) if seed != exclude]
-        paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed != exclude]
+        keep = [i for i, seed in enumerate(self.base_seeds) if seed not in exclude]
+        paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed not in exclude]
         base = [self.base_rows[i] for i in keep]
         sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
         mean, _ = dg._mean_sd(base, features)
@@ -191,9 +193,33 @@ class Library:
         return mean, sd, sigs
 
     def limits(self, features, noise, specimens=1):
-        """The verdict's limits for a record of `specimens` with this noise, on the leave-one-seed-out folds."""
-        return dg.calibrate(self.folds(features), noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
+        """The verdict's limits for a record of `specimens` with this noise, on the leave-one-seed-out
+        folds. A record of several specimens: its no-effect pseudo-records are real means of that many
+        held-out baseline runs (mean_folds), not one run's deviation scaled by 1 / sqrt(n), which is
+        right for normal scatter only (the crack sequence is 0 or 1, a fraction of cracks is bounded)."""
+        folds = self.folds(features)
+        if 1 < specimens <= len(self.base_seeds) - 2:   # the model of a mean fold keeps 2 seeds at least
+            folds = [f[:3] + ([], f[4]) for f in folds] + self.mean_folds(features, specimens)
+        return dg.calibrate(folds, noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
                             model_runs=len(self.base_seeds) - 1)
+
+    def mean_folds(self, features, n):
+        """No-effect pseudo-records of n specimens: per set of n baseline seeds that leaves a paired
+        seed for the signatures (every such set, or MEAN_FOLDS of them), the model without them and
+        the mean of their runs."""
+        sets = [h for h in itertools.combinations(self.base_seeds, n) if set(self.cfg["seeds"]) - set(h)]
+        if len(sets) > MEAN_FOLDS:
+            pick = np.random.default_rng(CALIBRATION_SEED).choice(len(sets), MEAN_FOLDS, replace=False)
+            sets = [sets[i] for i in sorted(pick)]
+        out = []
+        for held in sets:
+            mean, sd, sigs = self.model(features, exclude=held)
+            rows = dg.feature_matrix([self.base_rows[self.base_seeds.index(seed)] for seed in held], features)
+            with warnings.catch_warnings():   # a regime no held-out run has: no information
+                warnings.simplefilter("ignore", RuntimeWarning)
+                x = np.nanmean(rows, 0)
+            out.append((mean, sd, sigs, [np.where(np.isnan(x), mean, x)], [], n, len(self.base_seeds) - n))
+        return out
 
     def folds(self, features):
         """Leave-one-seed-out pseudo-experiments for dg.calibrate: per held-out seed the model
@@ -201,7 +227,7 @@ class Library:
         the sensitivity groups are not used as no-effect runs: some effects change the scatter.)"""
         out = []
         for i, seed in enumerate(self.base_seeds):
-            mean, sd, sigs = self.model(features, exclude=seed)
+            mean, sd, sigs = self.model(features, exclude=(seed,))
             fill = lambda v: np.where(np.isnan(v), mean, v)  # noqa: E731  (a feature the run lacks: no information)
             null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0])]
             true = []
