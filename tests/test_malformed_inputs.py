@@ -309,6 +309,9 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"magnitudes": [1.0]}, "magnitudes"),                                                                    # misspelt
     ({"specimens": 0}, "specimens"),
     ({"specimens": 2.5}, "specimens"),
+    ({"diagnosis_overrides": {"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["onset_tau"]}]}},
+     "further_specimens[0].features"),   # compared on the main specimen already
+    ({"diagnosis_overrides": {"seed": [1, 2]}}, "seed"),
 ])
 def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
     from yade_scripts.diagnosis_confounded import load_config

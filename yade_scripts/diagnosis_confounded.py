@@ -28,7 +28,7 @@ import numpy as np
 
 from materials import params
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, number, obj, text
+from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text
 from postprocess import confounding as cf
 from postprocess import determination as det
 from postprocess import diagnosis as dg
@@ -55,6 +55,9 @@ SCHEMA = {
     "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
     "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
     "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
+    # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
+    # left after determination on the specimens that have them at full size)
+    "diagnosis_overrides": optional(map_of(text(), anything), {}),
 }
 
 
@@ -70,7 +73,8 @@ def load_config(path):
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     det_cfg, det_base = determine.load_config(cfg["determine"])
     det_cfg = {**det_cfg, "max_iterations": cfg["max_checks"]}
-    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA)
+    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA,
+                                                (cfg["diagnosis_overrides"], f"{src} diagnosis_overrides"))
     feats = compared_features(diag_cfg)
     if not feats:
         raise ConfigError(src, "diagnosis", "a diagnosis config that compares a regime besides the determination's targets",

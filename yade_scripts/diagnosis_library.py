@@ -49,10 +49,12 @@ VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
                      "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
 
 
-def load_config(path, fields):
-    """A diagnosis config checked whole (its records and material set too) before any run."""
-    src = str(path)
-    cfg = check_fields(read_config(path, src), fields, src)
+def load_config(path, fields, overrides=None):
+    """A diagnosis config checked whole (its records and material set too) before any run;
+    `overrides` = (fields replacing the file's, where they come from)."""
+    over, where = overrides or ({}, None)
+    src = f"{path} with {where}" if over else str(path)
+    cfg = check_fields({**read_config(path, src), **over}, fields, src)
     if set(cfg["baseline_seeds"]) & set(cfg["seeds"]):
         raise ConfigError(src, "baseline_seeds", "further seeds for the baseline only, none of 'seeds'", cfg["baseline_seeds"])
     if set(cfg["heldout_seeds"]) & set(cfg["seeds"] + cfg["baseline_seeds"]):
