@@ -380,7 +380,7 @@ SIGCHECK = json.loads((ROOT / "configs/signature-check.json").read_text())
     ({"effects": [{"effect": "eccentricity", "magnitude": 0.0}]}, "effects[0].magnitude"),
     ({"effects": [{"effect": "eccentricity", "magnitude": 1.0, "u": 1}]}, "effects[0].u"),
     ({"full_size": {"specimen_overrides": {"radius": -1.0}}}, "radius"),
-    ({"seeds": [11]}, "seeds"), ({"diagnosis": "configs/none.json"}, "diagnosis"), ({"tolerance": 0.05}, "tolerance"),
+    ({"seeds": [11]}, "seeds"), ({"confounded": "configs/none.json"}, "confounded"), ({"tolerance": 0.05}, "tolerance"),
 ])
 def test_bad_signature_check_config_names_file_and_field(tmp_path, over, field):
     from yade_scripts.signature_check import load_config

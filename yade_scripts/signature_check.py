@@ -1,4 +1,4 @@
-"""Do the diagnosis' effect signatures on its reduced specimens hold at full size?
+"""Do the confounded validation's effect signatures on its reduced specimens hold at full size?
 
 The resolution study shows which regimes a reduced specimen reproduces without any effect; the
 diagnosis also needs the change an effect makes to be the full-size change. For each listed
@@ -24,13 +24,14 @@ from postprocess.resolution import agrees
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, ROOT, read_config
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, compared_features, load_config as load_diagnosis
-from yade_scripts.diagnosis_library import runs_root
+from yade_scripts import diagnosis_confounded
+from yade_scripts.diagnosis_library import Library, compared_features, runs_root
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady
 
 SCHEMA = {
-    "name": safe_name, "diagnosis": text(),
+    "name": safe_name,
+    "confounded": text(),   # the validation whose diagnosis is checked: its diagnosis config with its overrides
     "full_size": obj({"specimen_overrides": OVERRIDES}),
     "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),   # the library's paired seeds: its runs are reused
     "effects": list_of(obj({"effect": text(), "magnitude": number(0.0, 1.0, lo_open=True)}), 1, 20),
@@ -42,9 +43,9 @@ SCHEMA = {
 def load_config(path):
     src = str(path)
     cfg = check_fields(read_config(path, src), SCHEMA, src)
-    if not (ROOT / cfg["diagnosis"]).is_file():
-        raise ConfigError(src, "diagnosis", "the path of a diagnosis validation config", cfg["diagnosis"])
-    diag, (spec, loading) = load_diagnosis(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA)
+    if not (ROOT / cfg["confounded"]).is_file():
+        raise ConfigError(src, "confounded", "the path of a confounded-validation config", cfg["confounded"])
+    _, _, (diag, (spec, loading)) = diagnosis_confounded.load_config(ROOT / cfg["confounded"])
     names = effects.names(effects.library(), "effects")
     for j, e in enumerate(cfg["effects"]):
         if e["effect"] not in names:
@@ -113,7 +114,7 @@ def main(argv=None):
         print(f"error: {e}", file=sys.stderr)
         return 2
     level = {f: float(np.nanmean([full.features_of(full.base_case(s))[f] for s in cfg["seeds"]])) for f in full.features}
-    summary = {"diagnosis": cfg["diagnosis"], "seeds": cfg["seeds"], "full_radius_mm": full_spec["radius"],
+    summary = {"confounded": cfg["confounded"], "seeds": cfg["seeds"], "full_radius_mm": full_spec["radius"],
                "tolerance_rel": cfg["tolerance_rel"], "full_level": level,
                "compared_on_mm": {f: sp["radius"] for sp, feats in reduced.specimens for f in feats},
                "effects": [{**e, "regimes": compare(changes(reduced, e["effect"], e["magnitude"], cfg["seeds"]),
