@@ -10,7 +10,6 @@ from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.diagnosis_scores import score, scores_markdown
 from postprocess.experiments import VALUE_RANGES, load_record
-from postprocess.features import FEATURES
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, full_size_radius
