@@ -449,9 +449,10 @@ def test_signature_check_judges_an_effects_change_against_the_regimes_level():
     a change of -10 against -10.4 (sd 0.2) on a level of 40 agrees, -10 against -14 does not; a
     regime the effect does not move (0 against 0.01 on a level of 1) agrees although its change is 0."""
     from yade_scripts.signature_check import compare
-    red = {"a": np.array([-10.2, -9.8, -10.0, -10.0]), "b": np.array([0.0, 0.0, 0.0, 0.0])}
-    close = {"a": np.array([-10.6, -10.2, -10.4, -10.4]), "b": np.array([0.01, 0.01, 0.01, 0.01])}
-    far = {"a": np.array([-14.2, -13.8, -14.0, -14.0]), "b": np.array([0.2, 0.2, 0.2, 0.2])}
+    rows = lambda a, b: [{"a": x, "b": y} for x, y in zip(a, b)]  # noqa: E731  (per seed)
+    red = rows([-10.2, -9.8, -10.0, -10.0], [0.0, 0.0, 0.0, 0.0])
+    close = rows([-10.6, -10.2, -10.4, -10.4], [0.01, 0.01, 0.01, 0.01])
+    far = rows([-14.2, -13.8, -14.0, -14.0], [0.2, 0.2, 0.2, 0.2])
     level = {"a": 40.0, "b": 1.0}
     assert all(c["agrees"] for c in compare(red, close, level, 0.05).values())
     assert not any(c["agrees"] for c in compare(red, far, level, 0.05).values())

@@ -15,12 +15,10 @@ the reduced ones are the diagnosis library's (results/diagnosis-runs/); both reu
 import argparse
 import sys
 
-import numpy as np
-
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text
 from postprocess.features import FEATURES
-from postprocess.resolution import agrees
+from postprocess.resolution import agrees, feature_stats
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, ROOT, read_config
@@ -55,24 +53,23 @@ def load_config(path):
     return cfg, diag, spec, loading, full_spec
 
 
-def changes(lib, effect, u, seeds):
-    """Per regime the effect's paired changes over the seeds (nan where a run lacks the regime)."""
-    return {f: np.array([lib.features_of(lib.with_effect(effect, u, s, "sensitivity"))[f] -
-                         lib.features_of(lib.base_case(s))[f] for s in seeds], float)
-            for f in lib.features}
+def base_rows(lib, seeds):
+    """Each seed's baseline regimes."""
+    return [lib.features_of(lib.base_case(s)) for s in seeds]
 
 
-def stats(v):
-    v = v[np.isfinite(v)]
-    return {"mean": float(v.mean()) if len(v) else None, "sd": float(v.std(ddof=1)) if len(v) > 1 else None, "n": int(len(v))}
+def change_rows(lib, effect, u, seeds, base):
+    """Per seed, the paired change the effect makes to every regime (nan where a run lacks it)."""
+    return [{f: lib.features_of(lib.with_effect(effect, u, s, "sensitivity"))[f] - b[f] for f in lib.features}
+            for s, b in zip(seeds, base)]
 
 
 def compare(reduced, full, level, tol):
-    """Per regime: the reduced and full-size change, and whether they agree (the resolution study's
-    rule, its tolerance relative to the regime's full-size level)."""
+    """Per regime: the reduced and full-size change over the seeds, and whether they agree (the
+    resolution study's rule, its tolerance relative to the regime's full-size level)."""
     out = {}
-    for f in reduced:
-        r, fs = stats(reduced[f]), stats(full[f])
+    for f in reduced[0]:
+        r, fs = feature_stats(reduced, f), feature_stats(full, f)
         out[f] = {"reduced": r, "full_size": fs, "agrees": agrees(r, fs, tol, level[f])}
     return out
 
@@ -113,13 +110,14 @@ def main(argv=None):
     except (ConfigError, FolderBusy, WorkersNotReady) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    level = {f: float(np.nanmean([full.features_of(full.base_case(s))[f] for s in cfg["seeds"]])) for f in full.features}
+    base = {lib: base_rows(lib, cfg["seeds"]) for lib in (reduced, full)}
+    level = {f: feature_stats(base[full], f)["mean"] for f in full.features}
     summary = {"confounded": cfg["confounded"], "seeds": cfg["seeds"], "full_radius_mm": full_spec["radius"],
                "tolerance_rel": cfg["tolerance_rel"], "full_level": level,
                "compared_on_mm": {f: sp["radius"] for sp, feats in reduced.specimens for f in feats},
-               "effects": [{**e, "regimes": compare(changes(reduced, e["effect"], e["magnitude"], cfg["seeds"]),
-                                                    changes(full, e["effect"], e["magnitude"], cfg["seeds"]),
-                                                    level, cfg["tolerance_rel"])} for e in cfg["effects"]]}
+               "effects": [{**e, "regimes": compare(*[change_rows(lib, e["effect"], e["magnitude"], cfg["seeds"], base[lib])
+                                                      for lib in (reduced, full)], level, cfg["tolerance_rel"])}
+                           for e in cfg["effects"]]}
     write_json(out / "summary.json", summary)
     write_atomic(out / "summary.md", markdown(summary))
     bad = [f"{e['effect']}: {f}" for e in summary["effects"] for f, c in e["regimes"].items() if not c["agrees"]]
