@@ -203,7 +203,7 @@ class Pipeline:
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
-                "targets_not_met": r["unmet"],   # a target no parameter in the bounds reaches: a gap of its own
+                "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": len(r["history"]),
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
@@ -397,8 +397,8 @@ def claim_folder(out, cfg_path, configs):
     run resumes; another config would mix its records with the first one's)."""
     configs = json.loads(json.dumps(configs, sort_keys=True))
     p = out / "configs.json"
-    if p.exists() and json.loads(p.read_text()) != configs:
-        old = json.loads(p.read_text())
+    old = json.loads(p.read_text()) if p.exists() else configs
+    if old != configs:
         changed = sorted(f"{k}.{f}" for k in configs for f in set(configs[k]) | set(old.get(k, {}))
                          if configs[k].get(f) != old.get(k, {}).get(f))
         raise ConfigError(cfg_path, ", ".join(changed), f"as when {out} was started ({p}; move that folder aside to start "
