@@ -320,30 +320,60 @@ def shrink_raw(z_before, z_after):
     return 1.0 - rms(z_after) / b if b > 0 else 0.0
 
 
+CEILING_GRID = 101     # magnitudes the Bayes ceiling integrates each effect's likelihood over
+
+
+def effect_laws(sigs, seed_part, noise, specimens=1):
+    """Per effect, the law of an emulated record on the magnitude grid: (means, variances), u x feature."""
+    grid = np.linspace(0.0, 1.0, CEILING_GRID)
+    law = lambda m, sd_e: (m, seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2 + noise ** 2)  # noqa: E731
+    return {e: tuple(np.array(a) for a in zip(*[law(*g(u)) for u in grid])) for e, g in sigs.items()}
+
+
+def most_probable_effect(x, laws):
+    """The effect of highest posterior for record x: uniform prior over the effects and over u, the
+    likelihood normal under each effect's law (effect_laws), averaged over the magnitude grid."""
+    def log_evidence(e):
+        m, v = laws[e]
+        ll = -0.5 * np.sum((x - m) ** 2 / v + np.log(v), axis=1)
+        return ll.max() + np.log(np.mean(np.exp(ll - ll.max())))
+    return max(laws, key=log_evidence)
+
+
 def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=100, specimens=1):
     """The verdict rule on emulated records, no simulation: per effect `draws` records at u ~ U(0, 1),
     the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread over
     sqrt(n), the noise), and `draws` records without effect. Top-1 counts over the records whose
     noise-free mean shows a gap (revealable), as a validation scores it.
-    -> {effect: {cases, revealable, hits, unexplained, other_effect}}, null attributions, top-1."""
+
+    top1_ceiling: on the same records, how often the effect of highest posterior under the very law
+    they are drawn from is the true one (most_probable_effect): no rule that reads these regimes names
+    the effect more often. (It is told that an effect is there; the rule must also find the gap, and
+    may answer 'unexplained'.)
+    -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits}}, null attributions, top-1, ceiling."""
     noise = np.asarray(noise, float)
     seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
-    draw = lambda m, extra: m + np.sqrt(seed_part ** 2 + extra ** 2) * rng.standard_normal(len(m)) \
+    draw = lambda m, sd_e: m + np.sqrt(seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2) * rng.standard_normal(len(m)) \
         + noise * rng.standard_normal(len(m))  # noqa: E731
+    laws = effect_laws(sigs, seed_part, noise, specimens)
     per = {}
     for e, g in sigs.items():
-        c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0}
+        c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0, "ceiling_hits": 0}
         for u in rng.uniform(0.0, 1.0, draws):
             m, sd_e = g(u)
             if not revealable(m, s, base_mean, limits):
                 continue
-            d = decide(draw(m, sd_e / np.sqrt(specimens)), s, base_mean, sigs, limits, features)
+            x = draw(m, sd_e)
+            d = decide(x, s, base_mean, sigs, limits, features)
             c["revealable"] += 1
             c["hits"] += d["verdict"] == "attributed" and d["effect"] == e
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
-    null = sum(decide(draw(np.asarray(base_mean, float), 0.0), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
+            c["ceiling_hits"] += most_probable_effect(x, laws) == e
+    zero = np.zeros(len(base_mean))
+    null = sum(decide(draw(np.asarray(base_mean, float), zero), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
                for _ in range(draws))
     rev = sum(c["revealable"] for c in per.values())
     return {"per_effect": per, "null_cases": draws, "null_attributed": int(null),
-            "revealable": rev, "top1": sum(c["hits"] for c in per.values()) / rev if rev else None}
+            "revealable": rev, "top1": sum(c["hits"] for c in per.values()) / rev if rev else None,
+            "top1_ceiling": sum(c["ceiling_hits"] for c in per.values()) / rev if rev else None}

@@ -420,7 +420,28 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     # two effects with one signature cannot be told apart: about half of their records go to the other
     twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
     t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
-    assert 0.3 < t["top1"] < 0.7
+    assert 0.3 < t["top1"] < 0.7 and 0.3 < t["top1_ceiling"] < 0.7   # no rule can do better than a coin
+
+
+def test_the_most_probable_effect_errs_as_the_closed_form_for_two_known_means_and_bounds_the_rule():
+    """Two effects whose signatures are fixed shifts (for every u > 0) d scatter units apart on unit
+    normal scatter: the best any rule can do is to name the nearer one, wrong with probability
+    Phi(-d / 2). The ceiling's posterior meets it (d = 2: 0.841 right), and the verdict rule on the
+    emulated records does not beat the ceiling it reports."""
+    from scipy import stats
+    base, s = np.zeros(2), np.ones(2)
+    shift = lambda v: dg.signature([0.0, 1e-6, 1.0], [base, base + v, base + v])  # noqa: E731
+    rng = np.random.default_rng(3)
+    for d in (1.0, 2.0, 4.0):
+        sigs = {"e1": shift(np.array([10.0, 0.0])), "e2": shift(np.array([10.0, d]))}
+        laws = dg.effect_laws(sigs, s, np.zeros(2))
+        right = [dg.most_probable_effect(sigs[e](1.0)[0] + rng.standard_normal(2), laws) == e
+                 for e in ("e1", "e2") for _ in range(1500)]
+        assert np.mean(right) == pytest.approx(stats.norm.cdf(d / 2), abs=0.03)   # 3 binomial se of 3000
+    out = dg.emulated_verdicts(sigs, base, s, np.zeros(2), dg.default_limits(2, 2), ["f0", "f1"],
+                               np.random.default_rng(3), draws=60)
+    assert out["revealable"] == 120 and out["top1"] <= out["top1_ceiling"] + 0.03
+    assert out["top1_ceiling"] == pytest.approx(stats.norm.cdf(2.0), abs=0.05)   # the last pair, d = 4
 
 
 def test_a_run_on_several_specimens_takes_each_regime_from_the_specimen_that_compares_it(monkeypatch):

@@ -388,7 +388,9 @@ def power_markdown(s):
               for e in names], "",
             *[f"Emulated records after determination at the base set ({k} specimen(s), {v['emulated']['null_cases']} per "
               f"effect at u ~ U(0, 1), normal scatter, no simulation): top-1 {fmt(v['emulated']['top1'])} over "
-              f"{v['emulated']['revealable']} revealable; null records attributed {v['emulated']['null_attributed']} of "
+              f"{v['emulated']['revealable']} revealable, against a ceiling of {fmt(v['emulated'].get('top1_ceiling'))} "
+              f"(the most probable effect under the law the records are drawn from: no rule on these regimes names "
+              f"it more often); null records attributed {v['emulated']['null_attributed']} of "
               f"{v['emulated']['null_cases']}." for k, v in at_base.items()], ""]
 
 
@@ -423,7 +425,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     write_json(out / "power_at_base_set.json", power_base)
     for k, v in power_base["specimens"].items():
         print(f"after determination at the base set, {k} specimen(s): shows from magnitude {json.dumps(v['from_magnitude'])}; "
-              f"emulated records: top-1 {v['emulated']['top1']} over {v['emulated']['revealable']} revealable, "
+              f"emulated records: top-1 {v['emulated']['top1']} (ceiling {v['emulated']['top1_ceiling']}) over "
+              f"{v['emulated']['revealable']} revealable, "
               f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
