@@ -323,10 +323,16 @@ def shrink_raw(z_before, z_after):
 CEILING_GRID = 101     # magnitudes the Bayes ceiling integrates each effect's likelihood over
 
 
+def record_seed_part(seed_part, sd_e, specimens=1):
+    """The scatter of an emulated record of n specimens with an effect, but its noise: the model's seed
+    part of s and the effect's own seed spread, each a mean over the n specimens."""
+    return np.sqrt(seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2)
+
+
 def effect_laws(sigs, seed_part, noise, specimens=1):
     """Per effect, the law of an emulated record on the magnitude grid: (means, variances), u x feature."""
     grid = np.linspace(0.0, 1.0, CEILING_GRID)
-    law = lambda m, sd_e: (m, seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2 + noise ** 2)  # noqa: E731
+    law = lambda m, sd_e: (m, record_seed_part(seed_part, sd_e, specimens) ** 2 + noise ** 2)  # noqa: E731
     return {e: tuple(np.array(a) for a in zip(*[law(*g(u)) for u in grid])) for e, g in sigs.items()}
 
 
@@ -353,7 +359,7 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits}}, null attributions, top-1, ceiling."""
     noise = np.asarray(noise, float)
     seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
-    draw = lambda m, sd_e: m + np.sqrt(seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2) * rng.standard_normal(len(m)) \
+    draw = lambda m, sd_e: m + record_seed_part(seed_part, sd_e, specimens) * rng.standard_normal(len(m)) \
         + noise * rng.standard_normal(len(m))  # noqa: E731
     laws = effect_laws(sigs, seed_part, noise, specimens)
     per = {}
