@@ -14,9 +14,9 @@
   "unexplained" is the answer when none does. Limits: calibrate(), leave-one-seed-out on the
   library's own runs (chi-square and Sidak limits are the floor and the fallback).
 * shrink: how much of the gap beyond scatter the chosen effect removes, in the same loss.
-SciPy is used because the bounded scalar fit and the chi-square law are exactly what it does well."""
+SciPy is used because the bounded scalar fit, the chi-square law and a stable log-sum-exp (the ceiling's evidence) are exactly what it does well."""
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize, special, stats
 
 Z_GAP = 2.0            # |gap| / scatter below this: no gap
 P_NULL = 0.01          # chi-square gap limits (the floor of the calibrated ones): baseline misfit at this p, and the
@@ -342,7 +342,7 @@ def most_probable_effect(x, laws):
     def log_evidence(e):
         m, v = laws[e]
         ll = -0.5 * np.sum((x - m) ** 2 / v + np.log(v), axis=1)
-        return ll.max() + np.log(np.mean(np.exp(ll - ll.max())))
+        return special.logsumexp(ll) - np.log(len(ll))
     return max(laws, key=log_evidence)
 
 
@@ -376,8 +376,7 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
             c["ceiling_hits"] += most_probable_effect(x, laws) == e
-    zero = np.zeros(len(base_mean))
-    null = sum(decide(draw(np.asarray(base_mean, float), zero), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
+    null = sum(decide(draw(np.asarray(base_mean, float), 0.0), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
                for _ in range(draws))
     rev = sum(c["revealable"] for c in per.values())
     return {"per_effect": per, "null_cases": draws, "null_attributed": int(null),
