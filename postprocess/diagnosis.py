@@ -103,6 +103,17 @@ def signature(u_points, means, sds=None):
                        np.array([np.interp(uu, u, sd[:, j]) for j in range(sd.shape[1])]))
 
 
+def of_record(signatures, specimens=1):
+    """The signatures as a record that is the mean of n specimens sees them: the effect's own seed
+    spread (of one specimen's change) over sqrt(n), as the record's seed scatter is (scatter); the
+    means are the same. Every rule and law below reads a record's signatures through this."""
+    if specimens == 1:
+        return signatures
+    k = 1.0 / np.sqrt(specimens)
+    scaled = lambda g: lambda u: (lambda m, sd: (m, sd * k))(*g(u))  # noqa: E731
+    return {e: scaled(g) for e, g in signatures.items()}
+
+
 def t_nll(r):
     """-2 log of a Student-t density (NU_T degrees of freedom) at standardised residuals r, up to a
     constant: near r^2 for small r, only logarithmic for the jumps of crack-path features."""
@@ -254,6 +265,7 @@ def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
     null_nll, null_lr, null_zmax, true_nll, hits, trials = [], [], [], [], 0, 0
     for fold in folds:
         base_mean, sd, sigs, null_xs, true_xs = fold[:5]
+        sigs = of_record(sigs, specimens)
         means_of, m = fold[5:7] if len(fold) > 5 else (1, model_runs)
         inv_m = 1.0 / m if m else 0.0
         k = np.sqrt((1.0 / specimens + inv_m) / (1.0 / means_of + inv_m))
@@ -323,16 +335,12 @@ def shrink_raw(z_before, z_after):
 CEILING_GRID = 101     # magnitudes the Bayes ceiling integrates each effect's likelihood over
 
 
-def record_seed_part(seed_part, sd_e, specimens=1):
-    """The scatter of an emulated record of n specimens with an effect, but its noise: the model's seed
-    part of s and the effect's own seed spread, each a mean over the n specimens."""
-    return np.sqrt(seed_part ** 2 + (sd_e / np.sqrt(specimens)) ** 2)
-
-
-def effect_laws(sigs, seed_part, noise, specimens=1):
-    """Per effect, the law of an emulated record on the magnitude grid: (means, variances), u x feature."""
+def effect_laws(sigs, seed_part, noise):
+    """Per effect, the law of an emulated record on the magnitude grid: (means, variances), u x feature.
+    sigs: the record's signatures (of_record); the variance is the model's seed part of the record's
+    scatter, the effect's own spread and the noise."""
     grid = np.linspace(0.0, 1.0, CEILING_GRID)
-    law = lambda m, sd_e: (m, record_seed_part(seed_part, sd_e, specimens) ** 2 + noise ** 2)  # noqa: E731
+    law = lambda m, sd_e: (m, seed_part ** 2 + sd_e ** 2 + noise ** 2)  # noqa: E731
     return {e: tuple(np.array(a) for a in zip(*[law(*g(u)) for u in grid])) for e, g in sigs.items()}
 
 
@@ -348,8 +356,9 @@ def most_probable_effect(x, laws):
 
 def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=100, specimens=1):
     """The verdict rule on emulated records, no simulation: per effect `draws` records at u ~ U(0, 1),
-    the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread over
-    sqrt(n), the noise), and `draws` records without effect. Top-1 counts over the records whose
+    the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread of a
+    record of n specimens, the noise), and `draws` records without effect. sigs: one specimen's, read
+    as a record of n sees them (of_record) by the draws, the rule and the ceiling alike. Top-1 counts over the records whose
     noise-free mean shows a gap (revealable), as a validation scores it.
 
     top1_ceiling: on the same records, how often the effect of highest posterior under the very law
@@ -358,10 +367,11 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     may answer 'unexplained'.)
     -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits}}, null attributions, top-1, ceiling."""
     noise = np.asarray(noise, float)
+    sigs = of_record(sigs, specimens)
     seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
-    draw = lambda m, sd_e: m + record_seed_part(seed_part, sd_e, specimens) * rng.standard_normal(len(m)) \
+    draw = lambda m, sd_e: m + np.hypot(seed_part, sd_e) * rng.standard_normal(len(m)) \
         + noise * rng.standard_normal(len(m))  # noqa: E731
-    laws = effect_laws(sigs, seed_part, noise, specimens)
+    laws = effect_laws(sigs, seed_part, noise)
     per = {}
     for e, g in sigs.items():
         c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0, "ceiling_hits": 0}

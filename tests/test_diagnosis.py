@@ -492,3 +492,27 @@ def test_stiffness_is_fitted_on_the_loading_branch_only():
                       "gamma": np.concatenate([40.0 * d * 1e-4, np.linspace(5e-4, 2e-3, 30)])})
     assert plate_stiffness(h) == pytest.approx(40.0)
     assert initial_stiffness(h) == pytest.approx(1e4)
+
+
+def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
+    """An effect whose change spreads from specimen to specimen 3x the seed scatter (as precracking's
+    does): a record is the mean of 9 specimens, each with its own change. Read through of_record, the
+    record's residuals about the effect's mean have unit variance and the rule names the effect; read
+    with one specimen's spread, the residuals are far inside it and the spread's own likelihood term
+    makes the rule call most records unexplained."""
+    feats, n = ["a", "b", "c", "d"], 9
+    base, seed_sd = np.array([10.0, 5.0, 1.0, 2.0]), np.array([0.1, 0.05, 0.02, 0.05])
+    slope, spread = np.array([-3.0, 2.0, 0.0, 0.5]), 3.0 * seed_sd
+    sigs = {"wide": dg.signature([0.0, 1.0], [base, base + slope], [np.zeros(4), spread]),
+            "other": dg.signature([0.0, 1.0], [base, base + np.array([0.0, 2.0, 0.6, 0.0])], [np.zeros(4), seed_sd])}
+    s = dg.scatter(base, seed_sd, np.zeros(4), n)
+    rng = np.random.default_rng(21)
+    recs = [base + 0.8 * slope + (seed_sd * rng.standard_normal((n, 4)) + 0.8 * spread * rng.standard_normal((n, 4))).mean(0)
+            for _ in range(300)]
+    z = np.array([dg.residual_z(x, s, dg.of_record(sigs, n)["wide"], 0.8) for x in recs])
+    assert np.var(z) == pytest.approx(1.0, abs=0.12)   # 1200 residuals: se of the variance ~0.04
+    assert np.var([dg.residual_z(x, s, sigs["wide"], 0.8) for x in recs]) < 0.2
+    lim = dg.default_limits(4, 2)
+    named = [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["effect"] for x in recs[:100]]
+    named_one = [dg.decide(x, s, base, sigs, lim)["effect"] for x in recs[:100]]
+    assert named.count("wide") >= 90 and named_one.count("wide") < 50

@@ -142,7 +142,7 @@ class Pipeline:
         n = specimens_of(rec)
         s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
         limits = self.lib.limits(self.feats, noise, n)
-        d = dg.decide(x, s, base_mean, sigs, limits, self.feats)
+        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, self.feats)
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
 

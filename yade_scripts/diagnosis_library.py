@@ -270,6 +270,7 @@ def diagnose_record(lib, rec, rerun=True):
     noise = [rec["noise"].get(f, 0.0) for f in feats]
     n = specimens_of(rec)
     s = dg.scatter(mean, sd, noise, n, len(lib.base_seeds))
+    sigs = dg.of_record(sigs, n)
     limits = lib.limits(feats, noise, n)
     gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n, len(lib.base_seeds))
     d = dg.decide(x, s, mean, sigs, limits, feats)
