@@ -6,7 +6,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from postprocess.features import FEATURES  # noqa: E402
+from postprocess.features import FEATURES, feature_of  # noqa: E402
 from postprocess.results_io import write_atomic  # noqa: E402
 
 
@@ -88,7 +88,7 @@ def write_paper_report(out, summary):
         for g in r["gap_table"]:
             a = after.get(g["feature"])
             with_effect = "" if a is None else f"{a['simulation']:.3g} (z {a['z']:+.2f})"
-            parts.append(f"<tr><td>{g['feature']} ({FEATURES[g['feature']][0]})</td><td>{g['experiment']:.3g}</td>"
+            parts.append(f"<tr><td>{g['feature']} ({FEATURES[feature_of(g['feature'])][0]})</td><td>{g['experiment']:.3g}</td>"
                          f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
                          f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
                          f"<td>{with_effect}</td></tr>")
@@ -100,7 +100,7 @@ def write_paper_report(out, summary):
                          "<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
                          "<th>z</th><th>verdict</th></tr>")
             for g in full["gap_table"]:
-                parts.append(f"<tr><td>{g['feature']} ({FEATURES[g['feature']][0]})</td><td>{g['experiment']:.3g}</td>"
+                parts.append(f"<tr><td>{g['feature']} ({FEATURES[feature_of(g['feature'])][0]})</td><td>{g['experiment']:.3g}</td>"
                              f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
                              f"<td>{g['z']:+.2f}</td><td>{g['verdict']}</td></tr>")
             parts.append("</table>")

@@ -7,7 +7,7 @@ import pandas as pd
 from materials import params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import SAFE_NAME, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
-from postprocess.features import FEATURES, initial_stiffness
+from postprocess.features import FEATURES, ON, feature_of, initial_stiffness
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ROOT / "materials" / "experiments"
@@ -33,12 +33,21 @@ MEASURED_SCHEMA = {"value": optional(number()), "ref": optional(text()), "unit":
                    "noise_rel": optional(number(0.0, 1.0, lo_open=True))}
 CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "how": optional(text()),
                 "noise_rel": number(0.0, 1.0, lo_open=True)}   # of the peak, strain at peak and stiffness it gives
+def measured_quantity(v, src, field):
+    """A measured quantity: a material one, a regime feature, or a feature on a further specimen (feature@label)."""
+    label = v.split(ON, 1)[1] if isinstance(v, str) and ON in v else None
+    if not isinstance(v, str) or not (v in MATERIAL_QUANTITIES or v in FEATURES
+                                      or (label and feature_of(v) in FEATURES and SAFE_NAME.match(label))):
+        raise ConfigError(src, field, f"one of {list(FEATURES) + list(MATERIAL_QUANTITIES)}, or a feature@label of a further specimen", v)
+    return v
+
+
 RECORD_SCHEMA = {
     "name": safe_name,
     "specimen": text(),                     # the specimen config the experiment corresponds to
     "material_set": text(),
     "sigma_n": number(0.0, 20.0),           # lateral compression across the shear plane, N/mm2
-    "measured": map_of(text(tuple(FEATURES) + MATERIAL_QUANTITIES), obj(MEASURED_SCHEMA)),
+    "measured": map_of(measured_quantity, obj(MEASURED_SCHEMA)),
     "curves": list_of(obj(CURVE_SCHEMA), 0, 10),
     # how many specimens the values are the mean of (their scatter is then part of the values' uncertainty)
     "specimens": optional(nullable(integer(1, 1000)), None),
@@ -92,14 +101,14 @@ def load_record(name_or_path):
         if "noise" in m and "noise_rel" in m:
             raise ConfigError(src, field, "an object with at most one of 'noise' or 'noise_rel'")
         v = m["value"] if "value" in m else _paper_value(m["ref"], src, field + ".ref")
-        values[q] = require_number(src, field + (".value" if "value" in m else ".ref"), v, *VALUE_RANGES[q])
+        values[q] = require_number(src, field + (".value" if "value" in m else ".ref"), v, *VALUE_RANGES[feature_of(q)])
         if "noise" in m:
             noise[q] = m["noise"]
         elif "noise_rel" in m:
             noise[q] = m["noise_rel"] * abs(values[q])
             if noise[q] <= 0:
                 raise ConfigError(src, field + ".noise_rel", "a noise > 0: a relative noise of a zero value is zero", m["noise_rel"])
-        elif q in FEATURES:   # the diagnosis weighs each compared quantity by its noise
+        elif feature_of(q) in FEATURES:   # the diagnosis weighs each compared quantity by its noise
             raise ConfigError(src, field + ".noise", "present: a measurement uncertainty > 0 (or 'noise_rel')")
         else:
             noise[q] = 0.0

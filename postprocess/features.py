@@ -25,6 +25,17 @@ FEATURES = {   # name: (unit, what it measures)
     "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane"),
     "band_angle": ("deg", "inclination of the shear-part crack band from vertical"),
 }
+ON = "@"   # a regime measured on a further specimen of a diagnosis is named feature@label (onset_tau@sn2)
+
+
+def regime(feature, label=None):
+    """The name of a feature as a regime of the specimen called `label` (None: the main specimen)."""
+    return f"{feature}{ON}{label}" if label else feature
+
+
+def feature_of(name):
+    """The feature a regime name measures (onset_tau@sn2 -> onset_tau): its unit, range and noise rule."""
+    return name.split(ON, 1)[0]
 
 
 def read_case(folder):

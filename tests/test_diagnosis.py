@@ -465,6 +465,34 @@ def test_a_run_on_several_specimens_takes_each_regime_from_the_specimen_that_com
     assert merged["peak_tau"] == merged["bending_first"] == spec["radius"]   # the main specimen's, compared or not
 
 
+def test_a_labelled_specimen_compares_its_own_regimes_under_its_own_load(monkeypatch, tmp_path):
+    """A further specimen with a label (the friction series' lateral-stress specimen) names its regimes
+    feature@label, so it compares a feature the main specimen compares too, each from its own case;
+    an effect on the lateral stress (confinement) shifts both loads."""
+    from yade_scripts import diagnosis_library as dl
+    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA,
+                                          ({"further_specimens": [{"label": "sn2", "specimen_overrides": {"lateral_stress": 2.0},
+                                                                   "features": ["onset_tau", "outside_fraction"]}]}, "test"))
+    lib = dl.Library(cfg, spec, loading, "wc0.6-test", ROOT / "nowhere")
+    assert lib.features == cfg["features"] + ["onset_tau@sn2", "outside_fraction@sn2"] and "onset_tau" in cfg["features"]
+    run = lib.with_effect("confinement", 1.0, 11, "check")
+    shift = effects.library()["effects"]["confinement"]["shift"]
+    assert [c["specimen"]["lateral_stress"] for c in run] == [spec["lateral_stress"] + shift, 2.0 + shift]
+    own = {c["case_id"]: c["specimen"]["lateral_stress"] for c in run}
+    monkeypatch.setattr(dl, "features_of", lambda runs, case: {f: own[case["case_id"]] for f in FEATURES})
+    merged = lib.features_of(run)
+    assert merged["onset_tau"] == spec["lateral_stress"] + shift and merged["onset_tau@sn2"] == 2.0 + shift
+    from yade_scripts.diagnosis_blind import stated_noise
+    assert stated_noise("bending_first@sn2", 1.0, 0.02) == stated_noise("bending_first", 1.0, 0.02)
+    assert stated_noise("onset_tau@sn2", 3.0, 0.02) == pytest.approx(0.06)
+    from yade_scripts.diagnosis_blind import write_blind_record   # a record states them as measured, and reads back
+    p = write_blind_record(tmp_path, {"onset_tau": 2.0, "onset_tau@sn2": 3.0, "bending_first@sn2": 1.0},
+                           {"name": "r", "noise_seed": 1, "noise_rel": 0.02}, "wc0.6-test", 0.0)
+    rec = load_record(p)
+    assert set(rec["values"]) == {"onset_tau", "onset_tau@sn2", "bending_first@sn2"}
+    assert rec["noise"]["onset_tau@sn2"] == pytest.approx(0.06) and rec["values"]["bending_first@sn2"] in (0.0, 1.0)
+
+
 def test_signature_check_judges_an_effects_change_against_the_regimes_level():
     """The reduced and full-size changes agree within one pooled sd or 5 % of the full-size level:
     a change of -10 against -10.4 (sd 0.2) on a level of 40 agrees, -10 against -14 does not; a

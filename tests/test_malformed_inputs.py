@@ -126,7 +126,7 @@ def test_material_whose_separation_is_inside_the_cut_off_stops_before_the_run(tm
 
 def record_cases():
     out = []
-    for q in ("peak_tau", "bending_first"):
+    for q in ("peak_tau", "bending_first", "onset_tau@sn2"):
         for v in BAD_VALUES[:6]:
             out.append((f"{q}.value={v!r}", {q: {"value": v, "noise": 0.1}}, f"measured.{q}.value"))
         out.append((f"{q} noise 0", {q: {"value": 1.0, "noise": 0.0}}, f"measured.{q}.noise"))
@@ -134,6 +134,11 @@ def record_cases():
         out.append((f"{q} no noise", {q: {"value": 1.0}}, f"measured.{q}.noise"))
         out.append((f"{q} misspelled noise", {q: {"value": 1.0, "noise_rell": 0.1}}, f"measured.{q}.noise_rell"))
     out += [("unknown quantity", {"peak": {"value": 1.0, "noise": 0.1}}, "measured.peak"),
+            ("unknown feature on a further specimen", {"onset@sn2": {"value": 1.0, "noise": 0.1}}, "measured.onset@sn2"),
+            ("empty label", {"onset_tau@": {"value": 1.0, "noise": 0.1}}, "measured.onset_tau@"),
+            ("a path for a label", {"onset_tau@../x": {"value": 1.0, "noise": 0.1}}, "measured.onset_tau@../x"),
+            ("a fraction on a further specimen above 1", {"outside_fraction@sn2": {"value": 1.5, "noise": 0.1}},
+             "measured.outside_fraction@sn2.value"),
             ("bad ref", {"fc": {"ref": "concrete/0.6/nope"}}, "measured.fc.ref")]
     return out
 
@@ -196,6 +201,11 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (VALID, {"further_specimens": [{"specimen_overrides": {}, "features": ["residual"]},
                                    {"specimen_overrides": {}, "features": ["residual", "band_angle"]}]},
      "further_specimens[1].features"),
+    (VALID, {"further_specimens": [{"label": "sn/2", "specimen_overrides": {"lateral_stress": 2.0}, "features": ["onset_tau"]}]},
+     "further_specimens[0].label"),
+    (VALID, {"further_specimens": [{"label": "sn2", "specimen_overrides": {}, "features": ["residual"]},
+                                   {"label": "sn2", "specimen_overrides": {}, "features": ["residual"]}]},
+     "further_specimens[1].features"),   # the same label twice: the same regime names
 ])
 def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     p = tmp_path / "diag.json"

@@ -10,6 +10,7 @@ from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.diagnosis_scores import score, scores_markdown
 from postprocess.experiments import VALUE_RANGES, load_record
+from postprocess.features import feature_of
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import ROOT, full_size_radius
@@ -21,7 +22,7 @@ CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): 
 def stated_noise(feature, value, noise_rel):
     """The noise a synthetic record states for a regime: the crack sequence's rms misreading, else
     noise_rel of the value."""
-    return CRACK_SEQUENCE_NOISE if feature == "bending_first" else noise_rel * max(abs(value), 1e-9)
+    return CRACK_SEQUENCE_NOISE if feature_of(feature) == "bending_first" else noise_rel * max(abs(value), 1e-9)
 
 
 def draw_experiments(cfg, lib, seed, n):
@@ -73,12 +74,12 @@ def write_blind_record(folder, features, answer, material_set, sigma_n, measured
     for f, v in features.items():
         if np.isnan(v):
             continue
-        if f == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
+        if feature_of(f) == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
             seen = 1.0 - v if rng.random() < CRACK_SEQUENCE_NOISE ** 2 else v
             measured[f] = {"value": seen, "noise": stated_noise(f, v, answer["noise_rel"]), "how": "observed crack sequence"}
             continue
         sd = stated_noise(f, v, answer["noise_rel"])
-        lo, hi = VALUE_RANGES[f]   # a measurement stays a possible value (a fraction in [0, 1], ...)
+        lo, hi = VALUE_RANGES[feature_of(f)]   # a measurement stays a possible value (a fraction in [0, 1], ...)
         measured[f] = {"value": float(np.clip(v + sd * rng.standard_normal(), lo, hi)), "noise": sd,
                        "how": "synthetic measurement"}
     measured.update(measured_extra or {})

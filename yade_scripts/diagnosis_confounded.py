@@ -33,6 +33,7 @@ from postprocess import confounding as cf
 from postprocess import determination as det
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
+from postprocess.features import feature_of
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
@@ -84,7 +85,7 @@ def load_config(path):
 
 def compared_features(diag_cfg):
     """The regimes the diagnosis compares after determination: its features but the targets."""
-    return [f for f in diagnosis_features(diag_cfg) if f not in det.QUANTITIES]
+    return [f for f in diagnosis_features(diag_cfg) if feature_of(f) not in det.QUANTITIES]
 
 
 class Pipeline:

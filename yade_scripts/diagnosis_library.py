@@ -12,7 +12,7 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
-from postprocess.features import FEATURES, case_features
+from postprocess.features import FEATURES, case_features, feature_of, regime
 from postprocess.results_io import results_root
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config
@@ -33,8 +33,10 @@ COMMON_SCHEMA = {   # both diagnosis configs
     # the regime features compared: those the resolution study finds at full size on this specimen
     "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True),
     # regimes compared on further specimens (the specimen above with these overrides on top), each
-    # where the resolution study finds it at full size: one run of the diagnosis is a case on each
-    "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES,
+    # where the resolution study finds it at full size: one run of the diagnosis is a case on each.
+    # A labelled one (another load, as the friction series' lateral stress) names its regimes
+    # feature@label, so it may compare a feature the main specimen compares too
+    "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES, "label": optional(safe_name, None),
                                                "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True)}),
                                           0, 5), []),
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
@@ -76,17 +78,24 @@ def load_config(path, fields, overrides=None):
     for j, more in enumerate(cfg["further_specimens"]):   # each named before any run
         field = f"further_specimens[{j}]"
         read_base({**cfg, "specimen_overrides": {**cfg["specimen_overrides"], **more["specimen_overrides"]}}, f"{src} ({field})")
-        if set(more["features"]) & set(seen):
-            raise ConfigError(src, f"{field}.features", f"regimes no other specimen compares (already: {seen})", more["features"])
-        seen += more["features"]
+        named = regimes_of(more)
+        if set(named) & set(seen):
+            raise ConfigError(src, f"{field}.features", f"regimes no other specimen compares (already: {seen}; "
+                              "a 'label' names a specimen's own)", more["features"])
+        seen += named
     if cfg.get("full_size"):
         full_size_specimen(cfg, src)   # named before any run
     return cfg, base
 
 
+def regimes_of(more):
+    """A further specimen's regime names: its features, as feature@label when it has a label."""
+    return [regime(f, more.get("label")) for f in more["features"]]
+
+
 def compared_features(cfg):
     """Every regime a diagnosis config compares: its specimen's, then each further specimen's."""
-    return list(cfg["features"]) + [f for more in cfg.get("further_specimens", []) for f in more["features"]]
+    return list(cfg["features"]) + [f for more in cfg.get("further_specimens", []) for f in regimes_of(more)]
 
 
 def full_size_specimen(cfg, src):
@@ -104,7 +113,7 @@ class Library:
         self.mat = params.material_set(material_set).to_dict()
         self.loading = loading
         # (specimen, its regimes): the main one as the caller set it up, then each further one on top of it
-        self.specimens = [(spec, list(cfg["features"]))] + [({**spec, **more["specimen_overrides"]}, more["features"])
+        self.specimens = [(spec, list(cfg["features"]))] + [({**spec, **more["specimen_overrides"]}, regimes_of(more))
                                                            for more in cfg.get("further_specimens", [])]
         self.features = compared_features(cfg)
 
@@ -140,7 +149,7 @@ class Library:
         out = features_of(self.runs, main)
         for c, (_, feats) in zip(more, self.specimens[1:]):
             f = features_of(self.runs, c)
-            out.update({k: f[k] for k in feats})
+            out.update({k: f[feature_of(k)] for k in feats})
         return out
 
     @property
@@ -264,7 +273,7 @@ def run_all(cfg, cases, runs, label):
 def diagnose_record(lib, rec, rerun=True):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
     and the gap once the chosen effect is added (rerun over the seeds, unless rerun is False)."""
-    feats = lib.known([f for f in FEATURES if f in rec["values"]])
+    feats = lib.known([f for f in FEATURES if f in rec["values"]] + [f for f in lib.features if f not in FEATURES and f in rec["values"]])
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
@@ -277,7 +286,7 @@ def diagnose_record(lib, rec, rerun=True):
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
            "revealable_from": {e: dg.revealable_from(g, mean, s, limits) for e, g in sigs.items()},
-           "not_compared": [f for f in rec["values"] if f in FEATURES and f not in feats]}
+           "not_compared": [f for f in rec["values"] if feature_of(f) in FEATURES and f not in feats]}
     if d["verdict"] == "attributed" and rerun:
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]

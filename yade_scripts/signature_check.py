@@ -17,13 +17,13 @@ import sys
 
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text
-from postprocess.features import FEATURES
+from postprocess.features import FEATURES, feature_of
 from postprocess.resolution import agrees, feature_stats
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, ROOT, read_config
 from yade_scripts import diagnosis_confounded
-from yade_scripts.diagnosis_library import Library, compared_features, runs_root
+from yade_scripts.diagnosis_library import Library, runs_root
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady
 
@@ -51,6 +51,15 @@ def load_config(path):
     full_spec = {**spec, **cfg["full_size"]["specimen_overrides"]}
     load_specimen(full_spec, f"{src} (full_size.specimen_overrides)")
     return cfg, diag, spec, loading, full_spec
+
+
+def full_size_specimens(diag):
+    """At full size one specimen compares every regime the diagnosis compares on its reduced ones, but
+    a labelled specimen's (another load): that stays a specimen of its own, its load without its radius."""
+    labelled = [{**more, "specimen_overrides": {k: v for k, v in more["specimen_overrides"].items() if k != "radius"}}
+                for more in diag["further_specimens"] if more.get("label")]
+    plain = list(diag["features"]) + [f for more in diag["further_specimens"] if not more.get("label") for f in more["features"]]
+    return {"features": plain, "further_specimens": labelled}
 
 
 def base_rows(lib, seeds):
@@ -85,7 +94,7 @@ def markdown(summary):
                   "|---|---|---|---|---|---|"]
         fmt = lambda st: "-" if st["mean"] is None else f"{st['mean']:+.4g} ± {st['sd'] or 0:.2g}"  # noqa: E731
         for f, c in e["regimes"].items():
-            lines.append(f"| {f} ({FEATURES[f][0]}) | {summary['compared_on_mm'][f]:g} | {summary['full_level'][f]:.4g} | "
+            lines.append(f"| {f} ({FEATURES[feature_of(f)][0]}) | {summary['compared_on_mm'][f]:g} | {summary['full_level'][f]:.4g} | "
                          f"{fmt(c['reduced'])} | {fmt(c['full_size'])} | {'✓' if c['agrees'] else '✗'} |")
         lines.append("")
     return "\n".join(lines) + "\n"
@@ -99,9 +108,7 @@ def main(argv=None):
         cfg, diag, spec, loading, full_spec = load_config(a.config)
         out = results_root() / cfg["name"]
         diag_cfg = {**diag, "seeds": cfg["seeds"], "baseline_seeds": [], "workers": cfg["workers"]}
-        # full size: one specimen compares every regime the diagnosis compares on its specimens
-        full = Library({**diag_cfg, "features": compared_features(diag), "further_specimens": []}, full_spec, loading,
-                       diag["material_set"], out / "runs")
+        full = Library({**diag_cfg, **full_size_specimens(diag)}, full_spec, loading, diag["material_set"], out / "runs")
         reduced = Library(diag_cfg, spec, loading, diag["material_set"], runs_root())
         for lib, where in ((full, "full size"), (reduced, "reduced")):   # full size first: the library may be busy
             lib.run([lib.base_case(s) for s in cfg["seeds"]] +
