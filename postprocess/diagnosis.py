@@ -358,8 +358,8 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     """The verdict rule on emulated records, no simulation: per effect `draws` records at u ~ U(0, 1),
     the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread of a
     record of n specimens, the noise), and `draws` records without effect. sigs: one specimen's, read
-    as a record of n sees them (of_record) by the draws, the rule and the ceiling alike. Top-1 counts over the records whose
-    noise-free mean shows a gap (revealable), as a validation scores it.
+    as a record of n sees them (of_record) by the draws, the rule and the ceiling alike. Top-1 counts
+    over the records whose noise-free mean shows a gap (revealable), as a validation scores it.
 
     top1_ceiling: on the same records, how often the effect of highest posterior under the very law
     they are drawn from is the true one (most_probable_effect): no rule that reads these regimes names

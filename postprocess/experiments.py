@@ -33,6 +33,8 @@ MEASURED_SCHEMA = {"value": optional(number()), "ref": optional(text()), "unit":
                    "noise_rel": optional(number(0.0, 1.0, lo_open=True))}
 CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "how": optional(text()),
                 "noise_rel": number(0.0, 1.0, lo_open=True)}   # of the peak, strain at peak and stiffness it gives
+
+
 def measured_quantity(v, src, field):
     """A measured quantity: a material one, a regime feature, or a feature on a further specimen (feature@label)."""
     label = v.split(ON, 1)[1] if isinstance(v, str) and ON in v else None

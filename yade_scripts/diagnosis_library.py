@@ -273,7 +273,8 @@ def run_all(cfg, cases, runs, label):
 def diagnose_record(lib, rec, rerun=True):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
     and the gap once the chosen effect is added (rerun over the seeds, unless rerun is False)."""
-    feats = lib.known([f for f in FEATURES if f in rec["values"]] + [f for f in lib.features if f not in FEATURES and f in rec["values"]])
+    feats = lib.known([f for f in FEATURES if f in rec["values"]] +   # then a labelled specimen's regimes
+                      [f for f in lib.features if f not in FEATURES and f in rec["values"]])
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
