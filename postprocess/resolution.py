@@ -9,6 +9,8 @@ import numpy as np
 
 from postprocess.features import FEATURES
 
+WIDE_SCATTER = 3.0   # a reduced radius that agrees while its seed sd is this many times full size's is flagged
+
 
 def feature_stats(rows, feature):
     v = np.array([r[feature] for r in rows], float)
@@ -27,9 +29,10 @@ def agrees(st, full, tolerance_rel, level=None):
     return bool(abs(st["mean"] - full["mean"]) <= max(pooled, tolerance_rel * abs(ref)) + 1e-12)
 
 
-def summarize(rows, cfg):
-    """rows: radius -> list of case feature dicts. Per radius the features that agree with full
-    size; the chosen radius is the coarsest at which every feature agrees (and at every finer one)."""
+def summarize(rows, cfg, sigma_n=0.0):
+    """rows: radius -> list of case feature dicts (at lateral stress sigma_n). Per radius the features
+    that agree with full size; the chosen radius is the coarsest at which every feature agrees (and at
+    every finer one)."""
     full_r = min(rows)
     tol = cfg["tolerance_rel"]
     full = {f: feature_stats(rows[full_r], f) for f in FEATURES}
@@ -46,7 +49,7 @@ def summarize(rows, cfg):
         if table[f"{r:g}"]["disagree"]:
             break
         chosen = r
-    return {"material_set": cfg["material_set"], "seeds": cfg["seeds"], "full_radius": full_r,
+    return {"material_set": cfg["material_set"], "sigma_n": sigma_n, "seeds": cfg["seeds"], "full_radius": full_r,
             "chosen_radius": chosen, "tolerance_rel": tol,
             "rule": "a feature agrees when its seed mean is within max(one pooled seed sd, tolerance_rel x full "
                     "size's mean) of full size's; the chosen radius is the coarsest at which every feature "
@@ -54,9 +57,12 @@ def summarize(rows, cfg):
 
 
 def markdown(summary, figure=None):
-    """The resolution table (mean +- seed sd per radius, a cross where it disagrees with full size)."""
+    """The resolution table (mean +- seed sd per radius, a cross where it disagrees with full size, and
+    the seed sd's ratio to full size's where a radius agrees only through a scatter WIDE_SCATTER times wider)."""
     radii = list(summary["radii"])
-    lines = [f"Material set {summary['material_set']} at sigma_n = 0, {len(summary['seeds'])} seeds per radius. "
+    full = summary["radii"][f"{summary['full_radius']:g}"]["features"]
+    lines = [f"Material set {summary['material_set']} at sigma_n = {summary.get('sigma_n', 0.0):g} N/mm2, "
+             f"{len(summary['seeds'])} seeds per radius. "
              f"Rule: {summary['rule']} (tolerance_rel = {summary['tolerance_rel']:g}). Coarsest radius with every "
              f"regime of full size: **{summary['chosen_radius']:g} mm**.", "",
              "| feature | " + " | ".join(f"R = {r} mm" for r in radii) + " |", "|---" * (len(radii) + 1) + "|"]
@@ -67,10 +73,13 @@ def markdown(summary, figure=None):
             if st["mean"] is None:
                 cells.append("-")
                 continue
-            cells.append(f"{st['mean']:.4g} ± {st['sd'] or 0:.2g}" + ("" if st["agrees"] else " ✗"))
+            ratio = (st["sd"] or 0.0) / full[f]["sd"] if full[f]["sd"] else 0.0
+            flag = " ✗" if not st["agrees"] else (f" (sd x{ratio:.0f})" if ratio >= WIDE_SCATTER else "")
+            cells.append(f"{st['mean']:.4g} ± {st['sd'] or 0:.2g}" + flag)
         lines.append(f"| {f} ({unit}) | " + " | ".join(cells) + " |")
     lines += ["", "✗: differs from full size by more than the rule allows; a study at that radius does not compare "
-              "this regime."]
+              f"this regime. (sd xN): agrees, but its seed scatter is N >= {WIDE_SCATTER:g} times full size's, so "
+              "the rule's pooled sd is wide there."]
     if figure:
         lines += ["", f"![resolution]({figure})"]
     return lines

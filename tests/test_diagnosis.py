@@ -544,3 +544,24 @@ def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
     named = [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["effect"] for x in recs[:100]]
     named_one = [dg.decide(x, s, base, sigs, lim)["effect"] for x in recs[:100]]
     assert named.count("wide") >= 90 and named_one.count("wide") < 50
+
+
+def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatter():
+    """Full size (2.5 mm) against 5 mm, by hand: a peak 1.7 % off agrees (5 % tolerance); cracks off the
+    plane 0.70 against 0.75 with sd 0.01 differ (0.05 > max(pooled sd, 5 % of 0.75)); a softening 0.011
+    +- 0.013 against 0.0043 +- 0.0003 agrees only because the pooled sd (0.0093) exceeds the difference
+    (0.0067), and the table flags it with the sd ratio. The table states the lateral stress."""
+    from postprocess.resolution import markdown, summarize
+    runs = lambda cols: [{**{f: 1.0 for f in FEATURES}, **dict(zip(cols, v))} for v in zip(*cols.values())]  # noqa: E731
+    full = runs({"peak_tau": [5.30, 5.35, 5.40, 5.35], "outside_fraction": [0.74, 0.75, 0.76, 0.75],
+                 "softening_disp": [0.0040, 0.0045, 0.0041, 0.0046]})
+    red = runs({"peak_tau": [5.40, 5.45, 5.50, 5.41], "outside_fraction": [0.69, 0.70, 0.71, 0.70],
+                "softening_disp": [0.0, 0.03, 0.002, 0.012]})
+    s = summarize({5.0: red, 2.5: full}, {"material_set": "wc0.6-test", "seeds": [1, 2, 3, 4], "tolerance_rel": 0.05}, 2.0)
+    agree, disagree = s["radii"]["5"]["agree"], s["radii"]["5"]["disagree"]
+    assert "peak_tau" in agree and "softening_disp" in agree and disagree == ["outside_fraction"]
+    assert s["chosen_radius"] == 2.5 and s["sigma_n"] == 2.0
+    table = "\n".join(markdown(s))
+    assert "sigma_n = 2 N/mm2" in table
+    row = lambda f: next(line for line in table.splitlines() if line.startswith(f"| {f} "))  # noqa: E731
+    assert "(sd x" in row("softening_disp") and "(sd x" not in row("peak_tau") and "✗" in row("outside_fraction")

@@ -5,7 +5,7 @@ the features that agree at its radius (postprocess.resolution).
 
   /usr/bin/python3 -m yade_scripts.resolution [configs/resolution.json]
 
-Writes results/resolution/summary.json; the cases run on the study's sweep runner
+Writes results/<name>/summary.json and summary.md (the table); the cases run on the study's sweep runner
 (results/resolution/runs/, reused by config hash: a stopped study resumes)."""
 import argparse
 import sys
@@ -14,8 +14,8 @@ from materials import params
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
-from postprocess.resolution import summarize
-from postprocess.results_io import results_root, write_json
+from postprocess.resolution import markdown, summarize
+from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
@@ -75,8 +75,9 @@ def main(argv=None):
         print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
         return 1
     rows = {r: [case_features(runs / c["case_id"]) for c in g] for r, g in by_radius.items()}
-    summary = summarize(rows, cfg)
+    summary = summarize(rows, cfg, spec["lateral_stress"])
     write_json(out / "summary.json", summary)
+    write_atomic(out / "summary.md", "\n".join(markdown(summary)) + "\n")
     print(f"resolution study: coarsest radius with the full-size regimes: {summary['chosen_radius']} mm "
           f"(full size {summary['full_radius']} mm); {out / 'summary.json'}")
     return 0
