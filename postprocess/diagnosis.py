@@ -110,7 +110,12 @@ def of_record(signatures, specimens=1):
     if specimens == 1:
         return signatures
     k = 1.0 / np.sqrt(specimens)
-    scaled = lambda g: lambda u: (lambda m, sd: (m, sd * k))(*g(u))  # noqa: E731
+
+    def scaled(g):
+        def at(u):
+            m, sd = g(u)
+            return m, sd * k
+        return at
     return {e: scaled(g) for e, g in signatures.items()}
 
 

@@ -7,7 +7,7 @@ import pandas as pd
 from materials import params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import SAFE_NAME, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
-from postprocess.features import FEATURES, ON, feature_of, initial_stiffness
+from postprocess.features import FEATURES, feature_of, initial_stiffness, label_of
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ROOT / "materials" / "experiments"
@@ -37,7 +37,7 @@ CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "
 
 def measured_quantity(v, src, field):
     """A measured quantity: a material one, a regime feature, or a feature on a further specimen (feature@label)."""
-    label = v.split(ON, 1)[1] if isinstance(v, str) and ON in v else None
+    label = label_of(v) if isinstance(v, str) else None
     if not isinstance(v, str) or not (v in MATERIAL_QUANTITIES or v in FEATURES
                                       or (label and feature_of(v) in FEATURES and SAFE_NAME.match(label))):
         raise ConfigError(src, field, f"one of {list(FEATURES) + list(MATERIAL_QUANTITIES)}, or a feature@label of a further specimen", v)

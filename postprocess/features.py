@@ -38,6 +38,11 @@ def feature_of(name):
     return name.split(ON, 1)[0]
 
 
+def label_of(name):
+    """The specimen label of a regime name (onset_tau@sn2 -> sn2; None on the main specimen)."""
+    return name.split(ON, 1)[1] if ON in name else None
+
+
 def read_case(folder):
     folder = Path(folder)
     run = json.loads((folder / "run.json").read_text())

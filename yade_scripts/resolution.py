@@ -6,7 +6,7 @@ the features that agree at its radius (postprocess.resolution).
   /usr/bin/python3 -m yade_scripts.resolution [configs/resolution.json]
 
 Writes results/<name>/summary.json and summary.md (the table); the cases run on the study's sweep runner
-(results/resolution/runs/, reused by config hash: a stopped study resumes)."""
+(results/<name>/runs/, reused by config hash: a stopped study resumes)."""
 import argparse
 import sys
 
