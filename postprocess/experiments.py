@@ -16,6 +16,7 @@ VALUE_RANGES = {   # what a measured value may be, in the units of postprocess.f
     "initial_stiffness": (0.0, 1e6), "plate_stiffness": (0.0, 1e6), "onset_tau": (0.0, 100.0), "peak_tau": (0.0, 100.0), "gamma_peak": (0.0, 1e5),
     "softening_disp": (0.0, 100.0), "residual": (0.0, 2.0), "outside_fraction": (0.0, 1.0), "bending_first": (0.0, 1.0),
     "band_offset": (-1000.0, 1000.0), "band_angle": (-90.0, 90.0),
+    "prepeak_height": (0.0, 1000.0),
     "fc": (0.0, 200.0), "E": (0.0, 100.0), "nu": (0.0, 0.5), "friction": (0.0, 5.0), "ft": (0.0, 50.0)}
 
 

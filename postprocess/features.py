@@ -24,6 +24,7 @@ FEATURES = {   # name: (unit, what it measures)
     "bending_first": ("1 = yes", "cracks on both sides of the shear plane before the first crack on it"),
     "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane"),
     "band_angle": ("deg", "inclination of the shear-part crack band from vertical"),
+    "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
 }
 ON = "@"   # a regime measured on a further specimen of a diagnosis is named feature@label (onset_tau@sn2)
 
@@ -123,6 +124,8 @@ def case_features(folder):
     pre = cracks[cracks.step <= peak_step] if len(cracks) else cracks
     xs, band = shear_plane_band(spec)
     f["outside_fraction"] = float((np.abs(pre.x - xs) > band).mean()) if len(pre) else 0.0
+    mid = 0.5 * (spec["shear_part_bottom"] + spec["shear_part_top"]) * 1e-3
+    f["prepeak_height"] = float(np.abs(pre.y - mid).mean() * 1e3) if len(pre) else float("nan")
     f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
     lo, hi = spec["shear_part_bottom"] * 1e-3, spec["shear_part_top"] * 1e-3
     sp = cracks[(cracks.y >= lo) & (cracks.y <= hi) & (np.abs(cracks.x - xs) <= 4 * band)] if len(cracks) else cracks

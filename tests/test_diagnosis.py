@@ -565,3 +565,23 @@ def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatt
     assert "sigma_n = 2 N/mm2" in table
     row = lambda f: next(line for line in table.splitlines() if line.startswith(f"| {f} "))  # noqa: E731
     assert "(sd x" in row("softening_disp") and "(sd x" not in row("peak_tau") and "✗" in row("outside_fraction")
+
+
+def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
+    """Four concrete cracks before the peak at 10, 30, 40 and 80 mm above or below the shear part's
+    middle (150 mm) give 40 mm; a crack after the peak, a separation and a steel break do not count."""
+    import json
+    import pandas as pd
+    from postprocess.features import case_features
+    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
+    steps = np.arange(0, 1100, 100)
+    tau = np.concatenate([np.linspace(0.0, 4.0, 6), np.linspace(3.5, 1.0, 5)]) * 1e6   # peak at step 500
+    pd.DataFrame({"step": steps, "tau": tau, "gamma": steps * 1e-7, "displacement": steps * 1e-7}).to_csv(
+        tmp_path / "history.csv", index=False)
+    ev = [(100, 0.10, 0.160, "concrete", "tension_cutoff"), (200, 0.10, 0.120, "concrete", "crack_slide"),
+          (300, 0.04, 0.190, "concrete", "tension_cutoff"), (500, 0.17, 0.070, "concrete", "tension_cutoff"),
+          (300, 0.10, 0.290, "concrete", "separation"), (400, 0.10, 0.250, "steel", "steel_yield"),
+          (600, 0.10, 0.290, "concrete", "tension_cutoff")]
+    pd.DataFrame(ev, columns=["step", "x", "y", "link_class", "mode"]).to_csv(tmp_path / "events.csv", index=False)
+    assert case_features(tmp_path)["prepeak_height"] == pytest.approx(40.0)
