@@ -3,6 +3,7 @@ and the scorer counts coverage, top-1 and false attributions as defined."""
 import json
 
 import numpy as np
+import pytest
 
 from yade_scripts.cases import ROOT
 from yade_scripts.diagnosis_confounded import draw_cases, power_markdown, score
@@ -83,3 +84,28 @@ def test_the_power_paragraph_states_the_rules_top1_beside_its_ceiling():
     del old["top1_ceiling"]   # a folder written before the ceiling existed still renders
     s["power_at_base_set"]["specimens"]["1"]["emulated"] = old
     assert "against a ceiling of -" in "\n".join(power_markdown(s))
+
+
+def test_a_record_without_one_regime_is_diagnosed_on_the_others():
+    """A synthetic record leaves out a regime its truth run did not have (no crack before the peak,
+    no pre-peak height): the pipeline compares the rest instead of failing on the missing name."""
+    from postprocess import diagnosis as dg
+    from yade_scripts import diagnosis_confounded as dc
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "moves_b": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+
+    class Library:
+        base_seeds = [1, 2, 3, 4]
+        case_of = staticmethod(lambda mat, seed, series: [seed])
+        run = staticmethod(lambda runs, label: None)
+        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0})
+        model = staticmethod(lambda feats: (mean, sd, sigs))
+        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
+
+    pl = object.__new__(dc.Pipeline)
+    pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
+    pl.A, pl.diag_cfg = np.zeros((2, 3)), {"sensitivity": {"magnitudes": [1.0]}}
+    pl.S_q = {e: [(0.0, np.zeros(3)), (1.0, np.zeros(3))] for e in sigs}
+    d, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, np.zeros(3), np.zeros(3), np.zeros(3))
+    assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)

@@ -131,6 +131,18 @@ def test_diagnosis_finds_the_effect_and_its_magnitude():
     assert d["magnitude"] == pytest.approx(0.7, abs=0.15)
 
 
+def test_a_regime_the_record_lacks_carries_no_information():
+    """A record without one regime (a run with no crack before its peak has no pre-peak height): the
+    verdict reads the others, e3 is still told from e1 by the third feature, and no statistic is NaN."""
+    rng = np.random.default_rng(5)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+    x = base + 0.7 * slopes["e3"] + sd * rng.standard_normal(4)
+    x[3] = np.nan
+    d = dg.decide(x, dg.scatter(mean, sdp, np.zeros(4)), mean, sigs)
+    assert d["verdict"] == "attributed" and d["effect"] == "e3" and d["magnitude"] == pytest.approx(0.7, abs=0.15)
+    assert np.isfinite(d["nll_baseline"]) and all(np.isfinite(r["nll"]) for r in d["ranking"])
+
+
 def test_no_gap_and_unexplained_are_not_attributed():
     rng = np.random.default_rng(6)
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)

@@ -138,7 +138,7 @@ class Pipeline:
         f_d, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
         base_mean = cf.determined_regimes(f_d, self.A, logq_rec, logq_d)
         sd, sigs = self.projected(base_mean)
-        x = np.array([rec["values"][f] for f in self.feats])
+        x = np.array([rec["values"].get(f, np.nan) for f in self.feats])   # a regime the record lacks: no information
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
         n = specimens_of(rec)
         s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
