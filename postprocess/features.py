@@ -124,10 +124,9 @@ def case_features(folder):
     pre = cracks[cracks.step <= peak_step] if len(cracks) else cracks
     xs, band = shear_plane_band(spec)
     f["outside_fraction"] = float((np.abs(pre.x - xs) > band).mean()) if len(pre) else 0.0
-    mid = 0.5 * (spec["shear_part_bottom"] + spec["shear_part_top"]) * 1e-3
-    f["prepeak_height"] = float(np.abs(pre.y - mid).mean() * 1e3) if len(pre) else float("nan")
-    f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
     lo, hi = spec["shear_part_bottom"] * 1e-3, spec["shear_part_top"] * 1e-3
+    f["prepeak_height"] = float(np.abs(pre.y - 0.5 * (lo + hi)).mean() * 1e3) if len(pre) else float("nan")
+    f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
     sp = cracks[(cracks.y >= lo) & (cracks.y <= hi) & (np.abs(cracks.x - xs) <= 4 * band)] if len(cracks) else cracks
     f["band_offset"] = float((sp.x - xs).mean() * 1e3) if len(sp) else 0.0
     if len(sp) >= 3 and np.ptp(sp.y) > 0:
