@@ -582,7 +582,6 @@ def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatt
 def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
     """Four concrete cracks before the peak at 10, 30, 40 and 80 mm above or below the shear part's
     middle (150 mm) give 40 mm; a crack after the peak, a separation and a steel break do not count."""
-    import json
     import pandas as pd
     from postprocess.features import case_features
     spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
