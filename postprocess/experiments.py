@@ -17,6 +17,8 @@ VALUE_RANGES = {   # what a measured value may be, in the units of postprocess.f
     "softening_disp": (0.0, 100.0), "residual": (0.0, 2.0), "outside_fraction": (0.0, 1.0), "bending_first": (0.0, 1.0),
     "band_offset": (-1000.0, 1000.0), "band_angle": (-90.0, 90.0),
     "prepeak_height": (0.0, 1000.0),
+    "peak_travel": (0.0, 100.0),
+    "travel_ratio": (1.0, 1000.0),
     "fc": (0.0, 200.0), "E": (0.0, 100.0), "nu": (0.0, 0.5), "friction": (0.0, 5.0), "ft": (0.0, 50.0)}
 
 

@@ -10,6 +10,7 @@ import pandas as pd
 MPA = 1e6
 INITIAL_FIT_FRACTION = 0.3   # initial stiffness: fit of tau-gamma below this fraction of the peak
 SOFTENING_LEVEL = 0.75       # softening: plate travel from the peak until tau falls to this fraction
+HALF_PEAK = 0.5             # travel ratio: travel at the peak over the travel at this fraction of it
 BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
 
 FEATURES = {   # name: (unit, what it measures)
@@ -18,6 +19,8 @@ FEATURES = {   # name: (unit, what it measures)
     "onset_tau": ("N/mm2", "tau at the first concrete crack"),
     "peak_tau": ("N/mm2", "peak of tau = P / shear-plane area"),
     "gamma_peak": ("1e-6", "gauge shear strain at the peak"),
+    "peak_travel": ("mm", "plate travel at the peak"),
+    "travel_ratio": ("-", "plate travel at the peak over the travel at half the peak (2 for a linear rise)"),
     "softening_disp": ("mm", "plate travel from the peak to 75 % of it"),
     "residual": ("-", "final tau over peak tau"),
     "outside_fraction": ("-", "fraction of the concrete cracks before the peak that lie off the shear plane"),
@@ -80,6 +83,15 @@ def plate_stiffness(hist):
     return float(np.polyfit(h.displacement[sel] * 1e3, h.tau[sel], 1)[0]) / MPA
 
 
+def travel_at(hist, tau):
+    """Plate travel where tau first reaches `tau`, interpolated between the history rows around it."""
+    t, d = hist.tau.to_numpy(), hist.displacement.to_numpy()
+    j = int(np.flatnonzero(t >= tau)[0])
+    if j == 0:
+        return float(d[0])
+    return float(np.interp(tau, t[j - 1:j + 1], d[j - 1:j + 1]))
+
+
 def concrete_cracks(events):
     """Breaks of concrete links (a separation beyond L_ut is not a new crack)."""
     return events[(events.link_class == "concrete") & (events["mode"] != "separation")] if len(events) else events
@@ -111,6 +123,9 @@ def case_features(folder):
     peak = float(h.tau[ip]) / MPA
     cracks = concrete_cracks(ev)
     f = {"initial_stiffness": initial_stiffness(h), "plate_stiffness": plate_stiffness(h), "peak_tau": peak, "gamma_peak": float(h.gamma[ip]) * 1e6}
+    f["peak_travel"] = float(h.displacement[ip]) * 1e3
+    half = travel_at(h, HALF_PEAK * h.tau[ip])
+    f["travel_ratio"] = float(h.displacement[ip] / half) if half > 0 else float("nan")
     f["onset_tau"] = float("nan")
     if len(cracks):   # the history row at or just after the first crack
         after = h[h.step >= int(cracks.step.min())]

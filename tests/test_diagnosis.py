@@ -596,3 +596,19 @@ def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
           (600, 0.10, 0.290, "concrete", "tension_cutoff")]
     pd.DataFrame(ev, columns=["step", "x", "y", "link_class", "mode"]).to_csv(tmp_path / "events.csv", index=False)
     assert case_features(tmp_path)["prepeak_height"] == pytest.approx(40.0)
+
+
+def test_travel_ratio_interpolates_the_half_peak_travel(tmp_path):
+    """tau rises 0.6 N/mm2 per 0.1 um of plate travel to 2.4, then slower to its peak of 4 at 1 um:
+    half the peak (2) is reached at 0.3333 um, between two history rows, so the ratio is 3 (2 for a
+    linear rise), and the peak travel 1e-3 mm."""
+    import pandas as pd
+    from postprocess.features import case_features
+    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
+    disp = np.arange(13) * 1e-7
+    tau = np.array([0.0, 0.6, 1.2, 1.8, 2.4, 2.7, 3.0, 3.3, 3.6, 3.8, 4.0, 3.0, 2.0]) * 1e6
+    pd.DataFrame({"step": np.arange(13) * 100, "tau": tau, "gamma": disp, "displacement": disp}).to_csv(
+        tmp_path / "history.csv", index=False)
+    f = case_features(tmp_path)
+    assert f["travel_ratio"] == pytest.approx(3.0) and f["peak_travel"] == pytest.approx(1e-3)
