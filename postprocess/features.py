@@ -10,7 +10,7 @@ import pandas as pd
 MPA = 1e6
 INITIAL_FIT_FRACTION = 0.3   # initial stiffness: fit of tau-gamma below this fraction of the peak
 SOFTENING_LEVEL = 0.75       # softening: plate travel from the peak until tau falls to this fraction
-HALF_PEAK = 0.5             # travel ratio: travel at the peak over the travel at this fraction of it
+HALF_PEAK = 0.5              # travel ratio: travel at the peak over the travel at this fraction of it
 BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
 
 FEATURES = {   # name: (unit, what it measures)
