@@ -90,6 +90,17 @@ def intervals(J, logk, sd_logq, dof=None):
     return np.exp(logk - z * sd), np.exp(logk + z * sd), sd
 
 
+def clear_misses(macro, target, tolerance):
+    """The quantities whose seed mean misses the target by more than its tolerance plus one
+    standard error of that mean: more seeds would not bring them within (a screening's verdict)."""
+    out = []
+    for q, s in summary({q: macro[q] for q in QUANTITIES}).items():
+        scale = 1.0 if q == "mu" else target[q]   # mu's tolerance is absolute, the others' relative
+        if abs(s["mean"] - target[q]) / scale > tolerance[q] + s["sd_of_mean"] / scale:
+            out.append(q)
+    return out
+
+
 def misfit(sim, target, tolerance):
     """Per quantity: relative error (mu: absolute) and whether it is within its tolerance."""
     out = {}

@@ -105,6 +105,60 @@ def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the
     assert np.all(np.abs(fine["logk"] - coarse["logk"]) > 0.02)     # the finer specimen moved every factor
 
 
+def test_clear_miss_is_a_miss_beyond_tolerance_and_scatter():
+    """Peak 5.0 against 5.4 misses by 7.4 %: beyond 5 % + a standard error of 1.2 % (sd 0.115 over
+    4 seeds), within 5 % + 4.6 % (sd 0.46); mu (absolute) 0.50 against 0.43 misses by 0.07."""
+    target, tol = {"peak_tau": 5.4, "mu": 0.43, "ft": 2.0}, {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
+    def macro(peaks, mus):
+        return {"peak_tau": np.array(peaks), "mu": np.array(mus), "ft": np.full(4, 2.0)}
+    assert det.clear_misses(macro([4.9, 5.1, 4.9, 5.1], [0.43] * 4), target, tol) == ["peak_tau"]
+    assert det.clear_misses(macro([4.6, 5.4, 4.6, 5.4], [0.43] * 4), target, tol) == []
+    assert det.clear_misses(macro([5.4] * 4, [0.49, 0.51, 0.49, 0.51]), target, tol) == ["mu"]
+    assert det.clear_misses(macro([5.4] * 4, [0.40, 0.56, 0.40, 0.56]), target, tol) == []
+
+
+class SeededFakeTests(FakeTests):
+    """FakeTests over named seeds, each with its own fixed scatter at every point (paired, as
+    a seed's packing is), running a subset when asked."""
+
+    def __init__(self, base, bias, seeds):
+        super().__init__(base, bias)
+        self.cfg, self.seeds_run = {"seeds": list(seeds)}, []
+
+    def run(self, mats, label, effect=None, seeds=None):
+        seeds = sorted(seeds or self.cfg["seeds"])
+        self.labels.append(label)
+        self.seeds_run.append(len(seeds))
+        noise = np.array([np.random.default_rng(s).normal(0, 0.03, 3) for s in seeds])
+        out = []
+        for m in mats:
+            q = model(np.log([m[p] / self.base[p] for p in det.PARAMETERS]), n=len(seeds))
+            out.append({k: v * np.exp(self.bias[i] + noise[:, i]) for i, (k, v) in enumerate(q.items())})
+        return out
+
+
+def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one():
+    """With screen_seeds 4 of 8, the first check on the biased specimen (the bias shows beyond
+    tolerance and scatter) stops after 4 seeds and still steers the next step; the check that
+    meets runs all 8 (the 4 again, reused by hash in the real runner), and it is the answer."""
+    from yade_scripts.determine import search
+    base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
+    truth = np.log([1.3, 0.8, 1.1])
+    target = dict(zip(det.QUANTITIES, np.exp(Q0 + A @ truth + 0.1 * truth ** 2)))
+    noise = {q: 0.02 * v for q, v in target.items()}
+    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
+           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
+    fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
+    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4}, "f", "fine",
+                  start=(coarse["logk"], coarse["J"]))
+    first = fine["history"][0]
+    assert first["seeds"] == 4 and "peak_tau" in first["screened_out"] and fine_tests.seeds_run[0] == 4
+    assert fine["within"] and fine["sim"]["peak_tau"]["n"] == 8
+    assert fine["history"][fine["best"]]["seeds"] == 8 and not fine["history"][fine["best"]]["screened_out"]
+    assert len(fine["history"]) >= 2 and fine_tests.seeds_run[-1] == 8
+
+
 def test_determined_set_file_is_a_material_set_the_study_can_load(tmp_path):
     """material.json of a determination: the scaled set minus what a set file does not hold
     (mechanisms at their default are left out, as the paper sets leave them out)."""
@@ -121,7 +175,7 @@ def test_determined_set_file_is_a_material_set_the_study_can_load(tmp_path):
 
 
 def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
-    """The refine block gives the last stage its specimen, checks and seeds; without its own seeds
+    """The refine block gives the last stage its specimen, checks, seeds and screening; without its own seeds
     it keeps the search's, and without a refine block the search is the last stage."""
     import json
     from yade_scripts.cases import ROOT
@@ -130,8 +184,10 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     stage, fine = final_stage(cfg, spec, "determine.json")
     assert fine["radius"] == cfg["refine"]["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
     assert stage["seeds"] == cfg["refine"]["seeds"] and stage["max_iterations"] == cfg["refine"]["max_iterations"]
+    assert stage["screen_seeds"] == cfg["refine"]["screen_seeds"]
     raw = json.loads((ROOT / "configs/determine.json").read_text())
     raw["refine"].pop("seeds")
+    raw["refine"].pop("screen_seeds")   # 4 of the search's 4 seeds would screen nothing
     p = tmp_path / "det.json"
     p.write_text(json.dumps(raw))
     cfg2, (spec2, _) = load_config(p)

@@ -370,6 +370,9 @@ DET = json.loads((ROOT / "configs/determine.json").read_text())
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iters": 3}}, "refine.max_iters"),     # misspelt
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 0}}, "refine.max_iterations"),
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "seeds": [1, 2, 3]}}, "refine.seeds"),
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "seeds": [1, 2, 3, 4], "screen_seeds": 4}},
+     "refine.screen_seeds"),                                                                          # not fewer than the seeds
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "screen_seeds": 1}}, "refine.screen_seeds"),
     ({"bounds": [1.2, 5.0]}, "bounds"),
 ])
 def test_bad_determination_config_names_file_and_field(tmp_path, over, field):

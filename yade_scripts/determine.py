@@ -46,7 +46,9 @@ SCHEMA = {
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
     # checks on a finer specimen from the coarse one's answer: the determined set holds at that resolution
     "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10),
-                                     "seeds": optional(list_of(SEED, 4, 20, distinct=True), None)})), None),
+                                     "seeds": optional(list_of(SEED, 4, 20, distinct=True), None),
+                                     # a check runs these first of its seeds; a clear miss there skips the rest
+                                     "screen_seeds": optional(nullable(integer(2, 19)), None)})), None),
 }
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
@@ -60,7 +62,10 @@ def load_config(path):
     if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
         raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
     base = read_base(cfg, src)
-    final_stage(cfg, base[0], src)   # a bad refine specimen is named before any run
+    stage, _ = final_stage(cfg, base[0], src)   # a bad refine specimen is named before any run
+    if stage.get("screen_seeds") and stage["screen_seeds"] >= len(stage["seeds"]):
+        raise ConfigError(src, "refine.screen_seeds", f"fewer than the refine stage's {len(stage['seeds'])} seeds",
+                          stage["screen_seeds"])
     return cfg, base
 
 
@@ -71,7 +76,8 @@ def final_stage(cfg, spec, src):
     if not ref:
         return cfg, spec
     over = {**cfg["specimen_overrides"], **ref["specimen_overrides"]}
-    return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"]},
+    return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"],
+             "screen_seeds": ref.get("screen_seeds")},
             read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0])
 
 
@@ -101,10 +107,11 @@ class Tests:
         self.runs = 0                    # simulations this invocation ran
         self.used, self.cpu_s = set(), 0.0   # every simulation the answer rests on (reused ones too), their run time
 
-    def cases(self, mat, effect=None):
-        """The cases of one material set; effect (name, u): every case with it (materials/effects.json)."""
+    def cases(self, mat, effect=None, seeds=None):
+        """The cases of one material set over `seeds` (the config's if None); effect (name, u):
+        every case with it (materials/effects.json)."""
         out = []
-        for seed in self.cfg["seeds"]:
+        for seed in seeds or self.cfg["seeds"]:
             sp = {**self.spec, "seed": seed}
             for sn in [0.0] + list(self.cfg["lateral_stress"]):
                 c = make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading)
@@ -118,9 +125,10 @@ class Tests:
             out = [with_effect(c, *effect) for c in out]
         return out
 
-    def run(self, mats, label, effect=None):
-        """Per-seed macro values of each material set (dicts), running what is not finished."""
-        groups = [self.cases(m, effect) for m in mats]
+    def run(self, mats, label, effect=None, seeds=None):
+        """Per-seed macro values of each material set (dicts, in seed order), running what is not
+        finished; over `seeds` (the config's if None)."""
+        groups = [self.cases(m, effect, seeds) for m in mats]
         results, todo = run_sweep([c for g in groups for c in g], self.dir, self.cfg["workers"], self.cfg.get("scheduler"),
                                   label=label)
         self.runs += len(todo)
@@ -173,6 +181,9 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     region, Broyden updates, at most cfg['max_iterations'] checks. Every run is reused by hash, so
     the Jacobian at one base set and effect is made once for all records. `start` = (log k, J),
     from a search on a cheaper specimen: the first check is that point, the Jacobian that one's.
+    With cfg['screen_seeds'] = n, a check (but the last) runs its first n seeds first and stops
+    there when they miss a target beyond its tolerance and their scatter (det.clear_misses):
+    such a point only steers the next step, it is never the answer.
 
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
     intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
@@ -181,29 +192,40 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     logq_t = np.log([target[q] for q in det.QUANTITIES])
     if start is None:
         lk = np.zeros(len(det.PARAMETERS))
-        J, center = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
-        lq = mean_log(center)
+        J, prev = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
     else:
-        lk, J = np.asarray(start[0], float), np.asarray(start[1], float)
+        (lk, J), prev = (np.asarray(v, float) for v in start), None
+    screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
     history, checked = [], []
     for it in range(cfg["max_iterations"]):
-        if it == 0 and start is not None:
+        if prev is None:
             new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
         else:
-            new_lk, at_bound, _ = det.solve(J, lq, lk, logq_t, cfg["bounds"])
+            new_lk, at_bound, _ = det.solve(J, mean_log(prev), lk, logq_t, cfg["bounds"])
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
-        (m,) = positive(tests.run([scaled(base, new_lk, name)], f"{label}: check {it + 1}", effect), label)
+        mat, missed = scaled(base, new_lk, name), []
+        if screen and it < cfg["max_iterations"] - 1:
+            (m,) = positive(tests.run([mat], f"{label}: check {it + 1}, first {len(screen)} seeds", effect, screen), label)
+            missed = det.clear_misses(m, target, cfg["tolerance"])
+        if not missed:
+            (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
         history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
-                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound})
+                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
+                        "seeds": sim["peak_tau"]["n"], "screened_out": missed})
         print(f"{label}: check {it + 1}: " + ", ".join(
-            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES), flush=True)
-        checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit, at_bound))
-        if it > 0 or start is None:   # a secant needs two points on this specimen
-            J = det.broyden(J, new_lk - lk, mean_log(m) - lq)
-        lq, lk = mean_log(m), new_lk
-        if all(f["within"] for f in fit.values()):
+            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES)
+            + (f"; missed on its first {len(screen)} seeds ({', '.join(missed)}), the rest not run" if missed else ""),
+            flush=True)
+        if not missed:
+            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit,
+                            at_bound))
+        if prev is not None:   # a secant needs two points on this specimen: over the seeds both ran (paired)
+            n = min(len(prev["peak_tau"]), len(m["peak_tau"]))
+            J = det.broyden(J, new_lk - lk, mean_log(m, n) - mean_log(prev, n))
+        prev, lk = m, new_lk
+        if not missed and all(f["within"] for f in fit.values()):
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
     _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record
     # interval: seed scatter of the simulated means and the record's noise, both relative (log), around
@@ -227,9 +249,9 @@ def jacobian_at(tests, base, lk, d, name, label, effect=None):
     return det.jacobian(center, dict(zip(det.PARAMETERS, moved)), d), center
 
 
-def mean_log(macro):
-    """log of each quantity's mean over the seeds."""
-    return np.log([np.mean(macro[q]) for q in det.QUANTITIES])
+def mean_log(macro, n=None):
+    """log of each quantity's mean over the seeds (the first n, in seed order, if given)."""
+    return np.log([np.mean(macro[q][:n]) for q in det.QUANTITIES])
 
 
 def positive(macros, label):
