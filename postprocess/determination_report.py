@@ -65,10 +65,13 @@ def write_report(out, s):
     if len(stages) > 1:
         md += [f"The search ran on {stages[0]['radius_mm']:g} mm disks; its answer and Jacobian started the checks "
                f"on {stages[-1]['radius_mm']:g} mm disks, where the determined set and its intervals come from. "
-               "Each row is one check: the seed means at those factors.", ""]
-    md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"], **{f"{q}": h["simulated"][q] for q in QUANTITIES},
+               "Each row is one check: the seed means at those factors. A check over fewer seeds than its "
+               "stage's missed a target clearly on them, so the rest were not run (refine.screen_seeds).", ""]
+    md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"],
+                     "seeds": h.get("seeds") or len(st.get("seeds") or s["specimen"]["seeds"]),   # older summaries: all
+                     **{f"{q}": h["simulated"][q] for q in QUANTITIES},
                      **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for st in stages for h in st["iterations"]],
-                   ["radius_mm", "check"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
+                   ["radius_mm", "check", "seeds"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
                    {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]} | {"radius_mm": "{:g}"})
     md += ["", f"![targets]({fig_targets(s, figs)}) ![parameters]({fig_parameters(s, figs)})"]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
