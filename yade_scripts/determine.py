@@ -207,6 +207,9 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         if screen and it < cfg["max_iterations"] - 1:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}, first {len(screen)} seeds", effect, screen), label)
             missed = det.clear_misses(m, target, cfg["tolerance"])
+            if not missed:
+                print(f"{label}: check {it + 1}: no clear miss on its first {len(screen)} seeds (" + ", ".join(
+                    f"{q} {np.mean(m[q]):.3f}" for q in det.QUANTITIES) + "), so the rest run", flush=True)
         if not missed:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
