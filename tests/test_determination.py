@@ -213,3 +213,19 @@ def test_search_names_a_target_no_factor_in_the_bounds_reaches(ft_factor, out_of
     assert r["out_of_reach"] is out_of_reach
     assert ("ft" in r["unmet"]) is out_of_reach and bool(r["unmet"]) is out_of_reach
     assert ("ft" in r["at_bound"]) is out_of_reach
+
+
+def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
+    """The first seeds of a check are the same cases (same hashes) as in the check over all seeds,
+    so a full check after a screening runs only the other seeds."""
+    from materials import params
+    from yade_scripts.cases import ROOT
+    from yade_scripts.determine import Tests, final_stage, load_config
+    cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
+    stage, fine = final_stage(cfg, spec, "determine.json")
+    tests = Tests(stage, fine, loading, tmp_path)
+    mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
+    screen = sorted(stage["seeds"])[:stage["screen_seeds"]]
+    ids = [c["case_id"] for c in tests.cases(mat, seeds=screen)]
+    every = [c["case_id"] for c in tests.cases(mat)]
+    assert len(ids) == 3 * len(screen) and set(ids) < set(every) and len(every) == 3 * len(stage["seeds"])
