@@ -18,7 +18,7 @@ from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
-from yade_scripts.model.law import EVENT_FIELDS, SteelLink, scalar_forces
+from yade_scripts.model.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
 from yade_scripts.model.plates import PlateFriction
 from yade_scripts.model.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
@@ -102,8 +102,7 @@ class ShearTest:
                     self.edge_forces[ids[k]] = self.edge_forces.get(ids[k], 0.0) + sign * f
         self.plate_velocity(0.0)
         self.gauges = g.gauge_points()
-        self._link_index = self.a.law.index   # (a < b) -> link number
-        self._pass_at, self._pass = None, None   # interactions_now's pass at step _pass_at
+        self._link_set = set(self.a.links)   # snapshot() tells links from contacts by it
 
     def plate_velocity(self, v):
         for k in self.geo.load:   # x is the plate's friction's (yade_scripts/model/plates.py) or held at 0
@@ -154,38 +153,26 @@ class ShearTest:
         out["gamma"] = 2 * out["eps_45"] - out["eps_0"] - out["eps_90"]
         return out
 
-    def interactions_now(self, forces):
-        """One pass over the real interactions, kept for this step: the elastic energy and, with
-        forces, each link's (Fn, Fs) (0 once erased) and the other contacts' (id1, id2, Fn, Fs). A
-        history row that takes a snapshot asks for forces once for both (a Python pass is slow)."""
-        if self._pass_at == O.iter and (self._pass[1] is not None or not forces):
-            return self._pass
-        e, fn, fs, contacts = 0.0, None, None, None
-        if forces:
-            fn, fs, contacts = np.zeros(len(self._link_index)), np.zeros(len(self._link_index)), []
+    def elastic_energy(self):
+        e = 0.0
         for i in O.interactions:
-            if not i.isReal:
-                continue
             p = i.phys
             e += 0.5 * (p.normalForce.squaredNorm() / p.kn + (p.shearForce.squaredNorm() / p.ks if p.ks > 0 else 0))
-            if forces:
-                f = scalar_forces(i)
-                k = self._link_index.get((min(i.id1, i.id2), max(i.id1, i.id2)))
-                if k is None:
-                    contacts.append((i.id1, i.id2) + f)
-                else:
-                    fn[k], fs[k] = f
-        self._pass_at, self._pass = O.iter, (e, fn, fs, contacts)
-        return self._pass
-
-    def elastic_energy(self):
-        return self.interactions_now(forces=False)[0]
+        return e
 
     def snapshot(self, stage_info):
         """Positions, link forces and states, contacts now (in memory; write_snapshot saves it)."""
         law = self.a.law
-        _, fn, fs, contacts = self.interactions_now(forces=True)
-        return dict(xy0=self.geo.xy, xy=self.a.positions(), links=np.array(law.links), Fn=fn.copy(), Fs=fs.copy(),
+        links = np.array(law.links)
+        fn = np.zeros(len(links))
+        fs = np.zeros(len(links))
+        for k, (a, b) in enumerate(law.links):
+            i = real_interaction(a, b)
+            if i is not None:
+                fn[k], fs[k] = scalar_forces(i)
+        contacts = [(i.id1, i.id2) + scalar_forces(i) for i in O.interactions
+                    if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
+        return dict(xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
                     state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
                     radius=self.geo.radius, radii=self.geo.radii, step=O.iter, **stage_info)
 
@@ -256,14 +243,13 @@ class ShearTest:
             P = self.load_force() - self.P0  # the specimen pushes the plate up: > 0; zeroed after preload
             tau = P / self.geo.shear_plane_area
             counts = self.a.law.counts()
-            n_ev = sum(counts.values())
-            snapshot_now = P > self.peak or (self.first_crack_step is None and n_ev > 0)
             hw.writerow({"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
                          "plate_velocity": v, **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
-                         "elastic_energy": self.interactions_now(forces=snapshot_now)[0],
+                         "elastic_energy": self.elastic_energy(),
                          "intact_links": sum(1 for s in self.a.law.state if s == 0),
                          **{f"n_{m}": counts[m] for m in ALL_MODES}})
             hf.flush()
+            n_ev = sum(counts.values())
             if self.first_crack_step is None and n_ev > 0:
                 self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}))
                 self.first_crack_step = O.iter
