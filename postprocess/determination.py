@@ -92,7 +92,7 @@ def intervals(J, logk, sd_logq, dof=None):
 
 def clear_misses(macro, target, tolerance):
     """The quantities whose seed mean misses the target by more than its tolerance plus one
-    standard error of that mean: more seeds would not bring them within (a screening's verdict)."""
+    standard error of that mean, which more seeds are unlikely to bring within (a screening's verdict)."""
     out = []
     for q, s in summary({q: macro[q] for q in QUANTITIES}).items():
         scale = 1.0 if q == "mu" else target[q]   # mu's tolerance is absolute, the others' relative
