@@ -83,16 +83,22 @@ class FakeTests:
         return out
 
 
-def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the_target():
-    """The coarse search meets the target on its specimen; the finer one, 8-12 % off in log q,
-    starts with the coarse answer as its first check (no Jacobian runs) and ends within tolerance."""
-    from yade_scripts.determine import search
+def refine_problem():
+    """A record set, its target from the model at known factors, its noise and a search config."""
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     truth = np.log([1.3, 0.8, 1.1])
     target = dict(zip(det.QUANTITIES, np.exp(Q0 + A @ truth + 0.1 * truth ** 2)))
     noise = {q: 0.02 * v for q, v in target.items()}
     cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
            "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    return base, target, noise, cfg
+
+
+def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the_target():
+    """The coarse search meets the target on its specimen; the finer one, 8-12 % off in log q,
+    starts with the coarse answer as its first check (no Jacobian runs) and ends within tolerance."""
+    from yade_scripts.determine import search
+    base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     assert coarse["within"]
     fine_tests = FakeTests(base, bias=[0.12, -0.08, 0.1])
@@ -142,12 +148,7 @@ def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one()
     tolerance and scatter) stops after 4 seeds and still steers the next step; the check that
     meets runs all 8 (the 4 again, reused by hash in the real runner), and it is the answer."""
     from yade_scripts.determine import search
-    base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
-    truth = np.log([1.3, 0.8, 1.1])
-    target = dict(zip(det.QUANTITIES, np.exp(Q0 + A @ truth + 0.1 * truth ** 2)))
-    noise = {q: 0.02 * v for q, v in target.items()}
-    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
-           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
     fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4}, "f", "fine",
