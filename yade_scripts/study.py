@@ -129,6 +129,16 @@ def running_progress(out, case_ids):
     return lines
 
 
+def longest_first(cases):
+    """The cases in the order of their expected run time, longest first: finer disks first (more
+    disks, smaller steps), a shear test before a tension test (which stops at its first crack
+    band), a higher lateral stress first (a longer travel to its peak); a case without a radius last."""
+    def cost(c):
+        sp = c.get("specimen", {})
+        return (-sp.get("radius", float("inf")), c.get("test") != "tension", sp.get("lateral_stress", 0.0))
+    return sorted(cases, key=cost, reverse=True)
+
+
 def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", runner=run_case):
     """Run every case not finished yet on a Dask cluster; print progress; return (results, todo).
 
@@ -155,8 +165,9 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
         client = Client(scheduler or cluster)
         try:
             check_workers(client)
-            futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False)
-                    for c in todo]
+            order = longest_first(todo)   # the last cases of a sweep are short ones: no core idles long at its end
+            futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False,
+                                  priority=len(order) - i) for i, c in enumerate(order)]
             pending, n = set(futs), 0
             while pending:
                 try:
