@@ -90,15 +90,29 @@ def intervals(J, logk, sd_logq, dof=None):
     return np.exp(logk - z * sd), np.exp(logk + z * sd), sd
 
 
-def clear_misses(macro, target, tolerance):
-    """The quantities whose seed mean misses the target by more than its tolerance plus one
-    standard error of that mean, which more seeds are unlikely to bring within (a screening's verdict)."""
-    out = []
-    for q, s in summary({q: macro[q] for q in QUANTITIES}).items():
+def chances_to_meet(macro, target, tolerance, n_full):
+    """Per quantity, the chance that its mean over all n_full seeds will meet the tolerance, given
+    the first seeds' values (macro). The other seeds' mean is predicted from these, with a flat prior
+    on the true mean: the full mean is then their mean plus a Student-t error (n - 1 dof) of scale
+    sd * sqrt((n_full - n) / (n_full n)), which is sd / sqrt(8) for 4 seeds of 8."""
+    out = {}
+    for q in QUANTITIES:
+        v = np.asarray(macro[q], float)
+        n = len(v)
         scale = 1.0 if q == "mu" else target[q]   # mu's tolerance is absolute, the others' relative
-        if abs(s["mean"] - target[q]) / scale > tolerance[q] + s["sd_of_mean"] / scale:
-            out.append(q)
+        lo, hi = target[q] - tolerance[q] * scale, target[q] + tolerance[q] * scale
+        s = float(np.std(v, ddof=1)) * np.sqrt((n_full - n) / (n_full * n))
+        m = float(np.mean(v))
+        out[q] = float(lo <= m <= hi) if s == 0 else float(stats.t.cdf((hi - m) / s, n - 1) - stats.t.cdf((lo - m) / s, n - 1))
     return out
+
+
+def screened_out(chances, least):
+    """A screening's verdict: the quantities that keep the chance of meeting every target (the
+    product of theirs) below `least`, those below one half or else the least likely; [] = run the rest."""
+    if float(np.prod(list(chances.values()))) >= least:
+        return []
+    return [q for q, c in chances.items() if c < 0.5] or [min(chances, key=chances.get)]
 
 
 def misfit(sim, target, tolerance):

@@ -66,7 +66,8 @@ def write_report(out, s):
         md += [f"The search ran on {stages[0]['radius_mm']:g} mm disks; its answer and Jacobian started the checks "
                f"on {stages[-1]['radius_mm']:g} mm disks, where the determined set and its intervals come from. "
                "Each row is one check: the seed means at those factors. A check over fewer seeds than its "
-               "stage's missed a target clearly on them, so the rest were not run (refine.screen_seeds).", ""]
+               "stage's gave the mean over all of them too small a chance of meeting every target, so the rest "
+               "were not run (refine.screen_seeds, refine.screen_chance).", ""]
     md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"],
                      "seeds": h.get("seeds") or len(st.get("seeds") or s["specimen"]["seeds"]),   # older summaries: all
                      **{f"{q}": h["simulated"][q] for q in QUANTITIES},

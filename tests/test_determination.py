@@ -111,16 +111,33 @@ def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the
     assert np.all(np.abs(fine["logk"] - coarse["logk"]) > 0.02)     # the finer specimen moved every factor
 
 
-def test_clear_miss_is_a_miss_beyond_tolerance_and_scatter():
-    """Peak 5.0 against 5.4 misses by 7.4 %: beyond 5 % + a standard error of 1.2 % (sd 0.115 over
-    4 seeds), within 5 % + 4.6 % (sd 0.46); mu (absolute) 0.50 against 0.43 misses by 0.07."""
+def t3_cdf(t):
+    """Student's t with 3 dof in closed form (not scipy's)."""
+    x = t / np.sqrt(3)
+    return 0.5 + (x / (1 + x * x) + np.arctan(x)) / np.pi
+
+
+def test_chance_to_meet_is_the_full_mean_predicted_from_the_first_seeds():
+    """4 of 8 seeds: the full mean is theirs plus a t(3) error of scale sd / sqrt(8). Peak seeds
+    5.0 +- 0.2 (sd 0.2309, scale 0.08165) against 5.4 +- 5 % = [5.13, 5.67]: the chance is
+    F(8.206) - F(1.592) = 0.998 - 0.895 = 0.103; ft 2.0 +- 0.1 (scale 0.0408) within +-0.1:
+    2 F(2.449) - 1 = 0.908; mu (an absolute tolerance) 0.43 in every seed: certain."""
     target, tol = {"peak_tau": 5.4, "mu": 0.43, "ft": 2.0}, {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
-    def macro(peaks, mus):
-        return {"peak_tau": np.array(peaks), "mu": np.array(mus), "ft": np.full(4, 2.0)}
-    assert det.clear_misses(macro([4.9, 5.1, 4.9, 5.1], [0.43] * 4), target, tol) == ["peak_tau"]
-    assert det.clear_misses(macro([4.6, 5.4, 4.6, 5.4], [0.43] * 4), target, tol) == []
-    assert det.clear_misses(macro([5.4] * 4, [0.49, 0.51, 0.49, 0.51]), target, tol) == ["mu"]
-    assert det.clear_misses(macro([5.4] * 4, [0.40, 0.56, 0.40, 0.56]), target, tol) == []
+    macro = {"peak_tau": np.array([4.8, 5.2, 4.8, 5.2]), "mu": np.full(4, 0.43), "ft": np.array([1.9, 2.1, 1.9, 2.1])}
+    c = det.chances_to_meet(macro, target, tol, 8)
+    scale = np.std([4.8, 5.2, 4.8, 5.2], ddof=1) / np.sqrt(8)
+    assert c["peak_tau"] == pytest.approx(t3_cdf(0.67 / scale) - t3_cdf(0.13 / scale), rel=1e-6)
+    assert c["peak_tau"] == pytest.approx(0.103, abs=0.001)
+    assert c["ft"] == pytest.approx(2 * t3_cdf(0.1 / (scale / 2)) - 1, rel=1e-6) and c["ft"] == pytest.approx(0.908, abs=0.001)
+    assert c["mu"] == 1.0
+    assert det.chances_to_meet(macro, target, tol, 4)["peak_tau"] == 0.0   # all 8 of 8 ran: nothing left to vary
+
+
+def test_screening_stops_a_check_whose_chance_to_meet_every_target_is_below_the_threshold():
+    assert det.screened_out({"peak_tau": 0.10, "mu": 1.0, "ft": 0.74}, 0.5) == ["peak_tau"]
+    assert det.screened_out({"peak_tau": 0.8, "mu": 0.8, "ft": 0.7}, 0.5) == ["ft"]  # 0.448 stops at 0.5 (the least likely),
+    assert det.screened_out({"peak_tau": 0.8, "mu": 0.8, "ft": 0.7}, 0.44) == []     # not at 0.44
+    assert det.screened_out({"peak_tau": 0.3, "mu": 0.4, "ft": 0.9}, 0.5) == ["peak_tau", "mu"]
 
 
 class SeededFakeTests(FakeTests):
@@ -151,7 +168,7 @@ def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one()
     base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
-    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4}, "f", "fine",
+    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4, "screen_chance": 0.5}, "f", "fine",
                   start=(coarse["logk"], coarse["J"]))
     first = fine["history"][0]
     assert first["seeds"] == 4 and "peak_tau" in first["screened_out"] and fine_tests.seeds_run[0] == 4

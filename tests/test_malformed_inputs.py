@@ -373,6 +373,12 @@ DET = json.loads((ROOT / "configs/determine.json").read_text())
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "seeds": [1, 2, 3, 4], "screen_seeds": 4}},
      "refine.screen_seeds"),                                                                          # not fewer than the seeds
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "screen_seeds": 1}}, "refine.screen_seeds"),
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "seeds": [1, 2, 3, 4, 5], "screen_seeds": 4}},
+     "refine.screen_chance"),                                                                         # screening needs it
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "screen_seeds": 2, "screen_chance": 1.0}},
+     "refine.screen_chance"),                                                                         # (0, 1): 1 screens all
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "screen_seeds": 2, "screen_chance": "half"}},
+     "refine.screen_chance"),
     ({"bounds": [1.2, 5.0]}, "bounds"),
 ])
 def test_bad_determination_config_names_file_and_field(tmp_path, over, field):

@@ -48,7 +48,9 @@ SCHEMA = {
     "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10),
                                      "seeds": optional(list_of(SEED, 4, 20, distinct=True), None),
                                      # a check runs these first of its seeds; a clear miss there skips the rest
-                                     "screen_seeds": optional(nullable(integer(2, 19)), None)})), None),
+                                     "screen_seeds": optional(nullable(integer(2, 19)), None),
+                                     # ... and the rest only when the first give it at least this chance to meet
+                                     "screen_chance": optional(nullable(number(0.0, 1.0, lo_open=True, hi_open=True)), None)})), None),
 }
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
@@ -66,6 +68,9 @@ def load_config(path):
     if stage.get("screen_seeds") and stage["screen_seeds"] >= len(stage["seeds"]):
         raise ConfigError(src, "refine.screen_seeds", f"fewer than the refine stage's {len(stage['seeds'])} seeds",
                           stage["screen_seeds"])
+    if stage.get("screen_seeds") and stage["screen_chance"] is None:
+        raise ConfigError(src, "refine.screen_chance", "present with screen_seeds: a number in (0, 1), the least chance "
+                          "of meeting every target for which a screened check runs its other seeds")
     return cfg, base
 
 
@@ -77,7 +82,7 @@ def final_stage(cfg, spec, src):
         return cfg, spec
     over = {**cfg["specimen_overrides"], **ref["specimen_overrides"]}
     return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"],
-             "screen_seeds": ref.get("screen_seeds")},
+             "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance")},
             read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0])
 
 
@@ -182,8 +187,8 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     the Jacobian at one base set and effect is made once for all records. `start` = (log k, J),
     from a search on a cheaper specimen: the first check is that point, the Jacobian that one's.
     With cfg['screen_seeds'] = n, a check (but the last) runs its first n seeds first and stops
-    there when they miss a target beyond its tolerance and their scatter (det.clear_misses):
-    such a point only steers the next step, it is never the answer.
+    there when they give the mean over all seeds less than cfg['screen_chance'] of meeting every
+    target (det.chances_to_meet): such a point only steers the next step, it is never the answer.
 
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
     intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
@@ -203,23 +208,25 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         else:
             new_lk, at_bound, _ = det.solve(J, mean_log(prev), lk, logq_t, cfg["bounds"])
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
-        mat, missed = scaled(base, new_lk, name), []
+        mat, missed, chances = scaled(base, new_lk, name), [], None
         if screen and it < cfg["max_iterations"] - 1:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}, first {len(screen)} seeds", effect, screen), label)
-            missed = det.clear_misses(m, target, cfg["tolerance"])
-            if not missed:
-                print(f"{label}: check {it + 1}: no clear miss on its first {len(screen)} seeds (" + ", ".join(
-                    f"{q} {np.mean(m[q]):.3f}" for q in det.QUANTITIES) + "), so the rest run", flush=True)
+            chances = det.chances_to_meet(m, target, cfg["tolerance"], len(tests.cfg["seeds"]))
+            missed = det.screened_out(chances, cfg["screen_chance"])
+            print(f"{label}: check {it + 1}, first {len(screen)} seeds: " + ", ".join(
+                f"{q} {np.mean(m[q]):.3f} (chance to meet {chances[q]:.2f})" for q in det.QUANTITIES)
+                + ("" if missed else ", so the rest run"), flush=True)
         if not missed:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
         history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
                         "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
-                        "seeds": sim["peak_tau"]["n"], "screened_out": missed})
+                        "seeds": sim["peak_tau"]["n"], "screened_out": missed, "chances_to_meet": chances})
         print(f"{label}: check {it + 1}: " + ", ".join(
             f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES)
-            + (f"; missed on its first {len(screen)} seeds ({', '.join(missed)}), the rest not run" if missed else ""),
+            + (f"; too unlikely to meet on its first {len(screen)} seeds ({', '.join(missed)}), the rest not run"
+               if missed else ""),
             flush=True)
         if not missed:
             checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit,
