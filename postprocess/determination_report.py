@@ -41,6 +41,13 @@ def fig_parameters(s, figs):
     return savefig(fig, figs, "parameters")
 
 
+def chance_to_meet(check):
+    """The chance that a screened check's first seeds gave the mean over all its seeds of meeting
+    every target (the product over the quantities), None for a check that was not screened."""
+    c = check.get("chances_to_meet")
+    return float(np.prod(list(c.values()))) if c else None
+
+
 def write_report(out, s):
     figs = out / "figures"
     md = [f"# Determination of the link parameters: {s['record']}", "",
@@ -67,13 +74,16 @@ def write_report(out, s):
                f"on {stages[-1]['radius_mm']:g} mm disks, where the determined set and its intervals come from. "
                "Each row is one check: the seed means at those factors. A check over fewer seeds than its "
                "stage's gave the mean over all of them too small a chance of meeting every target, so the rest "
-               "were not run (refine.screen_seeds, refine.screen_chance).", ""]
+               "were not run (refine.screen_seeds, refine.screen_chance); chance_to_meet is that chance, as the "
+               "first seeds of a screened check gave it.", ""]
     md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"],
                      "seeds": h.get("seeds") or len(st.get("seeds") or s["specimen"]["seeds"]),   # older summaries: all
+                     "chance_to_meet": chance_to_meet(h),
                      **{f"{q}": h["simulated"][q] for q in QUANTITIES},
                      **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for st in stages for h in st["iterations"]],
-                   ["radius_mm", "check", "seeds"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
-                   {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]} | {"radius_mm": "{:g}"})
+                   ["radius_mm", "check", "seeds", "chance_to_meet"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
+                   {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]}
+                   | {"radius_mm": "{:g}", "chance_to_meet": "{:.2f}"})
     md += ["", f"![targets]({fig_targets(s, figs)}) ![parameters]({fig_parameters(s, figs)})"]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
     write_atomic(out / "index.html", to_html(md, f"determination {s['record']}"))

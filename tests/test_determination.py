@@ -247,3 +247,25 @@ def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
     ids = [c["case_id"] for c in tests.cases(mat, seeds=screen)]
     every = [c["case_id"] for c in tests.cases(mat)]
     assert len(ids) == 3 * len(screen) and set(ids) < set(every) and len(every) == 3 * len(stage["seeds"])
+
+
+def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
+    """The iterations table has a chance_to_meet column: the product of a screened check's chances
+    (0.27 x 0.56 x 0.81 = 0.122), '-' for a check that ran all its seeds without a screening."""
+    from postprocess.determination_report import write_report
+    sim = {"peak_tau": 4.15, "mu": 0.55, "ft": 2.12}
+    fac = dict(zip(det.PARAMETERS, [1.4, 0.5, 1.4]))
+    checks = [{"iteration": 1, "factors": fac, "simulated": sim, "seeds": 4, "screened_out": ["peak_tau"],
+               "chances_to_meet": {"peak_tau": 0.27, "mu": 0.56, "ft": 0.81}},
+              {"iteration": 2, "factors": fac, "simulated": sim, "seeds": 8, "screened_out": [], "chances_to_meet": None}]
+    s = {"record": "r", "verdict": "determined", "runs": 3, "wall_s": 10.0, "runs_used": 3, "cpu_s": 60.0,
+         "specimen": {"radius_mm": 2.5, "seeds": list(range(8)), "lateral_stress": [2.0],
+                      "tension_block_mm": {"width": 200.0, "height": 300.0}},
+         "targets": sim, "noise": {q: 0.1 for q in sim}, "simulated": {q: {"mean": v, "sd": 0.1, "n": 8} for q, v in sim.items()},
+         "parameters": {p: {"value": 1.0, "lo": 0.9, "hi": 1.1, "factor": 1.0, "unit": "-"} for p in det.PARAMETERS},
+         "base_set": {"name": "b", **{p: 1.0 for p in det.PARAMETERS}}, "strength_cov": {"value": 0.1, "why": "x"},
+         "stages": [{"radius_mm": 5.0, "iterations": checks[1:]}, {"radius_mm": 2.5, "iterations": checks}]}
+    write_report(tmp_path, s)
+    rows = [ln for ln in (tmp_path / "index.md").read_text().splitlines() if ln.startswith("| 2.5 ") or ln.startswith("| 5 ")]
+    assert [r.split(" | ")[3] for r in rows] == ["-", "0.12", "-"]
+    assert "<th>chance_to_meet</th>" in (tmp_path / "index.html").read_text()
