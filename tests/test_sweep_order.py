@@ -18,6 +18,12 @@ def test_finer_disks_then_shear_then_higher_lateral_stress_first():
     assert [c["case_id"] for c in longest_first(cases)] == ["s25-sn2", "s25", "t25", "s5-sn2", "s5", "t5", "bare"]
 
 
+def test_a_slower_plate_runs_first_among_shear_tests_of_one_resolution():
+    slow, fast = case("slow", 2.5), case("fast", 2.5, 2.0)
+    slow["loading"], fast["loading"] = {"plate_velocity": 5.0}, {"plate_velocity": 10.0}
+    assert [c["case_id"] for c in longest_first([fast, case("t", 2.5, test="tension"), slow])] == ["slow", "fast", "t"]
+
+
 def test_equal_cases_keep_their_order():
     cases = [case(f"s{i}", 2.5) for i in range(5)]
     assert longest_first(cases) == cases

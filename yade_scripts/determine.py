@@ -47,7 +47,7 @@ SCHEMA = {
     # checks on a finer specimen from the coarse one's answer: the determined set holds at that resolution
     "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10),
                                      "seeds": optional(list_of(SEED, 4, 20, distinct=True), None),
-                                     # a check runs these first of its seeds; a clear miss there skips the rest
+                                     # a check runs these first of its seeds; too small a chance to meet there skips the rest
                                      "screen_seeds": optional(nullable(integer(2, 19)), None),
                                      # ... and the rest only when the first give it at least this chance to meet
                                      "screen_chance": optional(nullable(number(0.0, 1.0, lo_open=True, hi_open=True)), None)})), None),

@@ -132,10 +132,12 @@ def running_progress(out, case_ids):
 def longest_first(cases):
     """The cases in the order of their expected run time, longest first: finer disks first (more
     disks, smaller steps), a shear test before a tension test (which stops at its first crack
-    band), a higher lateral stress first (a longer travel to its peak); a case without a radius last."""
+    band), a slower plate first (more steps to the same travel), a higher lateral stress first
+    (a longer travel to its peak); a case without a radius last."""
     def cost(c):
-        sp = c.get("specimen", {})
-        return (-sp.get("radius", float("inf")), c.get("test") != "tension", sp.get("lateral_stress", 0.0))
+        sp, load = c.get("specimen", {}), c.get("loading", {})
+        return (-sp.get("radius", float("inf")), c.get("test") != "tension", -load.get("plate_velocity", float("inf")),
+                sp.get("lateral_stress", 0.0))
     return sorted(cases, key=cost, reverse=True)
 
 
