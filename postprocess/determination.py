@@ -96,21 +96,24 @@ def chances_to_meet(macro, target, tolerance, n_full):
     on the true mean: the full mean is then their mean plus a Student-t error (n - 1 dof) of scale
     sd * sqrt((n_full - n) / (n_full n)), which is sd / sqrt(8) for 4 seeds of 8."""
     out = {}
-    for q in QUANTITIES:
-        v = np.asarray(macro[q], float)
-        n = len(v)
+    for q, st in summary({q: macro[q] for q in QUANTITIES}).items():
+        n, m = st["n"], st["mean"]
         scale = 1.0 if q == "mu" else target[q]   # mu's tolerance is absolute, the others' relative
         lo, hi = target[q] - tolerance[q] * scale, target[q] + tolerance[q] * scale
-        s = float(np.std(v, ddof=1)) * np.sqrt((n_full - n) / (n_full * n))
-        m = float(np.mean(v))
+        s = st["sd"] * np.sqrt((n_full - n) / (n_full * n))
         out[q] = float(lo <= m <= hi) if s == 0 else float(stats.t.cdf((hi - m) / s, n - 1) - stats.t.cdf((lo - m) / s, n - 1))
     return out
+
+
+def joint_chance(chances):
+    """The chance of meeting every target: the product of the quantities' chances."""
+    return float(np.prod(list(chances.values())))
 
 
 def screened_out(chances, least):
     """A screening's verdict: the quantities that keep the chance of meeting every target (the
     product of theirs) below `least`, those below one half or else the least likely; [] = run the rest."""
-    if float(np.prod(list(chances.values()))) >= least:
+    if joint_chance(chances) >= least:
         return []
     return [q for q, c in chances.items() if c < 0.5] or [min(chances, key=chances.get)]
 

@@ -5,7 +5,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from postprocess.determination import PARAMETERS, QUANTITIES  # noqa: E402
+from postprocess.determination import PARAMETERS, QUANTITIES, joint_chance  # noqa: E402
 from postprocess.report import md_table, savefig, to_html  # noqa: E402
 from postprocess.results_io import write_atomic  # noqa: E402
 
@@ -41,13 +41,6 @@ def fig_parameters(s, figs):
     return savefig(fig, figs, "parameters")
 
 
-def chance_to_meet(check):
-    """The chance that a screened check's first seeds gave the mean over all its seeds of meeting
-    every target (the product over the quantities), None for a check that was not screened."""
-    c = check.get("chances_to_meet")
-    return float(np.prod(list(c.values()))) if c else None
-
-
 def write_report(out, s):
     figs = out / "figures"
     md = [f"# Determination of the link parameters: {s['record']}", "",
@@ -78,7 +71,7 @@ def write_report(out, s):
                "first seeds of a screened check gave it.", ""]
     md += md_table([{"radius_mm": st["radius_mm"], "check": h["iteration"],
                      "seeds": h.get("seeds") or len(st.get("seeds") or s["specimen"]["seeds"]),   # older summaries: all
-                     "chance_to_meet": chance_to_meet(h),
+                     "chance_to_meet": joint_chance(h["chances_to_meet"]) if h.get("chances_to_meet") else None,
                      **{f"{q}": h["simulated"][q] for q in QUANTITIES},
                      **{f"k_{p}": h["factors"][p] for p in PARAMETERS}} for st in stages for h in st["iterations"]],
                    ["radius_mm", "check", "seeds", "chance_to_meet"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
