@@ -18,7 +18,7 @@ from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
-from yade_scripts.model.law import EVENT_FIELDS, SteelLink, real_interaction, scalar_forces
+from yade_scripts.model.law import EVENT_FIELDS, SteelLink
 from yade_scripts.model.plates import PlateFriction
 from yade_scripts.model.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
@@ -37,6 +37,11 @@ def git_commit():
                               cwd=Path(__file__).parent).stdout.strip() or None
     except OSError:
         return None
+
+
+def spring_energy(p, nf, sf):
+    """Elastic energy of one interaction's normal and shear springs, from its forces nf, sf."""
+    return 0.5 * (nf.squaredNorm() / p.kn + (sf.squaredNorm() / p.ks if p.ks > 0 else 0))
 
 
 class ShearTest:
@@ -102,7 +107,7 @@ class ShearTest:
                     self.edge_forces[ids[k]] = self.edge_forces.get(ids[k], 0.0) + sign * f
         self.plate_velocity(0.0)
         self.gauges = g.gauge_points()
-        self._link_set = set(self.a.links)   # snapshot() tells links from contacts by it
+        self._link_index = {link: k for k, link in enumerate(self.a.links)}   # links from contacts, in snapshot()
 
     def plate_velocity(self, v):
         for k in self.geo.load:   # x is the plate's friction's (yade_scripts/model/plates.py) or held at 0
@@ -157,23 +162,34 @@ class ShearTest:
         e = 0.0
         for i in O.interactions:
             p = i.phys
-            e += 0.5 * (p.normalForce.squaredNorm() / p.kn + (p.shearForce.squaredNorm() / p.ks if p.ks > 0 else 0))
+            e += spring_energy(p, p.normalForce, p.shearForce)
         return e
 
-    def snapshot(self, stage_info):
-        """Positions, link forces and states, contacts now (in memory; write_snapshot saves it)."""
-        law = self.a.law
-        links = np.array(law.links)
-        fn = np.zeros(len(links))
-        fs = np.zeros(len(links))
-        for k, (a, b) in enumerate(law.links):
-            i = real_interaction(a, b)
-            if i is not None:
-                fn[k], fs[k] = scalar_forces(i)
-        contacts = [(i.id1, i.id2) + scalar_forces(i) for i in O.interactions
-                    if (min(i.id1, i.id2), max(i.id1, i.id2)) not in self._link_set]
-        return dict(xy0=self.geo.xy, xy=self.a.positions(), links=links, Fn=fn, Fs=fs,
-                    state=np.array(law.state), contacts=np.array(contacts).reshape(-1, 4),
+    def forces_and_energy(self):
+        """(Fn, Fs of every link (0 without a real interaction), the other real contacts as rows
+        (id1, id2, Fn, Fs), the elastic energy): one pass over the interactions, since reading a
+        YADE interaction from Python costs ~10 us and a full-size specimen has ~8000 of them."""
+        fn, fs = np.zeros(len(self.a.links)), np.zeros(len(self.a.links))
+        contacts, e = [], 0.0
+        for i in O.interactions:
+            n, p = i.geom.normal, i.phys
+            nf, sf = p.normalForce, p.shearForce
+            # as law.scalar_forces: Fn = nf . n, Fs = sf . (-ny, nx, 0), which is (n x sf)_z
+            f, s = nf.dot(n), n.cross(sf)[2]
+            k = self._link_index.get((i.id1, i.id2) if i.id1 < i.id2 else (i.id2, i.id1))
+            if k is None:
+                contacts.append((i.id1, i.id2, f, s))
+            else:
+                fn[k], fs[k] = f, s
+            e += spring_energy(p, nf, sf)
+        return fn, fs, np.array(contacts, float).reshape(-1, 4), e
+
+    def snapshot(self, stage_info, measured=None):
+        """Positions, link forces and states, contacts now (in memory; write_snapshot saves it);
+        measured: this step's forces_and_energy(), if already read."""
+        fn, fs, contacts, _ = measured or self.forces_and_energy()
+        return dict(xy0=self.geo.xy, xy=self.a.positions(), links=np.array(self.a.links), Fn=fn, Fs=fs,
+                    state=np.array(self.a.law.state), contacts=contacts,
                     radius=self.geo.radius, radii=self.geo.radii, step=O.iter, **stage_info)
 
     def write_snapshot(self, name, snap):
@@ -243,22 +259,24 @@ class ShearTest:
             P = self.load_force() - self.P0  # the specimen pushes the plate up: > 0; zeroed after preload
             tau = P / self.geo.shear_plane_area
             counts = self.a.law.counts()
+            rising = P > self.peak   # a new peak so far: its snapshot is kept, from the same pass as the energy
+            measured = self.forces_and_energy() if rising else None
             hw.writerow({"step": O.iter, "time": O.time, "load": P, "displacement": disp, "tau": tau,
                          "plate_velocity": v, **self.gauge_strains(), "kinetic_energy": utils.kineticEnergy(),
-                         "elastic_energy": self.elastic_energy(),
+                         "elastic_energy": measured[3] if rising else self.elastic_energy(),
                          "intact_links": sum(1 for s in self.a.law.state if s == 0),
                          **{f"n_{m}": counts[m] for m in ALL_MODES}})
             hf.flush()
             n_ev = sum(counts.values())
             if self.first_crack_step is None and n_ev > 0:
-                self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}))
+                self.write_snapshot("first_crack", self.snapshot({"load": P, "tau": tau}, measured))
                 self.first_crack_step = O.iter
             if not cracking and self.concrete_events(counts) > 0:
                 cracking, v = True, self.v
                 self.plate_velocity(v)
-            if P > self.peak:
+            if rising:
                 self.peak, self.peak_step, self.peak_disp = P, O.iter, disp
-                self.peak_snap, self.peak_written = self.snapshot({"load": P, "tau": tau}), False
+                self.peak_snap, self.peak_written = self.snapshot({"load": P, "tau": tau}, measured), False
             elif not self.peak_written:   # the load fell: that was the peak so far
                 self.write_snapshot("peak", self.peak_snap)
                 self.peak_written = True
