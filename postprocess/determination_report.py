@@ -77,6 +77,13 @@ def write_report(out, s):
                    ["radius_mm", "check", "seeds", "chance_to_meet"] + list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS],
                    {k: "{:.3f}" for k in list(QUANTITIES) + [f"k_{p}" for p in PARAMETERS]}
                    | {"radius_mm": "{:g}", "chance_to_meet": "{:.2f}"})
+    seen = stages[-1].get("resolution_ratio") if len(stages) > 1 else None
+    if seen:
+        md += ["", f"Full size over {stages[0]['radius_mm']:g} mm disks at the first {stages[-1]['radius_mm']:g} mm check "
+               f"({seen['seeds']} seeds; the {stages[0]['radius_mm']:g} mm value there from its surrogate): "
+               + ", ".join(f"{q} {seen['measured'][q]:.3f}" + (f" (assumed {seen['assumed'][q]:.3f})" if seen["assumed"] else "")
+                           for q in QUANTITIES)
+               + (". The assumed ratio (refine.resolution_ratio) aimed that check." if seen["assumed"] else ".")]
     md += ["", f"![targets]({fig_targets(s, figs)}) ![parameters]({fig_parameters(s, figs)})"]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
     write_atomic(out / "index.html", to_html(md, f"determination {s['record']}"))

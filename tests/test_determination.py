@@ -94,6 +94,11 @@ def refine_problem():
     return base, target, noise, cfg
 
 
+def coarse_start(coarse):
+    """What determine() hands the finer stage: the coarse answer, its Jacobian and log means there."""
+    return coarse["logk"], coarse["J"], np.log([coarse["sim"][q]["mean"] for q in det.QUANTITIES])
+
+
 def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the_target():
     """The coarse search meets the target on its specimen; the finer one, 8-12 % off in log q,
     starts with the coarse answer as its first check (no Jacobian runs) and ends within tolerance."""
@@ -103,12 +108,54 @@ def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the
     assert coarse["within"]
     fine_tests = FakeTests(base, bias=[0.12, -0.08, 0.1])
     fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4}, "f", "fine",
-                  start=(coarse["logk"], coarse["J"]))
+                  start=coarse_start(coarse))
     assert not any("Jacobian" in lb for lb in fine_tests.labels)
     assert fine["history"][0]["factors"] == pytest.approx(dict(zip(det.PARAMETERS, np.exp(coarse["logk"]))))
     assert not fine["history"][0]["misfit"]["peak_tau"]["within"]   # the bias shows at the first check
     assert fine["within"] and len(fine["history"]) >= 2
     assert np.all(np.abs(fine["logk"] - coarse["logk"]) > 0.02)     # the finer specimen moved every factor
+
+
+def test_a_known_resolution_ratio_aims_the_first_fine_check_at_the_target():
+    """With the finer specimen's true ratio (exp(bias)), the first check is one step from the coarse
+    answer to target / ratio on the coarse Jacobian: it meets at once, where the coarse answer as it
+    is misses; the ratio it measured (fine means over the coarse surrogate there) is the bias."""
+    from yade_scripts.determine import search
+    base, target, noise, cfg = refine_problem()
+    coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
+    bias = np.array([0.12, -0.08, 0.1])
+    ratio = dict(zip(det.QUANTITIES, np.exp(bias)))
+    fine = search(FakeTests(base, bias=bias), base, target, noise, {**cfg, "max_iterations": 4, "resolution_ratio": ratio},
+                  "f", "fine", start=coarse_start(coarse))
+    assert fine["within"] and len(fine["history"]) == 1
+    assert np.all(np.abs(np.log(list(fine["history"][0]["factors"].values())) - coarse["logk"]) > 0.02)
+    seen = fine["resolution_ratio"]
+    assert seen["assumed"] == ratio and seen["seeds"] == 4
+    # the model is not linear and its seeds scatter (3 %): the surrogate's ratio is the bias to a few %
+    assert np.log([seen["measured"][q] for q in det.QUANTITIES]) == pytest.approx(bias, abs=0.03)
+    plain = search(FakeTests(base, bias=bias), base, target, noise, {**cfg, "max_iterations": 4}, "f", "fine",
+                   start=coarse_start(coarse))
+    assert not plain["history"][0]["misfit"]["peak_tau"]["within"] and plain["resolution_ratio"]["assumed"] is None
+
+
+def test_the_search_makes_its_jacobian_at_its_origin():
+    """origin: the log factors of the Jacobian's centre, so the first step starts there (a start near
+    the answer meets in fewer checks than one from the record's set)."""
+    from yade_scripts.determine import search
+    base, target, noise, cfg = refine_problem()
+    seen = []
+
+    class Recording(FakeTests):
+        def run(self, mats, label, effect=None):
+            seen.append((label, [m["cohesion"] / base["cohesion"] for m in mats]))
+            return super().run(mats, label, effect)
+
+    near = np.log([1.25, 0.85, 1.05])
+    r = search(Recording(base), base, target, noise, cfg, "c", "coarse", origin=near)
+    label, factors = seen[0]
+    assert "Jacobian" in label and factors[0] == pytest.approx(1.25) and factors[1] == pytest.approx(1.25 * np.exp(0.2))
+    far = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
+    assert r["within"] and len(r["history"]) <= len(far["history"])
 
 
 def t3_cdf(t):
@@ -169,7 +216,7 @@ def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
     fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4, "screen_chance": 0.5}, "f", "fine",
-                  start=(coarse["logk"], coarse["J"]))
+                  start=coarse_start(coarse))
     first = fine["history"][0]
     assert first["seeds"] == 4 and "peak_tau" in first["screened_out"] and fine_tests.seeds_run[0] == 4
     assert fine["within"] and fine["sim"]["peak_tau"]["n"] == 8
@@ -198,9 +245,11 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     import json
     from yade_scripts.cases import ROOT
     from yade_scripts.determine import final_stage, load_config
-    cfg, (spec, _) = load_config(ROOT / "configs/determine.json")
-    stage, fine = final_stage(cfg, spec, "determine.json")
+    cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
+    stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
     assert fine["radius"] == cfg["refine"]["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
+    assert fine_loading == {**loading, **cfg["refine"].get("loading_overrides", {})}
+    assert fine_loading["fast_factor"] == loading["fast_factor"]   # the search's overrides hold unless refine's replace them
     assert stage["seeds"] == cfg["refine"]["seeds"] and stage["max_iterations"] == cfg["refine"]["max_iterations"]
     assert stage["screen_seeds"] == cfg["refine"]["screen_seeds"]
     raw = json.loads((ROOT / "configs/determine.json").read_text())
@@ -208,12 +257,12 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     raw["refine"].pop("screen_seeds")   # 4 of the search's 4 seeds would screen nothing
     p = tmp_path / "det.json"
     p.write_text(json.dumps(raw))
-    cfg2, (spec2, _) = load_config(p)
-    assert final_stage(cfg2, spec2, "det.json")[0]["seeds"] == cfg2["seeds"]
+    cfg2, base2 = load_config(p)
+    assert final_stage(cfg2, base2, "det.json")[0]["seeds"] == cfg2["seeds"]
     raw["refine"] = None
     p.write_text(json.dumps(raw))
-    cfg3, (spec3, _) = load_config(p)
-    assert final_stage(cfg3, spec3, "det.json") == (cfg3, spec3)
+    cfg3, base3 = load_config(p)
+    assert final_stage(cfg3, base3, "det.json") == (cfg3, base3)
 
 
 @pytest.mark.parametrize("ft_factor, out_of_reach", [(1.1, False), (40.0, True)])
@@ -240,8 +289,8 @@ def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
     from yade_scripts.cases import ROOT
     from yade_scripts.determine import Tests, final_stage, load_config
     cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
-    stage, fine = final_stage(cfg, spec, "determine.json")
-    tests = Tests(stage, fine, loading, tmp_path)
+    stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
+    tests = Tests(stage, fine, fine_loading, tmp_path)
     mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
     screen = sorted(stage["seeds"])[:stage["screen_seeds"]]
     ids = [c["case_id"] for c in tests.cases(mat, seeds=screen)]
@@ -269,3 +318,9 @@ def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
     rows = [ln for ln in (tmp_path / "index.md").read_text().splitlines() if ln.startswith("| 2.5 ") or ln.startswith("| 5 ")]
     assert [r.split(" | ")[3] for r in rows] == ["-", "0.12", "-"]
     assert "<th>chance_to_meet</th>" in (tmp_path / "index.html").read_text()
+    assert "Full size over" not in (tmp_path / "index.md").read_text()   # a summary from before the ratio was kept
+    s["stages"][-1]["resolution_ratio"] = {"assumed": {"peak_tau": 0.927, "mu": 1.0, "ft": 0.984}, "seeds": 4,
+                                           "measured": {"peak_tau": 0.9301, "mu": 1.0384, "ft": 0.9753}}
+    write_report(tmp_path, s)
+    line = next(ln for ln in (tmp_path / "index.md").read_text().splitlines() if ln.startswith("Full size over"))
+    assert "(4 seeds" in line and "peak_tau 0.930 (assumed 0.927)" in line and "ft 0.975 (assumed 0.984)" in line

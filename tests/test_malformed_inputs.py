@@ -380,6 +380,17 @@ DET = json.loads((ROOT / "configs/determine.json").read_text())
     ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "screen_seeds": 2, "screen_chance": "half"}},
      "refine.screen_chance"),
     ({"bounds": [1.2, 5.0]}, "bounds"),
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "loading_overrides": {"stop_fraction": 1.5}}},
+     "stop_fraction"),                                                                                # the refine stage's loading
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2, "loading_overrides": {"stop_fractoin": 0.9}}},
+     "stop_fractoin"),
+    ({"start_factors": {"cohesion": 9.0, "friction": 0.6, "ft": 1.3}}, "start_factors.cohesion"),   # outside the bounds
+    ({"start_factors": {"cohesion": 1.3, "friction": 0.6}}, "start_factors"),                        # one missing
+    ({"start_factors": {"cohesion": 1.3, "friction": 0.6, "ft": 1.3, "fc": 1.0}}, "start_factors"),   # an unknown one
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2,
+                 "resolution_ratio": {"peak_tau": 0.93, "mu": 1.0, "ft": -1.0}}}, "refine.resolution_ratio.ft"),
+    ({"refine": {"specimen_overrides": {"radius": 2.5}, "max_iterations": 2,
+                 "resolution_ratio": {"peak": 0.93, "mu": 1.0, "ft": 1.0}}}, "refine.resolution_ratio"),  # misspelt
 ])
 def test_bad_determination_config_names_file_and_field(tmp_path, over, field):
     """The refine stage's specimen is checked with the rest, before the coarse search runs."""

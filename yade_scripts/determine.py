@@ -44,13 +44,19 @@ SCHEMA = {
                       "ft": number(0.0, 1.0, lo_open=True)}),   # relative (mu: absolute)
     "max_log_step": number(0.01, 2.0),                          # largest change of log k per check
     "max_iterations": integer(1, 10), "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+    # where the search makes its Jacobian: factors on the record's set (1 each when absent)
+    "start_factors": optional(nullable(obj({p: number(0.01, 100.0) for p in det.PARAMETERS})), None),
     # checks on a finer specimen from the coarse one's answer: the determined set holds at that resolution
-    "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "max_iterations": integer(1, 10),
+    "refine": optional(nullable(obj({"specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+                                     "max_iterations": integer(1, 10),
                                      "seeds": optional(list_of(SEED, 4, 20, distinct=True), None),
                                      # a check runs these first of its seeds; too small a chance to meet there skips the rest
                                      "screen_seeds": optional(nullable(integer(2, 19)), None),
                                      # ... and the rest only when the first give it at least this chance to meet
-                                     "screen_chance": optional(nullable(number(0.0, 1.0, lo_open=True, hi_open=True)), None)})), None),
+                                     "screen_chance": optional(nullable(number(0.0, 1.0, lo_open=True, hi_open=True)), None),
+                                     # the finer specimen's value over the coarse one's at one set: aims the first check
+                                     "resolution_ratio": optional(nullable(obj({q: number(0.1, 10.0) for q in det.QUANTITIES})),
+                                                                  None)})), None),
 }
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
@@ -63,8 +69,12 @@ def load_config(path):
     cfg = check_fields(read_config(path, src), SCHEMA, src)
     if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
         raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
+    lo, hi = cfg["bounds"]
+    for p, k in (cfg.get("start_factors") or {}).items():
+        if not lo <= k <= hi:
+            raise ConfigError(src, f"start_factors.{p}", f"within the bounds [{lo}, {hi}]", k)
     base = read_base(cfg, src)
-    stage, _ = final_stage(cfg, base[0], src)   # a bad refine specimen is named before any run
+    stage, _ = final_stage(cfg, base, src)   # a bad refine specimen or loading is named before any run
     if stage.get("screen_seeds") and stage["screen_seeds"] >= len(stage["seeds"]):
         raise ConfigError(src, "refine.screen_seeds", f"fewer than the refine stage's {len(stage['seeds'])} seeds",
                           stage["screen_seeds"])
@@ -74,16 +84,18 @@ def load_config(path):
     return cfg, base
 
 
-def final_stage(cfg, spec, src):
-    """The config and specimen of the determination's last stage, the one the determined set is
-    meant for: the refine stage's (its seeds, checks and specimen), or the search's own."""
+def final_stage(cfg, base, src):
+    """The config and (specimen, loading) of the determination's last stage, the one the determined
+    set is meant for: the refine stage's (its seeds, checks, specimen and loading), or the search's own."""
     ref = cfg.get("refine")
     if not ref:
-        return cfg, spec
-    over = {**cfg["specimen_overrides"], **ref["specimen_overrides"]}
+        return cfg, base
+    over = {"specimen_overrides": {**cfg["specimen_overrides"], **ref["specimen_overrides"]},
+            "loading_overrides": {**cfg["loading_overrides"], **ref.get("loading_overrides", {})}}
     return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"],
-             "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance")},
-            read_base({**cfg, "specimen_overrides": over}, f"{src} (refine)")[0])
+             "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance"),
+             "resolution_ratio": ref.get("resolution_ratio")},
+            read_base({**cfg, **over}, f"{src} (refine)"))
 
 
 def targets_of(rec):
@@ -180,12 +192,16 @@ def scaled(mat, logk, name):
     return m
 
 
-def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None, start=None):
+def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None, start=None, origin=None):
     """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
-    meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point, a trust
-    region, Broyden updates, at most cfg['max_iterations'] checks. Every run is reused by hash, so
-    the Jacobian at one base set and effect is made once for all records. `start` = (log k, J),
-    from a search on a cheaper specimen: the first check is that point, the Jacobian that one's.
+    meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point (log
+    factors `origin`, 0 if None), a trust region, Broyden updates, at most cfg['max_iterations']
+    checks. Every run is reused by hash, so the Jacobian at one base set and effect is made once
+    for all records. `start` = (log k, J, log q), from a search on a cheaper specimen: its answer,
+    Jacobian and log means there. The first check is that point; with cfg['resolution_ratio'] (this
+    specimen's value over the cheaper one's), one step from it, on its Jacobian and means, to the
+    target over that ratio: the cheaper answer only met the target within the tolerance, and the
+    finer specimen differs by about that ratio.
     With cfg['screen_seeds'] = n, a check (but the last) runs its first n seeds first and stops
     there when they give the mean over all seeds less than cfg['screen_chance'] of meeting every
     target (det.chances_to_meet): such a point only steers the next step, it is never the answer.
@@ -195,16 +211,22 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     around the surrogate's solution from that point. A record that states how many specimens its
     values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n)."""
     logq_t = np.log([target[q] for q in det.QUANTITIES])
+    ratio, resolution = None, None   # the configured ratio; what the first check measured of it
     if start is None:
-        lk = np.zeros(len(det.PARAMETERS))
+        lk = np.zeros(len(det.PARAMETERS)) if origin is None else np.asarray(origin, float)
         J, prev = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
     else:
-        (lk, J), prev = (np.asarray(v, float) for v in start), None
+        (lk, J, logq_c), prev = (np.asarray(v, float) for v in start), None
+        lk_c, ratio = lk, cfg.get("resolution_ratio")
     screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
     history, checked = [], []
     for it in range(cfg["max_iterations"]):
-        if prev is None:
+        if prev is None and ratio is None:
             new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
+        elif prev is None:   # aimed from the cheaper answer at the target over the expected ratio
+            aim = logq_t - np.log([ratio[q] for q in det.QUANTITIES])
+            new_lk, at_bound, _ = det.solve(J, logq_c, lk, aim, cfg["bounds"])
+            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])
         else:
             new_lk, at_bound, _ = det.solve(J, mean_log(prev), lk, logq_t, cfg["bounds"])
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
@@ -219,6 +241,10 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         if not missed:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
+        if start is not None and it == 0:   # this specimen's means over the cheaper one's surrogate there
+            coarse = np.exp(logq_c + J @ (new_lk - lk_c))
+            resolution = {"assumed": ratio, "measured": {q: sim[q]["mean"] / c for q, c in zip(det.QUANTITIES, coarse)},
+                          "seeds": sim["peak_tau"]["n"]}
         fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
         history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
                         "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
@@ -246,7 +272,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     lo, hi, _ = det.intervals(J, solved, sd_logq, dof=min(sim[q]["n"] for q in det.QUANTITIES) - 1)   # scatter from these seeds
     unmet = [q for q, f in fit.items() if not f["within"]]
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
-            "history": history, "best": best, "within": not unmet, "unmet": unmet,
+            "history": history, "best": best, "within": not unmet, "unmet": unmet, "resolution_ratio": resolution,
             # missed with a factor at its bound: no parameter in range reaches it (missed within the bounds, the search only stopped)
             "out_of_reach": bool(unmet and at_bound)}
 
@@ -285,15 +311,16 @@ def determine(record, cfg_path="configs/determine.json"):
     folder = runs_root() / rec["name"]   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
     tests = Tests(cfg, spec, loading, folder)
+    origin = np.log([cfg["start_factors"][p] for p in det.PARAMETERS]) if cfg.get("start_factors") else None
     r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
-               specimens=rec.get("specimens"))
+               specimens=rec.get("specimens"), origin=origin)
     stages = [stage_record(spec, r, tests)]
     per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
     if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
-        fine_cfg, spec = final_stage(cfg, spec, cfg_path)
-        fine = Tests(fine_cfg, spec, loading, folder)
+        fine_cfg, (spec, fine_loading) = final_stage(cfg, (spec, loading), cfg_path)
+        fine = Tests(fine_cfg, spec, fine_loading, folder)
         r = search(fine, base, target, noise, fine_cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
-                   specimens=rec.get("specimens"), start=(r["logk"], r["J"]))
+                   specimens=rec.get("specimens"), start=(r["logk"], r["J"], np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])))
         stages.append(stage_record(spec, r, fine))
         per_radius[spec["radius"]] = scaled(base, r["logk"], name)
     runs = sum(st["runs"] for st in stages)
@@ -346,7 +373,7 @@ def stage_record(spec, r, tests):
     those it used (reused ones too) and their summed run time (one core each)."""
     return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["best"] + 1,
             "seeds": tests.cfg["seeds"], "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
-            "cpu_s": tests.cpu_s}
+            "cpu_s": tests.cpu_s, "resolution_ratio": r["resolution_ratio"]}
 
 
 def eq_mapping(summary):
@@ -374,8 +401,8 @@ def predict(src, dst, cfg_path="configs/determine.json"):
            "nu": rec["values"].get("nu", to_base["nu"]),
            "cohesion": learnt["cohesion"] * strength.cohesion(ft_eq, fc), "ft": learnt["ft"] * ft_eq,
            "friction": learnt["friction"]}
-    stage_cfg, spec = final_stage(cfg, spec, cfg_path)
-    tests = Tests(stage_cfg, spec, loading, runs_root() / f"predict-{rec['name']}")
+    stage_cfg, (spec, stage_loading) = final_stage(cfg, (spec, loading), cfg_path)
+    tests = Tests(stage_cfg, spec, stage_loading, runs_root() / f"predict-{rec['name']}")
     (m,) = tests.run([mat], f"predict {src} -> {rec['name']}")
     sim = det.summary(m)
     out = results_root() / "predict" / f"{src}-to-{rec['name']}"
