@@ -65,7 +65,8 @@ def write_report(out, s):
     if len(stages) > 1:
         md += [f"The search ran on {stages[0]['radius_mm']:g} mm disks; its answer and Jacobian started the checks "
                f"on {stages[-1]['radius_mm']:g} mm disks, where the determined set and its intervals come from. "
-               "Each row is one check: the seed means at those factors. A check over fewer seeds than its "
+               "Each row is one check: the seed means at those factors (check 0 is the centre of the search's "
+               "Jacobian, which ran every seed as a check does). A check over fewer seeds than its "
                "stage's gave the mean over all of them too small a chance of meeting every target, so the rest "
                "were not run (refine.screen_seeds, refine.screen_chance); chance_to_meet is that chance, as the "
                "first seeds of a screened check gave it.", ""]

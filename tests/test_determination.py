@@ -158,6 +158,22 @@ def test_the_search_makes_its_jacobian_at_its_origin():
     assert r["within"] and len(r["history"]) <= len(far["history"])
 
 
+def test_a_jacobian_centre_that_meets_the_target_is_the_answer_without_a_check():
+    """The centre ran every seed: it is check 0, and when it meets every target no check runs
+    (make determine RECORD=paper-wc0.9 from start_factors: the centre met, checks 1-2 then missed mu)."""
+    from yade_scripts.determine import search
+    base, target, noise, cfg = refine_problem()
+    tests = FakeTests(base)
+    truth = np.log([1.3, 0.8, 1.1])
+    r = search(tests, base, target, noise, cfg, "c", "coarse", origin=truth)
+    assert [h["iteration"] for h in r["history"]] == [0] and r["best"] == 0 and r["within"]
+    assert len(tests.labels) == 1 and "Jacobian" in tests.labels[0]
+    assert r["logk"] == pytest.approx(truth)
+    far = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")   # from the record's set the centre misses
+    assert far["history"][0]["iteration"] == 0 and not far["history"][0]["misfit"]["peak_tau"]["within"]
+    assert len(far["history"]) > 1 and far["history"][far["best"]]["iteration"] > 0
+
+
 def t3_cdf(t):
     """Student's t with 3 dof in closed form (not scipy's)."""
     x = t / np.sqrt(3)

@@ -219,8 +219,26 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         (lk, J, logq_c), prev = (np.asarray(v, float) for v in start), None
         lk_c, ratio = lk, cfg.get("resolution_ratio")
     screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
-    history, checked = [], []
-    for it in range(cfg["max_iterations"]):
+    history, checked = [], []   # every check; (misfit, its place in history, ...) of those over all seeds
+
+    def keep(check, point, sim, at_bound, missed=(), chances=None):
+        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
+        history.append({"iteration": check, "factors": dict(zip(det.PARAMETERS, np.exp(point).tolist())),
+                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
+                        "seeds": sim["peak_tau"]["n"], "screened_out": list(missed), "chances_to_meet": chances})
+        print(f"{label}: check {check}{' (the Jacobian centre)' if check == 0 else ''}: " + ", ".join(
+            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES)
+            + (f"; too unlikely to meet on its first {len(screen)} seeds ({', '.join(missed)}), the rest not run"
+               if missed else ""),
+            flush=True)
+        if not missed:
+            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), len(history) - 1, point,
+                            sim, fit, at_bound))
+        return not missed and all(f["within"] for f in fit.values())
+
+    # the Jacobian's centre ran every seed, as a check does: check 0, and the answer when it meets the target
+    met = start is None and keep(0, lk, det.summary(prev), [])
+    for it in range(0 if met else cfg["max_iterations"]):
         if prev is None and ratio is None:
             new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
         elif prev is None:   # aimed from the cheaper answer at the target over the expected ratio
@@ -245,25 +263,14 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
             coarse = np.exp(logq_c + J @ (new_lk - lk_c))
             resolution = {"assumed": ratio, "measured": {q: sim[q]["mean"] / c for q, c in zip(det.QUANTITIES, coarse)},
                           "seeds": sim["peak_tau"]["n"]}
-        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
-        history.append({"iteration": it + 1, "factors": dict(zip(det.PARAMETERS, np.exp(new_lk).tolist())),
-                        "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
-                        "seeds": sim["peak_tau"]["n"], "screened_out": missed, "chances_to_meet": chances})
-        print(f"{label}: check {it + 1}: " + ", ".join(
-            f"{q} {sim[q]['mean']:.3f} (target {target[q]:.3f})" for q in det.QUANTITIES)
-            + (f"; too unlikely to meet on its first {len(screen)} seeds ({', '.join(missed)}), the rest not run"
-               if missed else ""),
-            flush=True)
-        if not missed:
-            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), it, new_lk, sim, fit,
-                            at_bound))
+        met = keep(it + 1, new_lk, sim, at_bound, missed, chances)
         if prev is not None:   # a secant needs two points on this specimen: over the seeds both ran (paired)
             n = min(len(prev["peak_tau"]), len(m["peak_tau"]))
             J = det.broyden(J, new_lk - lk, mean_log(m, n) - mean_log(prev, n))
         prev, lk = m, new_lk
-        if not missed and all(f["within"] for f in fit.values()):
+        if met:
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
-    _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record
+    _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record (history[best])
     # interval: seed scatter of the simulated means and the record's noise, both relative (log), around
     # the point the surrogate reaches from the chosen check (the check itself misses by up to the tolerance)
     own = (lambda q: sim[q]["sd"] / sim[q]["mean"] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
@@ -339,7 +346,7 @@ def determine(record, cfg_path="configs/determine.json"):
         "strength_cov": {"value": spec["strength_cov"], "determined": False,
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
-        "iterations": r["history"], "chosen_iteration": r["best"] + 1, "stages": stages, "material_set": fin, "base_set": base,
+        "iterations": r["history"], "chosen_iteration": r["history"][r["best"]]["iteration"], "stages": stages, "material_set": fin, "base_set": base,
         "specimen": {"radius_mm": spec["radius"], "seeds": stages[-1]["seeds"], "lateral_stress": cfg["lateral_stress"],
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
@@ -371,7 +378,7 @@ def material_file(mat):
 def stage_record(spec, r, tests):
     """One specimen's part of a determination: its checks, the one chosen, the simulations run now,
     those it used (reused ones too) and their summed run time (one core each)."""
-    return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["best"] + 1,
+    return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["history"][r["best"]]["iteration"],
             "seeds": tests.cfg["seeds"], "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
             "cpu_s": tests.cpu_s, "resolution_ratio": r["resolution_ratio"]}
 

@@ -206,7 +206,7 @@ class Pipeline:
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
-                "determination_within": r["within"], "checks": len(r["history"]),
+                "determination_within": r["within"], "checks": sum(h["iteration"] > 0 for h in r["history"]),   # after the Jacobian (its centre is check 0)
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
                 "interval": {p: [float(np.exp(logk[j] - half[j])), float(np.exp(logk[j] + half[j]))]
                              for j, p in enumerate(det.PARAMETERS)},
