@@ -241,12 +241,10 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     for it in range(0 if met else cfg["max_iterations"]):
         if prev is None and ratio is None:
             new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
-        elif prev is None:   # aimed from the cheaper answer at the target over the expected ratio
-            aim = logq_t - np.log([ratio[q] for q in det.QUANTITIES])
-            new_lk, at_bound, _ = det.solve(J, logq_c, lk, aim, cfg["bounds"])
-            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])
-        else:
-            new_lk, at_bound, _ = det.solve(J, mean_log(prev), lk, logq_t, cfg["bounds"])
+        else:   # from the last check; or from the cheaper answer, aimed at the target over the expected ratio
+            logq, aim = (mean_log(prev), logq_t) if prev is not None else \
+                (logq_c, logq_t - np.log([ratio[q] for q in det.QUANTITIES]))
+            new_lk, at_bound, _ = det.solve(J, logq, lk, aim, cfg["bounds"])
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
         mat, missed, chances = scaled(base, new_lk, name), [], None
         if screen and it < cfg["max_iterations"] - 1:
