@@ -1,6 +1,7 @@
 """A history row's one pass over the interactions (ShearTest.forces_and_energy) gives what the
-per-link route gives: each link's (Fn, Fs) from its own interaction (law.real_interaction,
-law.scalar_forces), the other real contacts, and elastic_energy(), digit for digit."""
+per-link route gives: each link's (Fn, Fs) from its own interaction (law.real_interaction; Fs
+along law.tangent, as the law's engine takes it, not through the cross product that the pass and
+law.scalar_forces share), the other real contacts, and elastic_energy(), digit for digit."""
 from pathlib import Path
 
 import numpy as np
@@ -8,11 +9,16 @@ import pytest
 
 check_law = pytest.importorskip("yade_scripts.model.check_law")
 from materials import numerics  # noqa: E402
-from yade_scripts.model.law import real_interaction, scalar_forces  # noqa: E402
+from yade_scripts.model.law import real_interaction, scalar_forces, tangent  # noqa: E402
 from yade_scripts.model.shear_test import ShearTest  # noqa: E402
 from yade import O, Vector3, utils  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def along_tangent(i):
+    n = i.geom.normal
+    return i.phys.normalForce.dot(n), i.phys.shearForce.dot(tangent(n))
 
 
 def per_link_route(st):
@@ -21,9 +27,10 @@ def per_link_route(st):
     for k, (a, b) in enumerate(links):
         i = real_interaction(a, b)
         if i is not None:
-            fn[k], fs[k] = scalar_forces(i)
+            fn[k], fs[k] = along_tangent(i)
+            assert scalar_forces(i) == (fn[k], fs[k])
     linked = set(links)
-    contacts = sorted((i.id1, i.id2) + scalar_forces(i) for i in O.interactions
+    contacts = sorted((i.id1, i.id2) + along_tangent(i) for i in O.interactions
                       if (min(i.id1, i.id2), max(i.id1, i.id2)) not in linked)
     return fn, fs, contacts
 

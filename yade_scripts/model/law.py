@@ -96,10 +96,13 @@ def real_interaction(a, b):
 
 def scalar_forces(i):
     """(Fn > 0 compression, Fs along the 2D tangent t = (-ny, nx)) of one interaction."""
-    n = i.geom.normal
-    fn = i.phys.normalForce.dot(n)
-    fs = i.phys.shearForce.dot(Vector3(-n[1], n[0], 0.0))
-    return fn, fs
+    return in_plane_forces(i.geom.normal, i.phys.normalForce, i.phys.shearForce)
+
+
+def in_plane_forces(n, nf, sf):
+    """scalar_forces from the normal n and the force vectors: Fs = sf . t is (n x sf)_z, the same
+    digits in two calls from Python instead of four (a full-size history row reads ~8000)."""
+    return nf.dot(n), n.cross(sf)[2]
 
 
 def tangent(n):

@@ -18,7 +18,7 @@ from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
 from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
-from yade_scripts.model.law import EVENT_FIELDS, SteelLink
+from yade_scripts.model.law import EVENT_FIELDS, SteelLink, in_plane_forces
 from yade_scripts.model.plates import PlateFriction
 from yade_scripts.model.scene import Assembly
 from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
@@ -172,10 +172,9 @@ class ShearTest:
         fn, fs = np.zeros(len(self.a.links)), np.zeros(len(self.a.links))
         contacts, e = [], 0.0
         for i in O.interactions:
-            n, p = i.geom.normal, i.phys
+            p = i.phys
             nf, sf = p.normalForce, p.shearForce
-            # as law.scalar_forces: Fn = nf . n, Fs = sf . (-ny, nx, 0), which is (n x sf)_z
-            f, s = nf.dot(n), n.cross(sf)[2]
+            f, s = in_plane_forces(i.geom.normal, nf, sf)
             k = self._link_index.get((i.id1, i.id2) if i.id1 < i.id2 else (i.id2, i.id1))
             if k is None:
                 contacts.append((i.id1, i.id2, f, s))
