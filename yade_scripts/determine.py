@@ -91,7 +91,7 @@ def final_stage(cfg, base, src):
     if not ref:
         return cfg, base
     over = {"specimen_overrides": {**cfg["specimen_overrides"], **ref["specimen_overrides"]},
-            "loading_overrides": {**cfg["loading_overrides"], **ref.get("loading_overrides", {})}}
+            "loading_overrides": {**cfg["loading_overrides"], **ref["loading_overrides"]}}
     return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"],
              "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance"),
              "resolution_ratio": ref.get("resolution_ratio")},
@@ -217,7 +217,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         J, prev = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
     else:
         (lk, J, logq_c), prev = (np.asarray(v, float) for v in start), None
-        lk_c, ratio = lk, cfg.get("resolution_ratio")
+        ratio = cfg.get("resolution_ratio")
     screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
     history, checked = [], []   # every check; (misfit, its place in history, ...) of those over all seeds
 
@@ -258,7 +258,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
         sim = det.summary(m)
         if start is not None and it == 0:   # this specimen's means over the cheaper one's surrogate there
-            coarse = np.exp(logq_c + J @ (new_lk - lk_c))
+            coarse = np.exp(logq_c + J @ (new_lk - lk))   # lk is still the cheaper answer here
             resolution = {"assumed": ratio, "measured": {q: sim[q]["mean"] / c for q, c in zip(det.QUANTITIES, coarse)},
                           "seeds": sim["peak_tau"]["n"]}
         met = keep(it + 1, new_lk, sim, at_bound, missed, chances)
