@@ -25,6 +25,31 @@ def write_json(path, data):
     write_atomic(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
+def write_result(path, data, volatile=()):
+    """Write a derived result (JSON data, or text); an earlier result there that differs, apart from the
+    volatile keys of a JSON result (a wall time), is moved aside first and named, never overwritten.
+    -> the kept earlier path, or None."""
+    path = Path(path)
+    text = data if isinstance(data, str) else json.dumps(data, indent=2, sort_keys=True) + "\n"
+    kept = None
+    if path.exists() and _comparable(path.read_text(), isinstance(data, str), volatile) != \
+            _comparable(text, isinstance(data, str), volatile):
+        kept = move_aside(path)
+        print(f"kept the earlier {path.name}, which differs, as {kept}")
+    write_atomic(path, text)
+    return kept
+
+
+def _comparable(text, is_text, volatile):
+    if is_text:
+        return text
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError:
+        return text
+    return {k: v for k, v in d.items() if k not in volatile} if isinstance(d, dict) else d
+
+
 def move_aside(path):
     """Keep an existing result: rename it with a timestamp instead of overwriting it."""
     path = Path(path)

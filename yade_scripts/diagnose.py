@@ -21,7 +21,7 @@ import numpy as np
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
-from postprocess.results_io import results_root, write_json
+from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.determine import set_file_name
 from yade_scripts.study import FolderBusy, WorkersNotReady
@@ -64,7 +64,7 @@ def paper(cfg_path="configs/diagnosis.json"):
     summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}
-    write_json(out / "summary.json", summary)
+    write_result(out / "summary.json", summary, volatile=("wall_time_s",))
     from postprocess.diagnosis_report import write_paper_report
     write_paper_report(out, summary)
     print(f"diagnosis: {out / 'report.html'} ({time.time() - t0:.0f} s)")

@@ -15,7 +15,7 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
 from postprocess.resolution import markdown, summarize
-from postprocess.results_io import results_root, write_atomic, write_json
+from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
@@ -76,8 +76,8 @@ def main(argv=None):
         return 1
     rows = {r: [case_features(runs / c["case_id"]) for c in g] for r, g in by_radius.items()}
     summary = summarize(rows, cfg, spec["lateral_stress"])
-    write_json(out / "summary.json", summary)
-    write_atomic(out / "summary.md", "\n".join(markdown(summary)) + "\n")
+    write_result(out / "summary.json", summary)
+    write_result(out / "summary.md", "\n".join(markdown(summary)) + "\n")
     print(f"resolution study: coarsest radius with the full-size regimes: {summary['chosen_radius']} mm "
           f"(full size {summary['full_radius']} mm); {out / 'summary.json'}")
     return 0

@@ -19,7 +19,7 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text
 from postprocess.features import FEATURES, feature_of
 from postprocess.resolution import agrees, feature_stats
-from postprocess.results_io import results_root, write_atomic, write_json
+from postprocess.results_io import results_root, write_result
 from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, ROOT, read_config
 from yade_scripts import diagnosis_confounded
@@ -125,8 +125,8 @@ def main(argv=None):
                "effects": [{**e, "regimes": compare(*[change_rows(lib, e["effect"], e["magnitude"], cfg["seeds"], base[lib])
                                                       for lib in (reduced, full)], level, cfg["tolerance_rel"])}
                            for e in cfg["effects"]]}
-    write_json(out / "summary.json", summary)
-    write_atomic(out / "summary.md", markdown(summary))
+    write_result(out / "summary.json", summary)
+    write_result(out / "summary.md", markdown(summary))
     bad = [f"{e['effect']}: {f}" for e in summary["effects"] for f, c in e["regimes"].items() if not c["agrees"]]
     print(f"signature check: {out / 'summary.md'}; differ at full size: {bad or 'none'}")
     return 0

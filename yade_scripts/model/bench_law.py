@@ -13,7 +13,7 @@ from pathlib import Path
 
 from materials import numerics, params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
-from postprocess.results_io import results_root, move_aside, write_json
+from postprocess.results_io import results_root, move_aside, write_result
 from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_config, resolve_study
 from yade_scripts.model.shear_test import ShearTest
@@ -107,7 +107,7 @@ def main(argv=None):
                              for name, m in mats.items()}
     if cfg.get("whole_case_study"):
         out["whole_case"] = whole_case(cfg["whole_case_study"])
-    write_json(results_root() / "bench" / "law.json", out)
+    write_result(results_root() / "bench" / "law.json", out)
     print(f"wrote {results_root() / 'bench' / 'law.json'}")
     return 0
 

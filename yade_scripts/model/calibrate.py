@@ -146,7 +146,7 @@ def main(argv=None):
     --fit ASSEMBLY fits the stiffness factors of a packing instead."""
     import argparse
     import json
-    from postprocess.results_io import results_root, write_json
+    from postprocess.results_io import results_root, write_result
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.model.calibrate",
                                  description="Virtual uniaxial compression: E and nu of the disk assembly against "
                                              "their targets (configs/calibration.json).")
@@ -164,7 +164,7 @@ def main(argv=None):
         return 2
     if args.fit:
         r = fit_factors(args.fit, spec)
-        write_json(results_root() / "materials" / f"calibration-fit-{args.fit}.json", r)
+        write_result(results_root() / "materials" / f"calibration-fit-{args.fit}.json", r)
         print(json.dumps({"kn_factor": r["kn_factor"], "ks_factor": r["ks_factor"],
                           "E_error_pct_first": 100 * (r["first"]["E_measured"] / r["first"]["E_target"] - 1),
                           "nu_first": r["first"]["nu_measured"],
@@ -186,7 +186,7 @@ def main(argv=None):
             print(f"calibrate {assembly} w/c={wc}: E {r['E_measured'] / 1e9:.3f} GPa (target "
                   f"{r['E_target'] / 1e9:.3f}, {r['E_error_pct']:+.2f}%), nu {r['nu_measured']:.4f} "
                   f"(target {r['nu_target']:.2f})", flush=True)
-    write_json(results_root() / "materials" / "calibration.json", {"spec": spec, "cases": rows})
+    write_result(results_root() / "materials" / "calibration.json", {"spec": spec, "cases": rows})
     print(f"wrote {results_root() / 'materials' / 'calibration.json'}")
     return 0 if all(r["within_bounds"] for r in rows) else 1
 

@@ -17,7 +17,7 @@ from materials.errors import ConfigError
 from materials.schema import integer, map_of, text
 from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
 from postprocess import reference_law as ref
-from postprocess.results_io import results_root, write_json
+from postprocess.results_io import results_root, write_result
 from yade_scripts.model import yadeenv
 from yade_scripts.cases import read_base
 from yade_scripts.model.law import real_interaction, scalar_forces
@@ -260,7 +260,7 @@ def main(argv=None):
                                   "numerics": numerics.load()},
                                  cfg, out, tag) for tag, mat in cases.items()}
     summary = {**summaries.pop("plain"), "mechanisms": summaries}
-    write_json(out / "summary.json", summary)
+    write_result(out / "summary.json", summary)
     return 0
 
 
