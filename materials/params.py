@@ -19,12 +19,42 @@ WC_VALUES = ("0.6", "0.9")
 SET_KINDS = ("test", "eq")
 
 
+def _fact(value_check, note="source"):
+    """One stated value: the value, its unit and where it comes from (or why it is assumed)."""
+    return schema.obj({"value": value_check, "unit": schema.optional(schema.text()), note: schema.text()})
+
+
+_POSITIVE = schema.number(0.0, lo_open=True)
+PAPER_SCHEMA = {   # the paper's facts; the ranges keep an edit physical, not the paper's values
+    "concrete": schema.map_of(schema.text(WC_VALUES), schema.obj({
+        "fc": _fact(schema.number(0.0, 200.0, lo_open=True)), "E": _fact(schema.number(0.0, 10.0, lo_open=True)),
+        "nu": _fact(schema.number(0.0, 0.5, hi_open=True)), "cohesion_test": _fact(_POSITIVE),
+        "cohesion_eq": _fact(_POSITIVE), "friction": _fact(schema.number(0.0, 2.0)), "ft_test": _fact(_POSITIVE),
+        "ft_eq": _fact(_POSITIVE), "tensile_strain": _fact(_POSITIVE), "shear_strength_test": _fact(_POSITIVE)})),
+    "reinforcement": schema.obj({"ultimate_strength": _fact(_POSITIVE)}),
+    "eccentricity": _fact(schema.number(0.0)), "crack_sequence": _fact(schema.text()),
+}
+ASSUMED_SCHEMA = {
+    "concrete_density": _fact(schema.number(500.0, 5000.0), "why"),
+    "steel": schema.obj({"E": _fact(_POSITIVE, "why"), "yield_strength": _fact(_POSITIVE, "why"),
+                         "ultimate_strain": _fact(schema.number(0.0, 1.0, lo_open=True), "why"),
+                         "bar_diameter": _fact(schema.number(0.0, 40.0, lo_open=True), "why")}),
+}
+
+
 def paper_facts():
-    return schema.read_json(PAPER_FILE)
+    d = schema.load(PAPER_FILE, PAPER_SCHEMA)
+    if set(d["concrete"]) != set(WC_VALUES):
+        raise ConfigError(PAPER_FILE, "concrete", f"one entry per w/c of the paper {list(WC_VALUES)}", sorted(d["concrete"]))
+    return d
 
 
 def assumed_facts():
-    return schema.read_json(ASSUMED_FILE)
+    d = schema.load(ASSUMED_FILE, ASSUMED_SCHEMA)
+    fy, fu = d["steel"]["yield_strength"]["value"], paper_facts()["reinforcement"]["ultimate_strength"]["value"]
+    if fy > fu:   # the bar yields before it breaks
+        raise ConfigError(ASSUMED_FILE, "steel.yield_strength.value", f"at most the paper's ultimate strength {fu} N/mm2", fy)
+    return d
 
 
 @dataclass(frozen=True)

@@ -69,6 +69,7 @@ def study_cases():
         ("plate friction negative", {"specimen_overrides": {"plate_friction": -0.2}}, "plate_friction"),
         ("plate friction text", {"specimen_overrides": {"plate_friction": "rough"}}, "plate_friction"),
         ("loading path", {"loading": "configs/nope.json"}, "path"),
+        ("determined set of no record", {"determined_sets": ["paper-wc0.6", "paper-wc06"]}, "determined_sets[1]"),
     ]
     return out
 
@@ -186,7 +187,7 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (VALID, {"noise_rel": [0.0, 0.03]}, "noise_rel[0]"), (VALID, {"noise_rel": [0.01]}, "noise_rel"),
     (VALID, {"fractions": {"out_of_library": 0.7, "null": 0.6}}, "fractions"),
     (VALID, {"fractions": {"out_of_library": 0.1}}, "fractions.null"),
-    (VALID, {"material_set": "wc0.5-eq"}, "name"),
+    (VALID, {"material_set": "wc0.5-eq"}, "material_set"),
     (DIAG, {"features": ["peak_tau", "peak_strength"]}, "features[1]"), (DIAG, {"features": []}, "features"),
     (DIAG, {"heldout_seeds": [11, 99]}, "heldout_seeds"), (DIAG, {"heldout_seeds": []}, "heldout_seeds"),
     (VALID, {"heldout_seeds": [15]}, "heldout_seeds"),
@@ -315,7 +316,8 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"fractions": {"null": 0.7, "parameters_only": 0.5}}, "fractions"),
     ({"noise_rel": [0.05, 0.01]}, "noise_rel"),
     ({"effect_magnitudes": [0.0]}, "effect_magnitudes"),
-    ({"determine": "configs/nothing.json"}, "path"),
+    ({"determine": "configs/nothing.json"}, "determine"),
+    ({"diagnosis": "configs/nothing.json"}, "diagnosis"),
     ({"magnitudes": [1.0]}, "magnitudes"),                                                                    # misspelt
     ({"specimens": 0}, "specimens"),
     ({"specimens": 2.5}, "specimens"),
@@ -419,3 +421,35 @@ def test_bad_signature_check_config_names_file_and_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         load_config(p)
     assert e.value.field == field and "sig.json" in e.value.source, str(e.value)
+
+
+def _edited_facts(tmp_path, monkeypatch, which, edit):
+    """params reading a copy of paper.json or assumed.json with one edit."""
+    attr = {"paper": "PAPER_FILE", "assumed": "ASSUMED_FILE"}[which]
+    d = json.loads(getattr(params, attr).read_text())
+    edit(d)
+    p = tmp_path / f"{which}.json"
+    p.write_text(_dump(d))
+    monkeypatch.setattr(params, attr, p)
+    return p
+
+
+@pytest.mark.parametrize("which, edit, field", [
+    ("assumed", lambda d: d["steel"]["bar_diameter"].update(value=-10.0), "steel.bar_diameter.value"),
+    ("assumed", lambda d: d["steel"]["bar_diameter"].update(value="10 mm"), "steel.bar_diameter.value"),
+    ("assumed", lambda d: d["steel"]["ultimate_strain"].update(value="NaN"), "steel.ultimate_strain.value"),
+    ("assumed", lambda d: d["steel"]["yield_strength"].update(value=600.0), "steel.yield_strength.value"),   # above the paper's 500
+    ("assumed", lambda d: d["steel"].update(bar_diamter={"value": 12.0, "why": "x"}), "steel.bar_diamter"),
+    ("assumed", lambda d: d["concrete_density"].update(value=23.0), "concrete_density.value"),
+    ("assumed", lambda d: d["steel"].pop("E"), "steel.E"),
+    ("paper", lambda d: d["concrete"]["0.6"]["nu"].update(value=0.6), "concrete.0.6.nu.value"),
+    ("paper", lambda d: d["concrete"]["0.9"]["cohesion_test"].update(value=0.0), "concrete.0.9.cohesion_test.value"),
+    ("paper", lambda d: d["concrete"]["0.6"].update(fck={"value": 30.0, "source": "x"}), "concrete.0.6.fck"),
+    ("paper", lambda d: d["concrete"].pop("0.9"), "concrete"),
+])
+def test_bad_stated_facts_stop_the_study_before_any_run(tmp_path, monkeypatch, which, edit, field):
+    """The paper's facts and our stated assumptions are inputs too: a bad edit is named at resolve time."""
+    p = _edited_facts(tmp_path, monkeypatch, which, edit)
+    with pytest.raises(ConfigError) as e:
+        resolve_study(ROOT / "configs/study.json")
+    assert f"{p}: field '{field}'" in str(e.value), str(e.value)

@@ -6,6 +6,7 @@ from pathlib import Path
 from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
+from postprocess.experiments import RECORDS
 from postprocess.results_io import results_root
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import MM, load_specimen
@@ -88,6 +89,7 @@ def check_case(case, source):
         raise ConfigError(source, "packing_disorder", f"a packing with a stiffness calibration ({e}; "
                           f"fit one: python3 -m yade_scripts.model.calibrate --fit {spec.assembly})", spec.packing_disorder) from None
     params.link_params(mat, spec.radius * MM, spec.thickness * MM, spec.assembly)
+    params.assumed_facts()   # the steel bar's stated values, read inside the run
     mechanisms.check_aggregates(mat, spec.width * MM, spec.height * MM, spec.seed,
                                 f"{source} (case {case['case_id']}: material)")
     return case
@@ -114,7 +116,10 @@ def resolve_study(path):
     spec, loading = read_base(study, src)
     mats = [named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
     study["notes"] = []
-    for rec in study["determined_sets"]:   # the sets `make determine` found, where they exist
+    known = sorted(q.stem for q in RECORDS.glob("*.json"))
+    for j, rec in enumerate(study["determined_sets"]):   # the sets `make determine` found, where they exist
+        if rec not in known:   # a misspelt record would only ever say "no determination yet"
+            raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)})", rec)
         p = results_root() / "determine" / rec / "material.json"
         if p.exists():
             mats.append(named_set(str(p), src, "determined_sets"))

@@ -72,6 +72,9 @@ def load_config(path):
         raise ConfigError(src, "fractions", "null + parameters_only <= 1", cfg["fractions"])
     if cfg["noise_rel"][0] > cfg["noise_rel"][1]:
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
+    for field, what in (("determine", "a determine config"), ("diagnosis", "a diagnosis validation config")):
+        if not (ROOT / cfg[field]).is_file():   # a nested config's own bad fields are named in that file
+            raise ConfigError(src, field, f"the path of {what} (JSON, from the package root)", cfg[field])
     det_cfg, det_base = determine.load_config(cfg["determine"])
     det_cfg = {**det_cfg, "max_iterations": cfg["max_checks"]}
     diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA,
