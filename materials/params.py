@@ -145,6 +145,14 @@ def material_set(spec):
     return MaterialSet.from_dict(schema.read_json(spec), spec)
 
 
+def named_set(spec, source, field):
+    """The material set a file names in one of its fields, an error naming that file and field if it cannot be read."""
+    try:
+        return material_set(spec)
+    except ConfigError as e:
+        raise ConfigError(source, field, f"a usable material set ({e})", spec) from None
+
+
 def all_paper_sets():
     return [paper_set(wc, k) for wc in WC_VALUES for k in SET_KINDS]
 
@@ -166,9 +174,13 @@ def assembly_disorder(name):
     return v
 
 
+CALIBRATION_SCHEMA = {"assemblies": schema.map_of(schema.safe_name, schema.obj({   # factors far from 1: not a correction
+    "kn_factor": schema.number(0.2, 5.0), "ks_factor": schema.number(0.2, 5.0), "source": schema.text()}))}
+
+
 def calibration_factors(assembly):
     """Stiffness correction factors for an assembly type (1.0 = closed form exact)."""
-    data = schema.read_json(CALIBRATION_FILE)
+    data = schema.load(CALIBRATION_FILE, CALIBRATION_SCHEMA)
     if assembly not in data["assemblies"]:
         raise ConfigError(CALIBRATION_FILE, "assemblies", f"an entry for '{assembly}' "
                           f"(known: {sorted(data['assemblies'])})")

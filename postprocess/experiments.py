@@ -95,7 +95,7 @@ def load_record(name_or_path):
     path = record_path(name_or_path)
     src = str(path)
     d = schema.load(path, RECORD_SCHEMA)
-    params.material_set(d["material_set"])   # raises if unknown
+    params.named_set(d["material_set"], src, "material_set")
     values, noise, how = {}, {}, {}
     for q, m in d["measured"].items():
         field = f"measured.{q}"

@@ -154,7 +154,7 @@ def test_bad_record_names_file_and_field(tmp_path, label, measured, field):
 
 
 @pytest.mark.parametrize("over, field", [
-    ({"name": "../x"}, "name"), ({"sigma_n": -1}, "sigma_n"), ({"material_set": "wc0.5-test"}, "name"),
+    ({"name": "../x"}, "name"), ({"sigma_n": -1}, "sigma_n"), ({"material_set": "wc0.5-test"}, "material_set"),
     ({"measurd": {}}, "measurd"), ({"curves": [{"file": "../c.csv", "x": "gamma", "y": "tau", "noise_rel": 0.1}]}, "curves[0].file"),
     ({"curves": [{"file": "c.csv", "x": "slip", "y": "tau", "noise_rel": 0.1}]}, "curves[0].x"),
 ])

@@ -101,20 +101,12 @@ def at_rate(loading, factor):
             "max_steps": int(loading["max_steps"] / factor) + 1}
 
 
-def named_set(spec, source, field):
-    """The material set a config names, an error naming the config's field if it cannot be read."""
-    try:
-        return params.material_set(spec)
-    except ConfigError as e:
-        raise ConfigError(source, field, f"a usable material set ({e})", spec) from None
-
-
 def resolve_study(path):
     """Validated study -> (study dict, list of cases). Any bad field stops here, before any run."""
     src = str(path)
     study = schema.check_fields(read_config(path, src), STUDY_SCHEMA, src)
     spec, loading = read_base(study, src)
-    mats = [named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
+    mats = [params.named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
     study["notes"] = []
     known = sorted(q.stem for q in RECORDS.glob("*.json"))
     for j, rec in enumerate(study["determined_sets"]):   # the sets `make determine` found, where they exist
@@ -122,7 +114,7 @@ def resolve_study(path):
             raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)})", rec)
         p = results_root() / "determine" / rec / "material.json"
         if p.exists():
-            mats.append(named_set(str(p), src, "determined_sets"))
+            mats.append(params.named_set(str(p), src, "determined_sets"))
         else:
             study["notes"].append(f"determined_sets: no determination of {rec} yet (make determine RECORD={rec}); not run")
     cases = []
@@ -139,11 +131,11 @@ def resolve_study(path):
                 add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
     rc = study.get("rate_check")
     if rc:   # quasi-static proof: the same case at a lower plate velocity
-        m = named_set(rc["material_set"], src, "rate_check.material_set")
+        m = params.named_set(rc["material_set"], src, "rate_check.material_set")
         add(m, spec["lateral_stress"], "rate_check", at_rate(loading, rc["velocity_factor"]))
     conv = study.get("rate_convergence")
     if conv:   # the same case at other plate velocities: how fast it may go and stay quasi-static
-        m = named_set(conv["material_set"], src, "rate_convergence.material_set")
+        m = params.named_set(conv["material_set"], src, "rate_convergence.material_set")
         for f in conv["velocity_factors"]:
             add(m, spec["lateral_stress"], "rate_convergence", at_rate(loading, f))
     ids = [c["case_id"] for c in cases]

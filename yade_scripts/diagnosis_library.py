@@ -68,10 +68,7 @@ def load_config(path, fields, overrides=None):
             except ConfigError as e:
                 raise ConfigError(src, f"records[{j}]", f"a readable experiment record ({e})", name) from None
     if "material_set" in cfg:
-        try:
-            params.material_set(cfg["material_set"])
-        except ConfigError as e:
-            raise ConfigError(src, "material_set", f"a usable material set ({e})", cfg["material_set"]) from None
+        params.named_set(cfg["material_set"], src, "material_set")
     if "fractions" in cfg and sum(cfg["fractions"].values()) > 1.0:
         raise ConfigError(src, "fractions", "out_of_library + null <= 1", cfg["fractions"])
     if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:

@@ -171,7 +171,7 @@ def main(argv=None):
                           "E_error_pct_check": 100 * (r["check"]["E_measured"] / r["check"]["E_target"] - 1),
                           "nu_check": r["check"]["nu_measured"]}))
         return 0
-    factors = schema.read_json(params.CALIBRATION_FILE)["assemblies"]
+    factors = schema.load(params.CALIBRATION_FILE, params.CALIBRATION_SCHEMA)["assemblies"]
     rows = []
     for assembly in factors:
         for wc in params.WC_VALUES:

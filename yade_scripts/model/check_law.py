@@ -232,7 +232,7 @@ def load_config(path):
     mechanism): every field checked before any run."""
     cfg = schema.load(path, SCHEMA)
     spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, path)
-    base = params.material_set(cfg["material_set"]).to_dict()
+    base = params.named_set(cfg["material_set"], path, "material_set").to_dict()
     cases = {"plain": base}
     for name, fields in cfg["mechanisms"].items():
         mat = {**base, **fields, "name": f"{base['name']}-{name}"}
