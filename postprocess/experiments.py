@@ -117,6 +117,10 @@ def load_record(name_or_path):
             raise ConfigError(src, field + ".noise", "present: a measurement uncertainty > 0 (or 'noise_rel')")
         else:
             noise[q] = 0.0
+        lo, hi = VALUE_RANGES[feature_of(q)]
+        if noise[q] > hi - lo:   # wider than every value the quantity can take: the measurement says nothing
+            raise ConfigError(src, field + (".noise" if "noise" in m else ".noise_rel"),
+                              f"a noise at most the span of the quantity's values ({hi - lo:g})", noise[q])
         how[q] = m.get("how", "")
     for j, c in enumerate(d["curves"]):
         df = read_curve(path.parent / c["file"], src, f"curves[{j}]")

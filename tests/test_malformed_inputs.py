@@ -140,7 +140,9 @@ def record_cases():
             ("a path for a label", {"onset_tau@../x": {"value": 1.0, "noise": 0.1}}, "measured.onset_tau@../x"),
             ("a fraction on a further specimen above 1", {"outside_fraction@sn2": {"value": 1.5, "noise": 0.1}},
              "measured.outside_fraction@sn2.value"),
-            ("bad ref", {"fc": {"ref": "concrete/0.6/nope"}}, "measured.fc.ref")]
+            ("bad ref", {"fc": {"ref": "concrete/0.6/nope"}}, "measured.fc.ref"),
+            ("a noise wider than every fraction", {"bending_first": {"value": 1.0, "noise": 1e9}}, "measured.bending_first.noise"),
+            ("a friction noise past its range", {"friction": {"value": 0.43, "noise": 6.0}}, "measured.friction.noise")]
     return out
 
 
