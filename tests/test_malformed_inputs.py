@@ -455,3 +455,18 @@ def test_bad_stated_facts_stop_the_study_before_any_run(tmp_path, monkeypatch, w
     with pytest.raises(ConfigError) as e:
         resolve_study(ROOT / "configs/study.json")
     assert f"{p}: field '{field}'" in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize("src, dst, field", [
+    ("paper-wc0.6", "paper-wc0.6", "TO"),      # its own determination: not blind
+    ("paper-wc0.6", "paper-wc06", "TO"),       # misspelt: named before the missing determination is
+    ("../paper-wc0.6", "paper-wc0.9", "FROM"),  # a path out of results/determine/
+    ("paper-wc0.6", "paper-wc0.9", "FROM"),    # not determined in this results folder
+])
+def test_bad_prediction_arguments_name_the_make_variable(tmp_path, monkeypatch, src, dst, field):
+    from yade_scripts.determine import predict
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
+    with pytest.raises(ConfigError) as e:
+        predict(src, dst)
+    assert e.value.source == "make predict" and e.value.field == field, str(e.value)
+    assert not (tmp_path / "predict").exists()

@@ -24,7 +24,7 @@ import numpy as np
 
 from materials import params, strength
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text
+from materials.schema import SAFE_NAME, check_fields, integer, list_of, nullable, number, obj, optional, text
 from postprocess import determination as det
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, move_aside, write_json
@@ -392,11 +392,18 @@ def eq_mapping(summary):
 def predict(src, dst, cfg_path="configs/determine.json"):
     t0 = time.time()
     cfg, (spec, loading) = load_config(cfg_path)
+    try:
+        rec = load_record(dst)
+    except ConfigError as e:
+        raise ConfigError("make predict", "TO", f"a readable record ({e})", dst) from None
+    if not isinstance(src, str) or not SAFE_NAME.match(src):   # FROM names a folder of results/determine/
+        raise ConfigError("make predict", "FROM", "the name of a determined record", src)
+    if src == rec["name"]:
+        raise ConfigError("make predict", "TO", "another record than FROM (a record predicted from its own determination is not blind)", dst)
     p = results_root() / "determine" / src / "summary.json"
     if not p.exists():
         raise ConfigError("make predict", "FROM", f"a determined record (run: make determine RECORD={src})", src)
     learnt = eq_mapping(json.loads(p.read_text()))
-    rec = load_record(dst)
     measured, _ = targets_of(rec)
     to_base = params.material_set(rec["material_set"]).to_dict()
     fc = rec["values"].get("fc", to_base["fc"])
