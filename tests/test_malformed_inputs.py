@@ -301,6 +301,17 @@ def test_study_command_gives_one_line_no_traceback(tmp_path, over):
     assert not (tmp_path / "results").exists()     # nothing written before the input was whole
 
 
+@pytest.mark.parametrize("args", [("yade_scripts.determine", "determine", "paper-wc0.6"),
+                                  ("yade_scripts.study", "configs/study-quick.json", "--no-report"),
+                                  ("yade_scripts.resolution", "configs/resolution.json")])
+def test_a_results_folder_that_cannot_be_made_is_one_line(tmp_path, args):
+    """DEFA_RESULTS under a plain file: the command says so in one line, with no run started."""
+    (tmp_path / "file").write_text("")
+    r = _cli(*args, env={"DEFA_RESULTS": str(tmp_path / "file" / "results")})
+    assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr, r.stderr
+    assert str(tmp_path / "file") in r.stderr
+
+
 @pytest.mark.parametrize("module", ["materials.strength", "postprocess.report", "postprocess.materials_table",
                                     "yade_scripts.study"])
 def test_help_has_no_side_effects(tmp_path, module):

@@ -448,7 +448,7 @@ def main(argv=None):
             return 0 if s["verdict"] == "determined" else 3
         predict(a.src, a.dst, a.config)
         return 0
-    except (ConfigError, FolderBusy, WorkersNotReady) as e:
+    except (ConfigError, FolderBusy, WorkersNotReady, OSError) as e:   # OSError: results folder not writable, disk full
         print(f"error: {e}", file=sys.stderr)
         return 2
 

@@ -124,7 +124,7 @@ def main(argv=None):
         if args.command == "confounded":
             return diagnosis_confounded.validate(args.seed, args.n, args.config)
         return validate(args.seed, args.n, args.config)
-    except (ConfigError, FolderBusy, WorkersNotReady) as e:
+    except (ConfigError, FolderBusy, WorkersNotReady, OSError) as e:   # OSError: results folder not writable, disk full
         print(f"error: {e}", file=sys.stderr)
         return 2
 

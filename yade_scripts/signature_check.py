@@ -114,7 +114,7 @@ def main(argv=None):
             lib.run([lib.base_case(s) for s in cfg["seeds"]] +
                     [lib.with_effect(e["effect"], e["magnitude"], s, "sensitivity") for e in cfg["effects"] for s in cfg["seeds"]],
                     f"signature check, {where}")
-    except (ConfigError, FolderBusy, WorkersNotReady) as e:
+    except (ConfigError, FolderBusy, WorkersNotReady, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     base = {lib: base_rows(lib, cfg["seeds"]) for lib in (reduced, full)}
