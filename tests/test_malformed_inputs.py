@@ -481,3 +481,14 @@ def test_bad_prediction_arguments_name_the_make_variable(tmp_path, monkeypatch, 
         predict(src, dst)
     assert e.value.source == "make predict" and e.value.field == field, str(e.value)
     assert not (tmp_path / "predict").exists()
+
+
+def test_a_set_determined_from_a_record_file_outside_the_package_is_run(tmp_path, monkeypatch):
+    """determined_sets names records of materials/experiments/ or any record `make determine` has a folder for."""
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
+    (tmp_path / "determine" / "mine").mkdir(parents=True)
+    (tmp_path / "determine" / "mine" / "material.json").write_text(json.dumps({**MATERIAL, "name": "det-mine"}))
+    p = tmp_path / "study.json"
+    p.write_text(json.dumps({**STUDY, "determined_sets": ["mine"]}))
+    _, cases = resolve_study(p)
+    assert any(c["material"]["name"] == "det-mine" for c in cases)

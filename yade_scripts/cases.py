@@ -110,9 +110,10 @@ def resolve_study(path):
     study["notes"] = []
     known = sorted(q.stem for q in RECORDS.glob("*.json"))
     for j, rec in enumerate(study["determined_sets"]):   # the sets `make determine` found, where they exist
-        if rec not in known:   # a misspelt record would only ever say "no determination yet"
-            raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)})", rec)
         p = results_root() / "determine" / rec / "material.json"
+        if rec not in known and not p.parent.exists():   # a misspelt record would only ever say "no determination yet"
+            raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)}) "
+                              f"or one determined in {p.parent.parent}", rec)
         if p.exists():
             mats.append(params.named_set(str(p), src, "determined_sets"))
         else:
