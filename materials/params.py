@@ -25,15 +25,6 @@ def _fact(value_check, note="source"):
 
 
 _POSITIVE = schema.number(0.0, lo_open=True)
-PAPER_SCHEMA = {   # the paper's facts; the ranges keep an edit physical, not the paper's values
-    "concrete": schema.map_of(schema.text(WC_VALUES), schema.obj({
-        "fc": _fact(schema.number(0.0, 200.0, lo_open=True)), "E": _fact(schema.number(0.0, 10.0, lo_open=True)),
-        "nu": _fact(schema.number(0.0, 0.5, hi_open=True)), "cohesion_test": _fact(_POSITIVE),
-        "cohesion_eq": _fact(_POSITIVE), "friction": _fact(schema.number(0.0, 2.0)), "ft_test": _fact(_POSITIVE),
-        "ft_eq": _fact(_POSITIVE), "tensile_strain": _fact(_POSITIVE), "shear_strength_test": _fact(_POSITIVE)})),
-    "reinforcement": schema.obj({"ultimate_strength": _fact(_POSITIVE)}),
-    "eccentricity": _fact(schema.number(0.0)), "crack_sequence": _fact(schema.text()),
-}
 ASSUMED_SCHEMA = {
     "concrete_density": _fact(schema.number(500.0, 5000.0), "why"),
     "steel": schema.obj({"E": _fact(_POSITIVE, "why"), "yield_strength": _fact(_POSITIVE, "why"),
@@ -115,6 +106,18 @@ class MaterialSet:
     def mechanisms(self):
         """Names of the mechanisms this set switches on."""
         return [k for k in self.DEFAULTS if getattr(self, k) != self.DEFAULTS[k]]
+
+
+_SET = MaterialSet.SCHEMA   # the paper's values become set fields: the same ranges (E and the strain in Table 2's units)
+PAPER_SCHEMA = {
+    "concrete": schema.map_of(schema.text(WC_VALUES), schema.obj({
+        "fc": _fact(_SET["fc"]), "E": _fact(schema.number(0.1, 100.0)), "nu": _fact(_SET["nu"]),
+        "cohesion_test": _fact(_SET["cohesion"]), "cohesion_eq": _fact(_SET["cohesion"]), "friction": _fact(_SET["friction"]),
+        "ft_test": _fact(_SET["ft"]), "ft_eq": _fact(_SET["ft"]), "tensile_strain": _fact(schema.number(0.0, 1e5, lo_open=True)),
+        "shear_strength_test": _fact(_SET["cohesion"])})),
+    "reinforcement": schema.obj({"ultimate_strength": _fact(_POSITIVE)}),
+    "eccentricity": _fact(schema.number(0.0)), "crack_sequence": _fact(schema.text()),
+}
 
 
 def paper_set(wc, kind):

@@ -225,6 +225,11 @@ def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     (lambda d: d["effects"]["eccentricity"].update(scale="cubic"), "effects.eccentricity.scale"),
     (lambda d: d["effects"]["eccentricity"].update(mechansim="x"), "effects.eccentricity.mechansim"),
     (lambda d: d.update(draw_min=2.0), "draw_min"),
+    (lambda d: d["effects"]["meso_structure"]["with"].update(aggregate={"diameter": [8.0, 16.0]}), "effects.meso_structure.with.aggregate"),
+    (lambda d: d["effects"]["meso_structure"]["with"].update(aggregates=0.4), "effects.meso_structure.with.aggregates"),
+    (lambda d: d["effects"]["plate_friction"].update(baseline=0.0), "effects.plate_friction.baseline"),   # log scale
+    (lambda d: d["effects"]["eccentricity"].update(alternative=80.0), "effects.eccentricity"),   # beyond the specimen
+    (lambda d: d["effects"]["meso_structure"].update(alternative=0.9), "effects.meso_structure"),   # more grains than fit
 ])
 def test_bad_effect_library_names_the_field(tmp_path, edit, field):
     d = json.loads(effects.LIBRARY.read_text())

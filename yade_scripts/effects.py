@@ -7,11 +7,13 @@ case unchanged; "shift" adds to the baseline instead (a confinement adds to what
 stress a test has). A target may be nested (material.aggregates.volume_fraction); 'with' supplies
 the parent object's other fields when the case lacks it."""
 import copy
+import functools
 from pathlib import Path
 
-from materials import schema
+from materials import numerics, params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import map_of, number, obj, optional, safe_name, text
+from yade_scripts.cases import check_case, read_base
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
@@ -26,7 +28,7 @@ def names(lib, group):
 
 EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": optional(number(0.0, lo_open=True)),
                  "shift": optional(number()),
-                 "baseline": optional(number()), "with": optional(map_of(safe_name, schema.anything)),
+                 "baseline": optional(number()), "with": optional(map_of(safe_name, map_of(text(), schema.anything))),
                  "scale": optional(text(SCALES), "linear"), "unit": text(), "mechanism": text()}
 GROUPS = ("effects", "out_of_library", "model_checks")
 LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA)),
@@ -34,8 +36,14 @@ LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_libr
 
 
 def library(path=LIBRARY):
-    src = str(path)
-    d = schema.load(path, LIBRARY_SCHEMA)
+    """The effect library, checked whole (each effect at full magnitude too); read again when the file changes."""
+    p = Path(path)
+    return copy.deepcopy(_checked_library(str(p), p.stat().st_mtime_ns if p.exists() else None))
+
+
+@functools.lru_cache(maxsize=4)
+def _checked_library(src, mtime_ns):
+    d = schema.load(src, LIBRARY_SCHEMA)
     for group in GROUPS:
         for name, e in d[group].items():
             sec, _, field = e["target"].partition(".")
@@ -45,9 +53,30 @@ def library(path=LIBRARY):
                 raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative', 'factor' or 'shift'")
             if "shift" in e and e["scale"] != "linear":
                 raise ConfigError(src, f"{group}.{name}.scale", "'linear' for a shift", e["scale"])
-            if e["scale"] == "log" and e.get("alternative", 1.0) <= 0:
-                raise ConfigError(src, f"{group}.{name}.alternative", "a positive value on a log scale", e["alternative"])
+            for end in ("alternative", "baseline"):
+                if e["scale"] == "log" and e.get(end, 1.0) <= 0:
+                    raise ConfigError(src, f"{group}.{name}.{end}", "a positive value on a log scale", e[end])
+            parents = e["target"].split(".")[1:-1]
+            for k in e.get("with", {}):   # 'with' fills a nested target's parents; any other key would be unused
+                if k not in parents:
+                    raise ConfigError(src, f"{group}.{name}.with.{k}", f"a parent of the target ({parents or 'none'})")
+    check_at_full_magnitude(d, src)
     return d
+
+
+def check_at_full_magnitude(lib, src):
+    """Each effect at magnitude 1 on the default case passes every check a case gets before it runs,
+    so a value out of range is named here, in the library, and not first in a case of a long run.
+    (At u = 0 the case is unchanged, and a range holds between its two ends.)"""
+    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json"}, src)
+    ref = {"case_id": "effect-check", "specimen": spec, "loading": loading,
+           "material": params.paper_set("0.6", "test").to_dict(), "numerics": numerics.load()}
+    for group in GROUPS:
+        for name in lib[group]:
+            try:
+                check_case(apply(ref, name, 1.0, lib), f"{name} at magnitude 1")
+            except ConfigError as err:
+                raise ConfigError(src, f"{group}.{name}", f"an effect whose full magnitude gives a case that can run ({err})") from None
 
 
 def effect_spec(name, lib=None):
@@ -72,6 +101,8 @@ def target_value(e, baseline, u):
     if e.get("scale") == "switch":
         return end if u > 0 else baseline
     if e.get("scale", "linear") == "log":   # equal steps in u are equal ratios: u = 0.5 of a 10x rate is 3.16x
+        if baseline <= 0:
+            raise ConfigError(str(LIBRARY), e["target"], "a positive value in the case for an effect on a log scale", baseline)
         return baseline * (end / baseline) ** u
     return baseline + u * (end - baseline)
 
