@@ -72,12 +72,30 @@ def capped(step, largest):
     return step if m <= largest else step * (largest / m)
 
 
-def broyden(J, dlogk, dlogq):
-    """Secant update of the Jacobian after a step dlogk that moved log q by dlogq."""
+def broyden(J, dlogk, dlogq, se=None):
+    """Secant update of the Jacobian after a step dlogk that moved log q by dlogq. With se (the
+    standard error of each dlogq over the paired seeds), a row is corrected only where the move
+    differs from J's prediction by more than SECANT_Z x se: a smaller difference is seed noise, and
+    a secant through noise can turn a column's sign (a 3 % step against mu's 4-seed scatter)."""
     dk = np.asarray(dlogk, float)
     if not np.any(dk):
         return J
-    return J + np.outer(np.asarray(dlogq, float) - J @ dk, dk) / float(dk @ dk)
+    resid = np.asarray(dlogq, float) - J @ dk
+    if se is not None:
+        resid = np.where(np.abs(resid) > SECANT_Z * np.asarray(se, float), resid, 0.0)
+    return J + np.outer(resid, dk) / float(dk @ dk)
+
+
+SECANT_Z = 2.0   # a row's secant correction must stand out of its seed noise by this many standard errors
+
+
+def paired_log_se(new, old, n):
+    """Standard error of each quantity's change of log mean between two checks over their first n
+    seeds, from the seed-by-seed changes (None below two seeds)."""
+    if n < 2:
+        return None
+    d = [np.log(np.asarray(new[q][:n], float)) - np.log(np.asarray(old[q][:n], float)) for q in QUANTITIES]
+    return np.array([np.std(x, ddof=1) / np.sqrt(n) for x in d])
 
 
 def intervals(J, logk, sd_logq, dof=None):

@@ -45,6 +45,33 @@ def test_determination_recovers_the_truth_and_covers_it():
     assert np.all(lo < np.exp(truth)) and np.all(np.exp(truth) < hi)
 
 
+def test_a_secant_through_seed_noise_keeps_the_jacobian_row():
+    """The failure seen at full size (make determine RECORD=paper-wc0.6 with a pooled resolution ratio,
+    checks 1 and 2, seeds 21-24, their values here): a 3 % step in the factors, and mu's 4-seed mean
+    rose 0.479 -> 0.508 where the Jacobian predicts a fall, within mu's seed scatter. The plain secant
+    reads that as the response and rewrites the mu row (the next check raised the friction factor
+    from 0.586 to 0.791 and missed at mu 0.577); the gated one keeps it."""
+    J = np.array([[0.824, 0.076, 0.131], [1.039, 2.794, 2.854], [0.0, 0.0, 1.010]])   # paper-wc0.6's 5 mm Jacobian
+    dk = np.log([1.534 / 1.490, 0.586 / 0.604, 1.388 / 1.413])
+    old = {"peak_tau": [5.223, 5.160, 5.697, 5.107], "mu": [0.633, 0.456, 0.156, 0.669], "ft": [2.492, 2.862, 2.570, 2.868]}
+    new = {"peak_tau": [5.550, 5.190, 5.615, 5.177], "mu": [0.502, 0.517, 0.351, 0.661], "ft": [2.432, 2.811, 2.548, 2.855]}
+    dq = np.log([np.mean(new[q]) / np.mean(old[q]) for q in det.QUANTITIES])
+    se = det.paired_log_se(new, old, 4)
+    assert det.SECANT_Z * se[1] > abs(dq[1] - J[1] @ dk) > 0.15   # the move is against J, and within the noise
+    assert det.broyden(J, dk, dq, se)[1] == pytest.approx(J[1])
+    assert abs(det.broyden(J, dk, dq)[1, 0] - J[1, 0]) > 1.0   # the plain secant rewrites the mu row
+
+
+def test_a_secant_beyond_the_noise_still_corrects_the_jacobian():
+    J = np.eye(3)
+    dk = np.array([0.1, 0.0, 0.0])
+    truth = np.array([[2.0, 0, 0], [0, 1, 0], [0, 0, 1]])
+    se = np.array([0.01, 0.01, 0.01])
+    gated = det.broyden(J, dk, truth @ dk, se)
+    assert gated @ dk == pytest.approx(truth @ dk)   # the secant condition holds where the change is real
+    assert gated[1:] == pytest.approx(J[1:])
+
+
 def test_a_target_out_of_reach_stops_at_a_bound():
     J = np.eye(3)
     x, at_bound, resid = det.solve(J, np.zeros(3), np.zeros(3), np.log([100.0, 1.0, 1.0]), (0.2, 5.0))

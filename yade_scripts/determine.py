@@ -195,7 +195,7 @@ def scaled(mat, logk, name):
 def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None, start=None, origin=None):
     """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
     meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point (log
-    factors `origin`, 0 if None), a trust region, Broyden updates, at most cfg['max_iterations']
+    factors `origin`, 0 if None), a trust region, Broyden updates beyond seed noise, at most cfg['max_iterations']
     checks. Every run is reused by hash, so the Jacobian at one base set and effect is made once
     for all records. `start` = (log k, J, log q), from a search on a cheaper specimen: its answer,
     Jacobian and log means there. The first check is that point; with cfg['resolution_ratio'] (this
@@ -264,7 +264,7 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         met = keep(it + 1, new_lk, sim, at_bound, missed, chances)
         if prev is not None:   # a secant needs two points on this specimen: over the seeds both ran (paired)
             n = min(len(prev["peak_tau"]), len(m["peak_tau"]))
-            J = det.broyden(J, new_lk - lk, mean_log(m, n) - mean_log(prev, n))
+            J = det.broyden(J, new_lk - lk, mean_log(m, n) - mean_log(prev, n), det.paired_log_se(m, prev, n))
         prev, lk = m, new_lk
         if met:
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
