@@ -34,17 +34,25 @@ ASSUMED_SCHEMA = {
 
 
 def paper_facts():
-    d = schema.load(PAPER_FILE, PAPER_SCHEMA)
-    if set(d["concrete"]) != set(WC_VALUES):
-        raise ConfigError(PAPER_FILE, "concrete", f"one entry per w/c of the paper {list(WC_VALUES)}", sorted(d["concrete"]))
-    return d
+    return schema.once_per_content(_checked_paper_facts, PAPER_FILE)
 
 
 def assumed_facts():
-    d = schema.load(ASSUMED_FILE, ASSUMED_SCHEMA)
+    return schema.once_per_content(_checked_assumed_facts, ASSUMED_FILE, depends_on=(PAPER_FILE,))
+
+
+def _checked_paper_facts(path):
+    d = schema.load(path, PAPER_SCHEMA)
+    if set(d["concrete"]) != set(WC_VALUES):
+        raise ConfigError(path, "concrete", f"one entry per w/c of the paper {list(WC_VALUES)}", sorted(d["concrete"]))
+    return d
+
+
+def _checked_assumed_facts(path):
+    d = schema.load(path, ASSUMED_SCHEMA)
     fy, fu = d["steel"]["yield_strength"]["value"], paper_facts()["reinforcement"]["ultimate_strength"]["value"]
     if fy > fu:   # the bar yields before it breaks
-        raise ConfigError(ASSUMED_FILE, "steel.yield_strength.value", f"at most the paper's ultimate strength {fu} N/mm2", fy)
+        raise ConfigError(path, "steel.yield_strength.value", f"at most the paper's ultimate strength {fu} N/mm2", fy)
     return d
 
 

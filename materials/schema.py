@@ -4,6 +4,7 @@ records, the effect library): each file is checked against its schema on load, b
 A schema is a dict field -> checker; `optional(checker, default)` marks a field that may be left
 out. Keys starting with '_' are comments and are dropped. An unknown key is an error with a
 did-you-mean. Every error is a ConfigError naming the file, the field and what is allowed."""
+import copy
 import difflib
 import json
 import math
@@ -157,3 +158,26 @@ def read_json(path):
 def load(path, fields):
     """Read a JSON file and check it against its schema: the one loader of every input file."""
     return check_fields(read_json(path), fields, str(path))
+
+
+_ONCE = {}
+
+
+def _content(path):
+    try:
+        return Path(path).read_bytes()
+    except OSError:
+        return None   # the loader names the missing file
+
+
+def once_per_content(load_checked, path, depends_on=()):
+    """load_checked(path), computed once per content of `path` and of the files it also reads
+    (depends_on), handed out as a copy: a slow check is not redone on every read, and a file that
+    changed is read again (its content is the key: two writes within one clock tick differ too).
+    An error is not kept, so it is raised again on the next read."""
+    key = (load_checked, *((str(p), _content(p)) for p in (path, *depends_on)))
+    if key not in _ONCE:
+        if len(_ONCE) >= 16:
+            _ONCE.clear()
+        _ONCE[key] = load_checked(path)
+    return copy.deepcopy(_ONCE[key])

@@ -497,3 +497,29 @@ def test_a_set_determined_from_a_record_file_outside_the_package_is_run(tmp_path
     p.write_text(json.dumps({**STUDY, "determined_sets": ["mine"]}))
     _, cases = resolve_study(p)
     assert any(c["material"]["name"] == "det-mine" for c in cases)
+
+
+def test_a_checked_file_is_read_again_when_its_content_changes_and_an_error_is_raised_each_time(tmp_path):
+    """schema.once_per_content keys on the file's bytes: two edits within one clock tick (same mtime)
+    are both seen, a later read gets its own copy, and a bad file is refused on every read."""
+    import os
+    p, calls = tmp_path / "facts.json", []
+
+    def checked(path):
+        calls.append(path)
+        return schema.load(path, {"v": schema.number(0.0, 1.0)})
+
+    p.write_text('{"v": 0.5}')
+    first = schema.once_per_content(checked, p)
+    first["v"] = 99.0   # a caller's change does not reach the next reader
+    assert schema.once_per_content(checked, p) == {"v": 0.5} and len(calls) == 1
+    stamp = p.stat().st_mtime_ns
+    p.write_text('{"v": 0.7}')
+    os.utime(p, ns=(stamp, stamp))
+    assert schema.once_per_content(checked, p) == {"v": 0.7} and len(calls) == 2
+    p.write_text('{"v": 7}')
+    for _ in range(2):
+        with pytest.raises(ConfigError) as e:
+            schema.once_per_content(checked, p)
+        assert e.value.field == "v" and str(p) in e.value.source
+    assert len(calls) == 4

@@ -62,9 +62,13 @@ def make_case(study_name, series, material, specimen, loading):
     return c
 
 
+# The study's specimen and loading: the full-size case that a config without its own starts from.
+DEFAULT_BASE = {"specimen": "configs/specimen.json", "loading": "configs/loading.json"}
+
+
 def full_size_radius():
     """The disk radius (mm) of the study's specimen, the full size every reduced one is measured against."""
-    return read_config("configs/specimen.json", "configs/specimen.json")["radius"]
+    return read_config(DEFAULT_BASE["specimen"], DEFAULT_BASE["specimen"])["radius"]
 
 
 def read_base(cfg, src):

@@ -7,13 +7,12 @@ case unchanged; "shift" adds to the baseline instead (a confinement adds to what
 stress a test has). A target may be nested (material.aggregates.volume_fraction); 'with' supplies
 the parent object's other fields when the case lacks it."""
 import copy
-import functools
 from pathlib import Path
 
 from materials import numerics, params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import map_of, number, obj, optional, safe_name, text
-from yade_scripts.cases import check_case, read_base
+from yade_scripts.cases import DEFAULT_BASE, check_case, read_base
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
@@ -37,12 +36,10 @@ LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_libr
 
 def library(path=LIBRARY):
     """The effect library, checked whole (each effect at full magnitude too); read again when the file changes."""
-    p = Path(path)
-    return copy.deepcopy(_checked_library(str(p), p.stat().st_mtime_ns if p.exists() else None))
+    return schema.once_per_content(_checked_library, str(path))
 
 
-@functools.lru_cache(maxsize=4)
-def _checked_library(src, mtime_ns):
+def _checked_library(src):
     d = schema.load(src, LIBRARY_SCHEMA)
     for group in GROUPS:
         for name, e in d[group].items():
@@ -68,7 +65,7 @@ def check_at_full_magnitude(lib, src):
     """Each effect at magnitude 1 on the default case passes every check a case gets before it runs,
     so a value out of range is named here, in the library, and not first in a case of a long run.
     (At u = 0 the case is unchanged, and a range holds between its two ends.)"""
-    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json"}, src)
+    spec, loading = read_base(DEFAULT_BASE, src)
     ref = {"case_id": "effect-check", "specimen": spec, "loading": loading,
            "material": params.paper_set("0.6", "test").to_dict(), "numerics": numerics.load()}
     for group in GROUPS:

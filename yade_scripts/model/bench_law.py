@@ -15,7 +15,7 @@ from materials import numerics, params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.results_io import results_root, move_aside, write_result
 from yade_scripts.model import yadeenv
-from yade_scripts.cases import read_config, resolve_study
+from yade_scripts.cases import DEFAULT_BASE, read_config, resolve_study
 from yade_scripts.model.shear_test import ShearTest
 
 yade = yadeenv.load()
@@ -38,9 +38,9 @@ def measure(packing, cfg, material=None, until_events=0, tag=""):
     """ms per step with the Table 1 runners and without (plain JCFpm), alternating blocks, after
     preload_steps of loading (or, with until_events, once the law has logged that many events)."""
     n_disks, disorder = packing["disks"], packing.get("packing_disorder", 0.0)
-    spec = read_config("configs/specimen.json", "bench")
+    spec = read_config(DEFAULT_BASE["specimen"], "bench")
     spec.update(radius=spec["radius"] * (FULL_SIZE_DISKS / n_disks) ** 0.5, bar_rows=[], packing_disorder=disorder)
-    loading = read_config("configs/loading.json", "bench")
+    loading = read_config(DEFAULT_BASE["loading"], "bench")
     name = f"bench-{n_disks}" + (f"-disordered-{disorder:g}" if disorder else "") + (f"-{tag}" if tag else "")
     case = {"case_id": name, "specimen": spec, "loading": loading, "numerics": numerics.load(),
             "material": material or params.material_set(cfg["material_set"]).to_dict()}

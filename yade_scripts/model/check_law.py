@@ -19,7 +19,7 @@ from materials.table1 import ALL_MODES, CRACKED, INTACT, SEPARATED
 from postprocess import reference_law as ref
 from postprocess.results_io import results_root, write_result
 from yade_scripts.model import yadeenv
-from yade_scripts.cases import read_base
+from yade_scripts.cases import DEFAULT_BASE, read_base
 from yade_scripts.model.law import real_interaction, scalar_forces
 from yade_scripts.model.shear_test import ShearTest
 
@@ -231,7 +231,7 @@ def load_config(path):
     """The config, its specimen and loading, and the material of each run (plain, then one per
     mechanism): every field checked before any run."""
     cfg = schema.load(path, SCHEMA)
-    spec, loading = read_base({"specimen": "configs/specimen.json", "loading": "configs/loading.json", **cfg}, path)
+    spec, loading = read_base({**DEFAULT_BASE, **cfg}, path)
     base = params.named_set(cfg["material_set"], path, "material_set").to_dict()
     cases = {"plain": base}
     for name, fields in cfg["mechanisms"].items():
