@@ -34,8 +34,7 @@ def write_result(path, data, volatile=()):
     kept = None
     if path.exists() and _comparable(path.read_text(), isinstance(data, str), volatile) != \
             _comparable(text, isinstance(data, str), volatile):
-        kept = move_aside(path)
-        print(f"kept the earlier {path.name}, which differs, as {kept}")
+        kept = move_aside(path, ", which differs,")
     write_atomic(path, text)
     return kept
 
@@ -50,8 +49,8 @@ def _comparable(text, is_text, volatile):
     return {k: v for k, v in d.items() if k not in volatile} if isinstance(d, dict) else d
 
 
-def move_aside(path):
-    """Keep an existing result: rename it with a timestamp instead of overwriting it."""
+def move_aside(path, why=""):
+    """Keep an existing result: rename it with a timestamp instead of overwriting it, and say so."""
     path = Path(path)
     if path.exists():
         stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -61,5 +60,6 @@ def move_aside(path):
             dest = path.with_name(f"{path.name}.old-{stamp}-{n}")
             n += 1
         path.rename(dest)
+        print(f"kept the earlier {path.name}{why} as {dest}", flush=True)
         return dest
     return None

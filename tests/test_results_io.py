@@ -2,7 +2,7 @@
 a different earlier one is kept beside it."""
 import json
 
-from postprocess.results_io import write_result
+from postprocess.results_io import move_aside, write_result
 
 
 def test_same_result_is_rewritten_in_place(tmp_path):
@@ -35,3 +35,14 @@ def test_text_results_compare_as_text(tmp_path):
     write_result(p, "| a |\n")
     assert write_result(p, "| a |\n") is None
     assert write_result(p, "| b |\n").read_text() == "| a |\n"
+
+
+def test_a_finished_folder_moved_aside_is_named(tmp_path, capsys):
+    """A determination's or prediction's folder, kept before the new one is written: said, with its new name."""
+    out = tmp_path / "paper-wc0.9-to-paper-wc0.6"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    kept = move_aside(out)
+    assert not out.exists() and (kept / "summary.json").read_text() == "{}"
+    assert str(kept) in capsys.readouterr().out
+    assert move_aside(out) is None and capsys.readouterr().out == ""   # nothing there: nothing said
