@@ -1,4 +1,4 @@
-"""Regime-by-regime measures of one shear-test run, the quantities the gap diagnosis compares.
+"""Regime-by-regime measures of one shear-test or direct-tension run, the quantities the gap diagnosis compares.
 
 Pure pandas/numpy on a case folder (history.csv, events.csv, run.json); never imports YADE."""
 import json
@@ -12,6 +12,8 @@ INITIAL_FIT_FRACTION = 0.3   # initial stiffness: fit of tau-gamma below this fr
 SOFTENING_LEVEL = 0.75       # softening: plate travel from the peak until tau falls to this fraction
 HALF_PEAK = 0.5              # travel ratio: travel at the peak over the travel at this fraction of it
 BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
+TENSION_ONSET_SHARE = 0.0025  # tension onset: the stress when this share of the links has broken (a share, not a
+                              # count, so that a finer lattice with more links reads the same)
 
 FEATURES = {   # name: (unit, what it measures)
     "initial_stiffness": ("N/mm2", "slope of tau against gamma below 30 % of the peak"),
@@ -28,7 +30,10 @@ FEATURES = {   # name: (unit, what it measures)
     "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane"),
     "band_angle": ("deg", "inclination of the shear-part crack band from vertical"),
     "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
+    "tension_onset": ("-", "direct tension: stress over ft when 0.25 % of the links have broken (1: the first breaks are the crack)"),
+    "tension_stiffness": ("N/mm2 per mm", "direct tension: slope of stress against the plate's travel below 30 % of ft"),
 }
+TENSION_FEATURES = ("tension_onset", "tension_stiffness")   # the features of a direct-tension run; the others are a shear test's
 ON = "@"   # a regime measured on a further specimen of a diagnosis is named feature@label (onset_tau@sn2)
 
 
@@ -116,8 +121,24 @@ def crack_sequence(spec, events):
     return r
 
 
+def tension_features(run, h):
+    """A direct-tension run's regimes (its run.json, and its history: step, displacement, stress,
+    cumulative link events)."""
+    s, d, ev = h.stress.to_numpy() / MPA, h.displacement.to_numpy() * 1e3, h.events.to_numpy()
+    pk = float(s.max())
+    rise = h.iloc[:int(np.flatnonzero(s >= INITIAL_FIT_FRACTION * pk)[0])]
+    sel = (rise.stress > 0) & (rise.displacement > 0)
+    k = float(np.polyfit(rise.displacement[sel] * 1e3, rise.stress[sel] / MPA, 1)[0]) if sel.sum() >= 3 else float("nan")
+    broken = np.flatnonzero(ev >= max(TENSION_ONSET_SHARE * run["links"], 1.0))
+    # the last row before those breaks: a row is written after its steps' breaks, when a brittle crack has already dropped the stress
+    onset = float(s[max(broken[0] - 1, 0)]) / pk if len(broken) else 1.0
+    return {"tension_onset": onset, "tension_stiffness": k}
+
+
 def case_features(folder):
     run, h, ev = read_case(folder)
+    if run.get("test") == "tension":
+        return tension_features(run, h)
     spec = run["case"]["specimen"]
     ip = int(h.tau.idxmax())
     peak = float(h.tau[ip]) / MPA

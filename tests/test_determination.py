@@ -367,3 +367,21 @@ def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
     write_report(tmp_path, s)
     line = next(ln for ln in (tmp_path / "index.md").read_text().splitlines() if ln.startswith("Full size over"))
     assert "(4 seeds" in line and "peak_tau 0.930 (assumed 0.927)" in line and "ft 0.975 (assumed 0.984)" in line
+
+
+def test_a_tension_case_is_named_by_its_block_and_stays_one_under_an_effect(tmp_path):
+    """The tension test's block is part of its case's hash: a config with another block runs its own
+    tension tests instead of reusing the first block's. An effect on it gives a tension case again."""
+    from materials import params
+    from yade_scripts.cases import ROOT
+    from yade_scripts.determine import Tests, load_config, with_effect
+    cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
+    mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
+    tension = lambda c: [x for x in Tests(c, spec, loading, tmp_path).cases(mat) if x.get("test") == "tension"]  # noqa: E731
+    a = tension(cfg)
+    b = tension({**cfg, "tension": {**cfg["tension"], "height": cfg["tension"]["height"] / 2}})
+    assert len(a) == len(cfg["seeds"]) and all("-tension-" in c["case_id"] for c in a + b)
+    assert not {c["case_id"] for c in a} & {c["case_id"] for c in b}
+    e = with_effect(a[0], "heterogeneity", 1.0)
+    assert e["test"] == "tension" and e["tension"] == cfg["tension"] and "-tension-" in e["case_id"]
+    assert e["case_id"] != a[0]["case_id"] and e["effect"] == {"name": "heterogeneity", "magnitude": 1.0}

@@ -612,3 +612,52 @@ def test_travel_ratio_interpolates_the_half_peak_travel(tmp_path):
         tmp_path / "history.csv", index=False)
     f = case_features(tmp_path)
     assert f["travel_ratio"] == pytest.approx(3.0) and f["peak_travel"] == pytest.approx(1e-3)
+
+
+def test_tension_regimes_by_hand(tmp_path):
+    """A direct tension run of 2000 links: the stress rises 1 N/mm2 per 0.01 mm of plate travel to its
+    peak of 3 at 0.03 mm. 0.25 % of the links (5 breaks) are first counted in the row at 2.4 N/mm2; the
+    onset is the row before it, 2.2, over the peak 3. The stiffness is the slope below 30 % of the
+    peak: 100 N/mm2 per mm. A brittle run, whose breaks all come with the crack, reads 1."""
+    import pandas as pd
+    from postprocess.features import case_features
+    (tmp_path / "run.json").write_text(json.dumps({"test": "tension", "links": 2000, "case": {"specimen": {}}}))
+    stress = np.array([0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 1.0])
+    events = np.array([0] * 10 + [2, 4, 5, 9, 20, 30, 200])
+    disp = np.arange(len(stress)) * 0.002e-3
+    pd.DataFrame({"step": np.arange(len(stress)) * 50, "displacement": disp, "stress": stress * 1e6,
+                  "events": events}).to_csv(tmp_path / "history.csv", index=False)
+    f = case_features(tmp_path)
+    assert set(f) == {"tension_onset", "tension_stiffness"}
+    assert f["tension_onset"] == pytest.approx(2.2 / 3.0) and f["tension_stiffness"] == pytest.approx(100.0)
+    pd.DataFrame({"step": np.arange(len(stress)) * 50, "displacement": disp, "stress": stress * 1e6,
+                  "events": [0] * 16 + [300]}).to_csv(tmp_path / "history.csv", index=False)
+    assert case_features(tmp_path)["tension_onset"] == 1.0
+
+
+def test_a_tension_specimen_of_the_library_is_a_tension_test_under_every_effect(monkeypatch):
+    """A further specimen with a 'tension' block: its case of each run is a direct tension test of that
+    block (named by a hash with the block in it), an effect keeps it one, and it gives only its own
+    regimes. Tension features on a shear specimen, or shear features on the block, are refused."""
+    from yade_scripts import diagnosis_library as dl
+    from yade_scripts.cases import tension_case
+    block = {"width": 200.0, "height": 300.0}
+    over = {"further_specimens": [{"specimen_overrides": {}, "tension": block, "features": ["tension_onset", "tension_stiffness"]}]}
+    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA, (over, "test"))
+    lib = dl.Library(cfg, spec, loading, "wc0.6-test", ROOT / "nowhere")
+    assert lib.features == cfg["features"] + ["tension_onset", "tension_stiffness"]
+    for run in (lib.base_case(11), lib.with_effect("heterogeneity", 1.0, 11, "check")):
+        shear, tension = run
+        assert "test" not in shear and tension["test"] == "tension" and tension["tension"] == block
+        assert "-tension-" in tension["case_id"] and tension["specimen"]["seed"] == 11
+    assert lib.with_effect("heterogeneity", 1.0, 11, "check")[1]["specimen"]["strength_cov"] > spec["strength_cov"]
+    other = tension_case(lib.base_case(11)[0], {"width": 100.0, "height": 300.0})
+    assert other["case_id"] != lib.base_case(11)[1]["case_id"]   # another block is another run
+    for bad, field in (({"features": cfg["features"] + ["tension_onset"]}, "features"),
+                       ({"further_specimens": [{"specimen_overrides": {}, "tension": block, "features": ["peak_tau"]}]},
+                        "further_specimens[0].features"),
+                       ({"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["tension_onset"]}]},
+                        "further_specimens[0].features")):
+        with pytest.raises(ConfigError) as e:
+            dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA, (bad, "test"))
+        assert e.value.field == field, str(e.value)

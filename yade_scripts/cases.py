@@ -62,6 +62,15 @@ def make_case(study_name, series, material, specimen, loading):
     return c
 
 
+def tension_case(case, block):
+    """The case as a direct tension test of a block (width and height in mm) cut from its specimen,
+    named by a hash that includes the test and the block (another block is another run)."""
+    c = {k: v for k, v in case.items() if k != "case_id"}
+    c.update(test="tension", tension=dict(block))
+    c["case_id"] = f"{c['material']['name']}-tension-{case_key(c)}"
+    return c
+
+
 # The study's specimen and loading: the full-size case that a config without its own starts from.
 DEFAULT_BASE = {"specimen": "configs/specimen.json", "loading": "configs/loading.json"}
 

@@ -29,7 +29,7 @@ from postprocess import determination as det
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
+from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config, tension_case
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
 SEED = integer(0, 2 ** 32 - 1)
@@ -134,10 +134,8 @@ class Tests:
                 c = make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading)
                 c["series_sigma_n"] = sn   # its place in the friction series, whatever an effect does to the specimen
                 out.append(c)
-            c = make_case(self.cfg["name"], "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading)
-            c["test"], c["tension"] = "tension", dict(self.cfg["tension"])
-            c["case_id"] = c["case_id"].replace("-sn0-", "-tension-")
-            out.append(c)
+            out.append(tension_case(make_case(self.cfg["name"], "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading),
+                                    self.cfg["tension"]))
         if effect:
             out = [with_effect(c, *effect) for c in out]
         return out
@@ -174,11 +172,10 @@ def with_effect(case, name, u):
     """A determination case with effect `name` at magnitude u, named by its new hash."""
     c = effects.apply(case, name, u)
     out = make_case(c["study"], c["series"], c["material"], c["specimen"], c["loading"])
-    for key in ("test", "tension", "series_sigma_n"):
-        if key in case:
-            out[key] = case[key]
     if case.get("test") == "tension":
-        out["case_id"] = out["case_id"].replace(f"-sn{c['specimen']['lateral_stress']:g}-", "-tension-")
+        out = tension_case(out, case["tension"])
+    if "series_sigma_n" in case:
+        out["series_sigma_n"] = case["series_sigma_n"]
     out["effect"] = {"name": name, "magnitude": u}
     return out
 

@@ -466,7 +466,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     s = {**score(key, results), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
          "specimens": cfg["specimens"], "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg["offsets"],
-         "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _ in pl.lib.specimens]},
+         "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],

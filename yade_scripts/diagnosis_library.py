@@ -12,10 +12,10 @@ from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
-from postprocess.features import FEATURES, case_features, feature_of, regime
+from postprocess.features import FEATURES, TENSION_FEATURES, case_features, feature_of, regime
 from postprocess.results_io import results_root
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config
+from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config, tension_case
 from yade_scripts.study import run_sweep
 
 def runs_root():
@@ -35,8 +35,11 @@ COMMON_SCHEMA = {   # both diagnosis configs
     # regimes compared on further specimens (the specimen above with these overrides on top), each
     # where the resolution study finds it at full size: one run of the diagnosis is a case on each.
     # A labelled one (another load, as the friction series' lateral stress) names its regimes
-    # feature@label, so it may compare a feature the main specimen compares too
+    # feature@label, so it may compare a feature the main specimen compares too. One with a
+    # 'tension' block (width, height in mm) is a direct tension test of that block, with its own regimes
     "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES, "label": optional(safe_name, None),
+                                               "tension": optional(obj({"width": number(10.0, 1000.0),
+                                                                        "height": number(10.0, 1000.0)}), None),
                                                "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True)}),
                                           0, 5), []),
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
@@ -75,8 +78,15 @@ def load_config(path, fields, overrides=None):
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     base = read_base(cfg, src)
     seen = list(cfg["features"])
+    if set(seen) & set(TENSION_FEATURES):
+        raise ConfigError(src, "features", f"a shear test's features (a further specimen with a 'tension' block measures "
+                          f"{list(TENSION_FEATURES)})", cfg["features"])
     for j, more in enumerate(cfg["further_specimens"]):   # each named before any run
         field = f"further_specimens[{j}]"
+        wrong = set(more["features"]) - set(TENSION_FEATURES) if more.get("tension") else set(more["features"]) & set(TENSION_FEATURES)
+        if wrong:
+            raise ConfigError(src, f"{field}.features", f"{'a tension test' if more.get('tension') else 'a shear test'}'s features "
+                              f"({'only' if more.get('tension') else 'none of'} {list(TENSION_FEATURES)})", sorted(wrong))
         read_base({**cfg, "specimen_overrides": {**cfg["specimen_overrides"], **more["specimen_overrides"]}}, f"{src} ({field})")
         named = regimes_of(more)
         if set(named) & set(seen):
@@ -112,9 +122,11 @@ class Library:
         self.names = effects.names(self.lib, "effects")
         self.mat = params.material_set(material_set).to_dict()
         self.loading = loading
-        # (specimen, its regimes): the main one as the caller set it up, then each further one on top of it
-        self.specimens = [(spec, list(cfg["features"]))] + [({**spec, **more["specimen_overrides"]}, regimes_of(more))
-                                                           for more in cfg.get("further_specimens", [])]
+        # (specimen, its regimes, its tension block or None): the main one as the caller set it up, then
+        # each further one on top of it
+        self.specimens = [(spec, list(cfg["features"]), None)] + [
+            ({**spec, **more["specimen_overrides"]}, regimes_of(more), more.get("tension"))
+            for more in cfg.get("further_specimens", [])]
         self.features = compared_features(cfg)
 
     def base_case(self, seed, series="baseline"):
@@ -123,8 +135,8 @@ class Library:
     def case_of(self, material, seed, series):
         """One run of the diagnosis with this material set: a case per specimen (the main one first)
         with this library's loading; features_of merges their regimes."""
-        return [make_case(self.cfg["name"], series, material, {**spec, "seed": int(seed)}, self.loading)
-                for spec, _ in self.specimens]
+        return [as_test(make_case(self.cfg["name"], series, material, {**spec, "seed": int(seed)}, self.loading), block)
+                for spec, _, block in self.specimens]
 
     def with_effect(self, name, u, seed, series):
         run = self.base_case(seed, series)
@@ -133,8 +145,9 @@ class Library:
     def add_effect(self, run, name, u, series=None):
         out = []
         for c in run:
+            block = c.get("tension")
             c = effects.apply(c, name, u, self.lib)
-            c = make_case(c["study"], series or c["series"], c["material"], c["specimen"], c["loading"])   # id of the changed case
+            c = as_test(make_case(c["study"], series or c["series"], c["material"], c["specimen"], c["loading"]), block)   # id of the changed case
             c["effect"] = {"name": name, "magnitude": u}
             out.append(c)
         return out
@@ -147,7 +160,7 @@ class Library:
         """A run's regimes, each from the specimen that compares it (the main one's for the rest)."""
         main, *more = run
         out = features_of(self.runs, main)
-        for c, (_, feats) in zip(more, self.specimens[1:]):
+        for c, (_, feats, _) in zip(more, self.specimens[1:]):
             f = features_of(self.runs, c)
             out.update({k: f[feature_of(k)] for k in feats})
         return out
@@ -247,6 +260,11 @@ class Library:
                 true = [(fill(dg.feature_matrix([g[j]], features)[0]), e, u) for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
         return out
+
+
+def as_test(case, tension_block):
+    """The case as a shear test (no block) or a direct tension test of the block."""
+    return tension_case(case, tension_block) if tension_block else case
 
 
 def specimens_of(rec):

@@ -121,7 +121,7 @@ def main(argv=None):
     level = {f: feature_stats(base[full], f)["mean"] for f in full.features}
     summary = {"confounded": cfg["confounded"], "seeds": cfg["seeds"], "full_radius_mm": full_spec["radius"],
                "tolerance_rel": cfg["tolerance_rel"], "full_level": level,
-               "compared_on_mm": {f: sp["radius"] for sp, feats in reduced.specimens for f in feats},
+               "compared_on_mm": {f: sp["radius"] for sp, feats, _ in reduced.specimens for f in feats},
                "effects": [{**e, "regimes": compare(*[change_rows(lib, e["effect"], e["magnitude"], cfg["seeds"], base[lib])
                                                       for lib in (reduced, full)], level, cfg["tolerance_rel"])}
                            for e in cfg["effects"]]}

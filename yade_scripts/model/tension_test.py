@@ -2,7 +2,7 @@
 bottom row held, top row pulled up at the plate velocity; ft = peak force / (width x thickness).
 
 Usage: /usr/bin/python3 -m yade_scripts.model.tension_test CASE.json OUT_DIR (a resolved case whose
-`tension` entry gives the block's width and height in mm; yade_scripts/determine.py makes them).
+`tension` entry gives the block's width and height in mm; yade_scripts.cases.tension_case makes them).
 Writes run.json (peak stress `ft` in Pa, completed) and history.csv (step, displacement m,
 stress Pa, events)."""
 import csv
