@@ -49,3 +49,33 @@ def test_an_unwritable_folder_gives_failed_not_a_traceback(tmp_path):
     (tmp_path / "file").write_text("")
     r = run_case({"case_id": "x"}, tmp_path / "file" / "x")
     assert r["status"] == "failed" and "file" in r["error"]
+
+
+def test_a_worker_dropped_for_a_stalled_heartbeat_is_replaced(tmp_path):
+    """A worker process stopped longer than the scheduler's heartbeat limit (as when the machine is
+    suspended) is dropped by the scheduler and shuts itself down when it resumes; the sweep starts a
+    new one, so the rest of the sweep runs on as many workers as asked, and every case finishes."""
+    import dask
+
+    def runner(case, folder):
+        import os
+        import subprocess
+        import time
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / "pids.txt", "a") as f:
+            f.write(f"{os.getpid()}\n")
+        if case["stall"] and not (folder.parent / "stalled").exists():
+            (folder.parent / "stalled").write_text("")
+            subprocess.Popen(["sh", "-c", f"kill -STOP {os.getpid()}; sleep 8; kill -CONT {os.getpid()}"])
+            time.sleep(9)
+        time.sleep(0.5)
+        (folder / "run.json").write_text(json.dumps({"completed": True, "peak_tau": 1e6, "wall_time_s": 0.5}))
+        return {"case_id": case["case_id"], "status": "ran"}
+
+    cases = [{"case_id": f"c{i:02d}", "stall": i == 0} for i in range(40)]
+    with dask.config.set({"distributed.scheduler.worker-ttl": "1s", "distributed.deploy.lost-worker-timeout": "0.2s"}):
+        results, todo = run_sweep(cases, tmp_path, workers=2, label="stall", runner=runner)
+    assert sorted(r["case_id"] for r in results) == [c["case_id"] for c in cases]
+    pids = {p for c in cases for p in (tmp_path / c["case_id"] / "pids.txt").read_text().split()}
+    assert len(pids) == 3   # the two first workers and the one started for the dropped one

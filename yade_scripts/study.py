@@ -190,6 +190,11 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
                 if not done:
                     for line in running_progress(out, [f.key for f in pending]):
                         print(line, flush=True)
+                if cluster and pending and len(cluster.workers) < workers:
+                    # the scheduler dropped a worker whose process stalled past the heartbeat limit (a machine
+                    # suspended for minutes); the cluster does not start another by itself
+                    print(f"{label}: {workers - len(cluster.workers)} worker(s) lost; starting new ones", flush=True)
+                    cluster.scale(workers)
         finally:
             client.close()
             if cluster:
