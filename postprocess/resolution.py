@@ -35,25 +35,31 @@ def summarize(rows, cfg, sigma_n=0.0):
     every finer one)."""
     full_r = min(rows)
     tol = cfg["tolerance_rel"]
-    full = {f: feature_stats(rows[full_r], f) for f in FEATURES}
+    feats = [f for f in FEATURES if f in rows[full_r][0]]   # a shear test's regimes, or a tension test's
+    full = {f: feature_stats(rows[full_r], f) for f in feats}
     table = {}
     for r in sorted(rows, reverse=True):
-        st = {f: feature_stats(rows[r], f) for f in FEATURES}
-        for f in FEATURES:
+        st = {f: feature_stats(rows[r], f) for f in feats}
+        for f in feats:
             st[f]["agrees"] = agrees(st[f], full[f], tol)
         table[f"{r:g}"] = {"radius": r, "seeds": len(rows[r]), "features": st,
-                           "agree": [f for f in FEATURES if st[f]["agrees"]],
-                           "disagree": [f for f in FEATURES if not st[f]["agrees"]]}
+                           "agree": [f for f in feats if st[f]["agrees"]],
+                           "disagree": [f for f in feats if not st[f]["agrees"]]}
     chosen = full_r
     for r in sorted(rows):   # fine to coarse: stop at the first radius that disagrees
         if table[f"{r:g}"]["disagree"]:
             break
         chosen = r
     return {"material_set": cfg["material_set"], "sigma_n": sigma_n, "seeds": cfg["seeds"], "full_radius": full_r,
-            "chosen_radius": chosen, "tolerance_rel": tol,
+            "chosen_radius": chosen, "tolerance_rel": tol, "features": feats,
             "rule": "a feature agrees when its seed mean is within max(one pooled seed sd, tolerance_rel x full "
                     "size's mean) of full size's; the chosen radius is the coarsest at which every feature "
                     "agrees (and at every finer radius)", "radii": table}
+
+
+def features_of(summary):
+    """The regimes a resolution summary has (every feature in one written before it named them)."""
+    return summary.get("features", list(FEATURES))
 
 
 def markdown(summary, figure=None):
@@ -66,8 +72,8 @@ def markdown(summary, figure=None):
              f"Rule: {summary['rule']} (tolerance_rel = {summary['tolerance_rel']:g}). Coarsest radius with every "
              f"regime of full size: **{summary['chosen_radius']:g} mm**.", "",
              "| feature | " + " | ".join(f"R = {r} mm" for r in radii) + " |", "|---" * (len(radii) + 1) + "|"]
-    for f, (unit, _) in FEATURES.items():
-        cells = []
+    for f in features_of(summary):
+        unit, cells = FEATURES[f][0], []
         for r in radii:
             st = summary["radii"][r]["features"][f]
             if st["mean"] is None:
@@ -93,7 +99,7 @@ def figure(summary, path):
     full = summary["radii"][f"{summary['full_radius']:g}"]["features"]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.set_prop_cycle(color=plt.cm.tab20.colors[::2] + plt.cm.tab20.colors[1::2])   # one colour per feature
-    for f in FEATURES:
+    for f in features_of(summary):
         ref = full[f]
         pts = []
         for t in summary["radii"].values():

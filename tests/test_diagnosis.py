@@ -579,6 +579,19 @@ def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatt
     assert "(sd x" in row("softening_disp") and "(sd x" not in row("peak_tau") and "✗" in row("outside_fraction")
 
 
+def test_a_tension_resolution_study_compares_the_tension_regimes_only():
+    """Runs of a direct tension test carry its two regimes: the table and the agreement cover those,
+    and a stiffness 6 % above full size's (sd 0) differs while an onset within its sd agrees."""
+    from postprocess.resolution import markdown, summarize
+    full = [{"tension_onset": v, "tension_stiffness": 81.0} for v in (0.97, 0.99, 1.0, 0.98)]
+    red = [{"tension_onset": v, "tension_stiffness": 86.0} for v in (0.96, 1.0, 0.99, 1.0)]
+    s = summarize({5.0: red, 2.5: full}, {"material_set": "wc0.6-test", "seeds": [1, 2, 3, 4], "tolerance_rel": 0.05})
+    assert s["features"] == ["tension_onset", "tension_stiffness"]
+    assert s["radii"]["5"]["agree"] == ["tension_onset"] and s["radii"]["5"]["disagree"] == ["tension_stiffness"]
+    rows = [line for line in markdown(s) if line.startswith("| ") and not line.startswith("| feature")]
+    assert [r.split(" (")[0] for r in rows] == ["| tension_onset", "| tension_stiffness"]
+
+
 def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
     """Four concrete cracks before the peak at 10, 30, 40 and 80 mm above or below the shear part's
     middle (150 mm) give 40 mm; a crack after the peak, a separation and a steel break do not count."""

@@ -41,6 +41,7 @@ LOADERS = {
     "configs/diagnosis.json": _plain(lambda p: dl.load_config(p, dl.PAPER_SCHEMA)),
     "configs/diagnosis-validation.json": _plain(lambda p: dl.load_config(p, dl.VALIDATION_SCHEMA)),
     "configs/resolution.json": _plain(resolution.load_config), "configs/resolution-sn2.json": _plain(resolution.load_config),
+    "configs/resolution-tension.json": _plain(resolution.load_config),
     "configs/signature-check.json": _plain(signature_check.load_config),
     "configs/specimen.json": _plain(load_specimen),
     "configs/loading.json": _plain(lambda p: validate_loading(json.loads(Path(p).read_text()), p)),
