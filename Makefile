@@ -55,7 +55,7 @@ TO ?= paper-wc0.9
 predict: setup     ## blind prediction of a record from another's determination: make predict FROM=<name> TO=<name>
 	$(PY) -m yade_scripts.determine predict $(FROM) $(TO)
 
-resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen]
+resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen; configs/resolution-tension.json: the direct tension test]
 	$(PY) -m yade_scripts.resolution $(or $(CONFIG),configs/resolution.json)
 
 check-signatures: setup materials     ## whether the effects' changes on the diagnosis' reduced specimens are the full-size ones

@@ -550,12 +550,12 @@ def build(study):
         md += md_table(pred, ["from", "to", "quantity", "radius_mm", "predicted", "seed_sd", "measured", "error_pct"],
                        {"radius_mm": "{:g}", "predicted": "{:.3f}", "seed_sd": "{:.3f}", "measured": "{:.3f}",
                         "error_pct": "{:+.1f}"})
-    res = results_root() / "resolution" / "summary.json"
-    if res.exists():   # make resolution: which disk size a reduced specimen may use, regime by regime
+    # make resolution [CONFIG=...]: which disk size a reduced specimen may use, regime by regime (each config's own folder)
+    for res in sorted(results_root().glob("resolution*/summary.json"), key=lambda q: (q.parent.name != "resolution", q.parent.name)):
         from postprocess import resolution
         summary_res = json.loads(res.read_text())
-        fig = resolution.figure(summary_res, figs / "resolution.png")
-        md += ["", "## Resolution study (make resolution)", ""] + resolution.markdown(summary_res, fig.relative_to(out))
+        fig = resolution.figure(summary_res, figs / f"{res.parent.name}.png")
+        md += ["", f"## Resolution study ({res.parent.name})", ""] + resolution.markdown(summary_res, fig.relative_to(out))
     for title, imgs in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)]
     write_atomic(out / "index.md", "\n".join(md) + "\n")
