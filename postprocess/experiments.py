@@ -19,6 +19,7 @@ VALUE_RANGES = {   # what a measured value may be, in the units of postprocess.f
     "prepeak_height": (0.0, 1000.0),
     "peak_travel": (0.0, 100.0),
     "travel_ratio": (1.0, 1000.0),
+    "tension_onset": (0.0, 1.0), "tension_stiffness": (0.0, 1e6),
     "fc": (0.0, 200.0), "E": (0.0, 100.0), "nu": (0.0, 0.5), "friction": (0.0, 5.0), "ft": (0.0, 50.0)}
 
 

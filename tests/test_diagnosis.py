@@ -674,3 +674,9 @@ def test_a_tension_specimen_of_the_library_is_a_tension_test_under_every_effect(
         with pytest.raises(ConfigError) as e:
             dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA, (bad, "test"))
         assert e.value.field == field, str(e.value)
+
+
+def test_every_regime_has_a_range_a_record_may_state():
+    """A regime the diagnosis can compare is a value a record may carry: each has its range."""
+    from postprocess.experiments import VALUE_RANGES
+    assert set(FEATURES) <= set(VALUE_RANGES)
