@@ -124,7 +124,7 @@ def crack_sequence(spec, events):
 def tension_features(run, h):
     """A direct-tension run's regimes (its run.json, and its history: step, displacement, stress,
     cumulative link events)."""
-    s, d, ev = h.stress.to_numpy() / MPA, h.displacement.to_numpy() * 1e3, h.events.to_numpy()
+    s, ev = h.stress.to_numpy() / MPA, h.events.to_numpy()
     pk = float(s.max())
     rise = h.iloc[:int(np.flatnonzero(s >= INITIAL_FIT_FRACTION * pk)[0])]
     sel = (rise.stress > 0) & (rise.displacement > 0)

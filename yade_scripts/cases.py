@@ -62,6 +62,9 @@ def make_case(study_name, series, material, specimen, loading):
     return c
 
 
+TENSION_BLOCK = obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)})   # mm, a direct tension test's block
+
+
 def tension_case(case, block):
     """The case as a direct tension test of a block (width and height in mm) cut from its specimen,
     named by a hash that includes the test and the block (another block is another run)."""
@@ -69,6 +72,11 @@ def tension_case(case, block):
     c.update(test="tension", tension=dict(block))
     c["case_id"] = f"{c['material']['name']}-tension-{case_key(c)}"
     return c
+
+
+def as_test(case, tension_block):
+    """The case as a shear test (no block) or a direct tension test of the block."""
+    return tension_case(case, tension_block) if tension_block else case
 
 
 # The study's specimen and loading: the full-size case that a config without its own starts from.

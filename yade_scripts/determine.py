@@ -29,7 +29,7 @@ from postprocess import determination as det
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, move_aside, write_json
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config, tension_case
+from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config, tension_case
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
 SEED = integer(0, 2 ** 32 - 1)
@@ -37,7 +37,7 @@ SCHEMA = {
     "name": text(), "specimen": text(), "loading": text(), "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
     "seeds": list_of(SEED, 4, 20, distinct=True),               # every target is a mean over these
     "lateral_stress": list_of(number(0.0, 20.0, lo_open=True), 1, 5, distinct=True),   # the friction series besides 0
-    "tension": obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)}),   # mm, the tension block
+    "tension": TENSION_BLOCK,
     "log_step": number(0.01, 1.0),                              # one-at-a-time step of log k for the Jacobian
     "bounds": list_of(number(0.01, 100.0), 2, 2),               # of every factor
     "tolerance": obj({"peak_tau": number(0.0, 1.0, lo_open=True), "mu": number(0.0, 1.0, lo_open=True),
@@ -171,9 +171,7 @@ class Tests:
 def with_effect(case, name, u):
     """A determination case with effect `name` at magnitude u, named by its new hash."""
     c = effects.apply(case, name, u)
-    out = make_case(c["study"], c["series"], c["material"], c["specimen"], c["loading"])
-    if case.get("test") == "tension":
-        out = tension_case(out, case["tension"])
+    out = as_test(make_case(c["study"], c["series"], c["material"], c["specimen"], c["loading"]), case.get("tension"))
     if "series_sigma_n" in case:
         out["series_sigma_n"] = case["series_sigma_n"]
     out["effect"] = {"name": name, "magnitude": u}

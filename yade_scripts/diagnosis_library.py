@@ -15,7 +15,7 @@ from postprocess.experiments import load_record
 from postprocess.features import FEATURES, TENSION_FEATURES, case_features, feature_of, regime
 from postprocess.results_io import results_root
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, check_case, make_case, read_base, read_config, tension_case
+from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, check_case, make_case, read_base, read_config
 from yade_scripts.study import run_sweep
 
 def runs_root():
@@ -38,8 +38,7 @@ COMMON_SCHEMA = {   # both diagnosis configs
     # feature@label, so it may compare a feature the main specimen compares too. One with a
     # 'tension' block (width, height in mm) is a direct tension test of that block, with its own regimes
     "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES, "label": optional(safe_name, None),
-                                               "tension": optional(obj({"width": number(10.0, 1000.0),
-                                                                        "height": number(10.0, 1000.0)}), None),
+                                               "tension": optional(TENSION_BLOCK, None),
                                                "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True)}),
                                           0, 5), []),
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
@@ -78,15 +77,10 @@ def load_config(path, fields, overrides=None):
         raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
     base = read_base(cfg, src)
     seen = list(cfg["features"])
-    if set(seen) & set(TENSION_FEATURES):
-        raise ConfigError(src, "features", f"a shear test's features (a further specimen with a 'tension' block measures "
-                          f"{list(TENSION_FEATURES)})", cfg["features"])
+    measured_by_its_test(cfg["features"], None, src, "features")
     for j, more in enumerate(cfg["further_specimens"]):   # each named before any run
         field = f"further_specimens[{j}]"
-        wrong = set(more["features"]) - set(TENSION_FEATURES) if more.get("tension") else set(more["features"]) & set(TENSION_FEATURES)
-        if wrong:
-            raise ConfigError(src, f"{field}.features", f"{'a tension test' if more.get('tension') else 'a shear test'}'s features "
-                              f"({'only' if more.get('tension') else 'none of'} {list(TENSION_FEATURES)})", sorted(wrong))
+        measured_by_its_test(more["features"], more.get("tension"), src, f"{field}.features")
         read_base({**cfg, "specimen_overrides": {**cfg["specimen_overrides"], **more["specimen_overrides"]}}, f"{src} ({field})")
         named = regimes_of(more)
         if set(named) & set(seen):
@@ -96,6 +90,14 @@ def load_config(path, fields, overrides=None):
     if cfg.get("full_size"):
         full_size_specimen(cfg, src)   # named before any run
     return cfg, base
+
+
+def measured_by_its_test(features, tension_block, src, field):
+    """A specimen compares only features its test measures: a tension test's on a block, a shear test's otherwise."""
+    own = set(TENSION_FEATURES) if tension_block else set(FEATURES) - set(TENSION_FEATURES)
+    if set(features) - own:
+        raise ConfigError(src, field, f"features of a {'tension' if tension_block else 'shear'} test ({sorted(own)})",
+                          sorted(set(features) - own))
 
 
 def regimes_of(more):
@@ -260,11 +262,6 @@ class Library:
                 true = [(fill(dg.feature_matrix([g[j]], features)[0]), e, u) for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
         return out
-
-
-def as_test(case, tension_block):
-    """The case as a shear test (no block) or a direct tension test of the block."""
-    return tension_case(case, tension_block) if tension_block else case
 
 
 def specimens_of(rec):

@@ -12,11 +12,11 @@ import sys
 
 from materials import params
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
+from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
 from postprocess.resolution import markdown, summarize
 from postprocess.results_io import results_root, write_result
-from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config, tension_case
+from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
@@ -28,7 +28,7 @@ SCHEMA = {
     "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
     "tolerance_rel": number(0.0, 0.5),   # see postprocess.resolution
     # a direct tension test of this block (width, height in mm) instead of the shear test: its own regimes
-    "tension": optional(obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)}), None),
+    "tension": optional(TENSION_BLOCK, None),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
 
@@ -48,10 +48,8 @@ def load_config(path):
 
 def cases(cfg, spec, loading, mat):
     """radius -> the cases over the seeds (shear tests, or tension tests of the config's block)."""
-    def case(r, s):
-        c = make_case(cfg["name"], "resolution", mat.to_dict(), {**spec, "radius": r, "seed": s}, loading)
-        return tension_case(c, cfg["tension"]) if cfg.get("tension") else c
-    return {r: [case(r, s) for s in cfg["seeds"]] for r in sorted(cfg["radii"], reverse=True)}
+    return {r: [as_test(make_case(cfg["name"], "resolution", mat.to_dict(), {**spec, "radius": r, "seed": s}, loading),
+                        cfg.get("tension")) for s in cfg["seeds"]] for r in sorted(cfg["radii"], reverse=True)}
 
 
 def main(argv=None):
