@@ -56,6 +56,20 @@ def test_score_counts_coverage_top1_and_false_attributions():
     assert s["coverage_by_kind"] == {"effect": {"factors": 6, "statistical": 5 / 6, "widened": 5 / 6},
                                      "null": {"factors": 3, "statistical": 1.0, "widened": 1.0},
                                      "parameters_only": {"factors": 3, "statistical": 1.0, "widened": 1.0}}
+    assert s["not_determined"] == {}
+
+
+def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_miss():
+    f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
+    nan = {p: [float("nan")] * 2 for p in f}
+    key = [{"name": "a", "kind": "parameters_only", "factors": f, "effect": None},
+           {"name": "b", "kind": "effect", "factors": f, "effect": "confinement", "revealable": False}]
+    res = {"a": {"verdict": "no gap", "effect": None, "factors": f, "interval": {p: [0.9 * v, 1.1 * v] for p, v in f.items()}},
+           "b": {"verdict": "not determined: record b, field friction.value: ...", "effect": None,
+                 "factors": {p: float("nan") for p in f}, "interval": nan, "interval_with_unrevealed": nan}}
+    s = score(key, res)
+    assert s["parameter_coverage"] == 1.0 and s["cases_all_parameters_covered"] == 1.0
+    assert s["not_determined"] == {"effect": ["b"]} and s["coverage_by_kind"].keys() == {"parameters_only"}
 
 
 def test_log_change_of_an_effect_and_its_first_order_value_where_the_log_is_undefined():

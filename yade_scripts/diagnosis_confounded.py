@@ -292,13 +292,23 @@ def truth_record(pl, ans, folder, specimens):
     return write_blind_record(folder, values, ans, pl.base["name"], 0.0, {"friction": friction}, specimens=specimens)
 
 
+NOT_DETERMINED = "not determined"   # the verdict of a record whose determination stopped with a named field
+
+
 def score(key, results):
     """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
-    attributions on null and parameter-only cases."""
+    attributions on null and parameter-only cases. A record the determination refused (an effect
+    that flattens the friction series, say) has no interval: it is listed by kind under
+    not_determined, not counted as a miss of coverage or of top-1; a null or parameter-only one there
+    is a failure of the determination itself, shown as such."""
     cover, all3, cover_mf, top, reveal, false_null, false_par, width = [], [], [], [], [], [], [], []
     by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
+    undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
     for a in key:
         r = results[a["name"]]
+        if r["verdict"].startswith(NOT_DETERMINED):
+            undetermined.setdefault(a["kind"], []).append(a["name"])
+            continue
         inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
         cover += inside
         all3.append(all(inside))
@@ -326,6 +336,7 @@ def score(key, results):
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
+            "not_determined": undetermined,
             "median_abs_log_error": {p: float(np.nanmedian([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
                                                          for a in key])) for p in det.PARAMETERS} if key else {}}
 
@@ -355,6 +366,8 @@ def scores_markdown(s):
              f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
+             *[f"| {kind} cases not determined (no interval; not scored above) | {len(v)}: {', '.join(v)} | "
+               f"{'0' if kind in ('null', 'parameters_only') else '-'} |" for kind, v in sorted(s.get("not_determined", {}).items())],
              f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "
              f"{s['null_cases'] + s['parameter_only_cases']} | (contrast) |", "",
              *power_markdown(s),
@@ -443,7 +456,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
         except ConfigError as e:   # a record the determination cannot take: its verdict, not the end of the run
             nan = float("nan")
-            results[rec["name"]] = {"record": rec["name"], "verdict": f"not determined: {e}", "effect": None,
+            results[rec["name"]] = {"record": rec["name"], "verdict": f"{NOT_DETERMINED}: {e}", "effect": None,
                                     "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "factors": {q: nan for q in det.PARAMETERS},
                                     "interval": {q: [nan, nan] for q in det.PARAMETERS},
