@@ -51,7 +51,7 @@ def test_an_unwritable_folder_gives_failed_not_a_traceback(tmp_path):
     assert r["status"] == "failed" and "file" in r["error"]
 
 
-def test_a_worker_dropped_for_a_stalled_heartbeat_is_replaced(tmp_path):
+def test_a_worker_dropped_for_a_stalled_heartbeat_is_replaced(tmp_path, capsys):
     """A worker process stopped longer than the scheduler's heartbeat limit (as when the machine is
     suspended) is dropped by the scheduler and shuts itself down when it resumes; the sweep starts a
     new one, so the rest of the sweep runs on as many workers as asked, and every case finishes."""
@@ -79,3 +79,4 @@ def test_a_worker_dropped_for_a_stalled_heartbeat_is_replaced(tmp_path):
     assert sorted(r["case_id"] for r in results) == [c["case_id"] for c in cases]
     pids = {p for c in cases for p in (tmp_path / c["case_id"] / "pids.txt").read_text().split()}
     assert len(pids) == 3   # the two first workers and the one started for the dropped one
+    assert capsys.readouterr().out.count("worker(s) lost") == 1   # said once, not on every pass while it starts

@@ -170,7 +170,7 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
             order = longest_first(todo)   # the last cases of a sweep are short ones: no core idles long at its end
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False,
                                   priority=len(order) - i) for i, c in enumerate(order)]
-            pending, n = set(futs), 0
+            pending, n, announced = set(futs), 0, 0
             while pending:
                 try:
                     done, pending = wait(pending, timeout=PROGRESS_EVERY_S, return_when="FIRST_COMPLETED")
@@ -193,8 +193,13 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
                 if cluster and pending and len(cluster.workers) < workers:
                     # the scheduler dropped a worker whose process stalled past the heartbeat limit (a machine
                     # suspended for minutes); the cluster does not start another by itself
-                    print(f"{label}: {workers - len(cluster.workers)} worker(s) lost; starting new ones", flush=True)
+                    lost = workers - len(cluster.workers)
+                    if lost != announced:   # said once per loss, not on every pass while the new one starts
+                        print(f"{label}: {lost} worker(s) lost; starting new ones", flush=True)
+                    announced = lost
                     cluster.scale(workers)
+                elif cluster:
+                    announced = 0
         finally:
             client.close()
             if cluster:
