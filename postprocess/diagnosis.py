@@ -10,8 +10,11 @@
   family-wise limit over the features: the max-|z| statistic of the library's no-effect runs,
   never below Sidak's normal limit) or the joint misfit does. Every gapped regime is named. An
   effect explains the gap when, at its fitted magnitude, every regime is back inside z_feature
-  and its joint misfit is within what true effects show; the best such effect is attributed, and
-  "unexplained" is the answer when none does. Limits: calibrate(), leave-one-seed-out on the
+  and its chi-square is within what true effects show; the best such effect is attributed, and
+  "unexplained" is the answer when none does. The fit and the ranking use the Student-t loss (a
+  crack-path feature that jumped must not pull the magnitude), the explains test the chi-square:
+  it tells an effect's own records from those of an effect the library lacks better
+  (emulated_verdicts measures both: top-1 and the withheld effects' 'unexplained'). Limits: calibrate(), leave-one-seed-out on the
   library's own runs (chi-square and Sidak limits are the floor and the fallback).
 * shrink: how much of the gap beyond scatter the chosen effect removes, in the same loss.
 SciPy is used because the bounded scalar fit, the chi-square law and a stable log-sum-exp (the ceiling's evidence) are exactly what it does well."""
@@ -24,7 +27,7 @@ P_NULL = 0.01          # chi-square gap limits (the floor of the calibrated ones
 P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if its chi-square p-value is above this
 NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
 Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
-Q_EXPLAINS = 0.95      # an effect explains a gap if its misfit is within this quantile of true effects' misfits
+Q_EXPLAINS = 0.95      # an effect explains a gap if its chi-square is within this quantile of true effects' ones
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
 
@@ -199,7 +202,7 @@ def default_limits(n_features, n_effects):
     k = (NU_T + 1.0) / NU_T
     return {"nll_baseline": k * float(stats.chi2.isf(P_NULL, n_features)),
             "lr": k * float(stats.chi2.isf(P_NULL / max(n_effects, 1), 1)),
-            "nll_explains": k * float(stats.chi2.isf(P_EXPLAINS, max(n_features - 1, 1))),
+            "chi2_explains": float(stats.chi2.isf(P_EXPLAINS, max(n_features - 1, 1))),
             "z_feature": sidak_z(n_features), "source": "chi-square and Sidak"}
 
 
@@ -224,7 +227,7 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
 
     `gaps` names the regimes beyond their limit (with only the joint misfit beyond its limit, those
     with |z| >= Z_GAP). An effect explains when at its fitted magnitude every feature is within
-    z_feature and its -2 log-likelihood within nll_explains; the attributed one is the best
+    z_feature and its chi-square within chi2_explains; the attributed one is the best
     explaining effect, its confidence its Akaike weight among the explaining ones."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
@@ -235,7 +238,7 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
         r["delta_nll"] = nll0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
         rz = np.nan_to_num(residual_z(x, s, signatures[r["effect"]], r["magnitude"]))
         r["max_residual_z"] = float(np.max(np.abs(rz))) if len(rz) else 0.0
-        r["explains"] = bool(r["max_residual_z"] <= limits["z_feature"] and r["nll"] <= limits["nll_explains"])
+        r["explains"] = bool(r["max_residual_z"] <= limits["z_feature"] and r["chi2"] <= limits["chi2_explains"])
     gap, beyond, z = gap_exists(x, s, base_mean, limits, ranking)
     named = beyond if beyond.any() else np.abs(z) >= Z_GAP
     d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,
@@ -260,14 +263,14 @@ def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
     its held-out seeds: null_xs their no-effect runs, true_xs their (x, effect, magnitude) runs of
     known effect. The null runs get n_noise draws of the record's measurement noise, the others one.
     The gap limits are the Q_NULL quantiles of the null statistics (at least the chi-square ones),
-    the explains limit the Q_EXPLAINS quantile of the true effects' misfits. Also returns how the
+    the explains limit the Q_EXPLAINS quantile of the true effects' chi-squares at their fitted magnitude. Also returns how the
     rule does on the pseudo-experiments (leave-one-seed-out accuracy), for the report. For a record
     of n specimens a held-out x that is the mean of `means_of` runs (1 unless the fold says) against
     its fold's mean of m seeds (the fold's model_runs, else model_runs) has its deviation scaled
     from the variance sd^2 (1/means_of + 1/m) to that of a mean of n, sd^2 (1/n + 1/m): exact for a
     fold whose null runs are real means of n (means_of = n), normal scatter assumed otherwise."""
     noise = np.asarray(noise, float)
-    null_nll, null_lr, null_zmax, true_nll, hits, trials = [], [], [], [], 0, 0
+    null_nll, null_lr, null_zmax, true_chi, hits, trials = [], [], [], [], 0, 0
     for fold in folds:
         base_mean, sd, sigs, null_xs, true_xs = fold[:5]
         sigs = of_record(sigs, specimens)
@@ -288,15 +291,15 @@ def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
                 null_zmax.append(float(np.max(np.abs(np.nan_to_num((x - base_mean) / s)))))
         for x0, effect, _u in true_xs:
             x = x0 + noise * rng.standard_normal(len(noise))
-            true_nll.append(fit_effect(x, s, sigs[effect], refine=False)[2])
+            true_chi.append(fit_effect(x, s, sigs[effect], refine=False)[1])
             trials += 1
             hits += rank_effects(x, s, base_mean, sigs, refine=False)[0]["effect"] == effect
     lim = default_limits(len(noise), len(folds[0][2]))
     out = {"nll_baseline": max(lim["nll_baseline"], float(np.quantile(null_nll, Q_NULL))),
            "lr": max(lim["lr"], float(np.quantile(null_lr, Q_NULL))),
-           "nll_explains": float(np.quantile(true_nll, Q_EXPLAINS)), "source": "leave-one-seed-out",
+           "chi2_explains": float(np.quantile(true_chi, Q_EXPLAINS)), "source": "leave-one-seed-out",
            "z_feature": max(lim["z_feature"], float(np.quantile(null_zmax, Q_NULL))),
-           "n_null": len(null_nll), "n_true": len(true_nll), "loo_top1": hits / trials if trials else float("nan")}
+           "n_null": len(null_nll), "n_true": len(true_chi), "loo_top1": hits / trials if trials else float("nan")}
     return out
 
 
@@ -370,7 +373,12 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     they are drawn from is the true one (most_probable_effect): no rule that reads these regimes names
     the effect more often. (It is told that an effect is there; the rule must also find the gap, and
     may answer 'unexplained'.)
-    -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits}}, null attributions, top-1, ceiling."""
+
+    withheld_unexplained: the same records judged by a library that lacks their effect (each effect
+    left out in turn): the share the rule calls 'unexplained' rather than blaming another effect or
+    seeing no gap. It is the other side of the explains limit: a looser one gains top-1 and loses this.
+    -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits, withheld_unexplained,
+    withheld_other}}, null attributions, top-1, ceiling, withheld_unexplained."""
     noise = np.asarray(noise, float)
     sigs = of_record(sigs, specimens)
     seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
@@ -379,7 +387,9 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     laws = effect_laws(sigs, seed_part, noise)
     per = {}
     for e, g in sigs.items():
-        c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0, "ceiling_hits": 0}
+        c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0, "ceiling_hits": 0,
+                      "withheld_unexplained": 0, "withheld_other": 0}
+        others = {k: h for k, h in sigs.items() if k != e}
         for u in rng.uniform(0.0, 1.0, draws):
             m, sd_e = g(u)
             if not revealable(m, s, base_mean, limits):
@@ -391,9 +401,13 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
             c["ceiling_hits"] += most_probable_effect(x, laws) == e
+            w = decide(x, s, base_mean, others, limits, features)["verdict"] if others else "unexplained"
+            c["withheld_unexplained"] += w == "unexplained"
+            c["withheld_other"] += w == "attributed"
     null = sum(decide(draw(np.asarray(base_mean, float), 0.0), s, base_mean, sigs, limits, features)["verdict"] == "attributed"
                for _ in range(draws))
     rev = sum(c["revealable"] for c in per.values())
     return {"per_effect": per, "null_cases": draws, "null_attributed": int(null),
             "revealable": rev, "top1": sum(c["hits"] for c in per.values()) / rev if rev else None,
-            "top1_ceiling": sum(c["ceiling_hits"] for c in per.values()) / rev if rev else None}
+            "top1_ceiling": sum(c["ceiling_hits"] for c in per.values()) / rev if rev else None,
+            "withheld_unexplained": sum(c["withheld_unexplained"] for c in per.values()) / rev if rev else None}

@@ -10,6 +10,14 @@ from postprocess.features import FEATURES, feature_of  # noqa: E402
 from postprocess.results_io import write_atomic  # noqa: E402
 
 
+def explains_text(best, lim):
+    """The best effect's misfit against the explains limit the record was judged by (a record
+    diagnosed before the chi-square test was judged by the Student-t loss)."""
+    if "chi2_explains" in lim:
+        return f"a chi-square of {best['chi2']:.1f} (an effect explains up to {lim['chi2_explains']:.1f})"
+    return f"{best['nll']:.1f} (an effect explains up to {lim['nll_explains']:.1f})"
+
+
 def fig_gaps(r, path):
     feats = r["features"]
     z = [g["z"] for g in r["gap_table"]]
@@ -68,8 +76,7 @@ def write_paper_report(out, summary):
                      f"Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
                      f"the gap limit {lim['nll_baseline']:.1f}"
                      + (f"; the best effect ({best['effect']}) improves it by {best['delta_nll']:.1f} (limit "
-                        f"{lim['lr']:.1f}) and leaves {best['nll']:.1f} (an effect explains up to "
-                        f"{lim['nll_explains']:.1f})" if best else "")
+                        f"{lim['lr']:.1f}) and leaves " + explains_text(best, lim) if best else "")
                      + f". Limits from {lim['source']}"
                      + (f" pseudo-experiments of the library's own runs ({lim['n_null']} without effect, "
                         f"{lim['n_true']} of known effect; the rule picks the right effect in "

@@ -88,14 +88,16 @@ def test_a_truth_of_n_specimens_keeps_its_drawn_seed_first_and_adds_distinct_one
 
 
 def test_the_power_paragraph_states_the_rules_top1_beside_its_ceiling():
-    em = {"null_cases": 100, "null_attributed": 2, "revealable": 327, "top1": 0.743, "top1_ceiling": 0.823}
+    em = {"null_cases": 100, "null_attributed": 2, "revealable": 327, "top1": 0.743, "top1_ceiling": 0.823,
+          "withheld_unexplained": 0.612}
     s = {"power_at_base_set": {"noise_rel": 0.02, "specimens": {"1": {"from_magnitude": {"e1": 0.46, "e2": None},
                                                                       "emulated": em}}}}
     text = "\n".join(power_markdown(s))
     assert "top-1 0.74 over 327 revealable, against a ceiling of 0.82" in text
     assert "| e1 | 0.46 |" in text and "| e2 | - |" in text
+    assert "a library without their effect: 'unexplained' in 0.61" in text
     old = {**em}
-    del old["top1_ceiling"]   # a folder written before the ceiling existed still renders
+    del old["top1_ceiling"], old["withheld_unexplained"]   # a folder written before they existed still renders
     s["power_at_base_set"]["specimens"]["1"]["emulated"] = old
     assert "against a ceiling of -" in "\n".join(power_markdown(s))
 

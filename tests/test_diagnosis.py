@@ -429,10 +429,13 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     out = dg.emulated_verdicts(sigs, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     # signatures 10-60 sd apart at u = 1: nearly every record shows, and the rule names its effect
     assert out["revealable"] >= 100 and out["top1"] > 0.9 and out["null_attributed"] <= 2
+    # and one left out of the library is not blamed on the others, so far from it: 'unexplained'
+    assert out["withheld_unexplained"] > 0.9
     # two effects with one signature cannot be told apart: about half of their records go to the other
     twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
     t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     assert 0.3 < t["top1"] < 0.7 and 0.3 < t["top1_ceiling"] < 0.7   # no rule can do better than a coin
+    assert t["withheld_unexplained"] < 0.1   # its twin fits a withheld one's records exactly: no data can tell
 
 
 def test_the_most_probable_effect_errs_as_the_closed_form_for_two_known_means_and_bounds_the_rule():
@@ -538,8 +541,9 @@ def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
     """An effect whose change spreads from specimen to specimen 3x the seed scatter (as precracking's
     does): a record is the mean of 9 specimens, each with its own change. Read through of_record, the
     record's residuals about the effect's mean have unit variance and the rule names the effect; read
-    with one specimen's spread, the residuals are far inside it and the spread's own likelihood term
-    makes the rule call most records unexplained."""
+    with one specimen's spread, the residuals are far inside it, so the rule would also take records
+    5 seed sd off the effect's mean in a regime it does not change (of an effect the library lacks)
+    for the effect."""
     feats, n = ["a", "b", "c", "d"], 9
     base, seed_sd = np.array([10.0, 5.0, 1.0, 2.0]), np.array([0.1, 0.05, 0.02, 0.05])
     slope, spread = np.array([-3.0, 2.0, 0.0, 0.5]), 3.0 * seed_sd
@@ -554,8 +558,10 @@ def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
     assert np.var([dg.residual_z(x, s, sigs["wide"], 0.8) for x in recs]) < 0.2
     lim = dg.default_limits(4, 2)
     named = [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["effect"] for x in recs[:100]]
-    named_one = [dg.decide(x, s, base, sigs, lim)["effect"] for x in recs[:100]]
-    assert named.count("wide") >= 90 and named_one.count("wide") < 50
+    assert named.count("wide") >= 90
+    off = [x + np.array([0.0, 0.0, 5.0, 0.0]) * seed_sd for x in recs[:100]]
+    assert [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["verdict"] for x in off].count("unexplained") >= 90
+    assert [dg.decide(x, s, base, sigs, lim)["effect"] for x in off].count("wide") >= 90
 
 
 def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatter():

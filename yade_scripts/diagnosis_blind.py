@@ -125,7 +125,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
               "features": lib.features, "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
               "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
-                                                                                "nll_explains", "loo_top1")} if key else {},
+                                                                                "chi2_explains", "loo_top1")} if key else {},
               "per_case": [{**k, "verdict": verdicts[k["name"]]["verdict"], "found": verdicts[k["name"]]["effect"],
                             "found_magnitude": verdicts[k["name"]]["magnitude"],
                             "confidence": verdicts[k["name"]]["confidence"], "gaps": verdicts[k["name"]]["gaps"],

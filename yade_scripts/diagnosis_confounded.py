@@ -408,7 +408,11 @@ def power_markdown(s):
               f"{v['emulated']['revealable']} revealable, against a ceiling of {fmt(v['emulated'].get('top1_ceiling'))} "
               f"(the most probable effect under the law the records are drawn from: no rule on these regimes names "
               f"it more often); null records attributed {v['emulated']['null_attributed']} of "
-              f"{v['emulated']['null_cases']}." for k, v in at_base.items()], ""]
+              f"{v['emulated']['null_cases']}"
+              + (f"; the same records judged by a library without their effect: 'unexplained' in "
+                 f"{fmt(v['emulated']['withheld_unexplained'])} (the rest blamed on another effect or no gap)"
+                 if v["emulated"].get("withheld_unexplained") is not None else "") + "."
+              for k, v in at_base.items()], ""]
 
 
 def claim_folder(out, cfg_path, configs):
@@ -444,7 +448,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
         print(f"after determination at the base set, {k} specimen(s): shows from magnitude {json.dumps(v['from_magnitude'])}; "
               f"emulated records: top-1 {v['emulated']['top1']} (ceiling {v['emulated']['top1_ceiling']}) over "
               f"{v['emulated']['revealable']} revealable, "
-              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed", flush=True)
+              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
+              f"withheld effects 'unexplained' {v['emulated'].get('withheld_unexplained')}", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
         truth_record(pl, a, out / "experiments", cfg["specimens"])
