@@ -14,8 +14,9 @@
   "unexplained" is the answer when none does. The fit and the ranking use the Student-t loss (a
   crack-path feature that jumped must not pull the magnitude), the explains test the chi-square:
   it tells an effect's own records from those of an effect the library lacks better
-  (emulated_verdicts measures both: top-1 and the withheld effects' 'unexplained'). Limits: calibrate(), leave-one-seed-out on the
-  library's own runs (chi-square and Sidak limits are the floor and the fallback).
+  (emulated_verdicts measures both: top-1 and the withheld effects' 'unexplained').
+  Limits: calibrate(), leave-one-seed-out on the library's own runs (chi-square and Sidak limits
+  are the floor and the fallback).
 * shrink: how much of the gap beyond scatter the chosen effect removes, in the same loss.
 SciPy is used because the bounded scalar fit, the chi-square law and a stable log-sum-exp (the ceiling's evidence) are exactly what it does well."""
 import numpy as np
@@ -263,8 +264,9 @@ def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
     its held-out seeds: null_xs their no-effect runs, true_xs their (x, effect, magnitude) runs of
     known effect. The null runs get n_noise draws of the record's measurement noise, the others one.
     The gap limits are the Q_NULL quantiles of the null statistics (at least the chi-square ones),
-    the explains limit the Q_EXPLAINS quantile of the true effects' chi-squares at their fitted magnitude. Also returns how the
-    rule does on the pseudo-experiments (leave-one-seed-out accuracy), for the report. For a record
+    the explains limit the Q_EXPLAINS quantile of the true effects' chi-squares at their fitted
+    magnitude. Also returns how the rule does on the pseudo-experiments (leave-one-seed-out
+    accuracy), for the report. For a record
     of n specimens a held-out x that is the mean of `means_of` runs (1 unless the fold says) against
     its fold's mean of m seeds (the fold's model_runs, else model_runs) has its deviation scaled
     from the variance sd^2 (1/means_of + 1/m) to that of a mean of n, sd^2 (1/n + 1/m): exact for a
