@@ -415,6 +415,11 @@ def power_markdown(s):
               for k, v in at_base.items()], ""]
 
 
+def share(v):
+    """A fraction for a progress line: three decimals, '-' where nothing was counted."""
+    return "-" if v is None else f"{v:.3f}"
+
+
 def claim_folder(out, cfg_path, configs):
     """The folder of one validation: resumed only with the configs it was started with (a stopped
     run resumes; another config would mix its records with the first one's)."""
@@ -445,11 +450,12 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
                                                         for k in sorted({1, cfg["specimens"]})}}
     write_json(out / "power_at_base_set.json", power_base)
     for k, v in power_base["specimens"].items():
-        print(f"after determination at the base set, {k} specimen(s): shows from magnitude {json.dumps(v['from_magnitude'])}; "
-              f"emulated records: top-1 {v['emulated']['top1']} (ceiling {v['emulated']['top1_ceiling']}) over "
+        print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
+              f"{json.dumps({e: None if u is None else round(u, 2) for e, u in v['from_magnitude'].items()})}; "
+              f"emulated records: top-1 {share(v['emulated']['top1'])} (ceiling {share(v['emulated']['top1_ceiling'])}) over "
               f"{v['emulated']['revealable']} revealable, "
               f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
-              f"withheld effects 'unexplained' {v['emulated'].get('withheld_unexplained')}", flush=True)
+              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
         truth_record(pl, a, out / "experiments", cfg["specimens"])
