@@ -125,3 +125,33 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     pl.S_q = {e: [(0.0, np.zeros(3)), (1.0, np.zeros(3))] for e in sigs}
     d, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, np.zeros(3), np.zeros(3), np.zeros(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
+
+
+def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(monkeypatch):
+    """The record's factors are the search's point moved onto its targets through the base set's
+    J_q; their interval is the targets' scatter through that same J_q, not the search's own
+    (Broyden-updated) one, whose sensitivities can be far larger than J_q's (record 13-01: friction
+    [0.263, 0.545] through the search's J, the truth 1.076; [0.069, 2.065] through J_q)."""
+    from postprocess import determination as det
+    from yade_scripts import determine
+    from yade_scripts import diagnosis_confounded as dc
+    sd_logq, dof = [0.03, 0.15, 0.02], 3
+    J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])   # mu barely follows the friction factor
+    J_search = np.array([[0.8, 0.1, 0.2], [0.2, 1.5, -0.4], [0.0, 0.0, 1.0]])
+    lo_s, hi_s, _ = det.intervals(J_search, np.zeros(3), sd_logq, dof)
+    sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
+    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
+    monkeypatch.setattr(determine, "search", lambda *a, **k: {
+        "logk": np.zeros(3), "sim": sim, "lo": lo_s, "hi": hi_s, "sd_logq": sd_logq, "dof": dof, "unmet": [],
+        "within": True, "out_of_reach": False, "history": []})
+    pl = object.__new__(dc.Pipeline)
+    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
+    pl.det_cfg = {"bounds": [0.2, 5.0]}
+    pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
+                                    "limits": {}, "baseline_mean": [], "scatter": []}, {})
+    pl.unrevealed_band = lambda verdict, sigs: (np.zeros(3), np.zeros(3))
+    r, _ = pl.run_record({"name": "r", "specimens": 3})
+    lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
+    for j, p in enumerate(det.PARAMETERS):
+        assert r["interval"][p] == pytest.approx([lo[j], hi[j]])
+    assert r["interval"]["friction"][1] > 2 * hi_s[1]   # the search's J would have made it far too narrow

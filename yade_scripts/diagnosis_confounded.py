@@ -202,7 +202,10 @@ class Pipeline:
         shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
         # within the determination's bounds: a linear step out of them is no answer
         logk = np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
-        half = 0.5 * np.log(r["hi"] / r["lo"])       # the determination's interval half-widths (log)
+        # the interval half-widths (log): the determination's scatter of the targets through the Jacobian
+        # that made the step, J_q (the search's own, Broyden-updated one only steered it)
+        lo, hi, _ = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"])
+        half = 0.5 * np.log(hi / lo)
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs)
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
