@@ -50,7 +50,9 @@ def paper(cfg_path="configs/diagnosis.json"):
             r = diagnose_record(lib, rec)
             r["absorbed"] = None
         r["material_set"] = lib.mat["name"]
-        r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"])
+        # the study's full-size case runs the record's own set: a like-for-like check of the reduced
+        # specimen only when that is the baseline here (a determined set's peak differs by its parameters)
+        r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"]) if r["material_set"] == rec["material_set"] else None
         if full_spec:   # what this specimen cannot compare, at full size
             full_det = determined_set(name, full_spec["radius"])
             full = full_size_check(cfg, {**full_spec, "lateral_stress": rec["sigma_n"]}, loading, rec,
