@@ -29,6 +29,7 @@ P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if it
 NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
 Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
 Q_EXPLAINS = 0.95      # an effect explains a gap if its chi-square is within this quantile of true effects' ones
+P_MAGNITUDE = 0.05     # a fitted magnitude's interval: 1 - its coverage (profile likelihood)
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
 
@@ -154,6 +155,15 @@ def fit_effect(x, s, sig, refine=True):
         u = float(r.x) if nll(r.x) <= nll(g) else float(g)
     chi, n2 = misfit(x, s, sig, u)
     return u, chi, n2
+
+
+def magnitude_interval(x, s, sig, u_fit, grid=101):
+    """95 % interval of a fitted magnitude: the hull of the u in [0, 1] whose -2 log-likelihood (the
+    fit's Student-t loss) is within the chi-square(1) quantile of the fitted one's (Wilks)."""
+    us = np.linspace(0.0, 1.0, grid)
+    best = misfit(x, s, sig, u_fit)[1]
+    inside = [u for u in us if misfit(x, s, sig, u)[1] - best <= stats.chi2.isf(P_MAGNITUDE, 1)]
+    return float(min(inside + [u_fit])), float(max(inside + [u_fit]))
 
 
 def rank_effects(x, s, base_mean, signatures, refine=True):

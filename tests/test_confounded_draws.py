@@ -155,3 +155,37 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     for j, p in enumerate(det.PARAMETERS):
         assert r["interval"][p] == pytest.approx([lo[j], hi[j]])
     assert r["interval"]["friction"][1] > 2 * hi_s[1]   # the search's J would have made it far too narrow
+
+
+def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude(monkeypatch):
+    """An effect attributed at u 0.5 with a magnitude interval [0.3, 0.7]: the factors are solved with
+    its change of the targets at 0.5 taken out, and their interval reaches the factors solved at
+    either end, widened by the targets' scatter (record 13-04: plate friction found at 0.93, true
+    0.99, where mu's log change is 2 per unit magnitude)."""
+    from postprocess import determination as det
+    from yade_scripts import determine
+    from yade_scripts import diagnosis_confounded as dc
+    sd_logq, dof = [0.03, 0.05, 0.02], 3
+    J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])
+    S = np.array([-0.3, -2.0, 0.0])   # the effect's change of the log targets at u = 1
+    sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
+    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
+    monkeypatch.setattr(determine, "search", lambda *a, **k: {
+        "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": [],
+        "within": True, "out_of_reach": False, "history": []})
+    pl = object.__new__(dc.Pipeline)
+    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
+    pl.det_cfg = {"bounds": [1e-4, 1e4]}   # wide: no factor here is held at a bound
+    pl.S_q = {"e": [(0.0, np.zeros(3)), (1.0, S)]}
+    pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
+                                    "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": []}, {})
+    pl.unrevealed_band = lambda verdict, sigs: (np.zeros(3), np.zeros(3))
+    r, _ = pl.run_record({"name": "r", "specimens": 3})
+    _, _, sd = det.intervals(J_q, np.zeros(3), sd_logq, dof)
+    half = 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
+    at = {u: -np.linalg.solve(J_q, u * S) for u in (0.3, 0.5, 0.7)}
+    for j, p in enumerate(det.PARAMETERS):
+        assert r["factors"][p] == pytest.approx(np.exp(at[0.5][j]))
+        ends = sorted([at[0.3][j], at[0.7][j]])
+        assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
+    assert np.log(r["interval"]["friction"][1] / r["interval"]["friction"][0]) > 2 * half[1] + 1.0   # the magnitude's share

@@ -121,6 +121,21 @@ def refine_problem():
     return base, target, noise, cfg
 
 
+def test_a_records_own_scatter_is_relative_to_its_value_where_the_target_is_missed():
+    """A record whose friction slope is a tenth of what any factor in range gives (an effect that
+    flattens the series): the scatter of its 3 specimens (the simulated seeds' sd / sqrt(3)) is
+    scatter of log(record), so relative to the record's value, ten times its share at the simulated mean."""
+    from yade_scripts.determine import search
+    base, target, noise, cfg = refine_problem()
+    target["mu"], noise["mu"] = 0.1 * target["mu"], 0.1 * noise["mu"]
+    r = search(FakeTests(base), base, target, noise, {**cfg, "bounds": [0.5, 2.0]}, "c", "coarse", specimens=3)
+    sim = r["sim"]["mu"]
+    assert "mu" in r["unmet"] and sim["mean"] > 5 * target["mu"]
+    own = sim["sd"] / np.sqrt(3) / target["mu"]
+    assert r["sd_logq"][1] == pytest.approx(np.linalg.norm([sim["sd_of_mean"] / sim["mean"], noise["mu"] / target["mu"], own]))
+    assert own > 5 * sim["sd"] / np.sqrt(3) / sim["mean"]
+
+
 def coarse_start(coarse):
     """What determine() hands the finer stage: the coarse answer, its Jacobian and log means there."""
     return coarse["logk"], coarse["J"], np.log([coarse["sim"][q]["mean"] for q in det.QUANTITIES])

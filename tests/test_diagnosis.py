@@ -131,6 +131,20 @@ def test_diagnosis_finds_the_effect_and_its_magnitude():
     assert d["magnitude"] == pytest.approx(0.7, abs=0.15)
 
 
+def test_the_magnitude_interval_is_the_profile_likelihoods():
+    """One regime moving 10 scatter units per unit magnitude, no effect spread, the record at u 0.5:
+    the Student-t loss (nu + 1) log(1 + (10 d)^2 / nu) reaches the chi-square(1) 95 % quantile at
+    |d| = sqrt(nu (exp(3.841 / (nu + 1)) - 1)) / 10 (0.220 for nu = 3); at the range's end it stops at 1."""
+    from scipy import stats
+    sig = dg.signature([0.0, 1.0], [[0.0], [10.0]])
+    s = np.array([1.0])
+    d = np.sqrt(dg.NU_T * np.expm1(stats.chi2.isf(0.05, 1) / (dg.NU_T + 1.0))) / 10.0
+    lo, hi = dg.magnitude_interval(np.array([5.0]), s, sig, 0.5, grid=1001)
+    assert lo == pytest.approx(0.5 - d, abs=1e-3) and hi == pytest.approx(0.5 + d, abs=1e-3)
+    lo, hi = dg.magnitude_interval(np.array([9.5]), s, sig, 0.95, grid=1001)
+    assert lo == pytest.approx(0.95 - d, abs=1e-3) and hi == 1.0
+
+
 def test_a_regime_the_record_lacks_carries_no_information():
     """A record without one regime (a run with no crack before its peak has no pre-peak height): the
     verdict reads the others, e3 is still told from e1 by the third feature, and no statistic is NaN."""

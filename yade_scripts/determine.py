@@ -265,8 +265,11 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
             break   # a bound met by the surrogate is not yet a verdict: the next check, after the secant update, decides
     _, best, lk, sim, fit, at_bound = min(checked, key=lambda c: c[0])   # the checked point nearest the record (history[best])
     # interval: seed scatter of the simulated means and the record's noise, both relative (log), around
-    # the point the surrogate reaches from the chosen check (the check itself misses by up to the tolerance)
-    own = (lambda q: sim[q]["sd"] / sim[q]["mean"] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
+    # the point the surrogate reaches from the chosen check (the check itself misses by up to the tolerance).
+    # The record's own scatter (the simulated seeds' sd over its specimens) is relative to the record's
+    # value, as its noise is: both are scatter of log(record), which a missed target far below the
+    # simulated mean (an effect that flattens the friction series) makes much larger
+    own = (lambda q: sim[q]["sd"] / target[q] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
     solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
     dof = min(sim[q]["n"] for q in det.QUANTITIES) - 1   # scatter from these seeds

@@ -146,7 +146,10 @@ class Pipeline:
         n = specimens_of(rec)
         s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
         limits = self.lib.limits(self.feats, noise, n)
-        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, self.feats)
+        g = dg.of_record(sigs, n)
+        d = dg.decide(x, s, base_mean, g, limits, self.feats)
+        if d["verdict"] == "attributed":   # how far its magnitude, and so the parameters, could be off
+            d["magnitude_interval"] = dg.magnitude_interval(x, s, g[d["effect"]], d["magnitude"])
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
 
@@ -199,9 +202,18 @@ class Pipeline:
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
         logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
         verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d)
-        shift = self.s_q(verdict["effect"], verdict["magnitude"]) if verdict["verdict"] == "attributed" else np.zeros(3)
-        # within the determination's bounds: a linear step out of them is no answer
-        logk = np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
+        attributed = verdict["verdict"] == "attributed"
+
+        def solved(u):
+            """The log factors with the attributed effect at u taken out of the targets, within the
+            determination's bounds (a linear step out of them is no answer)."""
+            shift = self.s_q(verdict["effect"], u) if attributed else np.zeros(3)
+            return np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
+        logk = solved(verdict["magnitude"])
+        # the factors over the attributed magnitude's interval: its uncertainty carries into theirs
+        over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], UNREVEALED_GRID)]) \
+            if attributed else logk[None, :]
+        k_lo, k_hi = over_u.min(0), over_u.max(0)
         # the interval half-widths (log): the determination's scatter of the targets through the Jacobian
         # that made the step, J_q (the search's own, Broyden-updated one only steered it)
         lo, hi, _ = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"])
@@ -214,11 +226,12 @@ class Pipeline:
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": sum(h["iteration"] > 0 for h in r["history"]),   # after the Jacobian (its centre is check 0)
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
-                "interval": {p: [float(np.exp(logk[j] - half[j])), float(np.exp(logk[j] + half[j]))]
+                "magnitude_interval": verdict.get("magnitude_interval"),
+                "interval": {p: [float(np.exp(k_lo[j] - half[j])), float(np.exp(k_hi[j] + half[j]))]
                              for j, p in enumerate(det.PARAMETERS)},
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
-                "interval_with_unrevealed": {p: [float(np.exp(logk[j] + lo_mf[j] - half[j])),
-                                                 float(np.exp(logk[j] + hi_mf[j] + half[j]))]
+                "interval_with_unrevealed": {p: [float(np.exp(k_lo[j] + lo_mf[j] - half[j])),
+                                                 float(np.exp(k_hi[j] + hi_mf[j] + half[j]))]
                                              for j, p in enumerate(det.PARAMETERS)},
                 "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"],
@@ -379,11 +392,12 @@ def scores_markdown(s):
     for c in s["per_case"]:
         tf = " / ".join(f"{c['factors'][p]:.3f}" for p in det.PARAMETERS)
         df = " / ".join(f"{c['determined'][p]:.3f}" for p in det.PARAMETERS)
-        iv = " / ".join(f"[{c['interval'][p][0]:.3f}, {c['interval'][p][1]:.3f}]" for p in det.PARAMETERS)
-        ivu = " / ".join(f"[{c['interval_with_unrevealed'][p][0]:.3f}, {c['interval_with_unrevealed'][p][1]:.3f}]"
-                         for p in det.PARAMETERS)
+        iv = " / ".join(interval_text(c["interval"][p]) for p in det.PARAMETERS)
+        ivu = " / ".join(interval_text(c["interval_with_unrevealed"][p]) for p in det.PARAMETERS)
         eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
-        found = f"{c['found']} ({c['found_magnitude']:.2f})" if c["found"] else "-"
+        mi = c.get("found_magnitude_interval")
+        found = (f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "") + ")"
+                 if c["found"] else "-")
         verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "")
         lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {verdict} | {found} | {df} | {iv} | {ivu} |")
     return "\n".join(lines) + "\n"
@@ -416,6 +430,11 @@ def power_markdown(s):
                  f"{fmt(v['emulated']['withheld_unexplained'])} (the rest blamed on another effect or no gap)"
                  if v["emulated"].get("withheld_unexplained") is not None else "") + "."
               for k, v in at_base.items()], ""]
+
+
+def interval_text(iv):
+    """A factor's interval: three decimals, an end below 0.01 in exponent form (not shown as 0)."""
+    return "[" + ", ".join(f"{v:.3f}" if not v < 0.01 else f"{v:.1e}" for v in iv) + "]"
 
 
 def share(v):
@@ -495,7 +514,9 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
          "without_determination_false": without, "offsets": cfg["offsets"],
          "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
-                       "found_magnitude": results[a["name"]]["magnitude"], "determined": results[a["name"]]["factors"],
+                       "found_magnitude": results[a["name"]]["magnitude"],
+                       "found_magnitude_interval": results[a["name"]].get("magnitude_interval"),
+                       "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
                        "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
                        "targets_not_met": results[a["name"]].get("targets_not_met", [])} for a in key]}
