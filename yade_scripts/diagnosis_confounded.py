@@ -410,24 +410,23 @@ def power_markdown(s):
     pw, base = s.get("power", {}), {k: v["from_magnitude"] for k, v in at_base.items()}
     if not pw and not base:
         return []
-    fmt = lambda u: "-" if u is None else f"{u:.2f}"  # noqa: E731
     names = sorted(set(pw) | {e for v in base.values() for e in v})
     return ["Effects after determination: from which magnitude each would show a gap by the verdict rule at the base set "
             f"(noise {s.get('power_at_base_set', {}).get('noise_rel', 0):.3f}; '-': at no magnitude up to 1), and in how "
             "many of the records (on each one's scatter), from which magnitude (median).", "",
             "| effect | " + " | ".join(f"base set, {k} specimen(s)" for k in base) + " | records where revealable | from (median) |",
             "|---|" + "---|" * len(base) + "---|---|",
-            *[f"| {e} | " + " | ".join(fmt(v.get(e)) for v in base.values()) +
-              (f" | {pw[e]['revealable']} of {pw[e]['records']} | {fmt(pw[e]['median_from'])} |" if e in pw else " | - | - |")
+            *[f"| {e} | " + " | ".join(share(v.get(e), 2) for v in base.values()) +
+              (f" | {pw[e]['revealable']} of {pw[e]['records']} | {share(pw[e]['median_from'], 2)} |" if e in pw else " | - | - |")
               for e in names], "",
             *[f"Emulated records after determination at the base set ({k} specimen(s), {v['emulated']['null_cases']} per "
-              f"effect at u ~ U(0, 1), normal scatter, no simulation): top-1 {fmt(v['emulated']['top1'])} over "
-              f"{v['emulated']['revealable']} revealable, against a ceiling of {fmt(v['emulated'].get('top1_ceiling'))} "
+              f"effect at u ~ U(0, 1), normal scatter, no simulation): top-1 {share(v['emulated']['top1'], 2)} over "
+              f"{v['emulated']['revealable']} revealable, against a ceiling of {share(v['emulated'].get('top1_ceiling'), 2)} "
               f"(the most probable effect under the law the records are drawn from: no rule on these regimes names "
               f"it more often); null records attributed {v['emulated']['null_attributed']} of "
               f"{v['emulated']['null_cases']}"
               + (f"; the same records judged by a library without their effect: 'unexplained' in "
-                 f"{fmt(v['emulated']['withheld_unexplained'])} (the rest blamed on another effect or no gap)"
+                 f"{share(v['emulated']['withheld_unexplained'], 2)} (the rest blamed on another effect or no gap)"
                  if v["emulated"].get("withheld_unexplained") is not None else "") + "."
               for k, v in at_base.items()], ""]
 
@@ -437,9 +436,9 @@ def interval_text(iv):
     return "[" + ", ".join(f"{v:.3f}" if not v < 0.01 else f"{v:.1e}" for v in iv) + "]"
 
 
-def share(v):
-    """A fraction for a progress line: three decimals, '-' where nothing was counted."""
-    return "-" if v is None else f"{v:.3f}"
+def share(v, digits=3):
+    """A fraction or magnitude for a line of text: `digits` decimals, '-' where there is none."""
+    return "-" if v is None else f"{v:.{digits}f}"
 
 
 def claim_folder(out, cfg_path, configs):
