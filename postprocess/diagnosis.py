@@ -389,8 +389,9 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     withheld_unexplained: the same records judged by a library that lacks their effect (each effect
     left out in turn): the share the rule calls 'unexplained' rather than blaming another effect or
     seeing no gap. It is the other side of the explains limit: a looser one gains top-1 and loses this.
+    magnitude_coverage: over the hits, the share whose true u is inside magnitude_interval (nominal 0.95).
     -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits, withheld_unexplained,
-    withheld_other}}, null attributions, top-1, ceiling, withheld_unexplained."""
+    withheld_other, magnitude_in}}, null attributions, top-1, ceiling, withheld_unexplained, magnitude_coverage."""
     noise = np.asarray(noise, float)
     sigs = of_record(sigs, specimens)
     seed_part = np.sqrt(np.maximum(s ** 2 - noise ** 2, 0.0))
@@ -400,7 +401,7 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     per = {}
     for e, g in sigs.items():
         c = per[e] = {"cases": draws, "revealable": 0, "hits": 0, "unexplained": 0, "other_effect": 0, "ceiling_hits": 0,
-                      "withheld_unexplained": 0, "withheld_other": 0}
+                      "withheld_unexplained": 0, "withheld_other": 0, "magnitude_in": 0}
         others = {k: h for k, h in sigs.items() if k != e}
         for u in rng.uniform(0.0, 1.0, draws):
             m, sd_e = g(u)
@@ -409,7 +410,10 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
             x = draw(m, sd_e)
             d = decide(x, s, base_mean, sigs, limits, features)
             c["revealable"] += 1
-            c["hits"] += d["verdict"] == "attributed" and d["effect"] == e
+            if d["verdict"] == "attributed" and d["effect"] == e:
+                c["hits"] += 1
+                lo, hi = magnitude_interval(x, s, g, d["magnitude"])
+                c["magnitude_in"] += int(lo <= u <= hi)
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
             c["ceiling_hits"] += most_probable_effect(x, laws) == e
@@ -422,4 +426,6 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     return {"per_effect": per, "null_cases": draws, "null_attributed": int(null),
             "revealable": rev, "top1": sum(c["hits"] for c in per.values()) / rev if rev else None,
             "top1_ceiling": sum(c["ceiling_hits"] for c in per.values()) / rev if rev else None,
-            "withheld_unexplained": sum(c["withheld_unexplained"] for c in per.values()) / rev if rev else None}
+            "withheld_unexplained": sum(c["withheld_unexplained"] for c in per.values()) / rev if rev else None,
+            "magnitude_coverage": (sum(c["magnitude_in"] for c in per.values()) / hits
+                                   if (hits := sum(c["hits"] for c in per.values())) else None)}

@@ -36,13 +36,13 @@ def test_score_counts_coverage_top1_and_false_attributions():
     f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
     key = [{"name": "a", "kind": "null", "factors": {p: 1.0 for p in f}, "effect": None},
            {"name": "b", "kind": "parameters_only", "factors": f, "effect": None},
-           {"name": "c", "kind": "effect", "factors": f, "effect": "eccentricity", "revealable": True},
+           {"name": "c", "kind": "effect", "factors": f, "effect": "eccentricity", "magnitude": 0.8, "revealable": True},
            {"name": "d", "kind": "effect", "factors": f, "effect": "meso_structure", "revealable": False}]
     inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
     res = {"a": {"verdict": "no gap", "effect": None, "factors": {p: 1.0 for p in f},
                  "interval": {p: [0.9, 1.1] for p in f}},
            "b": {"verdict": "attributed", "effect": "eccentricity", "factors": f, "interval": inside},
-           "c": {"verdict": "attributed", "effect": "eccentricity", "factors": f,
+           "c": {"verdict": "attributed", "effect": "eccentricity", "factors": f, "magnitude_interval": [0.5, 0.7],
                  "interval": {**inside, "ft": [1.2, 1.3]}},
            "d": {"verdict": "no gap", "effect": None, "factors": f, "interval": inside,
                  "revealable_from": {"eccentricity": 0.4, "meso_structure": None}}}
@@ -52,6 +52,7 @@ def test_score_counts_coverage_top1_and_false_attributions():
                           "meso_structure": {"records": 2, "revealable": 0, "median_from": None}}
     assert s["parameter_coverage"] == 11 / 12 and s["cases_all_parameters_covered"] == 0.75
     assert s["top1_accuracy"] == 1.0 and s["revealable_effect_cases"] == 1
+    assert s["magnitude_coverage"] == 0.0 and s["magnitude_intervals"] == 1   # u 0.8 outside [0.5, 0.7]
     assert s["null_false_attributions"] == 0 and s["parameter_only_false_attributions"] == 1
     assert s["coverage_by_kind"] == {"effect": {"factors": 6, "statistical": 5 / 6, "widened": 5 / 6},
                                      "null": {"factors": 3, "statistical": 1.0, "widened": 1.0},
@@ -89,15 +90,16 @@ def test_a_truth_of_n_specimens_keeps_its_drawn_seed_first_and_adds_distinct_one
 
 def test_the_power_paragraph_states_the_rules_top1_beside_its_ceiling():
     em = {"null_cases": 100, "null_attributed": 2, "revealable": 327, "top1": 0.743, "top1_ceiling": 0.823,
-          "withheld_unexplained": 0.612}
+          "withheld_unexplained": 0.612, "magnitude_coverage": 0.934}
     s = {"power_at_base_set": {"noise_rel": 0.02, "specimens": {"1": {"from_magnitude": {"e1": 0.46, "e2": None},
                                                                       "emulated": em}}}}
     text = "\n".join(power_markdown(s))
     assert "top-1 0.74 over 327 revealable, against a ceiling of 0.82" in text
     assert "| e1 | 0.46 |" in text and "| e2 | - |" in text
     assert "a library without their effect: 'unexplained' in 0.61" in text
+    assert "true magnitude is inside its 95 % interval: 0.93" in text
     old = {**em}
-    del old["top1_ceiling"], old["withheld_unexplained"]   # a folder written before they existed still renders
+    del old["top1_ceiling"], old["withheld_unexplained"], old["magnitude_coverage"]   # a folder written before they existed still renders
     s["power_at_base_set"]["specimens"]["1"]["emulated"] = old
     assert "against a ceiling of -" in "\n".join(power_markdown(s))
 

@@ -445,6 +445,10 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     assert out["revealable"] >= 100 and out["top1"] > 0.9 and out["null_attributed"] <= 2
     # and one left out of the library is not blamed on the others, so far from it: 'unexplained'
     assert out["withheld_unexplained"] > 0.9
+    # the records are drawn from the signatures' own law: their magnitude intervals cover u as stated
+    hits = sum(c["hits"] for c in out["per_effect"].values())
+    assert abs(out["magnitude_coverage"] - 0.95) < 3 * np.sqrt(0.95 * 0.05 / hits) and out["magnitude_coverage"] < 1.0
+    json.dumps(out)   # written as it is to power_at_base_set.json: plain numbers only
     # two effects with one signature cannot be told apart: about half of their records go to the other
     twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
     t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)

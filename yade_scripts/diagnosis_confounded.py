@@ -317,7 +317,7 @@ def score(key, results):
     that flattens the friction series, say) has no interval: it is listed by kind under
     not_determined, not counted as a miss of coverage or of top-1; a null or parameter-only one there
     is a failure of the determination itself, shown as such."""
-    cover, all3, cover_mf, top, reveal, false_null, false_par, width = [], [], [], [], [], [], [], []
+    cover, all3, cover_mf, top, reveal, false_null, false_par, width, u_in = [], [], [], [], [], [], [], [], []
     by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
     undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
     for a in key:
@@ -343,6 +343,8 @@ def score(key, results):
         elif a["revealable"]:
             reveal.append(a["name"])
             top.append(attributed and r["effect"] == a["effect"])
+            if top[-1] and r.get("magnitude_interval"):   # the interval the factors' one carries
+                u_in.append(r["magnitude_interval"][0] <= a["magnitude"] <= r["magnitude_interval"][1])
     frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {"cases": len(key), "power": power(results), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
             "parameter_coverage_with_unrevealed": frac(cover_mf),
@@ -350,6 +352,7 @@ def score(key, results):
                                         "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
             "median_log_width_with_unrevealed": float(np.nanmedian(width)) if width else None,
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
+            "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in),   # over the right attributions
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
             "not_determined": undetermined,
@@ -380,6 +383,8 @@ def scores_markdown(s):
              *[f"| ... {kind} cases ({v['factors']} factors): statistical / widened | {v['statistical']:.2f} / "
                f"{v['widened']:.2f} | - |" for kind, v in s.get("coverage_by_kind", {}).items()],
              f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
+             f"| ... true magnitude inside its 95 % interval (right attributions: {s.get('magnitude_intervals', 0)}) | "
+             f"{share(s.get('magnitude_coverage'), 2)} | 0.95 (nominal) |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
              *[f"| {kind} cases not determined (no interval; not scored above) | {len(v)}: {', '.join(v)} | "
@@ -427,7 +432,10 @@ def power_markdown(s):
               f"{v['emulated']['null_cases']}"
               + (f"; the same records judged by a library without their effect: 'unexplained' in "
                  f"{share(v['emulated']['withheld_unexplained'], 2)} (the rest blamed on another effect or no gap)"
-                 if v["emulated"].get("withheld_unexplained") is not None else "") + "."
+                 if v["emulated"].get("withheld_unexplained") is not None else "")
+              + (f"; right attributions whose true magnitude is inside its 95 % interval: "
+                 f"{share(v['emulated']['magnitude_coverage'], 2)}" if v["emulated"].get("magnitude_coverage") is not None else "")
+              + "."
               for k, v in at_base.items()], ""]
 
 
@@ -476,7 +484,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
               f"emulated records: top-1 {share(v['emulated']['top1'])} (ceiling {share(v['emulated']['top1_ceiling'])}) over "
               f"{v['emulated']['revealable']} revealable, "
               f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
-              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}", flush=True)
+              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}, "
+              f"true magnitude inside its interval {share(v['emulated']['magnitude_coverage'])}", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
         truth_record(pl, a, out / "experiments", cfg["specimens"])
