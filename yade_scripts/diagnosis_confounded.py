@@ -376,13 +376,13 @@ def scores_markdown(s):
     lines = [f"# Confounded validation, seed {s['seed']}", "",
              f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}.", "",
              "| score | value | target |", "|---|---|---|",
-             f"| parameters inside their intervals (seed scatter and noise) | {s['parameter_coverage']} | >= 0.9 |",
-             f"| ... inside the intervals widened by unrevealed effects | {s['parameter_coverage_with_unrevealed']} "
+             f"| parameters inside their intervals (seed scatter and noise) | {share(s['parameter_coverage'])} | >= 0.9 |",
+             f"| ... inside the intervals widened by unrevealed effects | {share(s['parameter_coverage_with_unrevealed'])} "
              f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
-             f"| cases with all three inside | {s['cases_all_parameters_covered']} | - |",
+             f"| cases with all three inside | {share(s['cases_all_parameters_covered'])} | - |",
              *[f"| ... {kind} cases ({v['factors']} factors): statistical / widened | {v['statistical']:.2f} / "
                f"{v['widened']:.2f} | - |" for kind, v in s.get("coverage_by_kind", {}).items()],
-             f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {s['top1_accuracy']} | >= 0.9 |",
+             f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {share(s['top1_accuracy'])} | >= 0.9 |",
              f"| ... true magnitude inside its 95 % interval (right attributions: {s.get('magnitude_intervals', 0)}) | "
              f"{share(s.get('magnitude_coverage'), 2)} | 0.95 (nominal) |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
