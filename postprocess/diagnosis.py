@@ -239,7 +239,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
     `gaps` names the regimes beyond their limit (with only the joint misfit beyond its limit, those
     with |z| >= Z_GAP). An effect explains when at its fitted magnitude every feature is within
     z_feature and its chi-square within chi2_explains; the attributed one is the best
-    explaining effect, its confidence its Akaike weight among the explaining ones."""
+    explaining effect, its confidence its Akaike weight among the explaining ones, with the 95 %
+    interval of its magnitude (magnitude_interval)."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
     ranking = rank_effects(x, s, base_mean, signatures)
@@ -261,7 +262,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
     elif explaining:
         w = np.exp(-0.5 * (np.array([r["nll"] for r in explaining]) - explaining[0]["nll"]))
         b = explaining[0]
-        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=float(w[0] / w.sum()))
+        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=float(w[0] / w.sum()),
+                 magnitude_interval=magnitude_interval(x, s, signatures[b["effect"]], b["magnitude"]))
     else:
         d["verdict"] = "unexplained"
     return d
@@ -412,7 +414,7 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
             c["revealable"] += 1
             if d["verdict"] == "attributed" and d["effect"] == e:
                 c["hits"] += 1
-                lo, hi = magnitude_interval(x, s, g, d["magnitude"])
+                lo, hi = d["magnitude_interval"]
                 c["magnitude_in"] += int(lo <= u <= hi)
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e

@@ -54,7 +54,9 @@ def write_paper_report(out, summary):
         parts.append(f"<h2>{html.escape(r['record'])}</h2>")
         verdict = r["verdict"]
         if verdict == "attributed":
-            verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} (confidence "
+            mi = r.get("magnitude_interval")   # absent from a record diagnosed before it was computed
+            verdict += (f": <b>{r['effect']}</b> at magnitude {r['magnitude']:.2f} ("
+                        + (f"95 % interval {mi[0]:.2f}-{mi[1]:.2f}; " if mi else "") + "confidence "
                         f"{r['confidence']:.2f}); once it is added, the gap beyond scatter shrinks by {100 * r['shrink']:.0f} % "
                         f"(Student-t loss; {100 * r['shrink_squared']:.0f} % in squared z, "
                         f"{100 * r['shrink_raw']:.0f} % in rms z with the scatter counted)")

@@ -35,6 +35,8 @@ def score(key, verdicts):
     revealable = [k for k in key if k["revealable"]]
     hits = [k for k in lib_rev if v(k)["verdict"] == "attributed" and v(k)["effect"] == k["effect"]]
     mag_err = [abs(v(k)["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits if k["magnitude"] > 0]
+    mag_in = [v(k)["magnitude_interval"][0] <= k["magnitude"] <= v(k)["magnitude_interval"][1]
+              for k in hits if v(k).get("magnitude_interval")]
     gapped = [k for k in key if v(k)["verdict"] == "attributed" and "shrink" in v(k)]   # a gap and an effect rerun
     shrinks = {m: [v(k)[m] for k in gapped if m in v(k)] for m in ("shrink", "shrink_squared", "shrink_raw")}
     confusion = Counter((truth_label(k), verdict_label(v(k))) for k in key)
@@ -59,6 +61,7 @@ def score(key, verdicts):
                                                     if ool_rev else float("nan")),
             "right_fraction": sum(right(k, v(k)) for k in key) / len(key) if key else float("nan"),
             "magnitude_rel_error_median": float(np.median(mag_err)) if mag_err else float("nan"),
+            "magnitude_coverage": float(np.mean(mag_in)) if mag_in else float("nan"),   # true u inside its 95 % interval
             "confusion": [{"truth": t, "verdict": w, "cases": c} for (t, w), c in sorted(confusion.items())],
             "detection_power": power,
             **{f"median_{m}": float(np.median(x)) if x else float("nan") for m, x in shrinks.items()}}
@@ -80,7 +83,8 @@ def scores_markdown(s):
              f"| revealable out-of-library cases answered unexplained | {f(s['out_of_library_unexplained_fraction'])} "
              f"({s['revealable_out_of_library_cases']} cases) | >= 0.8 |",
              f"| median shrink on held-out seeds (attributed cases) | {f(s['median_shrink'])} | >= 0.5 |",
-             f"| median relative magnitude error | {f(s['magnitude_rel_error_median'])} | - |", "",
+             f"| median relative magnitude error | {f(s['magnitude_rel_error_median'])} | - |",
+             f"| true magnitude inside its 95 % interval (right attributions) | {f(s.get('magnitude_coverage'))} | 0.95 (nominal) |", "",
              "Limits (leave-one-seed-out on the library's runs): " + ", ".join(
                  f"{k} {x:.3g}" for k, x in s.get("limits", {}).items() if isinstance(x, (int, float))), "",
              "## Confusion (truth by verdict)", "", "| truth | verdict | cases |", "|---|---|---|"]

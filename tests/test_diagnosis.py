@@ -242,7 +242,7 @@ def test_score_counts_every_way_to_be_wrong():
            {"name": "d", "kind": "out_of_library", "effect": "x", "magnitude": 0.7, "revealable": True},
            {"name": "e", "kind": "out_of_library", "effect": "y", "magnitude": 0.9, "revealable": True},
            {"name": "f", "kind": "library", "effect": "e1", "magnitude": 0.9, "revealable": True}]
-    v = {"a": {"verdict": "attributed", "effect": "e1", "magnitude": 0.6, "shrink": 0.8},
+    v = {"a": {"verdict": "attributed", "effect": "e1", "magnitude": 0.6, "magnitude_interval": [0.55, 0.7], "shrink": 0.8},
          "b": {"verdict": "attributed", "effect": "e3", "magnitude": 0.2, "shrink": 0.1},
          "b2": {"verdict": "unexplained", "effect": None, "magnitude": None},      # a false gap
          "c": {"verdict": "no gap", "effect": None, "magnitude": None},
@@ -251,6 +251,7 @@ def test_score_counts_every_way_to_be_wrong():
          "f": {"verdict": "no gap", "effect": None, "magnitude": None}}            # a missed gap
     s = score(key, v)
     assert s["top1_accuracy"] == pytest.approx(1 / 3) and s["magnitude_rel_error_median"] == pytest.approx(0.2)
+    assert s["magnitude_coverage"] == 0.0   # the one right attribution's interval misses its u 0.5
     assert s["null_false_attributions"] == 0 and s["out_of_library_false_attributions"] == 1
     assert s["missed_gaps"] == 2 and s["false_gaps"] == 1 and s["out_of_library_unexplained_fraction"] == 0.0
     assert s["median_shrink"] == pytest.approx(0.3)      # over every attributed case, the false one included

@@ -146,10 +146,7 @@ class Pipeline:
         n = specimens_of(rec)
         s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
         limits = self.lib.limits(self.feats, noise, n)
-        g = dg.of_record(sigs, n)
-        d = dg.decide(x, s, base_mean, g, limits, self.feats)
-        if d["verdict"] == "attributed":   # how far its magnitude, and so the parameters, could be off
-            d["magnitude_interval"] = dg.magnitude_interval(x, s, g[d["effect"]], d["magnitude"])
+        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, self.feats)
         return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs
 
