@@ -148,7 +148,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
         "within": True, "out_of_reach": False, "history": []})
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
-    pl.det_cfg = {"bounds": [0.2, 5.0]}
+    pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": []}, {})
     pl.unrevealed_band = lambda verdict, sigs: (np.zeros(3), np.zeros(3))
@@ -191,3 +191,12 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
         ends = sorted([at[0.3][j], at[0.7][j]])
         assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
     assert np.log(r["interval"]["friction"][1] / r["interval"]["friction"][0]) > 2 * half[1] + 1.0   # the magnitude's share
+
+
+def test_an_interval_stops_at_the_determinations_bounds():
+    """A factor the record does not determine (record 14-02: a friction slope of 0.04, its friction
+    interval through J_q [1e-10, 4.6e9]) is reported over the range the search covers, the bounds."""
+    from yade_scripts.diagnosis_confounded import within_bounds
+    iv = within_bounds(np.log([0.5, 1e-10, 1.1]), np.log([2.0, 4.6e9, 30.0]), [0.05, 5.0])
+    want = {"cohesion": [0.5, 2.0], "friction": [0.05, 5.0], "ft": [1.1, 5.0]}
+    assert set(iv) == set(want) and all(iv[p] == pytest.approx(want[p]) for p in want)

@@ -224,18 +224,22 @@ class Pipeline:
                 "determination_within": r["within"], "checks": sum(h["iteration"] > 0 for h in r["history"]),   # after the Jacobian (its centre is check 0)
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
                 "magnitude_interval": verdict.get("magnitude_interval"),
-                "interval": {p: [float(np.exp(k_lo[j] - half[j])), float(np.exp(k_hi[j] + half[j]))]
-                             for j, p in enumerate(det.PARAMETERS)},
+                "interval": within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
-                "interval_with_unrevealed": {p: [float(np.exp(k_lo[j] + lo_mf[j] - half[j])),
-                                                 float(np.exp(k_hi[j] + hi_mf[j] + half[j]))]
-                                             for j, p in enumerate(det.PARAMETERS)},
+                "interval_with_unrevealed": within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"]),
                 "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"],
                 # per effect, the smallest magnitude whose signature after determination shows a gap here
                 "revealable_from": {e: dg.revealable_from(g, np.array(verdict["baseline_mean"]), np.array(verdict["scatter"]),
                                                           verdict["limits"]) for e, g in sigs.items()}}, sigs
 
+
+
+def within_bounds(log_lo, log_hi, bounds):
+    """Per factor, its interval within the determination's bounds, the range it searches: an interval
+    at both bounds says the record does not determine that factor (a friction slope near 0, say)."""
+    lo, hi = np.maximum(np.exp(log_lo), bounds[0]), np.minimum(np.exp(log_hi), bounds[1])
+    return {p: [float(lo[j]), float(hi[j])] for j, p in enumerate(det.PARAMETERS)}
 
 
 def log_change(with_effect, without):
