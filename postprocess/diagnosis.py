@@ -160,9 +160,8 @@ def fit_effect(x, s, sig, refine=True):
 def magnitude_interval(x, s, sig, u_fit, grid=101):
     """95 % interval of a fitted magnitude: the hull of the u in [0, 1] whose -2 log-likelihood (the
     fit's Student-t loss) is within the chi-square(1) quantile of the fitted one's (Wilks)."""
-    us = np.linspace(0.0, 1.0, grid)
-    best = misfit(x, s, sig, u_fit)[1]
-    inside = [u for u in us if misfit(x, s, sig, u)[1] - best <= stats.chi2.isf(P_MAGNITUDE, 1)]
+    limit = misfit(x, s, sig, u_fit)[1] + stats.chi2.isf(P_MAGNITUDE, 1)   # once: the quantile costs more than a misfit
+    inside = [u for u in np.linspace(0.0, 1.0, grid) if misfit(x, s, sig, u)[1] <= limit]
     return float(min(inside + [u_fit])), float(max(inside + [u_fit]))
 
 

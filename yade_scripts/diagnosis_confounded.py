@@ -43,7 +43,7 @@ from yade_scripts.diagnosis_library import compared_features as diagnosis_featur
 from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
 from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
-UNREVEALED_GRID = 21   # magnitudes tried per effect for the band of unrevealed effects
+MAGNITUDE_GRID = 21    # magnitudes tried per effect: the band of unrevealed effects, the attributed one's interval
 PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
 EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
@@ -184,7 +184,7 @@ class Pipeline:
         for e, g in sigs.items():
             if e == verdict["effect"]:
                 continue
-            for u in np.linspace(0.0, 1.0, UNREVEALED_GRID):
+            for u in np.linspace(0.0, 1.0, MAGNITUDE_GRID):
                 if dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
                     break
                 d = -np.linalg.pinv(self.J_q) @ self.s_q(e, u)
@@ -208,7 +208,7 @@ class Pipeline:
             return np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
         logk = solved(verdict["magnitude"])
         # the factors over the attributed magnitude's interval: its uncertainty carries into theirs
-        over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], UNREVEALED_GRID)]) \
+        over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], MAGNITUDE_GRID)]) \
             if attributed else logk[None, :]
         k_lo, k_hi = over_u.min(0), over_u.max(0)
         # the interval half-widths (log): the determination's scatter of the targets through the Jacobian
@@ -441,8 +441,8 @@ def power_markdown(s):
 
 
 def interval_text(iv):
-    """A factor's interval: three decimals, an end below 0.01 in exponent form (not shown as 0)."""
-    return "[" + ", ".join(f"{v:.3f}" if not v < 0.01 else f"{v:.1e}" for v in iv) + "]"
+    """A factor's interval, three decimals (its ends lie within the bounds, >= 0.01 by the schema)."""
+    return "[" + ", ".join(f"{v:.3f}" for v in iv) + "]"
 
 
 def share(v, digits=3):
