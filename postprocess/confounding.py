@@ -32,3 +32,53 @@ def parameters(logk_d, J_q, logq_record, logq_d, S_q=None):
     shift = np.zeros(len(logq_d)) if S_q is None else np.asarray(S_q, float)
     return np.asarray(logk_d, float) + np.linalg.pinv(np.asarray(J_q, float)) @ (
         np.asarray(logq_record, float) - np.asarray(logq_d, float) - shift)
+
+
+
+
+
+def within_bounds(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None):
+    """The determined model moved as near the record's targets as the factors' bounds allow: a
+    function (R, S_f) -> (regimes, targets, log factors) of the model with an effect in it that
+    multiplies the targets by R (its ratio of means: a friction slope an effect flattens to below 0
+    has R < 0, which no log change can carry) and changes the regimes by S_f. The factors minimise
+    the targets' misfit on their own scale, (q_record - q) / sd_q: a friction slope of 0.02 is many
+    sd_q from the model's 0.5, where log(0.02) would make it look near. Inside the bounds the
+    targets are met exactly and, for R = e^S_q, the regimes are f_d + A (log q_record - q_d) +
+    S_f - A S_q as above; where a bound stops the factors, or R <= 0, the targets keep a residual
+    that the effect must explain with the regimes.
+
+    base = (f_0, logq_0), the model simulated at the base set (log factors 0): the model then
+    passes through both points, linear in k with the Jacobians plus their secant's correction along
+    the step from the base set to k_d (Broyden's update), and with the Jacobians alone beyond
+    either point. An effect the determination absorbed into far factors (a friction slope
+    flattened by an effect, a friction factor at its bound) is judged near the factors it implies,
+    not by extrapolating from k_d."""
+    from scipy.optimize import least_squares
+    J_f, J_q, logk_d = np.asarray(J_f, float), np.asarray(J_q, float), np.asarray(logk_d, float)
+    q_record, sd_q = np.asarray(q_record, float), np.asarray(sd_q, float)
+    f_d, logq_d = np.asarray(f_d, float), np.asarray(logq_d, float)
+    lo, hi = np.log(bounds[0]), np.log(bounds[1])
+    start = np.clip(logk_d, lo + 1e-9, hi - 1e-9)
+    if base is not None and logk_d @ logk_d > 0:
+        f_0, logq_0 = (np.asarray(v, float) for v in base)
+        c_f, c_q = f_d - f_0 - J_f @ logk_d, logq_d - logq_0 - J_q @ logk_d   # the secant's corrections at k_d
+
+        def moved(k):
+            w = float(np.clip(k @ logk_d / (logk_d @ logk_d), 0.0, 1.0))   # 0 at the base set, 1 from k_d on
+            return f_0 + J_f @ k + w * c_f, logq_0 + J_q @ k + w * c_q
+    else:
+        def moved(k):
+            return f_d + J_f @ (k - logk_d), logq_d + J_q @ (k - logk_d)
+
+    def at(R, S_f):
+        R = np.asarray(R, float)
+        k = None
+        if base is None and np.all(R > 0):   # the linear model's exact answer, if the bounds allow it
+            k = logk_d + np.linalg.pinv(J_q) @ (np.log(q_record / R) - logq_d)
+        if k is None or np.any((k < lo) | (k > hi)):
+            k = least_squares(lambda k: (np.exp(moved(k)[1]) * R - q_record) / sd_q, start, bounds=(lo, hi),
+                              method="trf", xtol=1e-12, ftol=1e-12).x
+        f, logq = moved(k)
+        return f + S_f, np.exp(logq) * R, k
+    return at

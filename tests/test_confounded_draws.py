@@ -73,10 +73,16 @@ def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_mi
     assert s["not_determined"] == {"effect": ["b"]} and s["coverage_by_kind"].keys() == {"parameters_only"}
 
 
-def test_log_change_of_an_effect_and_its_first_order_value_where_the_log_is_undefined():
-    from yade_scripts.diagnosis_confounded import log_change
-    assert log_change([2.0, 2.2], [1.0, 1.1]) == np.log(2.0)
-    assert log_change([-0.05, 0.01], [0.8, 0.7]) == (-0.02 / 0.75) - 1.0
+def test_an_effects_change_of_the_targets_is_a_ratio_of_means_with_its_paired_spread():
+    """A friction series flattened below 0 (confinement at u = 1: mu -0.026, -0.020, -0.187,
+    -0.016 against 0.839, 0.787, 0.681, 0.694) keeps its sign in the ratio; the log change only
+    approximates it to first order where the ratio is not positive."""
+    from yade_scripts.diagnosis_confounded import effect_on_targets, log_ratio
+    without = {"peak_tau": [4.0, 4.4], "mu": [0.8, 0.7], "ft": [2.0, 2.0]}
+    R, sd = effect_on_targets({"peak_tau": [6.0, 6.6], "mu": [-0.05, 0.01], "ft": [2.0, 2.0]}, without)
+    assert R == pytest.approx([1.5, -0.02 / 0.75, 1.0])
+    assert sd == pytest.approx([np.std([2.0, 2.2], ddof=1), np.std([-0.85, -0.69], ddof=1), 0.0])
+    assert log_ratio(R) == pytest.approx([np.log(1.5), -0.02 / 0.75 - 1.0, 0.0])
 
 
 def test_a_truth_of_n_specimens_keeps_its_drawn_seed_first_and_adds_distinct_ones():
@@ -123,9 +129,12 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
 
     pl = object.__new__(dc.Pipeline)
     pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
-    pl.A, pl.diag_cfg = np.zeros((2, 3)), {"sensitivity": {"magnitudes": [1.0]}}
-    pl.S_q = {e: [(0.0, np.zeros(3)), (1.0, np.zeros(3))] for e in sigs}
-    d, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, np.zeros(3), np.zeros(3), np.zeros(3))
+    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.eye(3), {"sensitivity": {"magnitudes": [1.0]}}
+    pl.det_cfg = {"bounds": [0.05, 5.0]}
+    pl.S_q = {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs}
+    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0]}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3}
+    d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.zeros(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
 
 
@@ -136,6 +145,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     [0.263, 0.545] through the search's J, the truth 1.076; [0.069, 2.065] through J_q)."""
     from postprocess import determination as det
     from yade_scripts import determine
+    from postprocess import confounding as cf
     from yade_scripts import diagnosis_confounded as dc
     sd_logq, dof = [0.03, 0.15, 0.02], 3
     J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])   # mu barely follows the friction factor
@@ -149,9 +159,10 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
+    model = cf.within_bounds([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
-                                    "limits": {}, "baseline_mean": [], "scatter": []}, {})
-    pl.unrevealed_band = lambda verdict, sigs: (np.zeros(3), np.zeros(3))
+                                    "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
+    pl.unrevealed_band = lambda verdict, sigs, model: (np.zeros(3), np.zeros(3))
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     for j, p in enumerate(det.PARAMETERS):
@@ -166,6 +177,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     0.99, where mu's log change is 2 per unit magnitude)."""
     from postprocess import determination as det
     from yade_scripts import determine
+    from postprocess import confounding as cf
     from yade_scripts import diagnosis_confounded as dc
     sd_logq, dof = [0.03, 0.05, 0.02], 3
     J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])
@@ -178,14 +190,16 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [1e-4, 1e4]}   # wide: no factor here is held at a bound
-    pl.S_q = {"e": [(0.0, np.zeros(3)), (1.0, S)]}
+    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp(S), np.zeros(3))]}
+    model = cf.within_bounds([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
-                                    "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": []}, {})
-    pl.unrevealed_band = lambda verdict, sigs: (np.zeros(3), np.zeros(3))
+                                    "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
+                                    "features": ["a"]}, {}, model)
+    pl.unrevealed_band = lambda verdict, sigs, model: (np.zeros(3), np.zeros(3))
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     _, _, sd = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     half = 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
-    at = {u: -np.linalg.solve(J_q, u * S) for u in (0.3, 0.5, 0.7)}
+    at = {u: -np.linalg.solve(J_q, np.log(1.0 + u * (np.exp(S) - 1.0))) for u in (0.3, 0.5, 0.7)}   # the ratio linear in u
     for j, p in enumerate(det.PARAMETERS):
         assert r["factors"][p] == pytest.approx(np.exp(at[0.5][j]))
         ends = sorted([at[0.3][j], at[0.7][j]])

@@ -48,3 +48,61 @@ def test_an_effect_the_parameters_can_mimic_leaves_no_gap():
     A = cf.carried(J_F, J_Q)
     assert cf.after_determination(A @ S_Q, S_Q, A) == pytest.approx(np.zeros(3), abs=1e-12)
     assert np.abs(cf.after_determination(S_F, S_Q, A)).max() > 0.1
+
+
+def test_inside_the_bounds_the_bounded_model_is_the_closed_form():
+    k_true, u = np.log([1.25, 0.8, 1.1]), 0.6
+    q_rec, f_rec = world(k_true, u)
+    k_d = k_true + np.array([0.05, -0.03, 0.02])
+    q_d, f_d = world(k_d, 0.0)
+    A = cf.carried(J_F, J_Q)
+    model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.1, 0.05, 0.05], [0.05, 5.0])
+    f, q, k = model(np.ones(3), np.zeros(3))
+    assert f == pytest.approx(cf.determined_regimes(f_d, A, q_rec, q_d), abs=1e-9) and q == pytest.approx(np.exp(q_rec), abs=1e-9)
+    f, q, k = model(np.exp(u * S_Q), u * S_F)   # the truth's effect taken out: its factors and regimes
+    assert k == pytest.approx(k_true, abs=1e-9) and f == pytest.approx(f_rec, abs=1e-9) and q == pytest.approx(np.exp(q_rec), abs=1e-9)
+
+
+def test_a_bound_leaves_the_targets_a_residual_that_an_effect_can_explain():
+    """By hand, targets that each follow one factor: mu needs log k_friction -4 (0.5 per log factor,
+    e^-2 of the model's), beyond the bound log 0.05 = -3.0. The factor stops there and mu is
+    e^(0.5 log 0.05) = 0.224 against the record's 0.135; an effect that lowers log mu by 1.0 brings
+    the step to -2.0, inside."""
+    J_q, J_f = np.diag([1.0, 0.5, 1.0]), np.array([[2.0, 1.0, 0.0]])
+    lo = np.log(0.05)
+    model = cf.within_bounds([10.0], J_f, J_q, np.zeros(3), np.exp([0.1, -2.0, 0.05]), np.zeros(3), [0.2, 0.02, 0.1], [0.05, 5.0])
+    f, q, k = model(np.ones(3), np.zeros(1))
+    assert k == pytest.approx([0.1, lo, 0.05], abs=1e-6)
+    assert q == pytest.approx(np.exp([0.1, 0.5 * lo, 0.05]), abs=1e-6)
+    assert f == pytest.approx([10.0 + 0.2 + lo], abs=1e-6)
+    f, q, k = model(np.exp([0.0, -1.0, 0.0]), np.array([0.3]))
+    assert k == pytest.approx([0.1, -2.0, 0.05], abs=1e-9) and q == pytest.approx(np.exp([0.1, -2.0, 0.05]), abs=1e-9)
+    assert f == pytest.approx([10.0 + 0.2 - 2.0 + 0.3], abs=1e-6)
+
+
+def test_an_effect_that_turns_a_target_negative_is_fitted_within_the_bounds():
+    """R < 0 for mu (a friction series the effect makes fall): no factor makes the model's mu
+    negative, so the factors meet the other targets and mu keeps its residual, as small as the
+    bounds let it be (friction at its lower bound, where the model's mu is nearest)."""
+    J_q = np.diag([1.0, 0.5, 1.0])
+    model = cf.within_bounds([0.0], np.zeros((1, 3)), J_q, np.zeros(3), [1.2, 0.3, 0.9], np.zeros(3), [0.1, 0.05, 0.1],
+                             [0.05, 5.0])
+    f, q, k = model(np.array([1.0, -0.1, 1.0]), np.zeros(1))
+    assert k == pytest.approx([np.log(1.2), np.log(0.05), np.log(0.9)], abs=1e-6)
+    assert q[1] == pytest.approx(-0.1 * np.exp(0.5 * np.log(0.05)), abs=1e-6)
+
+
+def test_with_the_base_set_the_model_passes_through_both_simulated_points():
+    """A world whose true slopes differ from the measured Jacobians: with the base set's values the
+    model is exact at the base set, at k_d, and (the world being linear) on the segment between."""
+    J_q_true, J_f_true = J_Q + np.array([[0.1, 0.0, 0.0], [0.0, -0.3, 0.0], [0.0, 0.0, 0.1]]), J_F * 1.5
+    truth = lambda k: (Q0 + J_q_true @ k, F0 + J_f_true @ k)  # noqa: E731
+    k_d = np.log([1.2, 0.5, 0.9])
+    (q_d, f_d), base = truth(k_d), (F0, Q0)
+    for point in (np.zeros(3), 0.5 * k_d, k_d):
+        q_rec, f_rec = truth(point)
+        model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.05, 0.02, 0.05], [0.05, 5.0], base)
+        f, q, k = model(np.ones(3), np.zeros(3))
+        assert k == pytest.approx(point, abs=1e-6) and f == pytest.approx(f_rec, abs=1e-6)
+    model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(Q0), q_d, [0.05, 0.02, 0.05], [0.05, 5.0])   # from k_d alone
+    assert np.abs(model(np.ones(3), np.zeros(3))[0] - F0).max() > 0.05

@@ -271,12 +271,14 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     # simulated mean (an effect that flattens the friction series) makes much larger
     own = (lambda q: sim[q]["sd"] / target[q] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
+    sd_q = [np.linalg.norm([sim[q]["sd_of_mean"], noise[q], own(q) * target[q]]) for q in det.QUANTITIES]   # the same, absolute
     solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
     dof = min(sim[q]["n"] for q in det.QUANTITIES) - 1   # scatter from these seeds
     lo, hi, _ = det.intervals(J, solved, sd_logq, dof=dof)
     unmet = [q for q, f in fit.items() if not f["within"]]
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "sd_logq": sd_logq, "dof": dof,   # the targets' scatter, for an interval through another Jacobian
+            "sd_q": sd_q,
             "history": history, "best": best, "within": not unmet, "unmet": unmet, "resolution_ratio": resolution,
             # missed with a factor at its bound: no parameter in range reaches it (missed within the bounds, the search only stopped)
             "out_of_reach": bool(unmet and at_bound)}

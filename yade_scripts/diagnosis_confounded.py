@@ -106,7 +106,8 @@ class Pipeline:
 
     def sensitivities(self):
         """J_f (regimes per log factor) and J_q (log targets per log factor), both from the same steps
-        at the base set on paired seeds, and S_q (log targets per effect and magnitude)."""
+        at the base set on paired seeds, and per effect and magnitude its ratio of the targets' means
+        with the seed spread of its paired change (effect_on_targets)."""
         d = self.det_cfg["log_step"]
         seeds = self.diag_cfg["seeds"]
         steps = {p: [self.lib.case_of(determine.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
@@ -121,45 +122,60 @@ class Pipeline:
         self.A = cf.carried(self.J_f, self.J_q)
         macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
-        self.S_q = {e: [(0.0, np.zeros(3))] for e in self.lib.names}
+        self.S_q = {e: [(0.0, np.ones(3), np.zeros(3))] for e in self.lib.names}
         for e, u in effect_runs:
             (m,) = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
-            self.S_q[e].append((u, np.array([log_change(m[q], self.base_macro[q]) for q in det.QUANTITIES])))
+            self.S_q[e].append((u, *effect_on_targets(m, self.base_macro)))
         return self
 
     def s_q(self, effect, u):
+        """The effect's ratio of the targets at magnitude u and the seed sd of its change there
+        (each linear in u between the measured magnitudes, from 1 and 0 at u = 0)."""
         pts = sorted(self.S_q[effect], key=lambda t: t[0])
-        us = np.array([p[0] for p in pts])
-        return np.array([np.interp(u, us, [p[1][i] for p in pts]) for i in range(3)])
+        us = [p[0] for p in pts]
+        return tuple(np.array([np.interp(u, us, [p[j][i] for p in pts]) for i in range(3)]) for j in (1, 2))
 
-    def diagnose(self, rec, logk_d, logq_rec, logq_d):
-        """The record's regimes against the determined model (log factors logk_d, simulated log
-        targets logq_d against the record's logq_rec), with projected signatures."""
+    def diagnose(self, rec, r, logq_rec):
+        """The record's regimes and targets against the determined model (the search's answer r,
+        the record's log targets logq_rec), moved within the bounds, with projected signatures. The
+        targets are compared too: inside the bounds the model meets them (no residual, no
+        information); where a bound stops it, what is left of them is part of the gap an effect must
+        explain. -> the verdict, the signatures, the model (cf.within_bounds)."""
+        logk_d, logq_d = r["logk"], np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         self.lib.run(runs, f"{rec['name']}: determined set")
         f_d, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
-        base_mean = cf.determined_regimes(f_d, self.A, logq_rec, logq_d)
-        sd, sigs = self.projected(base_mean)
-        x = np.array([rec["values"].get(f, np.nan) for f in self.feats])   # a regime the record lacks: no information
+        at_base = (self.lib.model(self.feats)[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
+        model = cf.within_bounds(f_d, self.J_f, self.J_q, logk_d, np.exp(logq_rec), logq_d, r["sd_q"], self.det_cfg["bounds"],
+                                 at_base)   # the base set's runs and the determined set's are paired (same seeds)
+        sd, sigs = self.projected(lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
+        nf = len(self.feats)
+        base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
+        x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(np.exp(logq_rec)))   # a regime the record lacks: no information
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
         n = specimens_of(rec)
-        s = dg.scatter(base_mean, sd, noise, n, len(runs))   # the determined model's mean is of these runs
-        limits = self.lib.limits(self.feats, noise, n)
-        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, self.feats)
-        return {**d, "features": self.feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
-                "determined_regimes": f_d.tolist()}, sigs
+        s = np.concatenate([dg.scatter(base_mean[:nf], sd, noise, n, len(runs)),   # the determined model's mean is of these runs
+                            r["sd_q"]])
+        limits = self.lib.limits(self.feats, noise, n)   # a target inside the bounds adds nothing to the null statistics
+        feats = self.feats + list(det.QUANTITIES)
+        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, feats)
+        return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
+                "determined_regimes": f_d.tolist()}, sigs, model
 
-    def projected(self, base_mean):
-        """The library's seed sd and each effect's signature after determination, about base_mean:
-        its change of the regimes less what the parameters carry of its change of the targets."""
+    def projected(self, model, with_targets=False):
+        """The library's seed sd and each effect's signature after determination: model(R, S_f), the
+        determined model's features with the effect's ratio of the targets R (self.s_q) and change of
+        the regimes S_f (the library's) in it, at the magnitudes where either is measured; the
+        targets' seed spread is the effect's own on the determination's tests."""
         mean0, sd, sigs0 = self.lib.model(self.feats)
-        us = [0.0] + list(self.diag_cfg["sensitivity"]["magnitudes"])
+        us = sorted({0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])})
         sigs = {}
         for e, g in sigs0.items():
             means, sds = zip(*[g(u) for u in us])
-            sigs[e] = dg.signature(us, [base_mean + cf.after_determination(m - mean0, self.s_q(e, u), self.A)
-                                        for u, m in zip(us, means)], sds)
+            feats = [model(self.s_q(e, u)[0], m - mean0) for u, m in zip(us, means)]
+            spread = [np.concatenate([v, self.s_q(e, u)[1]]) if with_targets else v for u, v in zip(us, sds)]
+            sigs[e] = dg.signature(us, feats, spread)
         return sd, sigs
 
     def at_base_set(self, noise_rel, specimens):
@@ -167,7 +183,8 @@ class Pipeline:
         `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
         signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
         mean0, _, _ = self.lib.model(self.feats)
-        sd, sigs = self.projected(mean0)
+        # the regimes only, the targets met: every factor of the base set is far from the bounds
+        sd, sigs = self.projected(lambda R, S_f: mean0 + cf.after_determination(S_f, log_ratio(R), self.A))
         noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(self.feats, mean0)])   # as truth_record's records state it
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
@@ -175,19 +192,21 @@ class Pipeline:
                 "emulated": dg.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
                                                  np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens)}
 
-    def unrevealed_band(self, verdict, sigs):
+    def unrevealed_band(self, verdict, sigs, model):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
         put into the determined parameters while its signature stays below the gap limits: a truth
-        with effect e at u has k = k_d - J_q^-1 S_q(u), for every u below the one that shows."""
+        with effect e at u has the factors of the model with S_q(u) in it (k_d - J_q^-1 S_q(u) inside
+        the bounds), for every u below the one that shows."""
         base_mean, s = np.array(verdict["baseline_mean"]), np.array(verdict["scatter"])
         lo, hi = np.zeros(3), np.zeros(3)
+        nf, k0 = len(self.feats), model(np.ones(3), np.zeros(len(self.feats)))[2]
         for e, g in sigs.items():
             if e == verdict["effect"]:
                 continue
             for u in np.linspace(0.0, 1.0, MAGNITUDE_GRID):
                 if dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
                     break
-                d = -np.linalg.pinv(self.J_q) @ self.s_q(e, u)
+                d = model(self.s_q(e, u)[0], np.zeros(nf))[2] - k0
                 lo, hi = np.minimum(lo, d), np.maximum(hi, d)
         return lo, hi
 
@@ -197,15 +216,14 @@ class Pipeline:
         r = determine.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
                              specimens=rec.get("specimens"))
         logq_rec = np.log([target[q] for q in det.QUANTITIES])
-        logq_d = np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
-        verdict, sigs = self.diagnose(rec, r["logk"], logq_rec, logq_d)
+        verdict, sigs, model = self.diagnose(rec, r, logq_rec)
         attributed = verdict["verdict"] == "attributed"
 
         def solved(u):
             """The log factors with the attributed effect at u taken out of the targets, within the
-            determination's bounds (a linear step out of them is no answer)."""
-            shift = self.s_q(verdict["effect"], u) if attributed else np.zeros(3)
-            return np.clip(cf.parameters(r["logk"], self.J_q, logq_rec, logq_d, shift), *np.log(self.det_cfg["bounds"]))
+            determination's bounds (the model's: a linear step out of them is no answer)."""
+            R = self.s_q(verdict["effect"], u)[0] if attributed else np.ones(3)
+            return model(R, np.zeros(len(self.feats)))[2]
         logk = solved(verdict["magnitude"])
         # the factors over the attributed magnitude's interval: its uncertainty carries into theirs
         over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], MAGNITUDE_GRID)]) \
@@ -215,7 +233,7 @@ class Pipeline:
         # that made the step, J_q (the search's own, Broyden-updated one only steered it)
         lo, hi, _ = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"])
         half = 0.5 * np.log(hi / lo)
-        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs)
+        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model)
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
@@ -227,7 +245,7 @@ class Pipeline:
                 "interval": within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
                 "interval_with_unrevealed": within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"]),
-                "limits": verdict["limits"], "features": self.feats, "baseline_mean": verdict["baseline_mean"],
+                "limits": verdict["limits"], "features": verdict["features"], "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"],
                 # per effect, the smallest magnitude whose signature after determination shows a gap here
                 "revealable_from": {e: dg.revealable_from(g, np.array(verdict["baseline_mean"]), np.array(verdict["scatter"]),
@@ -242,11 +260,18 @@ def within_bounds(log_lo, log_hi, bounds):
     return {p: [float(lo[j]), float(hi[j])] for j, p in enumerate(det.PARAMETERS)}
 
 
-def log_change(with_effect, without):
-    """The change of log(mean over the seeds) an effect makes; where its mean is not positive (a
-    friction series the effect flattens), the relative change, its first-order value."""
-    a, b = float(np.mean(with_effect)), float(np.mean(without))
-    return float(np.log(a / b)) if a > 0 else a / b - 1.0
+def effect_on_targets(with_effect, without):
+    """An effect's ratio of each target's mean over the seeds (a friction series it flattens can
+    have a mean <= 0: a ratio carries that, a log change cannot) and the seed sd of its paired change."""
+    ratio = np.array([float(np.mean(with_effect[q]) / np.mean(without[q])) for q in det.QUANTITIES])
+    sd = np.array([float(np.std(np.subtract(with_effect[q], without[q]), ddof=1)) for q in det.QUANTITIES])
+    return ratio, sd
+
+
+def log_ratio(R):
+    """The log change of a ratio of means; where it is not positive, its first-order value R - 1."""
+    R = np.asarray(R, float)
+    return np.where(R > 0, np.log(np.where(R > 0, R, 1.0)), R - 1.0)
 
 
 def draw_cases(cfg, names, seed, n):
