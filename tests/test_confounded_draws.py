@@ -199,7 +199,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     _, _, sd = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     half = 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
-    at = {u: -np.linalg.solve(J_q, np.log(1.0 + u * (np.exp(S) - 1.0))) for u in (0.3, 0.5, 0.7)}   # the ratio linear in u
+    at = {u: -np.linalg.solve(J_q, u * S) for u in (0.3, 0.5, 0.7)}   # the ratio log-linear in u between positive ones
     for j, p in enumerate(det.PARAMETERS):
         assert r["factors"][p] == pytest.approx(np.exp(at[0.5][j]))
         ends = sorted([at[0.3][j], at[0.7][j]])
@@ -214,3 +214,18 @@ def test_an_interval_stops_at_the_determinations_bounds():
     iv = within_bounds(np.log([0.5, 1e-10, 1.1]), np.log([2.0, 4.6e9, 30.0]), [0.05, 5.0])
     want = {"cohesion": [0.5, 2.0], "friction": [0.05, 5.0], "ft": [1.1, 5.0]}
     assert set(iv) == set(want) and all(iv[p] == pytest.approx(want[p]) for p in want)
+
+
+def test_an_effects_ratio_is_log_linear_between_positive_magnitudes_and_linear_through_a_negative_one():
+    """Prestress's friction slope (ratios 0.56 at u 0.5, 0.062 at 1) and confinement's (0.109 at
+    0.5, -0.083 at 1): between 0.5 and 1 at 0.75 the first is sqrt(0.56 * 0.062), the second the mean."""
+    from yade_scripts import diagnosis_confounded as dc
+    pl = object.__new__(dc.Pipeline)
+    one, zero = np.ones(3), np.zeros(3)
+    pl.S_q = {"prestress": [(0.0, one, zero), (0.5, np.array([1.0, 0.56, 1.0]), zero + 0.1), (1.0, np.array([1.0, 0.062, 1.0]), zero + 0.3)],
+              "confinement": [(0.0, one, zero), (1.0, np.array([1.0, -0.083, 1.0]), zero), (0.5, np.array([1.0, 0.109, 1.0]), zero)]}
+    R, sd = pl.s_q("prestress", 0.75)
+    assert R[1] == pytest.approx(np.sqrt(0.56 * 0.062)) and sd == pytest.approx(zero + 0.2)
+    assert pl.s_q("prestress", 0.25)[0][1] == pytest.approx(np.sqrt(0.56))
+    assert pl.s_q("confinement", 0.75)[0][1] == pytest.approx(0.013)
+    assert pl.s_q("confinement", 0.0)[0] == pytest.approx(one) and pl.s_q("prestress", 1.0)[0][1] == pytest.approx(0.062)

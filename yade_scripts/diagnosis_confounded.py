@@ -8,16 +8,21 @@ O'Hagan): near the determined set the targets q and the other regimes f move wit
 k as dq = J_q dk and df = J_f dk, so an effect whose change is (S_q, S_f) leaves, once the
 parameters have absorbed its share of the targets, the discrepancy P = S_f - J_f J_q^-1 S_q in the
 other regimes; and the record's own regimes are compared with the determined model corrected the
-same way for what the determination left of its targets. The verdict rule is postprocess.diagnosis'
-with these projected signatures. An attributed effect is then taken out of the targets and the
-parameters solved again: k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
+same way for what the determination left of its targets. That holds inside the factors' bounds;
+the model compared (postprocess.confounding.within_bounds) also passes through the base set's runs,
+fits the factors within the bounds under each hypothesis, and compares the targets where a bound
+leaves them a residual (an effect that flattens the friction series beyond any friction factor).
+The verdict rule is postprocess.diagnosis' with these projected signatures. An attributed effect is
+then taken out of the targets and the parameters solved again: inside the bounds
+k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
 
 Sensitivities, each measured once and reused by config hash: J_q and J_f from the same one-at-a-time
 parameter steps at the base set (paired seeds; J_q on the determination's tests, J_f on the diagnosis
 specimen), so that A = J_f J_q^-1 pairs two slopes taken alike (a record's Broyden-updated J_q, from
 checks whose seed means are noisy, inflated A: effects showed from u 0.06 on a record that showed
-from 0.5 or never at the base set), S_f from the effect library, S_q from each effect's determination tests at
-the config's magnitudes (piecewise linear in u through 0).
+from 0.5 or never at the base set), S_f from the effect library, and each effect's ratio of the
+targets' means (S_q its log) from its determination tests at the config's magnitudes (piecewise
+linear in u through 1 at u = 0).
 
   /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
 writes results/confounded-validation/<SEED>/ (records, answer key, verdicts, scores.json, scores.md)."""
@@ -129,11 +134,19 @@ class Pipeline:
         return self
 
     def s_q(self, effect, u):
-        """The effect's ratio of the targets at magnitude u and the seed sd of its change there
-        (each linear in u between the measured magnitudes, from 1 and 0 at u = 0)."""
+        """The effect's ratio of the targets at magnitude u and the seed sd of its change there,
+        between the measured magnitudes (ratio 1 and sd 0 at u = 0): the ratio log-linear where both
+        neighbours are positive (a friction slope that an effect takes from 0.56 of its value at
+        u 0.5 to 0.06 at 1 decays about exponentially), linear where one is not; the sd linear."""
         pts = sorted(self.S_q[effect], key=lambda t: t[0])
-        us = [p[0] for p in pts]
-        return tuple(np.array([np.interp(u, us, [p[j][i] for p in pts]) for i in range(3)]) for j in (1, 2))
+        us = np.array([p[0] for p in pts])
+        R, sd = (np.array([p[j] for p in pts]) for j in (1, 2))
+        j = int(np.clip(np.searchsorted(us, u, side="right"), 1, len(us) - 1))   # u in [us[j-1], us[j]]
+        w = float(np.clip((u - us[j - 1]) / (us[j] - us[j - 1]), 0.0, 1.0))
+        a, b = R[j - 1], R[j]
+        positive = (a > 0) & (b > 0)
+        ratio = np.where(positive, np.abs(a) ** (1 - w) * np.abs(b) ** w, a + w * (b - a))
+        return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
     def diagnose(self, rec, r, logq_rec):
         """The record's regimes and targets against the determined model (the search's answer r,
@@ -400,7 +413,8 @@ def power(results):
 
 def scores_markdown(s):
     lines = [f"# Confounded validation, seed {s['seed']}", "",
-             f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}.", "",
+             f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}; "
+             "and the targets, where the factors' bounds leave them a residual.", "",
              "| score | value | target |", "|---|---|---|",
              f"| parameters inside their intervals (seed scatter and noise) | {share(s['parameter_coverage'])} | >= 0.9 |",
              f"| ... inside the intervals widened by unrevealed effects | {share(s['parameter_coverage_with_unrevealed'])} "
