@@ -8,7 +8,10 @@ from q carries any change in q into f through A = J_f J_q^-1, so
   * the determined model, moved to meet the targets exactly, gives f_d + A (q_record - q_d);
   * an effect that changes q by S_q and f by S_f leaves P = S_f - A S_q in f once the parameters
     have absorbed it: the effect's signature after determination;
-  * with that effect taken out of the targets, k = k_d + J_q^-1 (q_record - q_d - S_q)."""
+  * with that effect taken out of the targets, k = k_d + J_q^-1 (q_record - q_d - S_q).
+
+These closed forms hold inside the factors' bounds; bounded_model is the model the diagnosis
+compares with, which reduces to them there."""
 import numpy as np
 
 
@@ -37,7 +40,7 @@ def parameters(logk_d, J_q, logq_record, logq_d, S_q=None):
 
 
 
-def within_bounds(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None):
+def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None):
     """The determined model moved as near the record's targets as the factors' bounds allow: a
     function (R, S_f) -> (regimes, targets, log factors) of the model with an effect in it that
     multiplies the targets by R (its ratio of means: a friction slope an effect flattens to below 0

@@ -159,7 +159,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
-    model = cf.within_bounds([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
+    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
     pl.unrevealed_band = lambda verdict, sigs, model: (np.zeros(3), np.zeros(3))
@@ -191,7 +191,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [1e-4, 1e4]}   # wide: no factor here is held at a bound
     pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp(S), np.zeros(3))]}
-    model = cf.within_bounds([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
+    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
                                     "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
                                     "features": ["a"]}, {}, model)

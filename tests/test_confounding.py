@@ -56,7 +56,7 @@ def test_inside_the_bounds_the_bounded_model_is_the_closed_form():
     k_d = k_true + np.array([0.05, -0.03, 0.02])
     q_d, f_d = world(k_d, 0.0)
     A = cf.carried(J_F, J_Q)
-    model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.1, 0.05, 0.05], [0.05, 5.0])
+    model = cf.bounded_model(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.1, 0.05, 0.05], [0.05, 5.0])
     f, q, k = model(np.ones(3), np.zeros(3))
     assert f == pytest.approx(cf.determined_regimes(f_d, A, q_rec, q_d), abs=1e-9) and q == pytest.approx(np.exp(q_rec), abs=1e-9)
     f, q, k = model(np.exp(u * S_Q), u * S_F)   # the truth's effect taken out: its factors and regimes
@@ -70,7 +70,7 @@ def test_a_bound_leaves_the_targets_a_residual_that_an_effect_can_explain():
     the step to -2.0, inside."""
     J_q, J_f = np.diag([1.0, 0.5, 1.0]), np.array([[2.0, 1.0, 0.0]])
     lo = np.log(0.05)
-    model = cf.within_bounds([10.0], J_f, J_q, np.zeros(3), np.exp([0.1, -2.0, 0.05]), np.zeros(3), [0.2, 0.02, 0.1], [0.05, 5.0])
+    model = cf.bounded_model([10.0], J_f, J_q, np.zeros(3), np.exp([0.1, -2.0, 0.05]), np.zeros(3), [0.2, 0.02, 0.1], [0.05, 5.0])
     f, q, k = model(np.ones(3), np.zeros(1))
     assert k == pytest.approx([0.1, lo, 0.05], abs=1e-6)
     assert q == pytest.approx(np.exp([0.1, 0.5 * lo, 0.05]), abs=1e-6)
@@ -85,7 +85,7 @@ def test_an_effect_that_turns_a_target_negative_is_fitted_within_the_bounds():
     negative, so the factors meet the other targets and mu keeps its residual, as small as the
     bounds let it be (friction at its lower bound, where the model's mu is nearest)."""
     J_q = np.diag([1.0, 0.5, 1.0])
-    model = cf.within_bounds([0.0], np.zeros((1, 3)), J_q, np.zeros(3), [1.2, 0.3, 0.9], np.zeros(3), [0.1, 0.05, 0.1],
+    model = cf.bounded_model([0.0], np.zeros((1, 3)), J_q, np.zeros(3), [1.2, 0.3, 0.9], np.zeros(3), [0.1, 0.05, 0.1],
                              [0.05, 5.0])
     f, q, k = model(np.array([1.0, -0.1, 1.0]), np.zeros(1))
     assert k == pytest.approx([np.log(1.2), np.log(0.05), np.log(0.9)], abs=1e-6)
@@ -101,8 +101,8 @@ def test_with_the_base_set_the_model_passes_through_both_simulated_points():
     (q_d, f_d), base = truth(k_d), (F0, Q0)
     for point in (np.zeros(3), 0.5 * k_d, k_d):
         q_rec, f_rec = truth(point)
-        model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.05, 0.02, 0.05], [0.05, 5.0], base)
+        model = cf.bounded_model(f_d, J_F, J_Q, k_d, np.exp(q_rec), q_d, [0.05, 0.02, 0.05], [0.05, 5.0], base)
         f, q, k = model(np.ones(3), np.zeros(3))
         assert k == pytest.approx(point, abs=1e-6) and f == pytest.approx(f_rec, abs=1e-6)
-    model = cf.within_bounds(f_d, J_F, J_Q, k_d, np.exp(Q0), q_d, [0.05, 0.02, 0.05], [0.05, 5.0])   # from k_d alone
+    model = cf.bounded_model(f_d, J_F, J_Q, k_d, np.exp(Q0), q_d, [0.05, 0.02, 0.05], [0.05, 5.0])   # from k_d alone
     assert np.abs(model(np.ones(3), np.zeros(3))[0] - F0).max() > 0.05

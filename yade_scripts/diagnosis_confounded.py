@@ -9,7 +9,7 @@ k as dq = J_q dk and df = J_f dk, so an effect whose change is (S_q, S_f) leaves
 parameters have absorbed its share of the targets, the discrepancy P = S_f - J_f J_q^-1 S_q in the
 other regimes; and the record's own regimes are compared with the determined model corrected the
 same way for what the determination left of its targets. That holds inside the factors' bounds;
-the model compared (postprocess.confounding.within_bounds) also passes through the base set's runs,
+the model compared (postprocess.confounding.bounded_model) also passes through the base set's runs,
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
 The verdict rule is postprocess.diagnosis' with these projected signatures. An attributed effect is
@@ -153,14 +153,14 @@ class Pipeline:
         the record's log targets logq_rec), moved within the bounds, with projected signatures. The
         targets are compared too: inside the bounds the model meets them (no residual, no
         information); where a bound stops it, what is left of them is part of the gap an effect must
-        explain. -> the verdict, the signatures, the model (cf.within_bounds)."""
+        explain. -> the verdict, the signatures, the model (cf.bounded_model)."""
         logk_d, logq_d = r["logk"], np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         self.lib.run(runs, f"{rec['name']}: determined set")
-        f_d, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
+        f_d, _ = dg._mean_sd([self.lib.features_of(run) for run in runs], self.feats)
         at_base = (self.lib.model(self.feats)[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
-        model = cf.within_bounds(f_d, self.J_f, self.J_q, logk_d, np.exp(logq_rec), logq_d, r["sd_q"], self.det_cfg["bounds"],
+        model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, np.exp(logq_rec), logq_d, r["sd_q"], self.det_cfg["bounds"],
                                  at_base)   # the base set's runs and the determined set's are paired (same seeds)
         sd, sigs = self.projected(lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
         nf = len(self.feats)
