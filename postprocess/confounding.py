@@ -37,9 +37,6 @@ def parameters(logk_d, J_q, logq_record, logq_d, S_q=None):
         np.asarray(logq_record, float) - np.asarray(logq_d, float) - shift)
 
 
-
-
-
 def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None):
     """The determined model moved as near the record's targets as the factors' bounds allow: a
     function (R, S_f) -> (regimes, targets, log factors) of the model with an effect in it that
