@@ -229,3 +229,39 @@ def test_an_effects_ratio_is_log_linear_between_positive_magnitudes_and_linear_t
     assert pl.s_q("prestress", 0.25)[0][1] == pytest.approx(np.sqrt(0.56))
     assert pl.s_q("confinement", 0.75)[0][1] == pytest.approx(0.013)
     assert pl.s_q("confinement", 0.0)[0] == pytest.approx(one) and pl.s_q("prestress", 1.0)[0][1] == pytest.approx(0.062)
+
+
+def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_it_explains():
+    """The record's regimes are the model's, its friction slope 0.05 against a model whose lowest,
+    friction factor at its bound 0.05, is e^(0.3 log 0.05) = 0.41: a gap in the target itself, named
+    'mu', and attributed to the effect that takes the slope to 0.1 of its value (not to the one that
+    moves a regime)."""
+    from postprocess import diagnosis as dg
+    from yade_scripts import diagnosis_confounded as dc
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": dg.signature([0.0, 1.0], [mean, mean])}
+
+    class Library:
+        base_seeds = [1, 2, 3, 4]
+        case_of = staticmethod(lambda mat, seed, series: [seed])
+        run = staticmethod(lambda runs, label: None)
+        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + 0.1 * (run[0] - 2.5)})
+        model = staticmethod(lambda feats: (mean, sd, sigs))
+        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
+
+    pl = object.__new__(dc.Pipeline)
+    pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
+    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.diag([1.0, 0.3, 1.0]), {"sensitivity": {"magnitudes": [1.0]}}
+    pl.det_cfg = {"bounds": [0.05, 5.0]}
+    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0]}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    pl.S_q = {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
+              "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.1, 1.0]), np.zeros(3))]}
+    r = {"logk": np.array([0.0, np.log(0.05), 0.0]), "sim": {"peak_tau": {"mean": 1.0}, "mu": {"mean": 0.05 ** 0.3},
+                                                            "ft": {"mean": 1.0}}, "sd_q": [0.02, 0.02, 0.02]}
+    rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}}
+    d, _, _ = pl.diagnose(rec, r, np.log([1.0, 0.05, 1.0]))
+    assert d["verdict"] == "attributed" and d["effect"] == "flattens" and "mu" in d["gaps"]
+    z_mu = (0.05 - d["baseline_mean"][3]) / d["scatter"][3]
+    assert z_mu == pytest.approx((0.05 - 0.05 ** 0.3) / 0.02, rel=1e-3)
+    # 0.1^u e^(0.3 k_friction) = 0.05 with k_friction inside the bounds (e^(0.3 k) in [0.41, 1.62]) needs u >= 0.92
+    assert 0.9 <= d["magnitude"] <= 1.0
