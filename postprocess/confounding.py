@@ -75,7 +75,7 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
         R = np.asarray(R, float)
         k = None
         if base is None and np.all(R > 0):   # the linear model's exact answer, if the bounds allow it
-            k = logk_d + np.linalg.pinv(J_q) @ (np.log(q_record / R) - logq_d)
+            k = parameters(logk_d, J_q, np.log(q_record), logq_d, np.log(R))
         if k is None or np.any((k < lo) | (k > hi)):
             k = least_squares(lambda k: (np.exp(moved(k)[1]) * R - q_record) / sd_q, start, bounds=(lo, hi),
                               method="trf", xtol=1e-12, ftol=1e-12).x

@@ -159,10 +159,11 @@ class Pipeline:
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         self.lib.run(runs, f"{rec['name']}: determined set")
         f_d, _ = dg._mean_sd([self.lib.features_of(run) for run in runs], self.feats)
-        at_base = (self.lib.model(self.feats)[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
+        library = self.lib.model(self.feats)
+        at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
         model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, np.exp(logq_rec), logq_d, r["sd_q"], self.det_cfg["bounds"],
                                  at_base)   # the base set's runs and the determined set's are paired (same seeds)
-        sd, sigs = self.projected(lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
+        sd, sigs = self.projected(library, lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
         nf = len(self.feats)
         base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
         x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(np.exp(logq_rec)))   # a regime the record lacks: no information
@@ -176,12 +177,13 @@ class Pipeline:
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
 
-    def projected(self, model, with_targets=False):
-        """The library's seed sd and each effect's signature after determination: model(R, S_f), the
+    def projected(self, library, model, with_targets=False):
+        """The library's seed sd and each effect's signature after determination (library: its
+        lib.model over these features): model(R, S_f), the
         determined model's features with the effect's ratio of the targets R (self.s_q) and change of
         the regimes S_f (the library's) in it, at the magnitudes where either is measured; the
         targets' seed spread is the effect's own on the determination's tests."""
-        mean0, sd, sigs0 = self.lib.model(self.feats)
+        mean0, sd, sigs0 = library
         us = sorted({0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])})
         sigs = {}
         for e, g in sigs0.items():
@@ -195,9 +197,10 @@ class Pipeline:
         """What the verdict rule can see after determination at the base set, on a record of
         `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
         signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
-        mean0, _, _ = self.lib.model(self.feats)
+        library = self.lib.model(self.feats)
+        mean0 = library[0]
         # the regimes only, the targets met: every factor of the base set is far from the bounds
-        sd, sigs = self.projected(lambda R, S_f: mean0 + cf.after_determination(S_f, log_ratio(R), self.A))
+        sd, sigs = self.projected(library, lambda R, S_f: mean0 + cf.after_determination(S_f, log_ratio(R), self.A))
         noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(self.feats, mean0)])   # as truth_record's records state it
         s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
@@ -212,7 +215,8 @@ class Pipeline:
         the bounds), for every u below the one that shows."""
         base_mean, s = np.array(verdict["baseline_mean"]), np.array(verdict["scatter"])
         lo, hi = np.zeros(3), np.zeros(3)
-        nf, k0 = len(self.feats), model(np.ones(3), np.zeros(len(self.feats)))[2]
+        nf = len(self.feats)
+        k0 = model(np.ones(3), np.zeros(nf))[2]
         for e, g in sigs.items():
             if e == verdict["effect"]:
                 continue
