@@ -82,3 +82,18 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
         f, logq = moved(k)
         return f + S_f, np.exp(logq) * R, k
     return at
+
+
+def factor_penalty(logk, sd):
+    """-2 log of the factors' prior density, up to a constant: each log factor normal about the
+    base set (0) with sd `sd`."""
+    return float(np.sum((np.asarray(logk, float) / sd) ** 2))
+
+
+def prior_on_magnitude(factors_at, sd, grid=21):
+    """An effect's magnitude weighed by the factors the record needs with it: u -> the penalty of
+    factors_at(u) (the log factors that meet the record's targets with the effect at u in them),
+    read linearly between `grid` magnitudes (each solve costs a fit)."""
+    us = np.linspace(0.0, 1.0, grid)
+    pen = [factor_penalty(factors_at(u), sd) for u in us]
+    return lambda u: float(np.interp(u, us, pen))

@@ -143,9 +143,11 @@ def baseline_nll(x, s, base_mean):
     return float(np.sum(t_nll((x - base_mean) / s)))
 
 
-def fit_effect(x, s, sig, refine=True):
-    """Magnitude of best likelihood in [0, 1]: a bounded scalar search refined from a coarse grid."""
-    nll = lambda uu: misfit(x, s, sig, uu)[1]  # noqa: E731
+def fit_effect(x, s, sig, refine=True, penalty=None):
+    """Magnitude of best likelihood in [0, 1]: a bounded scalar search refined from a coarse grid.
+    penalty(u): -2 log of a prior weight on u, added to the loss (the returned chi-square and
+    -2 log-likelihood are the data's alone)."""
+    nll = lambda uu: misfit(x, s, sig, uu)[1] + (penalty(uu) if penalty else 0.0)  # noqa: E731
     grid = np.linspace(0, 1, 21)
     g = min(grid, key=nll)
     u = float(g)
@@ -157,11 +159,13 @@ def fit_effect(x, s, sig, refine=True):
     return u, chi, n2
 
 
-def magnitude_interval(x, s, sig, u_fit, grid=101):
+def magnitude_interval(x, s, sig, u_fit, grid=101, penalty=None):
     """95 % interval of a fitted magnitude: the hull of the u in [0, 1] whose -2 log-likelihood (the
-    fit's Student-t loss) is within the chi-square(1) quantile of the fitted one's (Wilks)."""
-    limit = misfit(x, s, sig, u_fit)[1] + stats.chi2.isf(P_MAGNITUDE, 1)   # once: the quantile costs more than a misfit
-    inside = [u for u in np.linspace(0.0, 1.0, grid) if misfit(x, s, sig, u)[1] <= limit]
+    fit's Student-t loss, with the prior's penalty if there is one) is within the chi-square(1)
+    quantile of the fitted one's (Wilks)."""
+    loss = lambda u: misfit(x, s, sig, u)[1] + (penalty(u) if penalty else 0.0)  # noqa: E731
+    limit = loss(u_fit) + stats.chi2.isf(P_MAGNITUDE, 1)   # once: the quantile costs more than a misfit
+    inside = [u for u in np.linspace(0.0, 1.0, grid) if loss(u) <= limit]
     return float(min(inside + [u_fit])), float(max(inside + [u_fit]))
 
 
@@ -232,14 +236,19 @@ def gap_exists(x, s, base_mean, limits, ranking=None):
     return bool(beyond.any() or joint), beyond, z
 
 
-def decide(x, s, base_mean, signatures, limits=None, features=None):
+def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
     """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'.
 
     `gaps` names the regimes beyond their limit (with only the joint misfit beyond its limit, those
     with |z| >= Z_GAP). An effect explains when at its fitted magnitude every feature is within
     z_feature and its chi-square within chi2_explains; the attributed one is the best
     explaining effect, its confidence its Akaike weight among the explaining ones, with the 95 %
-    interval of its magnitude (magnitude_interval)."""
+    interval of its magnitude (magnitude_interval).
+
+    prior: {effect: penalty(u)}, -2 log of a prior weight on each effect's magnitude (the factors it
+    needs, confounding.prior_on_magnitude). It weighs between the effects that explain: each is
+    fitted again with its penalty and they are ranked by that loss. Whether a gap exists and which
+    effects explain it stay the data's alone, so the verdict's kind never depends on the prior."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
     ranking = rank_effects(x, s, base_mean, signatures)
@@ -259,10 +268,17 @@ def decide(x, s, base_mean, signatures, limits=None, features=None):
     if not gap:
         d["verdict"] = "no gap"
     elif explaining:
-        w = np.exp(-0.5 * (np.array([r["nll"] for r in explaining]) - explaining[0]["nll"]))
+        if prior:
+            for r in explaining:
+                u, _, n2 = fit_effect(x, s, signatures[r["effect"]], penalty=prior[r["effect"]])
+                r.update(prior_magnitude=u, loss=n2 + prior[r["effect"]](u))
+            explaining.sort(key=lambda r: r["loss"])
+        key, at = ("loss", "prior_magnitude") if prior else ("nll", "magnitude")
+        w = np.exp(-0.5 * (np.array([r[key] for r in explaining]) - explaining[0][key]))
         b = explaining[0]
-        d.update(verdict="attributed", effect=b["effect"], magnitude=b["magnitude"], confidence=float(w[0] / w.sum()),
-                 magnitude_interval=magnitude_interval(x, s, signatures[b["effect"]], b["magnitude"]))
+        d.update(verdict="attributed", effect=b["effect"], magnitude=b[at], confidence=float(w[0] / w.sum()),
+                 magnitude_interval=magnitude_interval(x, s, signatures[b["effect"]], b[at],
+                                                       penalty=prior[b["effect"]] if prior else None))
     else:
         d["verdict"] = "unexplained"
     return d
@@ -365,17 +381,20 @@ def effect_laws(sigs, seed_part, noise):
     return {e: tuple(np.array(a) for a in zip(*[law(*g(u)) for u in grid])) for e, g in sigs.items()}
 
 
-def most_probable_effect(x, laws):
-    """The effect of highest posterior for record x: uniform prior over the effects and over u, the
-    likelihood normal under each effect's law (effect_laws), averaged over the magnitude grid."""
+def most_probable_effect(x, laws, prior=None):
+    """The effect of highest posterior for record x: uniform prior over the effects and over u (times
+    the decide prior's weight on u, if one is given), the likelihood normal under each effect's law
+    (effect_laws), averaged over the magnitude grid."""
     def log_evidence(e):
         m, v = laws[e]
         ll = -0.5 * np.sum((x - m) ** 2 / v + np.log(v), axis=1)
+        if prior:
+            ll = ll - 0.5 * np.array([prior[e](u) for u in np.linspace(0.0, 1.0, len(ll))])
         return special.logsumexp(ll) - np.log(len(ll))
     return max(laws, key=log_evidence)
 
 
-def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=100, specimens=1):
+def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=100, specimens=1, prior=None):
     """The verdict rule on emulated records, no simulation: per effect `draws` records at u ~ U(0, 1),
     the effect's mean there plus normal scatter (the seed part of s, the effect's own seed spread of a
     record of n specimens, the noise), and `draws` records without effect. sigs: one specimen's, read
@@ -383,14 +402,16 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
     over the records whose noise-free mean shows a gap (revealable), as a validation scores it.
 
     top1_ceiling: on the same records, how often the effect of highest posterior under the very law
-    they are drawn from is the true one (most_probable_effect): no rule that reads these regimes names
-    the effect more often. (It is told that an effect is there; the rule must also find the gap, and
+    they are drawn from (and the prior, if one is given) is the true one (most_probable_effect): no
+    rule that reads these regimes names the effect more often. (It is told that an effect is there; the rule must also find the gap, and
     may answer 'unexplained'.)
 
     withheld_unexplained: the same records judged by a library that lacks their effect (each effect
     left out in turn): the share the rule calls 'unexplained' rather than blaming another effect or
     seeing no gap. It is the other side of the explains limit: a looser one gains top-1 and loses this.
     magnitude_coverage: over the hits, the share whose true u is inside magnitude_interval (nominal 0.95).
+    prior: (effect, u) -> the decide prior of a record drawn with that effect at u (None for the null
+    records), or None for none.
     -> {effect: {cases, revealable, hits, unexplained, other_effect, ceiling_hits, withheld_unexplained,
     withheld_other, magnitude_in}}, null attributions, top-1, ceiling, withheld_unexplained, magnitude_coverage."""
     noise = np.asarray(noise, float)
@@ -409,7 +430,8 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
             if not revealable(m, s, base_mean, limits):
                 continue
             x = draw(m, sd_e)
-            d = decide(x, s, base_mean, sigs, limits, features)
+            pr = prior(e, u) if prior else None
+            d = decide(x, s, base_mean, sigs, limits, features, pr)
             c["revealable"] += 1
             if d["verdict"] == "attributed" and d["effect"] == e:
                 c["hits"] += 1
@@ -417,8 +439,8 @@ def emulated_verdicts(sigs, base_mean, s, noise, limits, features, rng, draws=10
                 c["magnitude_in"] += int(lo <= u <= hi)
             c["unexplained"] += d["verdict"] == "unexplained"
             c["other_effect"] += d["verdict"] == "attributed" and d["effect"] != e
-            c["ceiling_hits"] += most_probable_effect(x, laws) == e
-            w = decide(x, s, base_mean, others, limits, features)["verdict"] if others else "unexplained"
+            c["ceiling_hits"] += most_probable_effect(x, laws, pr) == e
+            w = decide(x, s, base_mean, others, limits, features, pr)["verdict"] if others else "unexplained"
             c["withheld_unexplained"] += w == "unexplained"
             c["withheld_other"] += w == "attributed"
     null = sum(decide(draw(np.asarray(base_mean, float), 0.0), s, base_mean, sigs, limits, features)["verdict"] == "attributed"

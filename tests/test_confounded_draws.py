@@ -132,7 +132,7 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.eye(3), {"sensitivity": {"magnitudes": [1.0]}}
     pl.det_cfg = {"bounds": [0.05, 5.0]}
     pl.S_q = {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs}
-    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0]}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": 0.3}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3}
     d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.zeros(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
@@ -253,7 +253,7 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
     pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.diag([1.0, 0.3, 1.0]), {"sensitivity": {"magnitudes": [1.0]}}
     pl.det_cfg = {"bounds": [0.05, 5.0]}
-    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0]}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": 0.3}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
     pl.S_q = {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
               "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.1, 1.0]), np.zeros(3))]}
     r = {"logk": np.array([0.0, np.log(0.05), 0.0]), "sim": {"peak_tau": {"mean": 1.0}, "mu": {"mean": 0.05 ** 0.3},
@@ -265,3 +265,61 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     assert z_mu == pytest.approx((0.05 - 0.05 ** 0.3) / 0.02, rel=1e-3)
     # 0.1^u e^(0.3 k_friction) = 0.05 with k_friction inside the bounds (e^(0.3 k) in [0.41, 1.62]) needs u >= 0.92
     assert 0.9 <= d["magnitude"] <= 1.0
+
+
+def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base_set_is_attributed():
+    """Two effects move regime a alike (+4 and +4.1 at u = 1; the record's a is 12.05); the first
+    also moves b by 0.05, a small misfit, and leaves the targets alone; the second halves the friction
+    slope at u = 1, so the record (targets at the base set's) needs a friction factor of 0.5^-u with it,
+    e^0.35 near u 0.5: penalty (0.35 / 0.3)^2 = 1.3 under a prior sd of 0.3. With that prior the
+    first is attributed; with a prior sd of 5 (penalty 0.005) the second, by its better fit. Either
+    way the verdict is an attribution."""
+    from postprocess import diagnosis as dg
+    from yade_scripts import diagnosis_confounded as dc
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"keeps": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
+            "halves_mu": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
+
+    class Library:
+        base_seeds = [1, 2, 3, 4]
+        case_of = staticmethod(lambda mat, seed, series: [seed])
+        run = staticmethod(lambda runs, label: None)
+        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + 0.1 * (run[0] - 2.5)})
+        model = staticmethod(lambda feats: (mean, sd, sigs))
+        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
+
+    def verdict(prior_sd):
+        pl = object.__new__(dc.Pipeline)
+        pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
+        pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.eye(3), {"sensitivity": {"magnitudes": [1.0]}}
+        pl.det_cfg = {"bounds": [0.05, 5.0]}
+        pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+        pl.S_q = {"keeps": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
+                  "halves_mu": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.5, 1.0]), np.zeros(3))]}
+        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
+        return pl.diagnose({"name": "r", "values": {"a": 12.05, "b": 5.0}, "noise": {}}, r, np.zeros(3))[0]
+    near, flat = verdict(0.3), verdict(5.0)
+    assert near["verdict"] == flat["verdict"] == "attributed"
+    assert near["effect"] == "keeps" and flat["effect"] == "halves_mu"
+    assert near["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
+    w = {r["effect"]: r["loss"] for r in near["ranking"]}
+    assert w["halves_mu"] - w["keeps"] == pytest.approx((np.log(2 ** 0.5) / 0.3) ** 2, abs=0.4)
+
+
+def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need():
+    """At the base set with no offsets, a record of effect e at u 0.5 (friction slope's log change
+    -1 at u = 1, J_q = I) is determined at k_d = (0, -0.5, 0); effect e at 0.5 then needs the base
+    set's factors (penalty 0), at u = 1 a friction factor of e^0.5 (penalty (0.5 / 0.3)^2), and an
+    effect that leaves the targets alone needs k_d at every u."""
+    from yade_scripts import diagnosis_confounded as dc
+
+    class Library:
+        names = ["e", "other"]
+    pl = object.__new__(dc.Pipeline)
+    pl.lib, pl.J_q = Library(), np.eye(3)
+    pl.cfg = {"factor_prior_sd": 0.3, "offsets": {p: [1.0, 1.0] for p in ("cohesion", "friction", "ft")}}
+    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.0, -1.0, 0.0]), np.zeros(3))],
+              "other": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]}
+    pr = pl.emulated_prior(np.random.default_rng(0))("e", 0.5)
+    assert pr["e"](0.5) == pytest.approx(0.0, abs=1e-12) and pr["e"](1.0) == pytest.approx((0.5 / 0.3) ** 2)
+    assert pr["other"](0.0) == pytest.approx(pr["other"](1.0)) == pytest.approx((0.5 / 0.3) ** 2)

@@ -106,3 +106,12 @@ def test_with_the_base_set_the_model_passes_through_both_simulated_points():
         assert k == pytest.approx(point, abs=1e-6) and f == pytest.approx(f_rec, abs=1e-6)
     model = cf.bounded_model(f_d, J_F, J_Q, k_d, np.exp(Q0), q_d, [0.05, 0.02, 0.05], [0.05, 5.0])   # from k_d alone
     assert np.abs(model(np.ones(3), np.zeros(3))[0] - F0).max() > 0.05
+
+
+def test_the_prior_weighs_a_magnitude_by_the_factors_it_needs():
+    """Factors (0.3, -0.6, 0) at u = 1 and 0 at u = 0 with sd 0.3: penalty (1 + 4) u^2 on the grid,
+    read linearly between its points."""
+    pen = cf.prior_on_magnitude(lambda u: u * np.array([0.3, -0.6, 0.0]), 0.3, grid=11)
+    assert pen(0.0) == pytest.approx(0.0) and pen(1.0) == pytest.approx(5.0) and pen(0.5) == pytest.approx(1.25)
+    assert pen(0.55) == pytest.approx(0.5 * (5.0 * 0.25 + 5.0 * 0.36))   # between grid points 0.5 and 0.6
+    assert cf.factor_penalty([0.3, 0.0, -0.15], 0.3) == pytest.approx(1.25)

@@ -455,6 +455,10 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     assert 0.3 < t["top1"] < 0.7 and 0.3 < t["top1_ceiling"] < 0.7   # no rule can do better than a coin
     assert t["withheld_unexplained"] < 0.1   # its twin fits a withheld one's records exactly: no data can tell
+    # ... unless the factors each one needs tell them: a prior that costs the wrong twin 10 at every u
+    told = lambda e, u: {k: (lambda v: 0.0) if k == e else (lambda v: 10.0) for k in twins}  # noqa: E731
+    p = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40, prior=told)
+    assert p["top1"] > 0.95 and p["top1_ceiling"] > 0.95 and p["revealable"] == t["revealable"]
 
 
 def test_the_most_probable_effect_errs_as_the_closed_form_for_two_known_means_and_bounds_the_rule():

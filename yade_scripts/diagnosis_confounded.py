@@ -61,6 +61,7 @@ SCHEMA = {
     "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
     "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
     "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
+    "factor_prior_sd": number(0.01, 5.0),   # how far a record's link factors sit from the base set's (log, 1 sd)
     # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
     # left after determination on the specimens that have them at full size)
     "diagnosis_overrides": optional(map_of(text(), anything), {}),
@@ -173,7 +174,10 @@ class Pipeline:
                             r["sd_q"]])
         limits = self.lib.limits(self.feats, noise, n)   # a target inside the bounds adds nothing to the null statistics
         feats = self.feats + list(det.QUANTITIES)
-        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, feats)
+        nothing = np.zeros(nf)
+        prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
+                                          MAGNITUDE_GRID) for e in sigs}
+        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, feats, prior)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
 
@@ -206,7 +210,22 @@ class Pipeline:
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
         return {"from_magnitude": {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
                 "emulated": dg.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
-                                                 np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens)}
+                                                 np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens,
+                                                 self.emulated_prior(np.random.default_rng(CALIBRATION_SEED + 1)))}
+
+    def emulated_prior(self, rng):
+        """The prior an emulated record at the base set is judged with: its truth's factors drawn as
+        draw_cases draws them (log-uniform over the offsets), the determined ones k_d = k_t + J_q^-1
+        log R_e(u) (the targets met, the effect's change absorbed), and each hypothesis e' at u'
+        needing k_d - J_q^-1 log R_e'(u') (closed forms: every factor far from the bounds here)."""
+        J_inv = np.linalg.pinv(self.J_q)
+        lo, hi = (np.log([self.cfg["offsets"][p][j] for p in det.PARAMETERS]) for j in (0, 1))
+
+        def prior(e, u):
+            k_d = rng.uniform(lo, hi) + J_inv @ log_ratio(self.s_q(e, u)[0])
+            return {h: cf.prior_on_magnitude(lambda v, h=h: k_d - J_inv @ log_ratio(self.s_q(h, v)[0]),
+                                             self.cfg["factor_prior_sd"], MAGNITUDE_GRID) for h in self.lib.names}
+        return prior
 
     def unrevealed_band(self, verdict, sigs, model):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
