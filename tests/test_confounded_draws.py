@@ -110,29 +110,38 @@ def test_the_power_paragraph_states_the_rules_top1_beside_its_ceiling():
     assert "against a ceiling of -" in "\n".join(power_markdown(s))
 
 
-def test_a_record_without_one_regime_is_diagnosed_on_the_others():
-    """A synthetic record leaves out a regime its truth run did not have (no crack before the peak,
-    no pre-peak height): the pipeline compares the rest instead of failing on the missing name."""
+def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
+    """A Pipeline on a two-regime library stub (a, b; four paired seeds), the base set's targets all
+    1, J_f 0, factors bounded to [0.05, 5]: what diagnose reads, no simulation."""
     from postprocess import diagnosis as dg
     from yade_scripts import diagnosis_confounded as dc
-    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
-            "moves_b": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
 
     class Library:
         base_seeds = [1, 2, 3, 4]
         case_of = staticmethod(lambda mat, seed, series: [seed])
         run = staticmethod(lambda runs, label: None)
-        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0})
+        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + b_spread * (run[0] - 2.5)})
         model = staticmethod(lambda feats: (mean, sd, sigs))
         limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
 
     pl = object.__new__(dc.Pipeline)
     pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
-    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.eye(3), {"sensitivity": {"magnitudes": [1.0]}}
+    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), J_q, {"sensitivity": {"magnitudes": [1.0]}}
     pl.det_cfg = {"bounds": [0.05, 5.0]}
-    pl.S_q = {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs}
-    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": 0.3}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    pl.S_q = S_q
+    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    return pl
+
+
+def test_a_record_without_one_regime_is_diagnosed_on_the_others():
+    """A synthetic record leaves out a regime its truth run did not have (no crack before the peak,
+    no pre-peak height): the pipeline compares the rest instead of failing on the missing name."""
+    from postprocess import diagnosis as dg
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "moves_b": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+    pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs},
+                        b_spread=0.0)
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3}
     d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.zeros(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
@@ -237,25 +246,12 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     'mu', and attributed to the effect that takes the slope to 0.1 of its value (not to the one that
     moves a regime)."""
     from postprocess import diagnosis as dg
-    from yade_scripts import diagnosis_confounded as dc
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
     sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": dg.signature([0.0, 1.0], [mean, mean])}
 
-    class Library:
-        base_seeds = [1, 2, 3, 4]
-        case_of = staticmethod(lambda mat, seed, series: [seed])
-        run = staticmethod(lambda runs, label: None)
-        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + 0.1 * (run[0] - 2.5)})
-        model = staticmethod(lambda feats: (mean, sd, sigs))
-        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
-
-    pl = object.__new__(dc.Pipeline)
-    pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
-    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.diag([1.0, 0.3, 1.0]), {"sensitivity": {"magnitudes": [1.0]}}
-    pl.det_cfg = {"bounds": [0.05, 5.0]}
-    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": 0.3}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
-    pl.S_q = {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
-              "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.1, 1.0]), np.zeros(3))]}
+    pl = _stub_pipeline(sigs, mean, sd, np.diag([1.0, 0.3, 1.0]),
+                        {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
+                         "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.1, 1.0]), np.zeros(3))]})
     r = {"logk": np.array([0.0, np.log(0.05), 0.0]), "sim": {"peak_tau": {"mean": 1.0}, "mu": {"mean": 0.05 ** 0.3},
                                                             "ft": {"mean": 1.0}}, "sd_q": [0.02, 0.02, 0.02]}
     rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}}
@@ -275,27 +271,15 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
     first is attributed; with a prior sd of 5 (penalty 0.005) the second, by its better fit. Either
     way the verdict is an attribution."""
     from postprocess import diagnosis as dg
-    from yade_scripts import diagnosis_confounded as dc
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
     sigs = {"keeps": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
             "halves_mu": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
 
-    class Library:
-        base_seeds = [1, 2, 3, 4]
-        case_of = staticmethod(lambda mat, seed, series: [seed])
-        run = staticmethod(lambda runs, label: None)
-        features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + 0.1 * (run[0] - 2.5)})
-        model = staticmethod(lambda feats: (mean, sd, sigs))
-        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
-
     def verdict(prior_sd):
-        pl = object.__new__(dc.Pipeline)
-        pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
-        pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), np.eye(3), {"sensitivity": {"magnitudes": [1.0]}}
-        pl.det_cfg = {"bounds": [0.05, 5.0]}
-        pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
-        pl.S_q = {"keeps": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
-                  "halves_mu": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.5, 1.0]), np.zeros(3))]}
+        pl = _stub_pipeline(sigs, mean, sd, np.eye(3),
+                            {"keeps": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
+                             "halves_mu": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.5, 1.0]), np.zeros(3))]},
+                            prior_sd=prior_sd)
         r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
         return pl.diagnose({"name": "r", "values": {"a": 12.05, "b": 5.0}, "noise": {}}, r, np.zeros(3))[0]
     near, flat = verdict(0.3), verdict(5.0)
