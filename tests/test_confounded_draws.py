@@ -129,7 +129,8 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
     pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), J_q, {"sensitivity": {"magnitudes": [1.0]}}
     pl.det_cfg = {"bounds": [0.05, 5.0]}
     pl.S_q = S_q
-    pl.cfg, pl.base_macro = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd}, {q: [1.0] for q in ("peak_tau", "mu", "ft")}
+    pl.cfg = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0}
+    pl.base_macro = {q: [1.0] for q in ("peak_tau", "mu", "ft")}
     return pl
 
 
@@ -288,6 +289,51 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
     assert near["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
     w = {r["effect"]: r["loss"] for r in near["ranking"]}
     assert w["halves_mu"] - w["keeps"] == pytest.approx((np.log(2 ** 0.5) / 0.3) ** 2, abs=0.4)
+
+
+def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
+    """Two effects explain a record (regime a at 12.05): the emulation fits 'emulated' better (+4.1
+    at u = 1 against +4.0 and a small miss of b). Simulated at their fitted magnitudes, 'emulated'
+    gives a = 11.0 (its change at these factors is not the base set's) and 'simulated' gives the
+    record's 12.05: with confirm_hypotheses 2 'simulated' is attributed, each hypothesis run on the
+    library's seeds and the determination's targets once; with 1 the emulation's choice stands and
+    nothing is simulated; a record without a gap is never simulated. The verdict is an attribution
+    either way."""
+    from postprocess import diagnosis as dg
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"simulated": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
+            "emulated": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
+    flat = [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]
+    ran = []
+
+    def verdict(confirm, a=12.05):
+        pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: flat for e in sigs}, b_spread=0.0)
+        pl.cfg["confirm_hypotheses"] = confirm
+        with_effect = {"simulated": 12.05, "emulated": 11.0}
+        pl.lib.add_effect = lambda run, e, u: [(run[0], e)]
+        base_features = pl.lib.features_of
+        pl.lib.features_of = lambda run: {"a": with_effect[run[0][1]], "b": 5.0} if isinstance(run[0], tuple) else base_features(run)
+        pl.lib.run = lambda runs, label: ran.extend(r[0][1] for r in runs if isinstance(r[0], tuple))
+
+        class Tests:
+            @staticmethod
+            def run(mats, label, effect):
+                ran.append(f"targets {effect[0]}")
+                return [{q: [1.0] * 4 for q in ("peak_tau", "mu", "ft")}]
+        pl.tests = Tests()
+        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
+        return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.zeros(3))[0]
+
+    one = verdict(1)
+    assert one["verdict"] == "attributed" and one["effect"] == "emulated" and ran == []
+    two = verdict(2)
+    assert two["verdict"] == "attributed" and two["effect"] == "simulated" and two["emulated_choice"] == "emulated"
+    assert sorted(ran) == sorted(["simulated"] * 4 + ["emulated"] * 4 + ["targets simulated", "targets emulated"])
+    loss = {h["effect"]: h["simulated_loss"] for h in two["confirmation"]}
+    assert loss["emulated"] - loss["simulated"] == pytest.approx(dg.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
+    assert two["confidence"] > 0.99 and two["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
+    ran.clear()
+    assert verdict(2, a=10.0)["verdict"] == "no gap" and ran == []
 
 
 def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need():

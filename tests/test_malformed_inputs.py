@@ -340,6 +340,7 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"specimens": 0}, "specimens"),
     ({"specimens": 2.5}, "specimens"),
     ({"factor_prior_sd": 0.0}, "factor_prior_sd"),
+    ({"confirm_hypotheses": 9}, "confirm_hypotheses"),
     ({"diagnosis_overrides": {"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["onset_tau"]}]}},
      "further_specimens[0].features"),   # compared on the main specimen already
     ({"diagnosis_overrides": {"seed": [1, 2]}}, "seed"),

@@ -62,6 +62,7 @@ SCHEMA = {
     "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
     "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
     "factor_prior_sd": number(0.01, 5.0),   # how far a record's link factors sit from the base set's (log, 1 sd)
+    "confirm_hypotheses": integer(0, 8),   # explaining effects simulated to choose among them (0, 1: the emulation chooses)
     # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
     # left after determination on the specimens that have them at full size)
     "diagnosis_overrides": optional(map_of(text(), anything), {}),
@@ -177,9 +178,55 @@ class Pipeline:
         nothing = np.zeros(nf)
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
                                           MAGNITUDE_GRID) for e in sigs}
-        d = dg.decide(x, s, base_mean, dg.of_record(sigs, n), limits, feats, prior)
+        sigs_n = dg.of_record(sigs, n)
+        d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
+
+    def confirmed(self, d, name, x, s, sigs, prior, model):
+        """The verdict d with its choice among the explaining effects made on simulations: the best
+        `confirm_hypotheses` of them by the emulated loss are each simulated at their fitted magnitude
+        with the factors the record needs there, and ranked by the same loss (Student-t misfit,
+        scatter, the effect's own spread, prior penalty) on the simulated regimes and targets. The
+        emulation adds an effect's change at the base set to the determined model; with factors far
+        from the base set that change can differ (record 14-02, confinement at 0.51 with cohesion
+        0.78: softening z 6.9 emulated, 0.1 simulated), which swapped prestress and confinement.
+        Whether there is a gap and which effects explain it stay the emulation's, so the verdict's
+        kind never changes; the confidence is the Akaike weight among the simulated ones, the
+        magnitude's interval the emulation's."""
+        explaining = sorted((h for h in d["ranking"] if h["explains"]), key=lambda h: h.get("loss", h["nll"]))
+        explaining = explaining[:self.cfg["confirm_hypotheses"]]
+        if d["verdict"] != "attributed" or len(explaining) < 2:
+            return d
+        nothing = np.zeros(len(self.feats))
+        for h in explaining:
+            e, u = h["effect"], h.get("prior_magnitude", h["magnitude"])
+            xs = self.simulated(name, e, u, model(self.s_q(e, u)[0], nothing)[2])
+            nll = dg.misfit(x, s, lambda _, xs=xs, e=e, u=u: (xs, sigs[e](u)[1]), u)[1]
+            h["simulated"] = {"means": xs.tolist(), "nll": nll, "loss": nll + h.get("penalty", 0.0)}
+        explaining.sort(key=lambda h: h["simulated"]["loss"])
+        loss = np.array([h["simulated"]["loss"] for h in explaining])
+        w = np.exp(-0.5 * (loss - loss[0]))
+        b = explaining[0]
+        u = b.get("prior_magnitude", b["magnitude"])
+        interval = d["magnitude_interval"] if b["effect"] == d["effect"] else dg.magnitude_interval(
+            x, s, sigs[b["effect"]], u, penalty=prior[b["effect"]] if prior else None)
+        return {**d, "effect": b["effect"], "magnitude": u, "confidence": float(w[0] / w.sum()), "magnitude_interval": interval,
+                "emulated_choice": d["effect"],
+                "confirmation": [{"effect": h["effect"], "magnitude": h.get("prior_magnitude", h["magnitude"]),
+                                  "emulated_loss": h.get("loss", h["nll"]), "simulated_loss": h["simulated"]["loss"]}
+                                 for h in explaining]}
+
+    def simulated(self, name, effect, u, logk):
+        """Means of record `name`'s model with log factors logk and `effect` at u in it: the regimes
+        over the library's seeds (those of the determined set's runs), then the targets over the
+        determination's."""
+        mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
+        runs = [self.lib.add_effect(self.lib.case_of(mat, seed, "confirmed"), effect, u) for seed in self.lib.base_seeds]
+        self.lib.run(runs, f"{name}: {effect} at {u:.2f}, simulated")
+        f, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
+        (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets", (effect, u))
+        return np.concatenate([f, [np.mean(m[q]) for q in det.QUANTITIES]])
 
     def projected(self, library, model, with_targets=False):
         """The library's seed sd and each effect's signature after determination (library: its
@@ -278,6 +325,8 @@ class Pipeline:
                 "determination_within": r["within"], "checks": sum(h["iteration"] > 0 for h in r["history"]),   # after the Jacobian (its centre is check 0)
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
                 "magnitude_interval": verdict.get("magnitude_interval"),
+                # the explaining effects simulated to choose among them, and the emulation's own choice
+                "confirmation": verdict.get("confirmation", []), "emulated_choice": verdict.get("emulated_choice", verdict["effect"]),
                 "interval": within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
                 "interval_with_unrevealed": within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"]),
