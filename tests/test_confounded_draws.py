@@ -353,3 +353,20 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
     pr = pl.emulated_prior(np.random.default_rng(0))("e", 0.5)
     assert pr["e"](0.5) == pytest.approx(0.0, abs=1e-12) and pr["e"](1.0) == pytest.approx((0.5 / 0.3) ** 2)
     assert pr["other"](0.0) == pytest.approx(pr["other"](1.0)) == pytest.approx((0.5 / 0.3) ** 2)
+
+
+def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chose_another():
+    from yade_scripts.diagnosis_confounded import scores_markdown
+    iv = {p: [0.9, 1.1] for p in ("cohesion", "friction", "ft")}
+    case = {"name": "c-00", "kind": "effect", "factors": {p: 1.0 for p in iv}, "effect": "prestress", "magnitude": 0.76,
+            "revealable": True, "verdict": "attributed", "found": "prestress", "found_magnitude": 0.82,
+            "found_magnitude_interval": [0.7, 0.9], "emulated_choice": "confinement", "determined": {p: 1.0 for p in iv},
+            "interval": iv, "interval_with_unrevealed": iv}
+    s = {"seed": 1, "cases": 2, "wall_time_s": 1.0, "features": ["a"], "parameter_coverage": 1.0,
+         "parameter_coverage_with_unrevealed": 1.0, "median_log_width_with_unrevealed": 0.1, "cases_all_parameters_covered": 1.0,
+         "top1_accuracy": 1.0, "revealable_effect_cases": 1, "null_false_attributions": 0, "null_cases": 0,
+         "parameter_only_false_attributions": 0, "parameter_only_cases": 0, "without_determination_false": 0,
+         "per_case": [case, {**case, "name": "c-01", "emulated_choice": "prestress"}]}
+    rows = [r for r in scores_markdown(s).splitlines() if r.startswith("| c-0")]
+    assert "prestress (0.82; 95 %: 0.70-0.90; emulated: confinement)" in rows[0]
+    assert "emulated" not in rows[1]

@@ -513,8 +513,9 @@ def scores_markdown(s):
         ivu = " / ".join(interval_text(c["interval_with_unrevealed"][p]) for p in det.PARAMETERS)
         eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
         mi = c.get("found_magnitude_interval")
-        found = (f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "") + ")"
-                 if c["found"] else "-")
+        other = c.get("emulated_choice") not in (None, c["found"])   # the simulations chose another effect than the emulation
+        found = (f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "")
+                 + (f"; emulated: {c['emulated_choice']}" if other else "") + ")" if c["found"] else "-")
         verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "")
         lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {verdict} | {found} | {df} | {iv} | {ivu} |")
     return "\n".join(lines) + "\n"
@@ -636,6 +637,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "found_magnitude": results[a["name"]]["magnitude"],
                        "found_magnitude_interval": results[a["name"]].get("magnitude_interval"),
+                       "emulated_choice": results[a["name"]].get("emulated_choice"),
                        "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
                        "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
