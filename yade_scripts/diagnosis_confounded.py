@@ -12,7 +12,9 @@ same way for what the determination left of its targets. That holds inside the f
 the model compared (postprocess.confounding.bounded_model) also passes through the base set's runs,
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
-The verdict rule is postprocess.diagnosis' with these projected signatures. An attributed effect is
+The verdict rule is postprocess.diagnosis' with these projected signatures; among the effects that
+explain a gap the final choice is made on simulations of each at its fitted point (Pipeline.confirmed),
+where the emulation's additive changes can be wrong. An attributed effect is
 then taken out of the targets and the parameters solved again: inside the bounds
 k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
 
