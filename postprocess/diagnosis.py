@@ -271,7 +271,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
         if prior:
             for r in explaining:
                 u, _, n2 = fit_effect(x, s, signatures[r["effect"]], penalty=prior[r["effect"]])
-                r.update(prior_magnitude=u, penalty=prior[r["effect"]](u), loss=n2 + prior[r["effect"]](u))
+                pen = prior[r["effect"]](u)
+                r.update(prior_magnitude=u, penalty=pen, loss=n2 + pen)
             explaining.sort(key=lambda r: r["loss"])
         key, at = ("loss", "prior_magnitude") if prior else ("nll", "magnitude")
         w = np.exp(-0.5 * (np.array([r[key] for r in explaining]) - explaining[0][key]))

@@ -196,28 +196,25 @@ class Pipeline:
         Whether there is a gap and which effects explain it stay the emulation's, so the verdict's
         kind never changes; the confidence is the Akaike weight among the simulated ones, the
         magnitude's interval the emulation's."""
-        explaining = sorted((h for h in d["ranking"] if h["explains"]), key=lambda h: h.get("loss", h["nll"]))
-        explaining = explaining[:self.cfg["confirm_hypotheses"]]
-        if d["verdict"] != "attributed" or len(explaining) < 2:
+        emulated = sorted(({"effect": h["effect"], "magnitude": h.get("prior_magnitude", h["magnitude"]),
+                            "emulated_loss": h.get("loss", h["nll"]), "penalty": h.get("penalty", 0.0)}
+                           for h in d["ranking"] if h["explains"]), key=lambda c: c["emulated_loss"])
+        rows = emulated[:self.cfg["confirm_hypotheses"]]
+        if d["verdict"] != "attributed" or len(rows) < 2:
             return d
         nothing = np.zeros(len(self.feats))
-        for h in explaining:
-            e, u = h["effect"], h.get("prior_magnitude", h["magnitude"])
+        for c in rows:
+            e, u = c["effect"], c["magnitude"]
             xs = self.simulated(name, e, u, model(self.s_q(e, u)[0], nothing)[2])
-            nll = dg.misfit(x, s, lambda _, xs=xs, e=e, u=u: (xs, sigs[e](u)[1]), u)[1]
-            h["simulated"] = {"means": xs.tolist(), "nll": nll, "loss": nll + h.get("penalty", 0.0)}
-        explaining.sort(key=lambda h: h["simulated"]["loss"])
-        loss = np.array([h["simulated"]["loss"] for h in explaining])
+            c["simulated_loss"] = dg.misfit(x, s, lambda _, xs=xs, e=e, u=u: (xs, sigs[e](u)[1]), u)[1] + c.pop("penalty")
+        rows.sort(key=lambda c: c["simulated_loss"])
+        loss = np.array([c["simulated_loss"] for c in rows])
         w = np.exp(-0.5 * (loss - loss[0]))
-        b = explaining[0]
-        u = b.get("prior_magnitude", b["magnitude"])
+        b = rows[0]
         interval = d["magnitude_interval"] if b["effect"] == d["effect"] else dg.magnitude_interval(
-            x, s, sigs[b["effect"]], u, penalty=prior[b["effect"]] if prior else None)
-        return {**d, "effect": b["effect"], "magnitude": u, "confidence": float(w[0] / w.sum()), "magnitude_interval": interval,
-                "emulated_choice": d["effect"],
-                "confirmation": [{"effect": h["effect"], "magnitude": h.get("prior_magnitude", h["magnitude"]),
-                                  "emulated_loss": h.get("loss", h["nll"]), "simulated_loss": h["simulated"]["loss"]}
-                                 for h in explaining]}
+            x, s, sigs[b["effect"]], b["magnitude"], penalty=prior[b["effect"]] if prior else None)
+        return {**d, "effect": b["effect"], "magnitude": b["magnitude"], "confidence": float(w[0] / w.sum()),
+                "magnitude_interval": interval, "emulated_choice": d["effect"], "confirmation": rows}
 
     def simulated(self, name, effect, u, logk):
         """Means of record `name`'s model with log factors logk and `effect` at u in it: the regimes
