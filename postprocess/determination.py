@@ -9,6 +9,8 @@ factors that bring it to the record are found by a bounded least-squares solve
 (scipy.optimize.least_squares), checked by a rerun, and refined by the secant update (Broyden)
 until the rerun meets the tolerances. The interval of each parameter propagates the seed scatter
 of the simulated means and the record's noise through the Jacobian (delta method, 95 %)."""
+import itertools
+
 import numpy as np
 from scipy import stats
 from scipy.optimize import least_squares
@@ -53,16 +55,69 @@ def jacobian(center, steps, log_step):
     return J
 
 
-def solve(J, logq_center, logk_center, logq_target, bounds):
+def solve(J, logq_center, logk_center, logq_target, bounds, held=None):
     """Factors (log) at which the linear surrogate meets the target, within log bounds; and
-    whether a bound stops it (then some target is out of reach)."""
+    whether a bound stops it (then some target is out of reach). held {quantity: parameter}: those
+    quantities are left out and those parameters stay at logk_center (targets out of reach)."""
     lo, hi = np.log(bounds[0]), np.log(bounds[1])
+    qi, pj = free_indices(held)
+    logk_center = np.asarray(logk_center, float)
 
-    def resid(logk):
-        return logq_center + J @ (logk - logk_center) - logq_target
-    r = least_squares(resid, np.clip(logk_center, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), method="trf")
-    at_bound = [PARAMETERS[j] for j, v in enumerate(r.x) if min(v - lo, hi - v) < 1e-6]
-    return r.x, at_bound, float(np.max(np.abs(r.fun)))
+    def at(x):
+        k = logk_center.copy()
+        k[pj] = x
+        return k
+
+    def resid(x):
+        return (logq_center + J @ (at(x) - logk_center) - logq_target)[qi]
+    r = least_squares(resid, np.clip(logk_center[pj], lo + 1e-9, hi - 1e-9), bounds=(lo, hi), method="trf")
+    at_bound = [PARAMETERS[j] for j, v in zip(pj, r.x) if min(v - lo, hi - v) < 1e-6]
+    return at(r.x), at_bound, float(np.max(np.abs(r.fun)))
+
+
+def free_indices(held):
+    """The quantities and parameters a search still fits, with `held` ({quantity: parameter}) out."""
+    held = held or {}
+    return ([i for i, q in enumerate(QUANTITIES) if q not in held],
+            [j for j, p in enumerate(PARAMETERS) if p not in held.values()])
+
+
+def out_of_reach(J, logq_center, logk_center, target, tolerance, bounds):
+    """The targets left out of a search as out of reach, each with the parameter held at its start
+    for it: {quantity: parameter}. Kept is the largest set of targets that the linear surrogate
+    brings inside their tolerances together, with factors inside the bounds; of equal sets, the one
+    whose left-out targets it misses least (in tolerances). A target <= 0 (a friction series an
+    effect flattened) is always out, every simulated value being > 0. Fitting a target out of reach
+    trades the others for a smaller miss of it: a record's slope of 0.02 against the model's 0.75,
+    at d log mu / d log friction 0.29, took the shear strength with it. The parameter held for a
+    target is the one the kept targets depend on least (the largest smallest singular value of
+    their Jacobian without it): the friction factor for the friction slope."""
+    logq_t = np.log([max(target[q], 1e-300) for q in QUANTITIES])
+
+    def held_for(out):
+        held = {}
+        for q in out:
+            qi, pj = free_indices({**held, q: None})
+            sv = {j: np.linalg.svd(J[np.ix_(qi, [k for k in pj if k != j])], compute_uv=False).min() for j in pj}
+            held[q] = PARAMETERS[max(sv, key=sv.get)]
+        return held
+
+    def misses(held):
+        x, _, _ = solve(J, logq_center, logk_center, logq_t, bounds, held)
+        fit = misfit(dict(zip(QUANTITIES, np.exp(logq_center + J @ (x - logk_center)))), target, tolerance)
+        return {q: abs(f["error"]) / tolerance[q] for q, f in fit.items()}
+    always = {q for q in QUANTITIES if target[q] <= 0}
+    for n in range(len(always), len(QUANTITIES)):
+        options = []
+        for out in itertools.combinations(QUANTITIES, n):
+            if always <= set(out):
+                held = held_for(out)
+                m = misses(held)
+                if all(m[q] <= 1.0 for q in QUANTITIES if q not in held):
+                    options.append((sum(m[q] for q in held), held))
+        if options:
+            return min(options, key=lambda o: o[0])[1]
+    return held_for(sorted(always))   # no set is met together: the search reports what it misses
 
 
 def capped(step, largest):
@@ -98,14 +153,21 @@ def paired_log_se(new, old, n):
     return np.array([np.std(x, ddof=1) / np.sqrt(n) for x in d])
 
 
-def intervals(J, logk, sd_logq, dof=None):
+def intervals(J, logk, sd_logq, dof=None, held=None, bounds=None):
     """95 % intervals of the factors: Var(log k) = J^-1 diag(sd_logq^2) J^-T; with dof, Student's
-    quantile for a scatter estimated from dof + 1 seeds (1.96 for a known one)."""
-    Jinv = np.linalg.pinv(J)
-    cov = Jinv @ np.diag(np.asarray(sd_logq, float) ** 2) @ Jinv.T
-    sd = np.sqrt(np.diag(cov))
+    quantile for a scatter estimated from dof + 1 seeds (1.96 for a known one). held {quantity:
+    parameter}: those quantities do not inform and those parameters are not determined, their
+    interval the bounds (the Jacobian of the others inverted)."""
+    qi, pj = free_indices(held)
+    Jinv = np.linalg.pinv(np.asarray(J, float)[np.ix_(qi, pj)])
+    cov = Jinv @ np.diag(np.asarray(sd_logq, float)[qi] ** 2) @ Jinv.T
+    sd = np.full(len(PARAMETERS), np.inf)
+    sd[pj] = np.sqrt(np.diag(cov))
     z = float(stats.t.ppf(0.975, dof)) if dof else Z95
-    return np.exp(logk - z * sd), np.exp(logk + z * sd), sd
+    lo, hi = np.exp(logk - z * sd), np.exp(logk + z * sd)
+    if held:
+        lo, hi = np.maximum(lo, bounds[0]), np.minimum(hi, bounds[1])
+    return lo, hi, sd
 
 
 def chances_to_meet(macro, target, tolerance, n_full):

@@ -144,7 +144,7 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs},
                         b_spread=0.0)
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3}
-    d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.zeros(3))
+    d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.ones(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
 
 
@@ -165,7 +165,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
     monkeypatch.setattr(determine, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "lo": lo_s, "hi": hi_s, "sd_logq": sd_logq, "dof": dof, "unmet": [],
-        "within": True, "out_of_reach": False, "history": []})
+        "within": True, "out_of_reach": False, "held": {}, "history": []})
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
@@ -196,7 +196,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
     monkeypatch.setattr(determine, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": [],
-        "within": True, "out_of_reach": False, "history": []})
+        "within": True, "out_of_reach": False, "held": {}, "history": []})
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [1e-4, 1e4]}   # wide: no factor here is held at a bound
@@ -256,7 +256,7 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     r = {"logk": np.array([0.0, np.log(0.05), 0.0]), "sim": {"peak_tau": {"mean": 1.0}, "mu": {"mean": 0.05 ** 0.3},
                                                             "ft": {"mean": 1.0}}, "sd_q": [0.02, 0.02, 0.02]}
     rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}}
-    d, _, _ = pl.diagnose(rec, r, np.log([1.0, 0.05, 1.0]))
+    d, _, _ = pl.diagnose(rec, r, np.array([1.0, 0.05, 1.0]))
     assert d["verdict"] == "attributed" and d["effect"] == "flattens" and "mu" in d["gaps"]
     z_mu = (0.05 - d["baseline_mean"][3]) / d["scatter"][3]
     assert z_mu == pytest.approx((0.05 - 0.05 ** 0.3) / 0.02, rel=1e-3)
@@ -282,7 +282,7 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
                              "halves_mu": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.5, 1.0]), np.zeros(3))]},
                             prior_sd=prior_sd)
         r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
-        return pl.diagnose({"name": "r", "values": {"a": 12.05, "b": 5.0}, "noise": {}}, r, np.zeros(3))[0]
+        return pl.diagnose({"name": "r", "values": {"a": 12.05, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
     near, flat = verdict(0.3), verdict(5.0)
     assert near["verdict"] == flat["verdict"] == "attributed"
     assert near["effect"] == "keeps" and flat["effect"] == "halves_mu"
@@ -322,7 +322,7 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
                 return [{q: [1.0] * 4 for q in ("peak_tau", "mu", "ft")}]
         pl.tests = Tests()
         r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
-        return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.zeros(3))[0]
+        return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
 
     one = verdict(1)
     assert one["verdict"] == "attributed" and one["effect"] == "emulated" and ran == []

@@ -9,7 +9,7 @@ A = np.array([[0.6, 0.1, 0.5], [0.05, 0.9, 0.0], [0.0, 0.0, 1.0]])   # d log q /
 Q0 = np.log([4.0, 0.5, 1.9])
 
 
-def model(logk, rng=None, n=4, sd=0.02):
+def model(logk, rng=None, n=4, sd=0.02, A=A):
     """Per-seed macro dict of a mildly non-linear model with seed scatter."""
     q = Q0 + A @ logk + 0.1 * logk ** 2
     noise = rng.normal(0, sd, (n, 3)) if rng is not None else np.zeros((n, 3))
@@ -98,14 +98,14 @@ class FakeTests:
     """determine.search's simulator, from `model` with a resolution bias: this specimen's log q
     is the coarse one's plus `bias`."""
 
-    def __init__(self, base, bias=np.zeros(3)):
-        self.base, self.bias, self.labels = base, np.asarray(bias), []
+    def __init__(self, base, bias=np.zeros(3), A=A):
+        self.base, self.bias, self.labels, self.A = base, np.asarray(bias), [], A
 
     def run(self, mats, label, effect=None):
         self.labels.append(label)
         out = []
         for m in mats:
-            m0 = model(np.log([m[p] / self.base[p] for p in det.PARAMETERS]), np.random.default_rng(len(self.labels)))
+            m0 = model(np.log([m[p] / self.base[p] for p in det.PARAMETERS]), np.random.default_rng(len(self.labels)), A=self.A)
             out.append({q: v * np.exp(self.bias[i]) for i, (q, v) in enumerate(m0.items())})
         return out
 
@@ -327,17 +327,72 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
 def test_search_names_a_target_no_factor_in_the_bounds_reaches(ft_factor, out_of_reach):
     """One predicate for 'out of reach' (make determine's 'unreachable', the confounded validation's
     'unexplained'): ft 40 times the model's needs a factor far beyond the bound 5 (d log ft / d log T
-    is 1), so the search ends at the bound with ft unmet (the peak, which ft moves too, may be missed with it);
+    is 1), so ft is left out, its factor held at the start, and the peak and mu are met without it;
     1.1 times is met within the bounds."""
-    from yade_scripts.determine import search
+    from yade_scripts.determine import search, verdict_of
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     target = dict(zip(det.QUANTITIES, np.exp(Q0) * [1.0, 1.0, ft_factor]))
     cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.5, "max_iterations": 6,
            "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
     r = search(FakeTests(base), base, target, {q: 0.02 * v for q, v in target.items()}, cfg, "s", "search")
     assert r["out_of_reach"] is out_of_reach
-    assert ("ft" in r["unmet"]) is out_of_reach and bool(r["unmet"]) is out_of_reach
-    assert ("ft" in r["at_bound"]) is out_of_reach
+    assert r["unmet"] == (["ft"] if out_of_reach else [])
+    assert r["held"] == ({"ft": "ft"} if out_of_reach else {})
+    v = verdict_of(r, "rec.json", cfg["bounds"])
+    assert v == "determined" if not out_of_reach else v.startswith("unreachable") and "ft (ft held" in v and \
+        "rec.json" in v and v.endswith("met: peak_tau, mu")
+    if out_of_reach:
+        assert r["logk"][2] == 0.0 and (r["lo"][2], r["hi"][2]) == (0.05, 5.0)   # held: not determined
+
+
+J_SHEAR = np.array([[0.691, 0.044, 0.071], [0.03, 0.293, -0.435], [0.0, 0.0, 0.98]])   # the 5 mm tests' at the base set
+AT_BASE = {"peak_tau": 4.218, "mu": 0.750, "ft": 1.950}                                  # their means there
+
+
+@pytest.mark.parametrize("mu, held", [(0.018, {"mu": "friction"}), (0.0, {"mu": "friction"}), (0.095, {"mu": "friction"}),
+                                      (0.524, {}), (0.75, {})])
+def test_a_friction_slope_below_reach_holds_the_friction_factor(mu, held):
+    """The confounded validation's records (14-05, 15-04, 14-00, 15-02, the base set): on the 5 mm
+    tests' Jacobian, d log mu / d log friction is 0.29, so a slope of 0.095 or less is beyond the
+    bound 0.05 of the friction factor (0.75 x 0.05^0.29 = 0.32), while 0.524 needs a factor of 0.29.
+    The parameter held is friction, which the shear strength and ft hardly depend on, not ft, which
+    moves mu the most."""
+    target = {"peak_tau": 5.4, "mu": mu, "ft": 2.56}
+    tol = {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
+    assert det.out_of_reach(J_SHEAR, np.log(list(AT_BASE.values())), np.zeros(3), target, tol, (0.05, 5.0)) == held
+
+
+def test_a_slope_out_of_reach_no_longer_takes_the_shear_strength_with_it():
+    """Record 14-05 (truth confinement at 0.75): peak 5.40, mu 0.018, ft 2.56 against the base set's
+    4.22, 0.75, 1.95. Fitting the slope too spent every step on it (the trust region scales the whole
+    step to the friction factor's) and ended 3 checks at peak 4.29, friction at its bound. With mu
+    left out, peak and ft are met within the same 3 checks, the friction factor held at 1."""
+    from yade_scripts.determine import search
+    base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
+    target, tol = {"peak_tau": 5.402, "mu": 0.018, "ft": 2.564}, {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
+    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 3, "tolerance": tol}
+    q0 = np.log(list(AT_BASE.values()))
+
+    class Shear(FakeTests):   # the 5 mm tests' response about the base set, with seed scatter
+        def run(self, mats, label, effect=None):
+            self.labels.append(label)
+            rng = np.random.default_rng(len(self.labels))
+            return [{q: np.exp(q0[i] + J_SHEAR[i] @ lk + rng.normal(0, 0.02, 4)) for i, q in enumerate(det.QUANTITIES)}
+                    for lk in (np.log([m[p] / base[p] for p in det.PARAMETERS]) for m in mats)]
+    r = search(Shear(base), base, target, {q: 0.02 * max(v, 0.01) for q, v in target.items()}, cfg, "s", "14-05")
+    assert r["held"] == {"mu": "friction"} and r["unmet"] == ["mu"] and r["out_of_reach"]
+    assert r["fit"]["peak_tau"]["within"] and r["fit"]["ft"]["within"]
+    assert np.exp(r["logk"][1]) == 1.0 and tuple(r["lo"][1:2]) + tuple(r["hi"][1:2]) == (0.05, 5.0)
+
+
+def test_a_record_may_have_a_friction_slope_of_zero_but_not_a_strength_of_zero():
+    from materials.errors import ConfigError
+    from yade_scripts.determine import targets_of
+    rec = {"path": "r.json", "sigma_n": 0.0, "values": {"peak_tau": 5.0, "friction": 0.0, "ft": 2.0},
+           "noise": {"peak_tau": 0.1, "friction": 0.01, "ft": 0.05}}
+    assert targets_of(rec)[0]["mu"] == 0.0
+    with pytest.raises(ConfigError, match="measured.peak_tau"):
+        targets_of({**rec, "values": {**rec["values"], "peak_tau": 0.0}})
 
 
 def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):

@@ -367,10 +367,11 @@ def test_a_confounded_validation_folder_resumes_only_with_its_own_configs(tmp_pa
     assert json.loads((tmp_path / "configs.json").read_text())["confounded"]["noise_rel"] == CONF["noise_rel"]
 
 
-@pytest.mark.parametrize("field, value", [("friction", 0.0), ("ft", None), ("peak_tau", None)])
+@pytest.mark.parametrize("field, value", [("ft", 0.0), ("peak_tau", 0.0), ("ft", None), ("peak_tau", None), ("friction", None)])
 def test_determination_target_missing_or_not_positive_names_record_and_field(tmp_path, field, value):
-    """A record the determination cannot fit (a target absent, or <= 0: it fits logarithms) stops
-    before any run, naming the record and the field."""
+    """A record the determination cannot fit (a target absent, or a strength <= 0: it fits
+    logarithms) stops before any run, naming the record and the field. A friction slope of 0 is a
+    measurement, out of reach of the model (tests/test_determination.py)."""
     from yade_scripts.determine import targets_of
     rec = json.loads(json.dumps(RECORD))
     if value is None:

@@ -99,7 +99,9 @@ def final_stage(cfg, base, src):
 
 
 def targets_of(rec):
-    """The record's three macro values and their noise (sd); a missing one names the field."""
+    """The record's three macro values and their noise (sd); a missing one names the field. A
+    friction slope of 0 (the record schema's least) is a measurement, out of reach of the model
+    (search), a shear or tensile strength of 0 is not."""
     if rec["sigma_n"] != 0.0:
         raise ConfigError(rec["path"], "sigma_n", "0: the determination's shear strength is the one without lateral stress",
                           rec["sigma_n"])
@@ -108,7 +110,7 @@ def targets_of(rec):
         if field not in rec["values"]:
             raise ConfigError(rec["path"], f"measured.{field}", "present: the determination targets it")
         t[q], noise[q] = rec["values"][field], rec["noise"].get(field, 0.0)
-        if t[q] <= 0:
+        if t[q] <= 0 and q != "mu":
             raise ConfigError(rec["path"], f"measured.{field}", "a value > 0: the determination fits its logarithm", t[q])
         if noise[q] <= 0:
             raise ConfigError(rec["path"], f"measured.{field}.noise", "a measurement uncertainty > 0")
@@ -204,8 +206,11 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
     intervals (seed scatter of the simulated means and the record's noise, through the Jacobian)
     around the surrogate's solution from that point. A record that states how many specimens its
-    values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n)."""
-    logq_t = np.log([target[q] for q in det.QUANTITIES])
+    values are the mean of (`specimens`) also carries their scatter: the simulated seeds' sd / sqrt(n).
+    A target that no factor within the bounds brings inside its tolerance on the start's Jacobian
+    (det.out_of_reach) is left out of the search, its parameter held at the start (`held`): the
+    other targets are met without trading them for a smaller miss of it."""
+    logq_t = np.log([max(target[q], 1e-300) for q in det.QUANTITIES])   # a target <= 0 is never fitted (held)
     ratio, resolution = None, None   # the configured ratio; what the first check measured of it
     if start is None:
         lk = np.zeros(len(det.PARAMETERS)) if origin is None else np.asarray(origin, float)
@@ -213,6 +218,11 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     else:
         (lk, J, logq_c), prev = (np.asarray(v, float) for v in start), None
         ratio = cfg.get("resolution_ratio")
+    held = det.out_of_reach(J, mean_log(prev) if prev is not None else logq_c, lk, target, cfg["tolerance"], cfg["bounds"])
+    if held:
+        print(f"{label}: out of reach on the Jacobian, left out: " + ", ".join(
+            f"{q} {target[q]:.3f} ({p} held at its start factor {np.exp(lk[det.PARAMETERS.index(p)]):.3f})"
+            for q, p in held.items()), flush=True)
     screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
     history, checked = [], []   # every check; (misfit, its place in history, ...) of those over all seeds
 
@@ -227,9 +237,9 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
                if missed else ""),
             flush=True)
         if not missed:
-            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items()), len(history) - 1, point,
-                            sim, fit, at_bound))
-        return not missed and all(f["within"] for f in fit.values())
+            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items() if q not in held),
+                            len(history) - 1, point, sim, fit, at_bound))
+        return not missed and all(f["within"] for q, f in fit.items() if q not in held)
 
     # the Jacobian's centre ran every seed, as a check does: check 0, and the answer when it meets the target
     met = start is None and keep(0, lk, det.summary(prev), [])
@@ -239,15 +249,16 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
         else:   # from the last check; or from the cheaper answer, aimed at the target over the expected ratio
             logq, aim = (mean_log(prev), logq_t) if prev is not None else \
                 (logq_c, logq_t - np.log([ratio[q] for q in det.QUANTITIES]))
-            new_lk, at_bound, _ = det.solve(J, logq, lk, aim, cfg["bounds"])
+            new_lk, at_bound, _ = det.solve(J, logq, lk, aim, cfg["bounds"], held)
             new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
         mat, missed, chances = scaled(base, new_lk, name), [], None
         if screen and it < cfg["max_iterations"] - 1:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}, first {len(screen)} seeds", effect, screen), label)
-            chances = det.chances_to_meet(m, target, cfg["tolerance"], len(tests.cfg["seeds"]))
+            chances = {q: c for q, c in det.chances_to_meet(m, target, cfg["tolerance"], len(tests.cfg["seeds"])).items()
+                       if q not in held}
             missed = det.screened_out(chances, cfg["screen_chance"])
             print(f"{label}: check {it + 1}, first {len(screen)} seeds: " + ", ".join(
-                f"{q} {np.mean(m[q]):.3f} (chance to meet {chances[q]:.2f})" for q in det.QUANTITIES)
+                f"{q} {np.mean(m[q]):.3f} (chance to meet {chances[q]:.2f})" for q in chances)
                 + ("" if missed else ", so the rest run"), flush=True)
         if not missed:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}", effect), label)
@@ -269,19 +280,22 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     # The record's own scatter (the simulated seeds' sd over its specimens) is relative to the record's
     # value, as its noise is: both are scatter of log(record), which a missed target far below the
     # simulated mean (an effect that flattens the friction series) makes much larger
-    own = (lambda q: sim[q]["sd"] / target[q] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)
-    sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q)]) for q in det.QUANTITIES]
-    sd_q = [np.linalg.norm([sim[q]["sd_of_mean"], noise[q], own(q) * target[q]]) for q in det.QUANTITIES]   # the same, absolute
-    solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"])
+    own = (lambda q: sim[q]["sd"] / np.sqrt(specimens)) if specimens else (lambda q: 0.0)   # absolute
+    sd_q = [np.linalg.norm([sim[q]["sd_of_mean"], noise[q], own(q)]) for q in det.QUANTITIES]
+    # the same in log: a target <= 0 has none (it is held, and informs no interval)
+    sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q) / target[q]])
+               if target[q] > 0 else np.inf for q in det.QUANTITIES]
+    solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"], held)
     dof = min(sim[q]["n"] for q in det.QUANTITIES) - 1   # scatter from these seeds
-    lo, hi, _ = det.intervals(J, solved, sd_logq, dof=dof)
+    lo, hi, _ = det.intervals(J, solved, sd_logq, dof=dof, held=held, bounds=cfg["bounds"])
     unmet = [q for q, f in fit.items() if not f["within"]]
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "sd_logq": sd_logq, "dof": dof,   # the targets' scatter, for an interval through another Jacobian
             "sd_q": sd_q,
             "history": history, "best": best, "within": not unmet, "unmet": unmet, "resolution_ratio": resolution,
-            # missed with a factor at its bound: no parameter in range reaches it (missed within the bounds, the search only stopped)
-            "out_of_reach": bool(unmet and at_bound)}
+            "held": held,   # targets left out as out of reach on the Jacobian: {quantity: the parameter held at its start}
+            # left out, or missed with a factor at its bound: no parameter in range reaches it (missed within the bounds, the search only stopped)
+            "out_of_reach": bool(held) or bool(unmet and at_bound)}
 
 
 def jacobian_at(tests, base, lk, d, name, label, effect=None):
@@ -331,17 +345,16 @@ def determine(record, cfg_path="configs/determine.json"):
         stages.append(stage_record(spec, r, fine))
         per_radius[spec["radius"]] = scaled(base, r["logk"], name)
     runs = sum(st["runs"] for st in stages)
-    lk, sim, fit, at_bound, J, lo, hi = (r[k] for k in ("logk", "sim", "fit", "at_bound", "J", "lo", "hi"))
+    lk, sim, J, lo, hi = (r[k] for k in ("logk", "sim", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
-    verdict = "determined" if r["within"] else \
-        (f"unreachable: {', '.join(r['unmet'])} of {rec['path']} "
-         f"not met within the bounds {cfg['bounds']} (at a bound: {at_bound})" if r["out_of_reach"] else "not converged")
+    verdict = verdict_of(r, rec["path"], cfg["bounds"])
     summary = {
         "record": rec["name"], "verdict": verdict,
         "targets": target, "noise": noise,
         "simulated": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"], "n": sim[q]["n"]} for q in det.QUANTITIES},
         "parameters": {p: {"value": fin[p], "lo": base[p] * float(lo[j]), "hi": base[p] * float(hi[j]),
-                           "factor": float(np.exp(lk[j])), "unit": "-" if p == "friction" else "N/mm2"}
+                           "factor": float(np.exp(lk[j])), "unit": "-" if p == "friction" else "N/mm2",
+                           "determined": p not in r["held"].values()}
                        for j, p in enumerate(det.PARAMETERS)},
         "strength_cov": {"value": spec["strength_cov"], "determined": False,
                          "why": "three means cannot tell the scatter of link strengths from their level"},
@@ -364,6 +377,21 @@ def determine(record, cfg_path="configs/determine.json"):
     return summary
 
 
+def verdict_of(r, path, bounds):
+    """'determined', 'not converged', or which targets of the record at `path` no factor within the
+    bounds reaches (left out of the search with a parameter held, or missed at a bound) and which are met."""
+    if r["within"]:
+        return "determined"
+    if not r["out_of_reach"]:
+        return "not converged"
+    why = {q: f"{p} held at its start factor, not determined" for q, p in r["held"].items()}
+    for q in r["unmet"]:
+        why.setdefault(q, f"missed with {', '.join(r['at_bound'])} at a bound" if r["at_bound"] else "not converged")
+    met = [q for q in det.QUANTITIES if q not in why]
+    return (f"unreachable within the bounds {bounds}: " + "; ".join(f"{q} ({w})" for q, w in why.items())
+            + f" of {path}; met: {', '.join(met) or 'none'}")
+
+
 def set_file_name(radius):
     """The file of the set determined on disks of this radius (mm), beside material.json (the final one)."""
     return f"material-r{radius:g}.json"
@@ -380,7 +408,7 @@ def stage_record(spec, r, tests):
     those it used (reused ones too) and their summed run time (one core each)."""
     return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["history"][r["best"]]["iteration"],
             "seeds": tests.cfg["seeds"], "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
-            "cpu_s": tests.cpu_s, "resolution_ratio": r["resolution_ratio"]}
+            "cpu_s": tests.cpu_s, "resolution_ratio": r["resolution_ratio"], "held": r["held"]}
 
 
 def eq_mapping(summary):

@@ -152,9 +152,9 @@ class Pipeline:
         ratio = np.where(positive, np.abs(a) ** (1 - w) * np.abs(b) ** w, a + w * (b - a))
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
-    def diagnose(self, rec, r, logq_rec):
+    def diagnose(self, rec, r, q_rec):
         """The record's regimes and targets against the determined model (the search's answer r,
-        the record's log targets logq_rec), moved within the bounds, with projected signatures. The
+        the record's targets q_rec), moved within the bounds, with projected signatures. The
         targets are compared too: inside the bounds the model meets them (no residual, no
         information); where a bound stops it, what is left of them is part of the gap an effect must
         explain. -> the verdict, the signatures, the model (cf.bounded_model)."""
@@ -165,12 +165,12 @@ class Pipeline:
         f_d, _ = dg._mean_sd([self.lib.features_of(run) for run in runs], self.feats)
         library = self.lib.model(self.feats)
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
-        model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, np.exp(logq_rec), logq_d, r["sd_q"], self.det_cfg["bounds"],
+        model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
                                  at_base)   # the base set's runs and the determined set's are paired (same seeds)
         sd, sigs = self.projected(library, lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
         nf = len(self.feats)
         base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
-        x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(np.exp(logq_rec)))   # a regime the record lacks: no information
+        x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(q_rec))   # a regime the record lacks: no information
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
         n = specimens_of(rec)
         s = np.concatenate([dg.scatter(base_mean[:nf], sd, noise, n, len(runs)),   # the determined model's mean is of these runs
@@ -297,8 +297,7 @@ class Pipeline:
         target, noise = determine.targets_of(rec)
         r = determine.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
                              specimens=rec.get("specimens"))
-        logq_rec = np.log([target[q] for q in det.QUANTITIES])
-        verdict, sigs, model = self.diagnose(rec, r, logq_rec)
+        verdict, sigs, model = self.diagnose(rec, r, np.array([target[q] for q in det.QUANTITIES]))
         attributed = verdict["verdict"] == "attributed"
 
         def solved(u):
@@ -313,13 +312,15 @@ class Pipeline:
         k_lo, k_hi = over_u.min(0), over_u.max(0)
         # the interval half-widths (log): the determination's scatter of the targets through the Jacobian
         # that made the step, J_q (the search's own, Broyden-updated one only steered it)
-        lo, hi, _ = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"])
-        half = 0.5 * np.log(hi / lo)
+        # (a target left out as out of reach informs none, and its held parameter is not determined: its interval the bounds)
+        lo, hi, sd = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"], r["held"], self.det_cfg["bounds"])
+        half = np.where(np.isfinite(sd), 0.5 * np.log(hi / lo), np.inf)
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model)
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
+                "targets_held": r["held"],   # left out of it as out of reach: {target: the parameter held, not determined}
                 "magnitude": verdict["magnitude"], "confidence": verdict["confidence"], "gaps": verdict["gaps"],
                 "determination_within": r["within"], "checks": sum(h["iteration"] > 0 for h in r["history"]),   # after the Jacobian (its centre is check 0)
                 "factors": dict(zip(det.PARAMETERS, np.exp(logk).tolist())),
@@ -430,12 +431,14 @@ def score(key, results):
     cover, all3, cover_mf, top, reveal, false_null, false_par, width, u_in = [], [], [], [], [], [], [], [], []
     by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
     undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
+    held = []   # factors a record cannot determine (a target out of reach): their interval is the bounds, covering by construction
     for a in key:
         r = results[a["name"]]
         if r["verdict"].startswith(NOT_DETERMINED):
             undetermined.setdefault(a["kind"], []).append(a["name"])
             continue
         inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
+        held += [f"{a['name']} {p}" for p in r.get("targets_held", {}).values()]
         cover += inside
         all3.append(all(inside))
         iv = r.get("interval_with_unrevealed", r["interval"])
@@ -465,7 +468,7 @@ def score(key, results):
             "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in),   # over the right attributions
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
-            "not_determined": undetermined,
+            "not_determined": undetermined, "factors_held": held,
             "median_abs_log_error": {p: float(np.nanmedian([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
                                                          for a in key])) for p in det.PARAMETERS} if key else {}}
 
@@ -491,6 +494,8 @@ def scores_markdown(s):
              f"| ... inside the intervals widened by unrevealed effects | {share(s['parameter_coverage_with_unrevealed'])} "
              f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
              f"| cases with all three inside | {share(s['cases_all_parameters_covered'])} | - |",
+             f"| ... of which factors held, a target out of reach (interval the bounds) | {len(s.get('factors_held', []))}"
+             f"{': ' + ', '.join(s['factors_held']) if s.get('factors_held') else ''} | - |",
              *[f"| ... {kind} cases ({v['factors']} factors): statistical / widened | {v['statistical']:.2f} / "
                f"{v['widened']:.2f} | - |" for kind, v in s.get("coverage_by_kind", {}).items()],
              f"| top-1 effect (revealable effect cases: {s['revealable_effect_cases']}) | {share(s['top1_accuracy'])} | >= 0.9 |",
@@ -515,7 +520,9 @@ def scores_markdown(s):
         other = c.get("emulated_choice") not in (None, c["found"])   # the simulations chose another effect than the emulation
         found = (f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "")
                  + (f"; emulated: {c['emulated_choice']}" if other else "") + ")" if c["found"] else "-")
-        verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "")
+        held = c.get("targets_held") or {}
+        verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "") \
+            + "".join(f"; {q} out of reach, {p} held" for q, p in held.items())
         lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {verdict} | {found} | {df} | {iv} | {ivu} |")
     return "\n".join(lines) + "\n"
 
@@ -640,7 +647,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
                        "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
                        "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
-                       "targets_not_met": results[a["name"]].get("targets_not_met", [])} for a in key]}
+                       "targets_not_met": results[a["name"]].get("targets_not_met", []),
+                       "targets_held": results[a["name"]].get("targets_held", {})} for a in key]}
     write_json(out / "scores.json", s)
     write_atomic(out / "scores.md", scores_markdown(s))
     print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
