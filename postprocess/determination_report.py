@@ -56,8 +56,10 @@ def write_report(out, s):
                    ["quantity", "unit", "record", "noise", "simulated", "seed_sd"],
                    {k: "{:.3f}" for k in ("record", "noise", "simulated", "seed_sd")})
     md += ["", "## Parameters", ""]
-    md += md_table([{"parameter": p, **s["parameters"][p], "record_set": s["base_set"][p]} for p in PARAMETERS],
-                   ["parameter", "unit", "record_set", "value", "lo", "hi", "factor"],
+    why = {p: f"no: {q} out of reach, held at its start" for q, p in ((s.get("stages") or [{}])[-1].get("held") or {}).items()}
+    md += md_table([{"parameter": p, **s["parameters"][p], "record_set": s["base_set"][p], "determined": why.get(p, "yes")}
+                    for p in PARAMETERS],
+                   ["parameter", "unit", "record_set", "value", "lo", "hi", "factor", "determined"],
                    {k: "{:.3f}" for k in ("record_set", "value", "lo", "hi", "factor")})
     md += ["", f"Strength CoV: {s['strength_cov']['value']} (not determined: {s['strength_cov']['why']}).", "",
            "## Iterations", ""]

@@ -439,6 +439,23 @@ def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
     assert "(4 seeds" in line and "peak_tau 0.930 (assumed 0.927)" in line and "ft 0.975 (assumed 0.984)" in line
 
 
+def test_report_says_which_parameter_a_target_out_of_reach_leaves_undetermined(tmp_path):
+    from postprocess.determination_report import write_report
+    sim = {"peak_tau": 5.4, "mu": 0.75, "ft": 2.56}
+    s = {"record": "r", "verdict": "unreachable within the bounds [0.05, 5.0]: mu (friction held ...)", "runs": 3,
+         "wall_s": 10.0, "specimen": {"radius_mm": 5.0, "seeds": [1, 2, 3, 4], "lateral_stress": [2.0],
+                                      "tension_block_mm": {"width": 200.0, "height": 300.0}},
+         "targets": {**sim, "mu": 0.0}, "noise": {q: 0.1 for q in sim},
+         "simulated": {q: {"mean": v, "sd": 0.1, "n": 4} for q, v in sim.items()},
+         "parameters": {p: {"value": 1.0, "lo": 0.9, "hi": 1.1, "factor": 1.0, "unit": "-"} for p in det.PARAMETERS},
+         "base_set": {"name": "b", **{p: 1.0 for p in det.PARAMETERS}}, "strength_cov": {"value": 0.1, "why": "x"},
+         "stages": [{"radius_mm": 5.0, "iterations": [], "held": {"mu": "friction"}}]}
+    write_report(tmp_path, s)
+    rows = {ln.split(" | ")[0].strip("| "): ln for ln in (tmp_path / "index.md").read_text().splitlines()
+            if ln.startswith("| cohesion") or ln.startswith("| friction")}
+    assert rows["friction"].endswith("no: mu out of reach, held at its start |") and rows["cohesion"].endswith("yes |")
+
+
 def test_a_tension_case_is_named_by_its_block_and_stays_one_under_an_effect(tmp_path):
     """The tension test's block is part of its case's hash: a config with another block runs its own
     tension tests instead of reusing the first block's. An effect on it gives a tension case again."""
