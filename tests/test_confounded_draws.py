@@ -73,6 +73,19 @@ def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_mi
     assert s["not_determined"] == {"effect": ["b"]} and s["coverage_by_kind"].keys() == {"parameters_only"}
 
 
+def test_a_factor_held_for_a_target_out_of_reach_is_listed_apart_not_counted_as_covered():
+    f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
+    bounds = {p: [0.5, 2.0] for p in f}   # a held factor's interval: it covers any truth inside the bounds
+    key = [{"name": "a", "kind": "effect", "factors": f, "effect": "confinement", "revealable": False}]
+    res = {"a": {"verdict": "unexplained", "effect": None, "factors": {**f, "friction": 1.0}, "targets_held": {"mu": "friction"},
+                 "interval": {**bounds, "cohesion": [0.85, 0.95]}, "interval_with_unrevealed": {**bounds, "cohesion": [0.85, 0.95]}}}
+    s = score(key, res)
+    assert s["factors_held"] == ["a friction"]
+    assert s["parameter_coverage"] == 0.5 and s["cases_all_parameters_covered"] == 0.0   # cohesion missed, ft covered
+    assert s["coverage_by_kind"]["effect"]["factors"] == 2
+    assert np.isclose(s["median_log_width_with_unrevealed"], np.median([np.log(0.95 / 0.85), np.log(4.0)]))
+
+
 def test_an_effects_change_of_the_targets_is_a_ratio_of_means_with_its_paired_spread():
     """A friction series flattened below 0 (confinement at u = 1: mu -0.026, -0.020, -0.187,
     -0.016 against 0.839, 0.787, 0.681, 0.694) keeps its sign in the ratio; the log change only

@@ -431,23 +431,27 @@ def score(key, results):
     cover, all3, cover_mf, top, reveal, false_null, false_par, width, u_in = [], [], [], [], [], [], [], [], []
     by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
     undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
-    held = []   # factors a record cannot determine (a target out of reach): their interval is the bounds, covering by construction
+    # factors a record cannot determine (a target out of reach): their interval is the bounds, which
+    # covers by construction, so they are listed apart and not counted in coverage or width
+    held = []
     for a in key:
         r = results[a["name"]]
         if r["verdict"].startswith(NOT_DETERMINED):
             undetermined.setdefault(a["kind"], []).append(a["name"])
             continue
-        inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in det.PARAMETERS]
-        held += [f"{a['name']} {p}" for p in r.get("targets_held", {}).values()]
+        not_determined = set(r.get("targets_held", {}).values())
+        held += [f"{a['name']} {p}" for p in sorted(not_determined)]
+        ps = [p for p in det.PARAMETERS if p not in not_determined]
+        inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in ps]
         cover += inside
         all3.append(all(inside))
         iv = r.get("interval_with_unrevealed", r["interval"])
-        inside_mf = [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in det.PARAMETERS]
+        inside_mf = [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in ps]
         cover_mf += inside_mf
         k = by_kind.setdefault(a["kind"], {"statistical": [], "widened": []})
         k["statistical"] += inside
         k["widened"] += inside_mf
-        width += [np.log(iv[p][1] / iv[p][0]) for p in det.PARAMETERS]
+        width += [np.log(iv[p][1] / iv[p][0]) for p in ps]
         attributed = r["verdict"] == "attributed"
         if a["kind"] == "null":
             false_null.append(attributed)
@@ -493,8 +497,8 @@ def scores_markdown(s):
              f"| parameters inside their intervals (seed scatter and noise) | {share(s['parameter_coverage'])} | >= 0.9 |",
              f"| ... inside the intervals widened by unrevealed effects | {share(s['parameter_coverage_with_unrevealed'])} "
              f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
-             f"| cases with all three inside | {share(s['cases_all_parameters_covered'])} | - |",
-             f"| ... of which factors held, a target out of reach (interval the bounds) | {len(s.get('factors_held', []))}"
+             f"| cases with all their determined factors inside | {share(s['cases_all_parameters_covered'])} | - |",
+             f"| factors not determined, a target out of reach (held; not counted above) | {len(s.get('factors_held', []))}"
              f"{': ' + ', '.join(s['factors_held']) if s.get('factors_held') else ''} | - |",
              *[f"| ... {kind} cases ({v['factors']} factors): statistical / widened | {v['statistical']:.2f} / "
                f"{v['widened']:.2f} | - |" for kind, v in s.get("coverage_by_kind", {}).items()],
