@@ -37,7 +37,12 @@ def parameters(logk_d, J_q, logq_record, logq_d, S_q=None):
         np.asarray(logq_record, float) - np.asarray(logq_d, float) - shift)
 
 
-def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None):
+# the weight of a target out of reach in the bounded model's misfit: small enough that the others
+# are met first, as the determination met them, and it only uses the freedom they leave
+OUT_OF_REACH_WEIGHT = 1e-3
+
+
+def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None, out_of_reach=()):
     """The determined model moved as near the record's targets as the factors' bounds allow: a
     function (R, S_f) -> (regimes, targets, log factors) of the model with an effect in it that
     multiplies the targets by R (its ratio of means: a friction slope an effect flattens to below 0
@@ -53,13 +58,21 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
     the step from the base set to k_d (Broyden's update), and with the Jacobians alone beyond
     either point. An effect the determination absorbed into far factors (a friction slope
     flattened by an effect, a friction factor at its bound) is judged near the factors it implies,
-    not by extrapolating from k_d."""
+    not by extrapolating from k_d.
+
+    out_of_reach: indices of targets the determination left out (no factor within the bounds meets
+    them with the others): weighted OUT_OF_REACH_WEIGHT, they are not traded against the others
+    (a friction slope of 0.02 against the model's 0.75 would pull the tensile strength's factor up
+    through d log mu / d log ft, its miss in sd many times the others'), and what is left of them
+    is still their residual."""
     from scipy.optimize import least_squares
     J_f, J_q, logk_d = np.asarray(J_f, float), np.asarray(J_q, float), np.asarray(logk_d, float)
     q_record, sd_q = np.asarray(q_record, float), np.asarray(sd_q, float)
     f_d, logq_d = np.asarray(f_d, float), np.asarray(logq_d, float)
     lo, hi = np.log(bounds[0]), np.log(bounds[1])
     start = np.clip(logk_d, lo + 1e-9, hi - 1e-9)
+    weight = np.ones(len(q_record))
+    weight[list(out_of_reach)] = OUT_OF_REACH_WEIGHT
     if base is not None and logk_d @ logk_d > 0:
         f_0, logq_0 = (np.asarray(v, float) for v in base)
         c_f, c_q = f_d - f_0 - J_f @ logk_d, logq_d - logq_0 - J_q @ logk_d   # the secant's corrections at k_d
@@ -77,7 +90,7 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
         if base is None and np.all(R > 0):   # the linear model's exact answer, if the bounds allow it
             k = parameters(logk_d, J_q, np.log(q_record), logq_d, np.log(R))
         if k is None or np.any((k < lo) | (k > hi)):
-            k = least_squares(lambda k: (np.exp(moved(k)[1]) * R - q_record) / sd_q, start, bounds=(lo, hi),
+            k = least_squares(lambda k: weight * (np.exp(moved(k)[1]) * R - q_record) / sd_q, start, bounds=(lo, hi),
                               method="trf", xtol=1e-12, ftol=1e-12).x
         f, logq = moved(k)
         return f + S_f, np.exp(logq) * R, k

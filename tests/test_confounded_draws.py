@@ -156,7 +156,7 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
             "moves_b": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
     pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs},
                         b_spread=0.0)
-    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3}
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3, "held": {}}
     d, _, _ = pl.diagnose({"name": "r", "values": {"a": 12.0}, "noise": {}}, r, np.ones(3))
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
 
@@ -267,7 +267,7 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
                         {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
                          "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.1, 1.0]), np.zeros(3))]})
     r = {"logk": np.array([0.0, np.log(0.05), 0.0]), "sim": {"peak_tau": {"mean": 1.0}, "mu": {"mean": 0.05 ** 0.3},
-                                                            "ft": {"mean": 1.0}}, "sd_q": [0.02, 0.02, 0.02]}
+                                                            "ft": {"mean": 1.0}}, "sd_q": [0.02, 0.02, 0.02], "held": {"mu": "friction"}}   # as the search leaves it out
     rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}}
     d, _, _ = pl.diagnose(rec, r, np.array([1.0, 0.05, 1.0]))
     assert d["verdict"] == "attributed" and d["effect"] == "flattens" and "mu" in d["gaps"]
@@ -294,7 +294,7 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
                             {"keeps": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
                              "halves_mu": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.5, 1.0]), np.zeros(3))]},
                             prior_sd=prior_sd)
-        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
+        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
         return pl.diagnose({"name": "r", "values": {"a": 12.05, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
     near, flat = verdict(0.3), verdict(5.0)
     assert near["verdict"] == flat["verdict"] == "attributed"
@@ -334,7 +334,7 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
                 ran.append(f"targets {effect[0]}")
                 return [{q: [1.0] * 4 for q in ("peak_tau", "mu", "ft")}]
         pl.tests = Tests()
-        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3}
+        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
         return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
 
     one = verdict(1)

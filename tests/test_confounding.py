@@ -92,6 +92,21 @@ def test_an_effect_that_turns_a_target_negative_is_fitted_within_the_bounds():
     assert q[1] == pytest.approx(-0.1 * np.exp(0.5 * np.log(0.05)), abs=1e-6)
 
 
+def test_a_target_out_of_reach_is_not_traded_against_the_others():
+    """The 5 mm Jacobian (log targets per log factor at the base set, J_SHEAR of the determination
+    tests) and a record whose friction slope 0.018 no friction factor reaches: weighted as the
+    others, its miss of 10 sd pulls the tensile strength 2.5 % above the record through
+    d log mu / d log ft = -0.435; left out of reach, peak and ft are met and the slope stays as
+    near as friction at its lower bound brings it."""
+    J_q = np.array([[0.691, 0.044, 0.071], [0.03, 0.293, -0.435], [0.0, 0.0, 0.98]])
+    q_d, q_rec = np.log([4.218, 0.750, 1.950]), np.array([4.640, 0.018, 1.755])
+    args = ([0.0], np.zeros((1, 3)), J_q, np.zeros(3), q_rec, q_d, [0.08, 0.03, 0.04], [0.05, 5.0])
+    _, q, _ = cf.bounded_model(*args)(np.ones(3), np.zeros(1))
+    assert q[2] / q_rec[2] - 1 > 0.02
+    _, q, k = cf.bounded_model(*args, out_of_reach=[1])(np.ones(3), np.zeros(1))
+    assert q[[0, 2]] == pytest.approx(q_rec[[0, 2]], rel=1e-4) and k[1] == pytest.approx(np.log(0.05), abs=1e-6)
+
+
 def test_with_the_base_set_the_model_passes_through_both_simulated_points():
     """A world whose true slopes differ from the measured Jacobians: with the base set's values the
     model is exact at the base set, at k_d, and (the world being linear) on the segment between."""

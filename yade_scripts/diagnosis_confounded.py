@@ -166,7 +166,8 @@ class Pipeline:
         library = self.lib.model(self.feats)
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
         model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
-                                 at_base)   # the base set's runs and the determined set's are paired (same seeds)
+                                 at_base,   # the base set's runs and the determined set's are paired (same seeds)
+                                 [det.QUANTITIES.index(q) for q in r["held"]])
         sd, sigs = self.projected(library, lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
         nf = len(self.feats)
         base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
