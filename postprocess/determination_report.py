@@ -31,8 +31,13 @@ def fig_parameters(s, figs):
     for j, p in enumerate(PARAMETERS):
         v = s["parameters"][p]
         b = s["base_set"][p]
+        if not v.get("determined", True):   # held for a target out of reach: its interval is the bounds, no information
+            ax.plot([j], [v["value"] / b], "o", mfc="none", color=f"C{j}")
+            ax.annotate("held, not determined", (j, v["value"] / b), xytext=(6, 0), textcoords="offset points",
+                        fontsize=7, va="center")
+            continue
         ax.errorbar([j], [v["value"] / b], yerr=[[(v["value"] - v["lo"]) / b], [(v["hi"] - v["value"]) / b]],
-                    fmt="o", capsize=4)
+                    fmt="o", capsize=4, color=f"C{j}")
     ax.axhline(1.0, color="k", lw=0.6, ls=":")
     ax.set_xticks(range(len(PARAMETERS)), [f"{p}\n({s['base_set']['name']}: {s['base_set'][p]:g})" for p in PARAMETERS],
                   fontsize=7)
