@@ -84,6 +84,7 @@ def test_a_factor_held_for_a_target_out_of_reach_is_listed_apart_not_counted_as_
     assert s["parameter_coverage"] == 0.5 and s["cases_all_parameters_covered"] == 0.0   # cohesion missed, ft covered
     assert s["coverage_by_kind"]["effect"]["factors"] == 2
     assert np.isclose(s["median_log_width_with_unrevealed"], np.median([np.log(0.95 / 0.85), np.log(4.0)]))
+    assert s["median_abs_log_error"]["friction"] is None and s["median_abs_log_error"]["ft"] == 0.0
 
 
 def test_an_effects_change_of_the_targets_is_a_ratio_of_means_with_its_paired_spread():

@@ -474,8 +474,15 @@ def score(key, results):
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
             "not_determined": undetermined, "factors_held": held,
-            "median_abs_log_error": {p: float(np.nanmedian([abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p]))
-                                                         for a in key])) for p in det.PARAMETERS} if key else {}}
+            "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
+
+
+def median_abs_log_error(key, results, p):
+    """Median |log(determined / true)| of factor p over the records that determined it (None: none did)."""
+    e = [abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p])) for a in key
+         if p not in results[a["name"]].get("targets_held", {}).values()]
+    e = [v for v in e if np.isfinite(v)]   # a refused record's factors are nan
+    return float(np.median(e)) if e else None
 
 
 def power(results):
