@@ -186,7 +186,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
-    pl.unrevealed_band = lambda verdict, sigs, model: (np.zeros(3), np.zeros(3))
+    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: (np.zeros(3), np.zeros(3))
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     for j, p in enumerate(det.PARAMETERS):
@@ -219,7 +219,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
                                     "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
                                     "features": ["a"]}, {}, model)
-    pl.unrevealed_band = lambda verdict, sigs, model: (np.zeros(3), np.zeros(3))
+    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: (np.zeros(3), np.zeros(3))
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     _, _, sd = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     half = 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
@@ -229,6 +229,26 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
         ends = sorted([at[0.3][j], at[0.7][j]])
         assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
     assert np.log(r["interval"]["friction"][1] / r["interval"]["friction"][0]) > 2 * half[1] + 1.0   # the magnitude's share
+
+
+def test_an_unexplained_record_widens_its_factors_by_every_effect_at_every_magnitude():
+    """Effect e moves regime a by 10 u (a gap from u = 0.3 at scatter 1) and log peak by 0.5 u, so a
+    truth with it has log k_cohesion shifted by -0.5 u. In a record with no gap, e can only sit below
+    u 0.3 (shift >= -0.15); in an unexplained record a gap shows that no effect fits, so e at any
+    magnitude may be in the factors (down to -0.5)."""
+    from postprocess import diagnosis as dg
+    from yade_scripts import diagnosis_confounded as dc
+    pl = object.__new__(dc.Pipeline)
+    pl.feats = ["a"]
+    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.5, 0.0, 0.0]), np.zeros(3))]}
+    sigs = {"e": dg.signature([0.0, 1.0], [np.zeros(1), np.array([10.0])])}
+    model = lambda R, S_f: (None, None, -np.log(R))   # noqa: E731  J_q = 1: the factors absorb the targets' change
+    verdict = {"effect": None, "baseline_mean": [0.0], "scatter": [1.0], "limits": dg.default_limits(1, 1)}
+    u0 = dg.revealable_from(sigs["e"], np.zeros(1), np.ones(1), verdict["limits"])
+    lo, hi = pl.unrevealed_band(verdict, sigs, model)
+    assert 0.2 < u0 < 0.4 and lo[0] == pytest.approx(-0.5 * u0, abs=0.03) and hi[0] == 0.0
+    lo, hi = pl.unrevealed_band(verdict, sigs, model, unexplained=True)
+    assert lo[0] == pytest.approx(-0.5) and list(lo[1:]) == [0.0, 0.0]
 
 
 def test_an_interval_stops_at_the_determinations_bounds():

@@ -274,11 +274,12 @@ class Pipeline:
                                              self.cfg["factor_prior_sd"], MAGNITUDE_GRID) for h in self.lib.names}
         return prior
 
-    def unrevealed_band(self, verdict, sigs, model):
+    def unrevealed_band(self, verdict, sigs, model, unexplained=False):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
         put into the determined parameters while its signature stays below the gap limits: a truth
         with effect e at u has the factors of the model with S_q(u) in it (k_d - J_q^-1 S_q(u) inside
-        the bounds), for every u below the one that shows."""
+        the bounds), for every u below the one that shows. In an unexplained record a gap shows that
+        no effect fits, so any of them, at any magnitude, may sit in the factors: every u counts."""
         base_mean, s = np.array(verdict["baseline_mean"]), np.array(verdict["scatter"])
         lo, hi = np.zeros(3), np.zeros(3)
         nf = len(self.feats)
@@ -287,7 +288,7 @@ class Pipeline:
             if e == verdict["effect"]:
                 continue
             for u in np.linspace(0.0, 1.0, MAGNITUDE_GRID):
-                if dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
+                if not unexplained and dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
                     break
                 d = model(self.s_q(e, u)[0], np.zeros(nf))[2] - k0
                 lo, hi = np.minimum(lo, d), np.maximum(hi, d)
@@ -316,9 +317,9 @@ class Pipeline:
         # (a target left out as out of reach informs none, and its held parameter is not determined: its interval the bounds)
         lo, hi, sd = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"], r["held"], self.det_cfg["bounds"])
         half = np.where(np.isfinite(sd), 0.5 * np.log(hi / lo), np.inf)
-        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model)
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
+        lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model, unexplained=name == "unexplained")
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "targets_held": r["held"],   # left out of it as out of reach: {target: the parameter held, not determined}
