@@ -441,9 +441,8 @@ def score(key, results):
         if r["verdict"].startswith(NOT_DETERMINED):
             undetermined.setdefault(a["kind"], []).append(a["name"])
             continue
-        not_determined = set(r.get("targets_held", {}).values())
-        held += [f"{a['name']} {p}" for p in sorted(not_determined)]
-        ps = [p for p in det.PARAMETERS if p not in not_determined]
+        ps = determined_parameters(r)
+        held += [f"{a['name']} {p}" for p in det.PARAMETERS if p not in ps]
         inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in ps]
         cover += inside
         all3.append(all(inside))
@@ -478,10 +477,16 @@ def score(key, results):
             "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
 
 
+def determined_parameters(r):
+    """The parameters record result r determined: all but those held for a target out of reach."""
+    held = set(r.get("targets_held", {}).values())
+    return [p for p in det.PARAMETERS if p not in held]
+
+
 def median_abs_log_error(key, results, p):
     """Median |log(determined / true)| of factor p over the records that determined it (None: none did)."""
     e = [abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p])) for a in key
-         if p not in results[a["name"]].get("targets_held", {}).values()]
+         if p in determined_parameters(results[a["name"]])]
     e = [v for v in e if np.isfinite(v)]   # a refused record's factors are nan
     return float(np.median(e)) if e else None
 
