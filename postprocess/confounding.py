@@ -110,3 +110,19 @@ def prior_on_magnitude(factors_at, sd, grid=21):
     us = np.linspace(0.0, 1.0, grid)
     pen = [factor_penalty(factors_at(u), sd) for u in us]
     return lambda u: float(np.interp(u, us, pen))
+
+
+def corrected_signature(sig, u_star, simulated):
+    """An effect's emulated signature sig (u -> (means, sd)) made to pass through its simulation at
+    u_star: the simulated means' difference from the emulated ones there, scaled by u / u_star (the
+    model without the effect, u = 0, is exact). The emulation adds the effect's change measured at
+    the base set; at other factors the change can be another (a secant correction, like the bounded
+    model's along its step)."""
+    if u_star <= 1e-6:   # a simulation without the effect says nothing about it
+        return sig
+    delta = np.asarray(simulated, float) - sig(u_star)[0]
+
+    def at(u):
+        m, sd = sig(u)
+        return m + delta * (u / u_star), sd
+    return at

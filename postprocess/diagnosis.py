@@ -227,6 +227,14 @@ def residual_z(x, s, sig, u):
     return (x - m) / np.sqrt(s ** 2 + sd ** 2)
 
 
+def explains(x, s, sig, u, limits):
+    """(does the effect at magnitude u explain the record?, its largest residual z): every feature
+    within z_feature and the chi-square within chi2_explains."""
+    rz = np.nan_to_num(residual_z(x, s, sig, u))
+    z = float(np.max(np.abs(rz))) if len(rz) else 0.0
+    return bool(z <= limits["z_feature"] and misfit(x, s, sig, u)[0] <= limits["chi2_explains"]), z
+
+
 def gap_exists(x, s, base_mean, limits, ranking=None):
     """(gap?, the regimes beyond their limit): a feature beyond z_feature, or the joint misfit."""
     z = np.nan_to_num((x - base_mean) / s)
@@ -256,9 +264,7 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
     chi0 = float(np.nansum(((x - base_mean) / s) ** 2))
     for r in ranking:
         r["delta_nll"] = nll0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
-        rz = np.nan_to_num(residual_z(x, s, signatures[r["effect"]], r["magnitude"]))
-        r["max_residual_z"] = float(np.max(np.abs(rz))) if len(rz) else 0.0
-        r["explains"] = bool(r["max_residual_z"] <= limits["z_feature"] and r["chi2"] <= limits["chi2_explains"])
+        r["explains"], r["max_residual_z"] = explains(x, s, signatures[r["effect"]], r["magnitude"], limits)
     gap, beyond, z = gap_exists(x, s, base_mean, limits, ranking)
     named = beyond if beyond.any() else np.abs(z) >= Z_GAP
     d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,

@@ -325,49 +325,81 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
     assert w["halves_mu"] - w["keeps"] == pytest.approx((np.log(2 ** 0.5) / 0.3) ** 2, abs=0.4)
 
 
+def _simulating_pipeline(sigs, a_simulated, ran, confirm):
+    """The two-regime stub whose effects, simulated, give regime a the value a_simulated[effect]
+    (b stays 5.0), logging what runs in `ran`."""
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    flat = [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]
+    pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: flat for e in sigs}, b_spread=0.0)
+    pl.cfg["confirm_hypotheses"] = confirm
+    pl.lib.add_effect = lambda run, e, u: [(run[0], e)]
+    base_features = pl.lib.features_of
+    pl.lib.features_of = lambda run: {"a": a_simulated[run[0][1]], "b": 5.0} if isinstance(run[0], tuple) else base_features(run)
+    pl.lib.run = lambda runs, label: ran.extend(r[0][1] for r in runs if isinstance(r[0], tuple))
+
+    class Tests:
+        @staticmethod
+        def run(mats, label, effect):
+            ran.append(f"targets {effect[0]}")
+            return [{q: [1.0] * 4 for q in ("peak_tau", "mu", "ft")}]
+    pl.tests = Tests()
+    return pl
+
+
+def _verdict(pl, a):
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
+    return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
+
+
 def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
     """Two effects explain a record (regime a at 12.05): the emulation fits 'emulated' better (+4.1
     at u = 1 against +4.0 and a small miss of b). Simulated at their fitted magnitudes, 'emulated'
     gives a = 11.0 (its change at these factors is not the base set's) and 'simulated' gives the
     record's 12.05: with confirm_hypotheses 2 'simulated' is attributed, each hypothesis run on the
-    library's seeds and the determination's targets once; with 1 the emulation's choice stands and
+    library's seeds and the determination's targets once; with 0 the emulation's choice stands and
     nothing is simulated; a record without a gap is never simulated. The verdict is an attribution
     either way."""
     from postprocess import diagnosis as dg
-    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    mean = np.array([10.0, 5.0])
     sigs = {"simulated": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
             "emulated": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
-    flat = [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]
-    ran = []
-
-    def verdict(confirm, a=12.05):
-        pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: flat for e in sigs}, b_spread=0.0)
-        pl.cfg["confirm_hypotheses"] = confirm
-        with_effect = {"simulated": 12.05, "emulated": 11.0}
-        pl.lib.add_effect = lambda run, e, u: [(run[0], e)]
-        base_features = pl.lib.features_of
-        pl.lib.features_of = lambda run: {"a": with_effect[run[0][1]], "b": 5.0} if isinstance(run[0], tuple) else base_features(run)
-        pl.lib.run = lambda runs, label: ran.extend(r[0][1] for r in runs if isinstance(r[0], tuple))
-
-        class Tests:
-            @staticmethod
-            def run(mats, label, effect):
-                ran.append(f"targets {effect[0]}")
-                return [{q: [1.0] * 4 for q in ("peak_tau", "mu", "ft")}]
-        pl.tests = Tests()
-        r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
-        return pl.diagnose({"name": "r", "values": {"a": a, "b": 5.0}, "noise": {}}, r, np.ones(3))[0]
-
-    one = verdict(1)
+    with_effect, ran = {"simulated": 12.05, "emulated": 11.0}, []
+    one = _verdict(_simulating_pipeline(sigs, with_effect, ran, 0), 12.05)
     assert one["verdict"] == "attributed" and one["effect"] == "emulated" and ran == []
-    two = verdict(2)
+    two = _verdict(_simulating_pipeline(sigs, with_effect, ran, 2), 12.05)
     assert two["verdict"] == "attributed" and two["effect"] == "simulated" and two["emulated_choice"] == "emulated"
     assert sorted(ran) == sorted(["simulated"] * 4 + ["emulated"] * 4 + ["targets simulated", "targets emulated"])
-    loss = {h["effect"]: h["simulated_loss"] for h in two["confirmation"]}
-    assert loss["emulated"] - loss["simulated"] == pytest.approx(dg.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
-    assert two["confidence"] > 0.99 and two["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
+    rows = {h["effect"]: h for h in two["confirmation"]}
+    # at the simulated point itself the loss is the simulation's misfit
+    assert rows["emulated"]["simulated_loss"] - rows["simulated"]["simulated_loss"] == pytest.approx(
+        dg.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
+    assert rows["simulated"]["loss"] < rows["emulated"]["loss"]
+    assert two["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
     ran.clear()
-    assert verdict(2, a=10.0)["verdict"] == "no gap" and ran == []
+    assert _verdict(_simulating_pipeline(sigs, with_effect, ran, 2), 10.0)["verdict"] == "no gap" and ran == []
+
+
+def test_an_effect_the_emulation_keeps_from_explaining_is_attributed_once_its_simulation_shows_it_does():
+    """The record's a is 12.05 (baseline 10). Emulated, 'true' moves a by only +1 at u = 1, so it
+    cannot explain and the record is 'unexplained' without simulations; simulated at its fitted
+    magnitude (1.0) it gives a = 14.0, so its signature corrected through that point is +4 u and the
+    refit finds u = 2.05 / 4. 'false' explains by its emulation (+4.1 at u = 1, fitted at 0.5) but
+    simulated there moves a by 0.5 only: corrected, +1 u, it reaches 11 at most and no longer explains. So with 2 hypotheses simulated 'true' is
+    attributed near u 0.51; with 'false' alone in the library the record is 'unexplained'."""
+    from postprocess import diagnosis as dg
+    mean = np.array([10.0, 5.0])
+    true = dg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]])
+    false = dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])
+    with_effect, ran = {"true": 14.0, "false": 10.5}, []
+    assert _verdict(_simulating_pipeline({"true": true}, with_effect, ran, 0), 12.05)["verdict"] == "unexplained"
+    d = _verdict(_simulating_pipeline({"true": true, "false": false}, with_effect, ran, 2), 12.05)
+    assert d["emulated_choice"] == "false" and d["verdict"] == "attributed" and d["effect"] == "true"
+    assert d["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
+    lo, hi = d["magnitude_interval"]
+    assert lo < 2.05 / 4.0 < hi < 0.7
+    only_false = _verdict(_simulating_pipeline({"false": false}, with_effect, ran, 2), 12.05)
+    assert only_false["emulated_verdict"] == "attributed" and only_false["verdict"] == "unexplained"
+    assert only_false["effect"] is None and not only_false["confirmation"][0]["explains"]
 
 
 def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need():

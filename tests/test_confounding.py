@@ -130,3 +130,18 @@ def test_the_prior_weighs_a_magnitude_by_the_factors_it_needs():
     assert pen(0.0) == pytest.approx(0.0) and pen(1.0) == pytest.approx(5.0) and pen(0.5) == pytest.approx(1.25)
     assert pen(0.55) == pytest.approx(0.5 * (5.0 * 0.25 + 5.0 * 0.36))   # between grid points 0.5 and 0.6
     assert cf.factor_penalty([0.3, 0.0, -0.15], 0.3) == pytest.approx(1.25)
+
+
+def test_a_signature_corrected_through_its_simulation_passes_through_it_and_keeps_u_0():
+    """Emulated, the effect moves regime a by +1 at u = 1; simulated at u 0.5 it gives +2 there: the
+    corrected signature is +4 u (through the simulation, nothing at u = 0), its spread the
+    emulation's; a simulation at u = 0 leaves the emulation as it was."""
+    from postprocess import diagnosis as dg
+    mean = np.array([10.0, 5.0])
+    sig = dg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]], [np.zeros(2), np.array([0.2, 0.1])])
+    g = cf.corrected_signature(sig, 0.5, [12.0, 5.0])
+    assert g(0.0)[0] == pytest.approx(mean)
+    assert g(0.5)[0] == pytest.approx([12.0, 5.0])
+    assert g(1.0)[0] == pytest.approx([14.0, 5.0])
+    assert g(0.75)[1] == pytest.approx(sig(0.75)[1])
+    assert cf.corrected_signature(sig, 0.0, [99.0, 99.0]) is sig

@@ -12,9 +12,10 @@ same way for what the determination left of its targets. That holds inside the f
 the model compared (postprocess.confounding.bounded_model) also passes through the base set's runs,
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
-The verdict rule is postprocess.diagnosis' with these projected signatures; among the effects that
-explain a gap the final choice is made on simulations of each at its fitted point (Pipeline.confirmed),
-where the emulation's additive changes can be wrong. An attributed effect is
+The verdict rule is postprocess.diagnosis' with these projected signatures; where a gap shows, the
+best effects are simulated at their fitted point and the rule is applied again to their signatures
+corrected through those simulations (Pipeline.confirmed), where the emulation's additive changes
+can be wrong. An attributed effect is
 then taken out of the targets and the parameters solved again: inside the bounds
 k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
 
@@ -64,7 +65,7 @@ SCHEMA = {
     "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
     "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
     "factor_prior_sd": number(0.01, 5.0),   # how far a record's link factors sit from the base set's (log, 1 sd)
-    "confirm_hypotheses": integer(0, 8),   # explaining effects simulated to choose among them (0, 1: the emulation chooses)
+    "confirm_hypotheses": integer(0, 8),   # effects simulated where a gap shows, the verdict made on their corrected signatures (0: the emulation's)
     # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
     # left after determination on the specimens that have them at full size)
     "diagnosis_overrides": optional(map_of(text(), anything), {}),
@@ -187,35 +188,47 @@ class Pipeline:
                 "determined_regimes": f_d.tolist()}, sigs, model
 
     def confirmed(self, d, name, x, s, sigs, prior, model):
-        """The verdict d with its choice among the explaining effects made on simulations: the best
-        `confirm_hypotheses` of them by the emulated loss are each simulated at their fitted magnitude
-        with the factors the record needs there, and ranked by the same loss (Student-t misfit,
-        scatter, the effect's own spread, prior penalty) on the simulated regimes and targets. The
-        emulation adds an effect's change at the base set to the determined model; with factors far
-        from the base set that change can differ (record 14-02, confinement at 0.51 with cohesion
-        0.78: softening z 6.9 emulated, 0.1 simulated), which swapped prestress and confinement.
-        Whether there is a gap and which effects explain it stay the emulation's, so the verdict's
-        kind never changes; the confidence is the Akaike weight among the simulated ones, the
-        magnitude's interval the emulation's."""
-        emulated = sorted(({"effect": h["effect"], "magnitude": h.get("prior_magnitude", h["magnitude"]),
-                            "emulated_loss": h.get("loss", h["nll"]), "penalty": h.get("penalty", 0.0)}
-                           for h in d["ranking"] if h["explains"]), key=lambda c: c["emulated_loss"])
-        rows = emulated[:self.cfg["confirm_hypotheses"]]
-        if d["verdict"] != "attributed" or len(rows) < 2:
+        """The verdict d checked on simulations where a gap shows. The emulation adds an effect's
+        change measured at the base set to the determined model; with factors far from the base set
+        that change can be another (record 14-02, confinement at 0.51 with cohesion 0.78: softening
+        z 6.9 emulated, 0.1 simulated), which swapped prestress and confinement, and it can keep the
+        true effect from explaining at all (the same record once the friction factor was held:
+        confinement's best emulated fit, at u 1.0, missed the explains limit). So the best
+        `confirm_hypotheses` effects by the emulated loss, explaining or not, are each simulated at
+        their fitted magnitude with the factors the record needs there; each signature is corrected
+        to pass through its simulation (confounding.corrected_signature) and fitted again. The rule
+        is the emulation's on the corrected signatures: the best explaining one by loss is
+        attributed, with its Akaike weight among them and its magnitude's interval; none
+        explaining: 'unexplained'. Whether there is a gap stays the emulation's (no simulation on a
+        record without one)."""
+        n = self.cfg["confirm_hypotheses"]
+        if d["verdict"] == "no gap" or n == 0:
             return d
-        nothing = np.zeros(len(self.feats))
-        for c in rows:
-            e, u = c["effect"], c["magnitude"]
+        fits = {e: dg.fit_effect(x, s, g, penalty=prior[e]) for e, g in sigs.items()}   # (u, chi2, nll)
+        loss = {e: f[2] + prior[e](f[0]) for e, f in fits.items()}
+        rows, corrected, nothing = [], {}, np.zeros(len(self.feats))
+        for e in sorted(loss, key=loss.get)[:n]:
+            u = fits[e][0]
             xs = self.simulated(name, e, u, model(self.s_q(e, u)[0], nothing)[2])
-            c["simulated_loss"] = dg.misfit(x, s, lambda _, xs=xs, e=e, u=u: (xs, sigs[e](u)[1]), u)[1] + c.pop("penalty")
-        rows.sort(key=lambda c: c["simulated_loss"])
-        loss = np.array([c["simulated_loss"] for c in rows])
-        w = np.exp(-0.5 * (loss - loss[0]))
-        b = rows[0]
-        interval = d["magnitude_interval"] if b["effect"] == d["effect"] else dg.magnitude_interval(
-            x, s, sigs[b["effect"]], b["magnitude"], penalty=prior[b["effect"]] if prior else None)
-        return {**d, "effect": b["effect"], "magnitude": b["magnitude"], "confidence": float(w[0] / w.sum()),
-                "magnitude_interval": interval, "emulated_choice": d["effect"], "confirmation": rows}
+            g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
+            v, _, nll = dg.fit_effect(x, s, g, penalty=prior[e])
+            ok, z = dg.explains(x, s, g, v, d["limits"])
+            rows.append({"effect": e, "magnitude": u, "emulated_loss": loss[e],
+                         "simulated_loss": dg.misfit(x, s, g, u)[1] + prior[e](u),   # at the simulated point itself
+                         "corrected_magnitude": v, "loss": nll + prior[e](v), "explains": ok, "max_residual_z": z})
+        explaining = sorted((c for c in rows if c["explains"]), key=lambda c: c["loss"])
+        out = {**d, "emulated_choice": d["effect"], "emulated_verdict": d["verdict"]}
+        if not explaining:
+            out.update(verdict="unexplained", effect=None, magnitude=None, confidence=0.0)
+            out.pop("magnitude_interval", None)
+        else:
+            b = explaining[0]
+            w = np.exp(-0.5 * (np.array([c["loss"] for c in explaining]) - b["loss"]))
+            out.update(verdict="attributed", effect=b["effect"], magnitude=b["corrected_magnitude"], confidence=float(w[0] / w.sum()),
+                       magnitude_interval=dg.magnitude_interval(x, s, corrected[b["effect"]], b["corrected_magnitude"],
+                                                                  penalty=prior[b["effect"]]))
+        out["confirmation"] = rows
+        return out
 
     def simulated(self, name, effect, u, logk):
         """Means of record `name`'s model with log factors logk and `effect` at u in it: the regimes
