@@ -432,7 +432,9 @@ def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chos
          "parameter_coverage_with_unrevealed": 1.0, "median_log_width_with_unrevealed": 0.1, "cases_all_parameters_covered": 1.0,
          "top1_accuracy": 1.0, "revealable_effect_cases": 1, "null_false_attributions": 0, "null_cases": 0,
          "parameter_only_false_attributions": 0, "parameter_only_cases": 0, "without_determination_false": 0,
-         "per_case": [case, {**case, "name": "c-01", "emulated_choice": "prestress"}]}
+         "per_case": [case, {**case, "name": "c-01", "emulated_choice": "prestress"},
+                      {**case, "name": "c-02", "verdict": "unexplained", "found": None, "found_magnitude": None}]}
     rows = [r for r in scores_markdown(s).splitlines() if r.startswith("| c-0")]
     assert "prestress (0.82; 95 %: 0.70-0.90; emulated: confinement)" in rows[0]
     assert "emulated" not in rows[1]
+    assert "| - (emulated: confinement) |" in rows[2]   # attributed by the emulation, explained by no simulation
