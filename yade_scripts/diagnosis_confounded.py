@@ -549,9 +549,12 @@ def scores_markdown(s):
         eff = f"{c['effect']} ({c['magnitude']:.2f})" if c["effect"] else "-"
         mi = c.get("found_magnitude_interval")
         other = c.get("emulated_choice") not in (None, c["found"])   # the simulations chose another effect than the emulation
-        found = (f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "")
-                 + (f"; emulated: {c['emulated_choice']}" if other else "") + ")" if c["found"]
-                 else "-" + (f" (emulated: {c['emulated_choice']})" if other else ""))   # the simulations explained by none
+        emulated = f"emulated: {c['emulated_choice']}" if other else ""
+        if c["found"]:
+            found = f"{c['found']} ({c['found_magnitude']:.2f}" + (f"; 95 %: {mi[0]:.2f}-{mi[1]:.2f}" if mi else "") \
+                + (f"; {emulated}" if emulated else "") + ")"
+        else:   # no effect found; where the emulation had attributed one, the simulations explained by none
+            found = "-" + (f" ({emulated})" if emulated else "")
         held = c.get("targets_held") or {}
         verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "") \
             + "".join(f"; {q} out of reach, {p} held" for q, p in held.items())
