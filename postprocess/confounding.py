@@ -84,16 +84,19 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
         def moved(k):
             return f_d + J_f @ (k - logk_d), logq_d + J_q @ (k - logk_d)
 
-    def at(R, S_f):
+    def at(R, S_f, shift=None, k=None):
+        """shift: k -> a change of the targets added to their ratio R (an effect's change as its
+        simulations showed it; none where None); k: the log factors to evaluate at, not solved for."""
         R = np.asarray(R, float)
-        k = None
-        if base is None and np.all(R > 0):   # the linear model's exact answer, if the bounds allow it
+        dq = (lambda k: 0.0) if shift is None else shift
+        if k is None and base is None and np.all(R > 0) and shift is None:   # the linear model's exact answer, if the bounds allow it
             k = parameters(logk_d, J_q, np.log(q_record), logq_d, np.log(R))
-        if k is None or np.any((k < lo) | (k > hi)):
-            k = least_squares(lambda k: weight * (np.exp(moved(k)[1]) * R - q_record) / sd_q, start, bounds=(lo, hi),
+            k = None if np.any((k < lo) | (k > hi)) else k
+        if k is None:
+            k = least_squares(lambda k: weight * (np.exp(moved(k)[1]) * R + dq(k) - q_record) / sd_q, start, bounds=(lo, hi),
                               method="trf", xtol=1e-12, ftol=1e-12).x
         f, logq = moved(k)
-        return f + S_f, np.exp(logq) * R, k
+        return f + S_f, np.exp(logq) * R + dq(k), k
     return at
 
 
@@ -110,6 +113,15 @@ def prior_on_magnitude(factors_at, sd, grid=21):
     us = np.linspace(0.0, 1.0, grid)
     pen = [factor_penalty(factors_at(u), sd) for u in us]
     return lambda u: float(np.interp(u, us, pen))
+
+
+def corrected_penalty(penalty, u_star, at_star):
+    """A magnitude's penalty u -> penalty(u) made to pass through at_star at u_star (the penalty of
+    the factors a simulation there settled on), the change scaled by u / u_star as the signature's."""
+    if u_star <= 1e-6:
+        return penalty
+    delta = at_star - penalty(u_star)
+    return lambda u: penalty(u) + delta * (u / u_star)
 
 
 def corrected_signature(sig, u_star, simulated):

@@ -143,7 +143,8 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
     pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), J_q, {"sensitivity": {"magnitudes": [1.0]}}
     pl.det_cfg = {"bounds": [0.05, 5.0]}
     pl.S_q = S_q
-    pl.cfg = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0}
+    pl.cfg = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0,
+              "confirm_refinements": 0}
     pl.base_macro = {q: [1.0] for q in ("peak_tau", "mu", "ft")}
     return pl
 
@@ -400,6 +401,45 @@ def test_an_effect_the_emulation_keeps_from_explaining_is_attributed_once_its_si
     only_false = _verdict(_simulating_pipeline({"false": false}, with_effect, ran, 2), 12.05)
     assert only_false["emulated_verdict"] == "attributed" and only_false["verdict"] == "unexplained"
     assert only_false["effect"] is None and not only_false["confirmation"][0]["explains"]
+
+
+def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_factors_its_target_checks_settle_on():
+    """An effect subtracts 0.6 u from the friction slope (the base set's 1 to 0.4 at u = 1, a ratio
+    of 0.4 to the emulation), adds 0.5 u times the friction factor to the peak (a boost through
+    friction, as confinement's) and moves regime a by +4 u. The record: cohesion and friction
+    factors 0.8 with the effect at 1, so peak 1.2, slope 0.2, a = 14. The emulation meets them with
+    cohesion 1.2 / 1.5 = 0.8 and friction 0.2 / 0.4 = 0.5, where the simulated slope is
+    0.5 - 0.6 = -0.1, 15 sd off, and the peak 1.05: without a refinement the record is
+    'unexplained'. Stepped on the checks' targets (the effect's change of them a shift, linear in
+    the log factors through the base set and each check), the factors reach the truth's within a
+    few checks, the regimes are simulated there and the effect is attributed at u 1."""
+    from postprocess import diagnosis as dg
+    mean = np.array([10.0, 5.0])
+    sig = {"subtracts": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
+    ran = []
+    pl = _simulating_pipeline(sig, {"subtracts": 14.0}, ran, 1)
+    pl.S_q = {"subtracts": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.5, 0.4, 1.0]), np.zeros(3))]}
+
+    class Tests:   # the true map, in factors of the base set's targets (all 1)
+        @staticmethod
+        def run(mats, label, effect):
+            ran.append(f"targets {effect[0]}")
+            c, f, t = mats[0]["cohesion"] / 5.4, mats[0]["friction"] / 0.43, mats[0]["ft"] / 2.65
+            q = {"peak_tau": c + 0.5 * effect[1] * f, "mu": f - 0.6 * effect[1], "ft": t}
+            return [{k: [v] * 4 for k, v in q.items()}]
+    pl.tests = Tests()
+    record = {"name": "r", "values": {"a": 14.0, "b": 5.0}, "noise": {}}
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
+    q_rec = np.array([1.2, 0.2, 1.0])
+    pl.cfg["confirm_refinements"] = 0
+    assert pl.diagnose(record, r, q_rec)[0]["verdict"] == "unexplained"
+    pl.cfg["confirm_refinements"] = 4
+    d = pl.diagnose(record, r, q_rec)[0]
+    assert d["verdict"] == "attributed" and d["effect"] == "subtracts"
+    (row,) = d["confirmation"]
+    assert 2 <= row["target_checks"] <= 5
+    assert row["factors"]["cohesion"] == pytest.approx(0.8, rel=0.01) and row["factors"]["friction"] == pytest.approx(0.8, rel=0.01)
+    assert d["magnitude"] == pytest.approx(1.0, abs=0.02)
 
 
 def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need():

@@ -341,6 +341,7 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"specimens": 2.5}, "specimens"),
     ({"factor_prior_sd": 0.0}, "factor_prior_sd"),
     ({"confirm_hypotheses": 9}, "confirm_hypotheses"),
+    ({"confirm_refinements": -1}, "confirm_refinements"),
     ({"diagnosis_overrides": {"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["onset_tau"]}]}},
      "further_specimens[0].features"),   # compared on the main specimen already
     ({"diagnosis_overrides": {"seed": [1, 2]}}, "seed"),

@@ -54,6 +54,7 @@ from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 MAGNITUDE_GRID = 21    # magnitudes tried per effect: the band of unrevealed effects, the attributed one's interval
 PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
 EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
+REFINE_STEP = 0.02     # log factors: a smaller step of a hypothesis' factors is not checked (seed scatter of the targets ~2-4 %)
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
     "name": text(), "determine": text(), "diagnosis": text(),
@@ -66,6 +67,7 @@ SCHEMA = {
     "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
     "factor_prior_sd": number(0.01, 5.0),   # how far a record's link factors sit from the base set's (log, 1 sd)
     "confirm_hypotheses": integer(0, 8),   # effects simulated where a gap shows, the verdict made on their corrected signatures (0: the emulation's)
+    "confirm_refinements": integer(0, 4),   # further checks of such an effect's targets, its factors stepped to meet them
     # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
     # left after determination on the specimens that have them at full size)
     "diagnosis_overrides": optional(map_of(text(), anything), {}),
@@ -209,13 +211,16 @@ class Pipeline:
         rows, corrected, nothing = [], {}, np.zeros(len(self.feats))
         for e in sorted(loss, key=loss.get)[:n]:
             u = fits[e][0]
-            xs = self.simulated(name, e, u, model(self.s_q(e, u)[0], nothing)[2])
+            k, xs, runs = self.determined_with(name, e, u, model, x, s)
             g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
-            v, _, nll = dg.fit_effect(x, s, g, penalty=prior[e])
+            pen = cf.corrected_penalty(prior[e], u, cf.factor_penalty(k, self.cfg["factor_prior_sd"]))
+            v, _, nll = dg.fit_effect(x, s, g, penalty=pen)
             ok, z = dg.explains(x, s, g, v, d["limits"])
-            rows.append({"effect": e, "magnitude": u, "emulated_loss": loss[e],
-                         "simulated_loss": dg.misfit(x, s, g, u)[1] + prior[e](u),   # at the simulated point itself
-                         "corrected_magnitude": v, "loss": nll + prior[e](v), "explains": ok, "max_residual_z": z})
+            rows.append({"effect": e, "magnitude": u, "emulated_loss": loss[e], "target_checks": runs,
+                         "factors": dict(zip(det.PARAMETERS, np.exp(k).tolist())),   # those simulated
+                         "simulated_loss": dg.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
+                         "corrected_magnitude": v, "loss": nll + pen(v), "explains": ok, "max_residual_z": z})
+            prior = {**prior, e: pen}
         explaining = sorted((c for c in rows if c["explains"]), key=lambda c: c["loss"])
         out = {**d, "emulated_choice": d["effect"], "emulated_verdict": d["verdict"]}
         if not explaining:
@@ -230,16 +235,56 @@ class Pipeline:
         out["confirmation"] = rows
         return out
 
-    def simulated(self, name, effect, u, logk):
-        """Means of record `name`'s model with log factors logk and `effect` at u in it: the regimes
-        over the library's seeds (those of the determined set's runs), then the targets over the
-        determination's."""
+    def determined_with(self, name, effect, u, model, x, s):
+        """The factors that meet record `name`'s targets (x, s: the record's values and scatter,
+        the targets last) with `effect` at u in the model, found on simulations of the targets: first
+        at the emulation's factors (the effect's ratio of the targets at the base set), then up to
+        `confirm_refinements` steps. The effect's change of the targets is taken as a shift D(k),
+        not a ratio: confinement at 0.75 takes the friction slope from 0.75 to 0.14 at the base set
+        and from 1.00 to 0.39 at friction factor 1.84, about the same subtraction, where the ratio
+        (0.18 against 0.39) sends the friction factor to its bound. D is linear in k, through its
+        value at the base set (the library's S_q) and each simulated point (Broyden's update, as
+        the determination's search): its confinement boost of the peak shrinks with the friction
+        factor. The regimes are then simulated at the checked point nearest the targets.
+        -> (log factors, their simulated regimes and targets, target checks)."""
+        nothing, nf = np.zeros(len(self.feats)), len(self.feats)
+        R = self.s_q(effect, u)[0]
+        k_prev = np.zeros(3)
+        D_prev = model(R, nothing, k=k_prev)[1] - model(np.ones(3), nothing, k=k_prev)[1]   # at the base set
+        G = np.zeros((3, 3))
+        k = model(R, nothing)[2]
+        checks = [(k, self.targets_with(name, effect, u, k))]
+        for _ in range(self.cfg["confirm_refinements"]):
+            D = checks[-1][1] - model(np.ones(3), nothing, k=k)[1]   # the effect's change of the targets at k
+            dk = k - k_prev
+            if dk @ dk > 1e-12:
+                G = G + np.outer(D - D_prev - G @ dk, dk) / (dk @ dk)
+            k_prev, D_prev = k, D
+            k_next = model(np.ones(3), nothing, shift=lambda kk, D=D, k0=k, G=G: D + G @ (kk - k0))[2]
+            if np.max(np.abs(k_next - k)) < REFINE_STEP:
+                break
+            k = k_next
+            checks.append((k, self.targets_with(name, effect, u, k)))
+        best, q = min(checks, key=lambda c: float(np.sum(((x[nf:] - c[1]) / s[nf:]) ** 2)))
+        return best, np.concatenate([self.regimes_with(name, effect, u, best), q]), len(checks)
+
+    def targets_with(self, name, effect, u, logk):
+        """The determination's targets (means over its seeds) of record `name`'s model with log
+        factors logk and `effect` at u in it."""
+        mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
+        (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets at factors "
+                              + " / ".join(f"{v:.3f}" for v in np.exp(logk)), (effect, u))
+        q = np.array([np.mean(m[q]) for q in det.QUANTITIES])
+        print(f"{name}: {effect} at {u:.2f}: " + ", ".join(f"{n} {v:.3f}" for n, v in zip(det.QUANTITIES, q)), flush=True)
+        return q
+
+    def regimes_with(self, name, effect, u, logk):
+        """The regimes (means over the library's seeds, those of the determined set's runs) of record
+        `name`'s model with log factors logk and `effect` at u in it."""
         mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
         runs = [self.lib.add_effect(self.lib.case_of(mat, seed, "confirmed"), effect, u) for seed in self.lib.base_seeds]
         self.lib.run(runs, f"{name}: {effect} at {u:.2f}, simulated")
-        f, _ = dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)
-        (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets", (effect, u))
-        return np.concatenate([f, [np.mean(m[q]) for q in det.QUANTITIES]])
+        return dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
 
     def projected(self, library, model, with_targets=False):
         """The library's seed sd and each effect's signature after determination (library: its
