@@ -478,3 +478,10 @@ def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chos
     assert "prestress (0.82; 95 %: 0.70-0.90; emulated: confinement)" in rows[0]
     assert "emulated" not in rows[1]
     assert "| - (emulated: confinement) |" in rows[2]   # attributed by the emulation, explained by no simulation
+    assert "Effects simulated" not in scores_markdown(s)
+    s["per_case"][2]["confirmation"] = [{"effect": "confinement", "magnitude": 0.75, "target_checks": 3,
+                                         "factors": {"cohesion": 0.659, "friction": 1.109, "ft": 1.322}, "emulated_loss": 41.1,
+                                         "simulated_loss": 21.8, "loss": 21.8, "corrected_magnitude": 0.75,
+                                         "max_residual_z": 5.94, "explains": False}]
+    (row,) = [r for r in scores_markdown(s).splitlines() if r.startswith("| c-02 | confinement")]
+    assert row == "| c-02 | confinement | 0.75 | 3 | 0.659 / 1.109 / 1.322 | 41.1 / 21.8 / 21.8 (0.75) | 5.94 | False |"

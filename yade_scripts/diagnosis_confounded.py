@@ -604,7 +604,24 @@ def scores_markdown(s):
         verdict = c["verdict"] + (f" (targets not met: {', '.join(c['targets_not_met'])})" if c.get("targets_not_met") else "") \
             + "".join(f"; {q} out of reach, {p} held" for q, p in held.items())
         lines.append(f"| {c['name']} | {c['kind']} | {tf} | {eff} | {c.get('revealable', False)} | {verdict} | {found} | {df} | {iv} | {ivu} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + confirmation_markdown(s["per_case"])) + "\n"
+
+
+def confirmation_markdown(cases):
+    """Per record with a gap, the effects simulated to make the verdict: at which magnitude and
+    factors (those its target checks settled on), their loss and whether they explain."""
+    rows = [(c["name"], h) for c in cases for h in c.get("confirmation", [])]
+    if not rows:
+        return []
+    return ["", "Effects simulated where a gap showed: each at its fitted magnitude, with the factors C / mu / ft that "
+            "its checks of the targets settled on; loss (-2 log-likelihood plus the prior's penalty) emulated, at the "
+            "simulation, and refitted on the signature corrected through it.", "",
+            "| case | effect | u | target checks | factors simulated | loss emulated / simulated / refitted (u) | largest residual z | explains |",
+            "|---|---|---|---|---|---|---|---|",
+            *[f"| {n} | {h['effect']} | {h['magnitude']:.2f} | {h.get('target_checks', 1)} | "
+              + (" / ".join(f"{h['factors'][p]:.3f}" for p in det.PARAMETERS) if h.get("factors") else "-")
+              + f" | {h['emulated_loss']:.1f} / {h['simulated_loss']:.1f} / {h['loss']:.1f} ({h['corrected_magnitude']:.2f}) | "
+              f"{h['max_residual_z']:.2f} | {h['explains']} |" for n, h in rows]]
 
 
 def power_markdown(s):
@@ -724,6 +741,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
                        "found_magnitude": results[a["name"]]["magnitude"],
                        "found_magnitude_interval": results[a["name"]].get("magnitude_interval"),
                        "emulated_choice": results[a["name"]].get("emulated_choice"),
+                       "confirmation": results[a["name"]].get("confirmation", []),
                        "determined": results[a["name"]]["factors"],
                        "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
                        "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
