@@ -195,11 +195,10 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     assert r["interval"]["friction"][1] > 2 * hi_s[1]   # the search's J would have made it far too narrow
 
 
-def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude(monkeypatch):
-    """An effect attributed at u 0.5 with a magnitude interval [0.3, 0.7]: the factors are solved with
-    its change of the targets at 0.5 taken out, and their interval reaches the factors solved at
-    either end, widened by the targets' scatter (record 13-04: plate friction found at 0.93, true
-    0.99, where mu's log change is 2 per unit magnitude)."""
+def _attributed_record(monkeypatch, confirmation=()):
+    """run_record on a stub whose diagnosis attributes effect e at u 0.5 (interval [0.3, 0.7]; the
+    effect's change of the log targets S u, J_q fixed) with these confirmation rows. -> (the
+    record's result, u -> the emulated log factors, their interval half-widths)."""
     from postprocess import determination as det
     from yade_scripts import determine
     from postprocess import confounding as cf
@@ -219,17 +218,43 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
                                     "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
-                                    "features": ["a"]}, {}, model)
+                                    "features": ["a"], "confirmation": list(confirmation)}, {}, model)
     pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: (np.zeros(3), np.zeros(3))
     r, _ = pl.run_record({"name": "r", "specimens": 3})
     _, _, sd = det.intervals(J_q, np.zeros(3), sd_logq, dof)
-    half = 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
-    at = {u: -np.linalg.solve(J_q, u * S) for u in (0.3, 0.5, 0.7)}   # the ratio log-linear in u between positive ones
+    return r, lambda u: -np.linalg.solve(J_q, u * S), 3.182446 * sd   # Student's 97.5 % quantile, 3 dof
+
+
+def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude(monkeypatch):
+    """An effect attributed at u 0.5 with a magnitude interval [0.3, 0.7]: the factors are solved with
+    its change of the targets at 0.5 taken out, and their interval reaches the factors solved at
+    either end, widened by the targets' scatter (record 13-04: plate friction found at 0.93, true
+    0.99, where mu's log change is 2 per unit magnitude)."""
+    from postprocess import determination as det
+    r, at, half = _attributed_record(monkeypatch)   # the ratio log-linear in u between positive ones
     for j, p in enumerate(det.PARAMETERS):
-        assert r["factors"][p] == pytest.approx(np.exp(at[0.5][j]))
-        ends = sorted([at[0.3][j], at[0.7][j]])
+        assert r["factors"][p] == pytest.approx(np.exp(at(0.5)[j]))
+        ends = sorted([at(0.3)[j], at(0.7)[j]])
         assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
     assert np.log(r["interval"]["friction"][1] / r["interval"]["friction"][0]) > 2 * half[1] + 1.0   # the magnitude's share
+
+
+def test_an_attributed_effect_simulated_gives_the_factors_its_target_checks_settled_on(monkeypatch):
+    """The same record, with the attributed effect simulated at u 0.5 and its target checks settled on
+    factors e^(0.1, -0.2, 0) times the emulation's: those are the record's factors, and the interval's
+    ends move by the same log difference scaled by u / 0.5 (none at u = 0, where the determination's
+    own factors are simulated); a simulated other effect changes nothing."""
+    from postprocess import determination as det
+    _, at, _ = _attributed_record(monkeypatch)
+    d = np.array([0.1, -0.2, 0.0])
+    row = {"effect": "e", "magnitude": 0.5, "factors": dict(zip(det.PARAMETERS, np.exp(at(0.5) + d)))}
+    plain, _, half = _attributed_record(monkeypatch, [{**row, "effect": "other"}])
+    r, _, _ = _attributed_record(monkeypatch, [row, {**row, "effect": "other", "factors": dict(zip(det.PARAMETERS, [9.0] * 3))}])
+    for j, p in enumerate(det.PARAMETERS):
+        assert plain["factors"][p] == pytest.approx(np.exp(at(0.5)[j]))
+        assert r["factors"][p] == pytest.approx(np.exp(at(0.5)[j] + d[j]))
+        ends = sorted([at(0.3)[j] + 0.6 * d[j], at(0.7)[j] + 1.4 * d[j]])
+        assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
 
 
 def test_an_unexplained_record_widens_its_factors_by_every_effect_at_every_magnitude():

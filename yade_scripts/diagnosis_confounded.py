@@ -360,11 +360,21 @@ class Pipeline:
         verdict, sigs, model = self.diagnose(rec, r, np.array([target[q] for q in det.QUANTITIES]))
         attributed = verdict["verdict"] == "attributed"
 
-        def solved(u):
+        def emulated(u):
             """The log factors with the attributed effect at u taken out of the targets, within the
             determination's bounds (the model's: a linear step out of them is no answer)."""
             R = self.s_q(verdict["effect"], u)[0] if attributed else np.ones(3)
             return model(R, np.zeros(len(self.feats)))[2]
+        # where the attributed effect was simulated, its target checks settled on factors that meet the
+        # record's targets with it at u_s: the emulation's pass through them, the difference scaled by
+        # u / u_s as its signature's (at u = 0 the determination's own, simulated, factors stay)
+        sim = next((h for h in verdict.get("confirmation", []) if h["effect"] == verdict["effect"] and h.get("factors")), None)
+        u_s = sim["magnitude"] if sim else 0.0
+        delta = np.log([sim["factors"][p] for p in det.PARAMETERS]) - emulated(u_s) if sim and u_s > 1e-6 else np.zeros(3)
+        log_bounds = np.log(self.det_cfg["bounds"])
+
+        def solved(u):
+            return np.clip(emulated(u) + delta * (u / u_s if u_s > 1e-6 else 0.0), *log_bounds)
         logk = solved(verdict["magnitude"])
         # the factors over the attributed magnitude's interval: its uncertainty carries into theirs
         over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], MAGNITUDE_GRID)]) \
