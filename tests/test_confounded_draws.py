@@ -240,20 +240,19 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
 
 
 def test_an_attributed_effect_simulated_gives_the_factors_its_target_checks_settled_on(monkeypatch):
-    """The same record, with the attributed effect simulated at u 0.5 and its target checks settled on
-    factors e^(0.1, -0.2, 0) times the emulation's: those are the record's factors, and the interval's
-    ends move by the same log difference scaled by u / 0.5 (none at u = 0, where the determination's
-    own factors are simulated); a simulated other effect changes nothing."""
+    """The same record, with the attributed effect simulated at u 0.4 and its target checks settled on
+    log factors k_s = (0.3, -0.5, 0.1): the record's factors (at u 0.5) and their interval (over u
+    in [0.3, 0.7]) follow the secant from the determination's factors at u = 0 (here 0) to k_s,
+    k_s u / 0.4, not the emulation's curve; a simulated other effect changes nothing."""
     from postprocess import determination as det
-    _, at, _ = _attributed_record(monkeypatch)
-    d = np.array([0.1, -0.2, 0.0])
-    row = {"effect": "e", "magnitude": 0.5, "factors": dict(zip(det.PARAMETERS, np.exp(at(0.5) + d)))}
-    plain, _, half = _attributed_record(monkeypatch, [{**row, "effect": "other"}])
+    k_s = np.array([0.3, -0.5, 0.1])
+    row = {"effect": "e", "magnitude": 0.4, "factors": dict(zip(det.PARAMETERS, np.exp(k_s)))}
+    plain, at, half = _attributed_record(monkeypatch, [{**row, "effect": "other"}])
     r, _, _ = _attributed_record(monkeypatch, [row, {**row, "effect": "other", "factors": dict(zip(det.PARAMETERS, [9.0] * 3))}])
     for j, p in enumerate(det.PARAMETERS):
         assert plain["factors"][p] == pytest.approx(np.exp(at(0.5)[j]))
-        assert r["factors"][p] == pytest.approx(np.exp(at(0.5)[j] + d[j]))
-        ends = sorted([at(0.3)[j] + 0.6 * d[j], at(0.7)[j] + 1.4 * d[j]])
+        assert r["factors"][p] == pytest.approx(np.exp(k_s[j] * 0.5 / 0.4))
+        ends = sorted([k_s[j] * 0.3 / 0.4, k_s[j] * 0.7 / 0.4])
         assert r["interval"][p] == pytest.approx([np.exp(ends[0] - half[j]), np.exp(ends[1] + half[j])], rel=1e-6)
 
 

@@ -365,16 +365,18 @@ class Pipeline:
             determination's bounds (the model's: a linear step out of them is no answer)."""
             R = self.s_q(verdict["effect"], u)[0] if attributed else np.ones(3)
             return model(R, np.zeros(len(self.feats)))[2]
-        # where the attributed effect was simulated, its target checks settled on factors that meet the
-        # record's targets with it at u_s: the emulation's pass through them, the difference scaled by
-        # u / u_s as its signature's (at u = 0 the determination's own, simulated, factors stay)
+        # where the attributed effect was simulated, its target checks settled on factors k_s that meet
+        # the record's targets with it at u_s: the factors are then the secant in u from the
+        # determination's (u = 0) to k_s, both simulated, not the emulation's curve, whose ratio can be
+        # far off (14-02: friction factor 1.71 emulated at confinement 0.65, 0.87 from the checks)
         sim = next((h for h in verdict.get("confirmation", []) if h["effect"] == verdict["effect"] and h.get("factors")), None)
-        u_s = sim["magnitude"] if sim else 0.0
-        delta = np.log([sim["factors"][p] for p in det.PARAMETERS]) - emulated(u_s) if sim and u_s > 1e-6 else np.zeros(3)
-        log_bounds = np.log(self.det_cfg["bounds"])
+        if sim and sim["magnitude"] > 1e-6:
+            k_0, k_s, u_s = emulated(0.0), np.log([sim["factors"][p] for p in det.PARAMETERS]), sim["magnitude"]
 
-        def solved(u):
-            return np.clip(emulated(u) + delta * (u / u_s if u_s > 1e-6 else 0.0), *log_bounds)
+            def solved(u):   # within the bounds, as the emulation's
+                return np.clip(k_0 + (k_s - k_0) * (u / u_s), *np.log(self.det_cfg["bounds"]))
+        else:
+            solved = emulated
         logk = solved(verdict["magnitude"])
         # the factors over the attributed magnitude's interval: its uncertainty carries into theirs
         over_u = np.array([solved(u) for u in np.linspace(*verdict["magnitude_interval"], MAGNITUDE_GRID)]) \
