@@ -13,7 +13,8 @@ the model compared (postprocess.confounding.bounded_model) also passes through t
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
 The verdict rule is postprocess.diagnosis' with these projected signatures; where a gap shows, the
-best effects are simulated at their fitted point and the rule is applied again to their signatures
+best effects are simulated at their fitted magnitude, with factors found on simulations of the
+targets under each (Pipeline.determined_with), and the rule is applied again to their signatures
 corrected through those simulations (Pipeline.confirmed), where the emulation's additive changes
 can be wrong. An attributed effect is
 then taken out of the targets and the parameters solved again: inside the bounds
@@ -197,7 +198,8 @@ class Pipeline:
         true effect from explaining at all (the same record once the friction factor was held:
         confinement's best emulated fit, at u 1.0, missed the explains limit). So the best
         `confirm_hypotheses` effects by the emulated loss, explaining or not, are each simulated at
-        their fitted magnitude with the factors the record needs there; each signature is corrected
+        their fitted magnitude with the factors the record needs there (determined_with: found on
+        simulations of the targets); each signature is corrected
         to pass through its simulation (confounding.corrected_signature) and fitted again. The rule
         is the emulation's on the corrected signatures: the best explaining one by loss is
         attributed, with its Akaike weight among them and its magnitude's interval; none
@@ -274,9 +276,9 @@ class Pipeline:
         mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
         (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets at factors "
                               + " / ".join(f"{v:.3f}" for v in np.exp(logk)), (effect, u))
-        q = np.array([np.mean(m[q]) for q in det.QUANTITIES])
-        print(f"{name}: {effect} at {u:.2f}: " + ", ".join(f"{n} {v:.3f}" for n, v in zip(det.QUANTITIES, q)), flush=True)
-        return q
+        means = np.array([np.mean(m[q]) for q in det.QUANTITIES])
+        print(f"{name}: {effect} at {u:.2f}: " + ", ".join(f"{q} {v:.3f}" for q, v in zip(det.QUANTITIES, means)), flush=True)
+        return means
 
     def regimes_with(self, name, effect, u, logk):
         """The regimes (means over the library's seeds, those of the determined set's runs) of record
