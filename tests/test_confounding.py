@@ -145,3 +145,13 @@ def test_a_signature_corrected_through_its_simulation_passes_through_it_and_keep
     assert g(1.0)[0] == pytest.approx([14.0, 5.0])
     assert g(0.75)[1] == pytest.approx(sig(0.75)[1])
     assert cf.corrected_signature(sig, 0.0, [99.0, 99.0]) is sig
+
+
+def test_a_penalty_corrected_through_the_simulated_factors_passes_through_them_and_keeps_u_0():
+    """The emulated penalty is 4 u^2; the factors a hypothesis' checks settled on at u 0.5 have
+    penalty 3 (the emulation's there: 1): corrected, 4 u^2 + 4 u, so 3 at 0.5, 0 at u = 0 and 8 at 1;
+    a hypothesis at u = 0 keeps the emulation's."""
+    pen = lambda u: 4.0 * u ** 2
+    p = cf.corrected_penalty(pen, 0.5, 3.0)
+    assert p(0.0) == pytest.approx(0.0) and p(0.5) == pytest.approx(3.0) and p(1.0) == pytest.approx(8.0)
+    assert cf.corrected_penalty(pen, 0.0, 99.0) is pen
