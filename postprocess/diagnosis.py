@@ -255,7 +255,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
 
     prior: {effect: penalty(u)}, -2 log of a prior weight on each effect's magnitude (the factors it
     needs, confounding.prior_on_magnitude). It weighs between the effects that explain: each is
-    fitted again with its penalty and they are ranked by that loss. Whether a gap exists and which
+    fitted again with its penalty and they are ranked by that loss (where a gap shows, every effect
+    is, for the checks on simulations that rank them all). Whether a gap exists and which
     effects explain it stay the data's alone, so the verdict's kind never depends on the prior."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
@@ -270,15 +271,16 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
     d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,
          "limits": limits, "ranking": ranking, "effect": None, "magnitude": None, "confidence": 0.0,
          "gaps": [f for f, b in zip(features, named) if b] if gap else []}
+    if prior and gap:   # every effect, explaining or not: the simulated check ranks them all by this loss
+        for r in ranking:
+            u, _, n2 = fit_effect(x, s, signatures[r["effect"]], penalty=prior[r["effect"]])
+            pen = prior[r["effect"]](u)
+            r.update(prior_magnitude=u, penalty=pen, loss=n2 + pen)
     explaining = [r for r in ranking if r["explains"]]
     if not gap:
         d["verdict"] = "no gap"
     elif explaining:
         if prior:
-            for r in explaining:
-                u, _, n2 = fit_effect(x, s, signatures[r["effect"]], penalty=prior[r["effect"]])
-                pen = prior[r["effect"]](u)
-                r.update(prior_magnitude=u, penalty=pen, loss=n2 + pen)
             explaining.sort(key=lambda r: r["loss"])
         key, at = ("loss", "prior_magnitude") if prior else ("nll", "magnitude")
         w = np.exp(-0.5 * (np.array([r[key] for r in explaining]) - explaining[0][key]))

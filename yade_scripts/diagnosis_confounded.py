@@ -208,17 +208,15 @@ class Pipeline:
         n = self.cfg["confirm_hypotheses"]
         if d["verdict"] == "no gap" or n == 0:
             return d
-        fits = {e: dg.fit_effect(x, s, g, penalty=prior[e]) for e, g in sigs.items()}   # (u, chi2, nll)
-        loss = {e: f[2] + prior[e](f[0]) for e, f in fits.items()}
-        rows, corrected, nothing = [], {}, np.zeros(len(self.feats))
-        for e in sorted(loss, key=loss.get)[:n]:
-            u = fits[e][0]
+        rows, corrected = [], {}
+        for h in sorted(d["ranking"], key=lambda h: h["loss"])[:n]:   # each fitted with its prior by decide
+            e, u = h["effect"], h["prior_magnitude"]
             k, xs, runs = self.determined_with(name, e, u, model, x, s)
             g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
             pen = cf.corrected_penalty(prior[e], u, cf.factor_penalty(k, self.cfg["factor_prior_sd"]))
             v, _, nll = dg.fit_effect(x, s, g, penalty=pen)
             ok, z = dg.explains(x, s, g, v, d["limits"])
-            rows.append({"effect": e, "magnitude": u, "emulated_loss": loss[e], "target_checks": runs,
+            rows.append({"effect": e, "magnitude": u, "emulated_loss": h["loss"], "target_checks": runs,
                          "factors": dict(zip(det.PARAMETERS, np.exp(k).tolist())),   # those simulated
                          "simulated_loss": dg.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
                          "corrected_magnitude": v, "loss": nll + pen(v), "explains": ok, "max_residual_z": z})
