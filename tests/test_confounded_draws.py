@@ -400,6 +400,12 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
         dg.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
     assert rows["simulated"]["loss"] < rows["emulated"]["loss"]
     assert two["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
+    # the confidence: the attributed one's Akaike weight among the explaining simulated ones ('emulated',
+    # corrected through its 11.0 at u 0.5, refits near u 1 and still explains: about an even weight)
+    losses = np.array(sorted(h["loss"] for h in two["confirmation"] if h["explains"]))
+    w = np.exp(-0.5 * (losses - losses[0]))
+    assert len(losses) == 2 and two["confidence"] == pytest.approx(w[0] / w.sum())
+    assert rows["emulated"]["corrected_magnitude"] > 0.9
     ran.clear()
     assert _verdict(_simulating_pipeline(sigs, with_effect, ran, 2), 10.0)["verdict"] == "no gap" and ran == []
 
