@@ -141,7 +141,7 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
     pl = object.__new__(dc.Pipeline)
     pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
     pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), J_q, {"sensitivity": {"magnitudes": [1.0]}}
-    pl.det_cfg = {"bounds": [0.05, 5.0]}
+    pl.det_cfg = {"bounds": [0.05, 5.0], "tolerance": {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}}   # configs/determine.json
     pl.S_q = S_q
     pl.cfg = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0,
               "confirm_refinements": 0}
@@ -456,7 +456,9 @@ def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_fa
             ran.append(f"targets {effect[0]}")
             c, f, t = mats[0]["cohesion"] / 5.4, mats[0]["friction"] / 0.43, mats[0]["ft"] / 2.65
             q = {"peak_tau": c + 0.5 * effect[1] * f, "mu": f - 0.6 * effect[1], "ft": t}
+            checked.append(q)
             return [{k: [v] * 4 for k, v in q.items()}]
+    checked = []
     pl.tests = Tests()
     record = {"name": "r", "values": {"a": 14.0, "b": 5.0}, "noise": {}}
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
@@ -470,6 +472,14 @@ def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_fa
     assert 2 <= row["target_checks"] <= 5
     assert row["factors"]["cohesion"] == pytest.approx(0.8, rel=0.01) and row["factors"]["friction"] == pytest.approx(0.8, rel=0.01)
     assert d["magnitude"] == pytest.approx(1.0, abs=0.02)
+    # the checks stop at the first one that meets the targets within the determination's tolerances
+    met = [abs(q["peak_tau"] / 1.2 - 1) <= 0.05 and abs(q["mu"] - 0.2) <= 0.05 and abs(q["ft"] - 1) <= 0.05
+           for q in checked[-row["target_checks"]:]]
+    assert met[-1] and not any(met[:-1])
+    checked.clear()
+    pl.det_cfg["tolerance"] = {"peak_tau": 0.2, "mu": 0.35, "ft": 0.05}   # the emulation's point (1.05, -0.1) meets these
+    (row,) = pl.diagnose(record, r, q_rec)[0]["confirmation"]
+    assert row["target_checks"] == 1 and len(checked) == 1
 
 
 def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need():

@@ -239,7 +239,8 @@ class Pipeline:
         """The factors that meet record `name`'s targets (x, s: the record's values and scatter,
         the targets last) with `effect` at u in the model, found on simulations of the targets: first
         at the emulation's factors (the effect's ratio of the targets at the base set), then up to
-        `confirm_refinements` steps. The effect's change of the targets is taken as a shift D(k),
+        `confirm_refinements` steps, until a check meets the targets within the determination's
+        tolerances. The effect's change of the targets is taken as a shift D(k),
         not a ratio: confinement at 0.75 takes the friction slope from 0.75 to 0.14 at the base set
         and from 1.00 to 0.39 at friction factor 1.84, about the same subtraction, where the ratio
         (0.18 against 0.39) sends the friction factor to its bound. D is linear in k, through its
@@ -255,6 +256,8 @@ class Pipeline:
         k = model(R, nothing)[2]
         checks = [(k, self.targets_with(name, effect, u, k))]
         for _ in range(self.cfg["confirm_refinements"]):
+            if self.meets_targets(checks[-1][1], x[nf:]):   # as the determination stops (15-04: a further step overshot the slope)
+                break
             D = checks[-1][1] - model(np.ones(3), nothing, k=k)[1]   # the effect's change of the targets at k
             dk = k - k_prev
             if dk @ dk > 1e-12:
@@ -267,6 +270,11 @@ class Pipeline:
             checks.append((k, self.targets_with(name, effect, u, k)))
         best, q = min(checks, key=lambda c: float(np.sum(((x[nf:] - c[1]) / s[nf:]) ** 2)))
         return best, np.concatenate([self.regimes_with(name, effect, u, best), q]), len(checks)
+
+    def meets_targets(self, simulated, target):
+        """Whether simulated target means meet the record's targets within the determination's tolerances."""
+        fit = det.misfit(dict(zip(det.QUANTITIES, simulated)), dict(zip(det.QUANTITIES, target)), self.det_cfg["tolerance"])
+        return all(f["within"] for f in fit.values())
 
     def targets_with(self, name, effect, u, logk):
         """The determination's targets (means over its seeds) of record `name`'s model with log
