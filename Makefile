@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded determine predict resolution check-signatures worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict resolution check-signatures worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -45,6 +45,9 @@ validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<in
 
 validate-confounded: setup     ## parameter offsets + hidden effects, determination in the loop: make validate-confounded SEED=<int> N=<int> [CONFIG=...]
 	$(PY) -m yade_scripts.diagnose confounded $(SEED) $(N) $(or $(CONFIG),configs/confounded-validation.json)
+
+validate-confounded-pooled:     ## the scores of every finished confounded validation together, each rate with its 95 % interval
+	$(PY) -m yade_scripts.diagnose pooled
 
 RECORD ?= paper-wc0.6
 determine: setup materials     ## link parameters from a record: make determine RECORD=<name>

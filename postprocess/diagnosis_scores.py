@@ -2,10 +2,20 @@
 the data alone) and the diagnosis' verdicts: every way to be wrong is counted (pure numpy).
 
 Right answers: a revealable library effect attributed to itself; a revealable out-of-library
-effect "unexplained"; anything the data cannot reveal (and every null case) "no gap"."""
+effect "unexplained"; anything the data cannot reveal (and every null case) "no gap". A rate's
+interval is the binomial's exact one (SciPy's beta quantiles)."""
 from collections import Counter
 
 import numpy as np
+from scipy import stats
+
+
+def binomial_interval(k, n, level=0.95):
+    """Clopper-Pearson interval of a rate k of n ([0, 1] for n = 0): exact, never narrower than the data allow."""
+    a = 1.0 - level
+    lo = float(stats.beta.ppf(a / 2, k, n - k + 1)) if k > 0 else 0.0
+    hi = float(stats.beta.ppf(1 - a / 2, k + 1, n - k)) if k < n else 1.0
+    return [lo, hi]
 
 
 def truth_label(k):

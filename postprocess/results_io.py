@@ -1,6 +1,7 @@
 """Small helpers for writing results safely: atomic writes, never a silent overwrite."""
 import json
 import os
+import subprocess
 import time
 from pathlib import Path
 
@@ -10,6 +11,14 @@ ROOT = Path(__file__).resolve().parent.parent
 def results_root():
     """The results folder: DEFA_RESULTS as the environment says now, else results/ of the package."""
     return Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
+
+
+def git_commit():
+    """The package's commit, where it is a git checkout (None otherwise): which code made a result."""
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip() or None
+    except OSError:
+        return None
 
 
 def write_atomic(path, text):

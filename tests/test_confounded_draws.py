@@ -60,6 +60,39 @@ def test_score_counts_coverage_top1_and_false_attributions():
     assert s["not_determined"] == {}
 
 
+def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_path):
+    """Two finished seeds (and an unfinished one and a kept-aside folder, both left out): the pooled
+    counts are the records' together, not a mean of the seeds' rates; each rate carries its
+    Clopper-Pearson interval (2 of 3: 0.094-0.992; 0 of 2: 0-0.842)."""
+    from yade_scripts.diagnosis_confounded import pooled
+    f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
+    inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
+    rec = lambda verdict, effect=None, iv=inside: {"verdict": verdict, "effect": effect, "factors": f, "interval": iv}  # noqa: E731
+    seeds = {"7": ([{"name": "a", "kind": "effect", "factors": f, "effect": "eccentricity", "magnitude": 0.8, "revealable": True},
+                    {"name": "b", "kind": "parameters_only", "factors": f, "effect": None}],
+                   {"a": rec("attributed", "eccentricity"), "b": rec("no gap")}),
+             "8": ([{"name": "c", "kind": "effect", "factors": f, "effect": "prestress", "magnitude": 0.7, "revealable": True},
+                    {"name": "d", "kind": "effect", "factors": f, "effect": "prestress", "magnitude": 0.9, "revealable": True},
+                    {"name": "e", "kind": "parameters_only", "factors": f, "effect": None}],
+                   {"c": rec("unexplained"), "d": rec("attributed", "prestress"),
+                    "e": rec("no gap", iv={**inside, "ft": [1.2, 1.3]})}),
+             "9": ([], {}), "8.old": ([], {})}
+    for name, (key, res) in seeds.items():
+        (tmp_path / name / "answers").mkdir(parents=True)
+        (tmp_path / name / "answers" / "key.json").write_text(json.dumps(key))
+        (tmp_path / name / "results.json").write_text(json.dumps(res))
+        if name in ("7", "8", "8.old"):
+            (tmp_path / name / "scores.json").write_text(json.dumps({"code": "0123456789abcdef"} if name == "7" else {}))
+    p = pooled(tmp_path)
+    assert [s["seed"] for s in p["seeds"]] == [7, 8] and p["cases"] == 5
+    top1, cover, par = (p["pooled"][q] for q in ("top1", "parameter_coverage", "parameter_only_attributed"))
+    assert (top1["k"], top1["n"]) == (2, 3) and top1["interval_95"] == pytest.approx([0.0943, 0.9916], abs=1e-4)
+    assert (cover["k"], cover["n"]) == (14, 15)
+    assert (par["k"], par["n"]) == (0, 2) and par["interval_95"] == pytest.approx([0.0, 0.8419], abs=1e-4)
+    md = (tmp_path / "pooled.md").read_text()
+    assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 |" in md and "| 8 | not recorded |" in md
+
+
 def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_miss():
     f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
     nan = {p: [float("nan")] * 2 for p in f}

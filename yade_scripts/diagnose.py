@@ -3,6 +3,7 @@
   /usr/bin/python3 -m yade_scripts.diagnose paper [configs/diagnosis.json]
   /usr/bin/python3 -m yade_scripts.diagnose validate SEED N [configs/diagnosis-validation.json]
   /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
+  /usr/bin/python3 -m yade_scripts.diagnose pooled   (the finished confounded validations' scores together)
 
 `paper` diagnoses each record against the model with its determined parameters where `make
 determine` has run (results/determine/<record>/: the set determined on the diagnosis' own disks,
@@ -116,10 +117,16 @@ def main(argv=None):
     c.add_argument("seed", type=int, help="seed of the draws (an integer >= 0)")
     c.add_argument("n", type=int, help="number of synthetic records (an integer >= 1)")
     c.add_argument("config", nargs="?", default="configs/confounded-validation.json")
+    sub.add_parser("pooled", help="the finished confounded validations' scores together, with 95 %% intervals "
+                                  "(make validate-confounded-pooled)")
     args = ap.parse_args(argv)
     try:
         if args.command == "paper":
             return paper(args.config)
+        if args.command == "pooled":
+            p = diagnosis_confounded.pooled()
+            print(diagnosis_confounded.pooled_markdown(p))
+            return 0
         if args.seed < 0:
             raise ConfigError(f"make validate-{'confounded' if args.command == 'confounded' else 'diagnosis'}", "SEED",
                               "an integer >= 0", args.seed)

@@ -32,6 +32,7 @@ linear in u through 1 at u = 0).
 writes results/confounded-validation/<SEED>/ (records, answer key, verdicts, scores.json, scores.md)."""
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -41,9 +42,10 @@ from materials.schema import anything, check_fields, integer, list_of, map_of, n
 from postprocess import confounding as cf
 from postprocess import determination as det
 from postprocess import diagnosis as dg
+from postprocess import diagnosis_scores as dsc
 from postprocess.experiments import load_record
 from postprocess.features import feature_of
-from postprocess.results_io import results_root, write_atomic, write_json
+from postprocess.results_io import git_commit, results_root, write_atomic, write_json, write_result
 from yade_scripts import determine
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import stated_noise, write_blind_record
@@ -543,6 +545,8 @@ def score(key, results):
                 u_in.append(r["magnitude_interval"][0] <= a["magnitude"] <= r["magnitude_interval"][1])
     frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {"cases": len(key), "power": power(results), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
+            "parameter_factors": len(cover), "parameters_covered": int(sum(cover)), "parameters_covered_with_unrevealed": int(sum(cover_mf)),
+            "top1_right": int(sum(top)),
             "parameter_coverage_with_unrevealed": frac(cover_mf),
             "coverage_by_kind": {kind: {"factors": len(v["statistical"]), "statistical": frac(v["statistical"]),
                                         "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
@@ -553,6 +557,69 @@ def score(key, results):
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
             "not_determined": undetermined, "factors_held": held,
             "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
+
+
+POOLED_SCORES = ("parameter_coverage", "parameter_coverage_with_unrevealed", "top1", "null_attributed", "parameter_only_attributed")
+
+
+def pooled(root=None):
+    """The scores over every finished validation (a seed folder with its scores.json), records of
+    all seeds together, each rate with its 95 % Clopper-Pearson interval: one seed's few revealable
+    records cannot tell a top-1 of 0.9 from 0.6. -> the pooled scores (also written beside the
+    seed folders as pooled.json and pooled.md)."""
+    root = Path(root or results_root() / "confounded-validation")
+    done = sorted(int(p.name) for p in root.glob("*") if p.name.isdigit() and (p / "scores.json").exists())
+    if not done:
+        raise ConfigError(root, "scores.json", "a finished validation (make validate-confounded SEED=<int> N=<int>) first")
+    key, results, seeds = [], {}, []
+    for seed in done:
+        d = root / str(seed)
+        k, r = json.loads((d / "answers" / "key.json").read_text()), json.loads((d / "results.json").read_text())
+        key, results = key + k, {**results, **r}
+        sc = score(k, r)
+        seeds.append({"seed": seed, "code": json.loads((d / "scores.json").read_text()).get("code"), "cases": len(k),
+                      **counts_of(sc), "records": [{"name": a["name"], "kind": a["kind"], "effect": a.get("effect"),
+                                                   "magnitude": a.get("magnitude"), "revealable": a.get("revealable", False),
+                                                   "verdict": r[a["name"]]["verdict"], "found": r[a["name"]]["effect"]}
+                                                  for a in k]})
+    total = counts_of(score(key, results))
+    out = {"seeds": seeds, "cases": len(key),
+           "pooled": {q: {"k": k, "n": n, "rate": k / n if n else None, "interval_95": dsc.binomial_interval(k, n)}
+                      for q, (k, n) in total.items()}}
+    write_result(root / "pooled.json", out)
+    write_result(root / "pooled.md", pooled_markdown(out))
+    return out
+
+
+def counts_of(s):
+    """score()'s rates as (successes, trials)."""
+    return {"parameter_coverage": (s["parameters_covered"], s["parameter_factors"]),
+            "parameter_coverage_with_unrevealed": (s["parameters_covered_with_unrevealed"], s["parameter_factors"]),
+            "top1": (s["top1_right"], s["revealable_effect_cases"]),
+            "null_attributed": (s["null_false_attributions"], s["null_cases"]),
+            "parameter_only_attributed": (s["parameter_only_false_attributions"], s["parameter_only_cases"])}
+
+
+def pooled_markdown(p):
+    label = {"parameter_coverage": ("true factors inside their intervals", ">= 0.9"),
+             "parameter_coverage_with_unrevealed": ("... inside the intervals widened by unrevealed effects", ">= 0.9"),
+             "top1": ("revealable effect records attributed to their effect (top-1)", ">= 0.9"),
+             "null_attributed": ("null records attributed", "0"),
+             "parameter_only_attributed": ("parameter-only records attributed", "0")}
+    fmt = lambda v: "-" if v["rate"] is None else (f"{v['k']} of {v['n']} = {v['rate']:.2f} "   # noqa: E731
+                                                   f"({v['interval_95'][0]:.2f}-{v['interval_95'][1]:.2f})")
+    lines = [f"# Confounded validation, pooled over seeds {', '.join(str(s['seed']) for s in p['seeds'])}", "",
+             f"{p['cases']} records. Each rate with its 95 % interval (Clopper-Pearson: the binomial's exact one).", "",
+             "| score | pooled (95 %) | target |", "|---|---|---|",
+             *[f"| {label[q][0]} | {fmt(v)} | {label[q][1]} |" for q, v in p["pooled"].items()], "",
+             "| seed | code | records | top-1 | factors covered | null / parameter-only attributed |", "|---|---|---|---|---|---|",
+             *[f"| {s['seed']} | {s['code'][:7] if s['code'] else 'not recorded'} | {s['cases']} | {s['top1'][0]} of {s['top1'][1]} | "
+               f"{s['parameter_coverage'][0]} of {s['parameter_coverage'][1]} | {s['null_attributed'][0]} of {s['null_attributed'][1]} / "
+               f"{s['parameter_only_attributed'][0]} of {s['parameter_only_attributed'][1]} |" for s in p["seeds"]], "",
+             "| record | kind | true effect (u) | revealable | verdict | found |", "|---|---|---|---|---|---|",
+             *[f"| {r['name']} | {r['kind']} | " + (f"{r['effect']} ({r['magnitude']:.2f})" if r["effect"] else "-")
+               + f" | {r['revealable']} | {r['verdict']} | {r['found'] or '-'} |" for s in p["seeds"] for r in s["records"]]]
+    return "\n".join(lines) + "\n"
 
 
 def determined_parameters(r):
@@ -753,7 +820,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             a["without_determination"] = d["verdict"] + (f" ({d['effect']})" if d["effect"] else "")
             without += d["verdict"] == "attributed"
     write_json(out / "answers" / "key.json", key)
-    s = {**score(key, results), "seed": seed, "wall_time_s": time.time() - t0, "features": pl.feats,
+    s = {**score(key, results), "seed": seed, "code": git_commit(), "wall_time_s": time.time() - t0, "features": pl.feats,
          "specimens": cfg["specimens"], "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg["offsets"],
          "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
@@ -772,4 +839,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
                                          "null_false_attributions", "parameter_only_false_attributions",
                                          "without_determination_false", "wall_time_s")}))
+    p = pooled(out.parent)
+    print(f"pooled over seeds {', '.join(str(v['seed']) for v in p['seeds'])}: " + ", ".join(
+        f"{q} {v['k']} of {v['n']}" for q, v in p["pooled"].items()) + f" ({out.parent / 'pooled.md'})")
     return 0

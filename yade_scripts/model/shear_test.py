@@ -16,6 +16,7 @@ import numpy as np
 from materials import mechanisms, numerics, params
 from materials.seeds import stream
 from materials.table1 import ALL_MODES, CONCRETE_MODES
+from postprocess.results_io import git_commit
 from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
 from yade_scripts.model.law import EVENT_FIELDS, SteelLink, in_plane_forces
@@ -29,14 +30,6 @@ from yade.wrapper import VTKRecorder  # noqa: E402
 
 HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "plate_velocity", "eps_0", "eps_45", "eps_90", "gamma",
                   "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
-
-
-def git_commit():
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent).stdout.strip() or None
-    except OSError:
-        return None
 
 
 def spring_energy(p, nf, sf):
