@@ -91,6 +91,9 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     assert (par["k"], par["n"]) == (0, 2) and par["interval_95"] == pytest.approx([0.0, 0.8419], abs=1e-4)
     md = (tmp_path / "pooled.md").read_text()
     assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 |" in md and "| 8 | not recorded |" in md
+    from materials.errors import ConfigError
+    with pytest.raises(ConfigError, match="scores.json"):   # nothing finished yet: said, not an empty table
+        pooled(tmp_path / "9")
 
 
 def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_miss():

@@ -570,7 +570,7 @@ def pooled(root=None):
     root = Path(root or results_root() / "confounded-validation")
     done = sorted(int(p.name) for p in root.glob("*") if p.name.isdigit() and (p / "scores.json").exists())
     if not done:
-        raise ConfigError(root, "scores.json", "a finished validation (make validate-confounded SEED=<int> N=<int>) first")
+        raise ConfigError(root, "<SEED>/scores.json", "written by a finished make validate-confounded SEED=<int> N=<int>")
     key, results, seeds = [], {}, []
     for seed in done:
         d = root / str(seed)
