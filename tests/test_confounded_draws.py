@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from yade_scripts.cases import ROOT
-from yade_scripts.diagnosis_confounded import draw_cases, power_markdown, score
+from postprocess.confounded_scores import power_markdown, score
+from yade_scripts.diagnosis_confounded import draw_cases
 
 CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
 NAMES = ["tension_softening", "meso_structure", "eccentricity"]
@@ -64,7 +65,7 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     """Two finished seeds (and an unfinished one and a kept-aside folder, both left out): the pooled
     counts are the records' together, not a mean of the seeds' rates; each rate carries its
     Clopper-Pearson interval (2 of 3: 0.094-0.992; 0 of 2: 0-0.842)."""
-    from yade_scripts.diagnosis_confounded import pooled
+    from postprocess.confounded_scores import pooled
     f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
     inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
     rec = lambda verdict, effect=None, iv=inside: {"verdict": verdict, "effect": effect, "factors": f, "interval": iv}  # noqa: E731
@@ -538,7 +539,7 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
 
 
 def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chose_another():
-    from yade_scripts.diagnosis_confounded import scores_markdown
+    from postprocess.confounded_scores import scores_markdown
     iv = {p: [0.9, 1.1] for p in ("cohesion", "friction", "ft")}
     case = {"name": "c-00", "kind": "effect", "factors": {p: 1.0 for p in iv}, "effect": "prestress", "magnitude": 0.76,
             "revealable": True, "verdict": "attributed", "found": "prestress", "found_magnitude": 0.82,

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from materials.errors import ConfigError
+from postprocess import confounded_scores
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_result
@@ -124,8 +125,7 @@ def main(argv=None):
         if args.command == "paper":
             return paper(args.config)
         if args.command == "pooled":
-            p = diagnosis_confounded.pooled()
-            print(diagnosis_confounded.pooled_markdown(p))
+            print(confounded_scores.pooled_markdown(confounded_scores.pooled()))
             return 0
         if args.seed < 0:
             raise ConfigError(f"make validate-{'confounded' if args.command == 'confounded' else 'diagnosis'}", "SEED",
