@@ -83,10 +83,10 @@ def pooled(root=None):
     key, results, seeds = [], {}, []
     for seed in done:
         d = root / str(seed)
-        k, r = json.loads((d / "answers" / "key.json").read_text()), json.loads((d / "results.json").read_text())
+        k, r = read_result(d / "answers" / "key.json"), read_result(d / "results.json")
         key, results = key + k, {**results, **r}
         sc = score(k, r)
-        seeds.append({"seed": seed, "code": json.loads((d / "scores.json").read_text()).get("code"), "cases": len(k),
+        seeds.append({"seed": seed, "code": read_result(d / "scores.json").get("code"), "cases": len(k),
                       **counts_of(sc), "records": [{"name": a["name"], "kind": a["kind"], "effect": a.get("effect"),
                                                    "magnitude": a.get("magnitude"), "revealable": a.get("revealable", False),
                                                    "verdict": r[a["name"]]["verdict"], "found": r[a["name"]]["effect"]}
@@ -98,6 +98,15 @@ def pooled(root=None):
     write_result(root / "pooled.json", out)
     write_result(root / "pooled.md", pooled_markdown(out))
     return out
+
+
+def read_result(path):
+    """A result file written by the validation (NaN where a refused record has no factors), or a
+    ConfigError naming it."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(path, "<file>", f"a readable result of make validate-confounded ({e.__class__.__name__}: {e})") from None
 
 
 def counts_of(s):

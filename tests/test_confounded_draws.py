@@ -95,6 +95,9 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     from materials.errors import ConfigError
     with pytest.raises(ConfigError, match="scores.json"):   # nothing finished yet: said, not an empty table
         pooled(tmp_path / "9")
+    (tmp_path / "8" / "results.json").write_text("{")   # a damaged seed folder: named, not a traceback
+    with pytest.raises(ConfigError, match="8/results.json"):
+        pooled(tmp_path)
 
 
 def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_miss():
