@@ -23,6 +23,7 @@ def score(key, results):
     not_determined, not counted as a miss of coverage or of top-1; a null or parameter-only one there
     is a failure of the determination itself, shown as such."""
     cover, all3, cover_mf, top, reveal, false_null, false_par, width, u_in = [], [], [], [], [], [], [], [], []
+    effect_records, misattributed = [], []   # every effect record, revealable or not: blamed on another effect
     by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
     undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
     # factors a record cannot determine (a target out of reach): their interval is the bounds, which
@@ -50,7 +51,11 @@ def score(key, results):
             false_null.append(attributed)
         elif a["kind"] == "parameters_only":
             false_par.append(attributed)
-        elif a["revealable"]:
+        else:
+            effect_records.append(a["name"])
+            if attributed and r["effect"] != a["effect"]:
+                misattributed.append(a["name"])
+        if a["kind"] == "effect" and a["revealable"]:
             reveal.append(a["name"])
             top.append(attributed and r["effect"] == a["effect"])
             if top[-1] and r.get("magnitude_interval"):   # the interval the factors' one carries
@@ -67,6 +72,7 @@ def score(key, results):
             "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in),   # over the right attributions
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
+            "effect_records": len(effect_records), "effect_misattributed": misattributed,
             "not_determined": undetermined, "factors_held": held,
             "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
 
@@ -115,7 +121,8 @@ def counts_of(s):
             "parameter_coverage_with_unrevealed": (s["parameters_covered_with_unrevealed"], s["parameter_factors"]),
             "top1": (s["top1_right"], s["revealable_effect_cases"]),
             "null_attributed": (s["null_false_attributions"], s["null_cases"]),
-            "parameter_only_attributed": (s["parameter_only_false_attributions"], s["parameter_only_cases"])}
+            "parameter_only_attributed": (s["parameter_only_false_attributions"], s["parameter_only_cases"]),
+            "effect_misattributed": (len(s["effect_misattributed"]), s["effect_records"])}
 
 
 def pooled_markdown(p):
@@ -123,17 +130,20 @@ def pooled_markdown(p):
              "parameter_coverage_with_unrevealed": ("... inside the intervals widened by unrevealed effects", ">= 0.9"),
              "top1": ("revealable effect records attributed to their effect (top-1)", ">= 0.9"),
              "null_attributed": ("null records attributed", "0"),
-             "parameter_only_attributed": ("parameter-only records attributed", "0")}
+             "parameter_only_attributed": ("parameter-only records attributed", "0"),
+             "effect_misattributed": ("effect records (revealable or not) attributed to another effect", "0")}
     fmt = lambda v: "-" if v["rate"] is None else (f"{v['k']} of {v['n']} = {v['rate']:.2f} "   # noqa: E731
                                                    f"({v['interval_95'][0]:.2f}-{v['interval_95'][1]:.2f})")
     lines = [f"# Confounded validation, pooled over seeds {', '.join(str(s['seed']) for s in p['seeds'])}", "",
              f"{p['cases']} records. Each rate with its 95 % interval (Clopper-Pearson: the binomial's exact one).", "",
              "| score | pooled (95 %) | target |", "|---|---|---|",
              *[f"| {label[q][0]} | {fmt(v)} | {label[q][1]} |" for q, v in p["pooled"].items()], "",
-             "| seed | code | records | top-1 | factors covered | null / parameter-only attributed |", "|---|---|---|---|---|---|",
+             "| seed | code | records | top-1 | factors covered | null / parameter-only attributed | effect records blamed on another |",
+             "|---|---|---|---|---|---|---|",
              *[f"| {s['seed']} | {s['code'][:7] if s['code'] else 'not recorded'} | {s['cases']} | {s['top1'][0]} of {s['top1'][1]} | "
                f"{s['parameter_coverage'][0]} of {s['parameter_coverage'][1]} | {s['null_attributed'][0]} of {s['null_attributed'][1]} / "
-               f"{s['parameter_only_attributed'][0]} of {s['parameter_only_attributed'][1]} |" for s in p["seeds"]], "",
+               f"{s['parameter_only_attributed'][0]} of {s['parameter_only_attributed'][1]} | "
+               f"{s['effect_misattributed'][0]} of {s['effect_misattributed'][1]} |" for s in p["seeds"]], "",
              "| record | kind | true effect (u) | revealable | verdict | found |", "|---|---|---|---|---|---|",
              *[f"| {r['name']} | {r['kind']} | " + (f"{r['effect']} ({r['magnitude']:.2f})" if r["effect"] else "-")
                + f" | {r['revealable']} | {r['verdict']} | {r['found'] or '-'} |" for s in p["seeds"] for r in s["records"]]]
@@ -184,6 +194,8 @@ def scores_markdown(s):
              f"{share(s.get('magnitude_coverage'), 2)} | 0.95 (nominal) |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",
              f"| parameter-only cases attributed | {s['parameter_only_false_attributions']} of {s['parameter_only_cases']} | 0 |",
+             f"| effect cases (revealable or not) attributed to another effect | {len(s.get('effect_misattributed', []))} of "
+             f"{s.get('effect_records', '-')}{': ' + ', '.join(s['effect_misattributed']) if s.get('effect_misattributed') else ''} | 0 |",
              *[f"| {kind} cases not determined (no interval; not scored above) | {len(v)}: {', '.join(v)} | "
                f"{'0' if kind in ('null', 'parameters_only') else '-'} |" for kind, v in sorted(s.get("not_determined", {}).items())],
              f"| without determination: parameter-only and null cases attributed | {s['without_determination_false']} of "

@@ -59,6 +59,12 @@ def test_score_counts_coverage_top1_and_false_attributions():
                                      "null": {"factors": 3, "statistical": 1.0, "widened": 1.0},
                                      "parameters_only": {"factors": 3, "statistical": 1.0, "widened": 1.0}}
     assert s["not_determined"] == {}
+    assert s["effect_records"] == 2 and s["effect_misattributed"] == []
+    # an effect record the regimes could not reveal, blamed on another effect: not top-1's, still counted
+    key.append({"name": "e", "kind": "effect", "factors": f, "effect": "confinement", "magnitude": 0.6, "revealable": False})
+    res["e"] = {"verdict": "attributed", "effect": "prestress", "factors": f, "interval": inside}
+    s = score(key, res)
+    assert s["effect_records"] == 3 and s["effect_misattributed"] == ["e"] and s["revealable_effect_cases"] == 1
 
 
 def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_path):
@@ -90,6 +96,7 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     assert (top1["k"], top1["n"]) == (2, 3) and top1["interval_95"] == pytest.approx([0.0943, 0.9916], abs=1e-4)
     assert (cover["k"], cover["n"]) == (14, 15)
     assert (par["k"], par["n"]) == (0, 2) and par["interval_95"] == pytest.approx([0.0, 0.8419], abs=1e-4)
+    assert (p["pooled"]["effect_misattributed"]["k"], p["pooled"]["effect_misattributed"]["n"]) == (0, 3)
     md = (tmp_path / "pooled.md").read_text()
     assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 |" in md and "| 8 | not recorded |" in md
     from materials.errors import ConfigError
