@@ -1,6 +1,7 @@
 """Scores of the confounded validation (make validate-confounded) from its answer key and the
 pipeline's results: coverage of the true factors by their intervals, top-1 over the revealable
-effect records, attributions on null and parameter-only records, per seed (scores.json,
+effect records, attributions on null and parameter-only records, effect records blamed on
+another effect, per seed (scores.json,
 scores.md) and over every finished seed (pooled.json, pooled.md). Pure Python: reads and writes
 files only."""
 import json
@@ -18,7 +19,8 @@ NOT_DETERMINED = "not determined"   # the verdict of a record whose determinatio
 
 def score(key, results):
     """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
-    attributions on null and parameter-only cases. A record the determination refused (an effect
+    attributions on null and parameter-only cases, and effect cases (revealable or not) blamed on
+    another effect. A record the determination refused (an effect
     that flattens the friction series, say) has no interval: it is listed by kind under
     not_determined, not counted as a miss of coverage or of top-1; a null or parameter-only one there
     is a failure of the determination itself, shown as such."""
