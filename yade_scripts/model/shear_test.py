@@ -6,7 +6,6 @@ history.csv (appended while running), events.csv and snapshots/*.npz."""
 import csv
 import json
 import math
-import subprocess
 import sys
 import time
 from pathlib import Path
