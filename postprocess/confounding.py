@@ -42,7 +42,7 @@ def parameters(logk_d, J_q, logq_record, logq_d, S_q=None):
 OUT_OF_REACH_WEIGHT = 1e-3
 
 
-def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None, out_of_reach=()):
+def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=None, out_of_reach=(), held=()):
     """The determined model moved as near the record's targets as the factors' bounds allow: a
     function (R, S_f) -> (regimes, targets, log factors) of the model with an effect in it that
     multiplies the targets by R (its ratio of means: a friction slope an effect flattens to below 0
@@ -64,13 +64,27 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
     them with the others): weighted OUT_OF_REACH_WEIGHT, they are not traded against the others
     (a friction slope of 0.02 against the model's 0.75 would pull the tensile strength's factor up
     through d log mu / d log ft, its miss in sd many times the others'), and what is left of them
-    is still their residual."""
+    is still their residual.
+
+    held: indices of the factors the determination held for want of a target in reach (a friction
+    factor whose slope no friction reaches): they stay at logk_d, as the determination left them.
+    Free, such a factor chases its target to a bound, the others' residuals no check on it: in
+    records 15-04 and 16-03 it went to 0.05 for every magnitude of confinement but a window about
+    0.2 wide, a factor prior penalty near 100 outside it. That window then decided the magnitude:
+    the four records of seeds 14-16 attributed with friction held had intervals 0.01-0.05 wide
+    (against 0.30 and 0.69 with nothing held), and 15-04's confinement was blamed on prestress."""
     from scipy.optimize import least_squares
     J_f, J_q, logk_d = np.asarray(J_f, float), np.asarray(J_q, float), np.asarray(logk_d, float)
     q_record, sd_q = np.asarray(q_record, float), np.asarray(sd_q, float)
     f_d, logq_d = np.asarray(f_d, float), np.asarray(logq_d, float)
     lo, hi = np.log(bounds[0]), np.log(bounds[1])
     start = np.clip(logk_d, lo + 1e-9, hi - 1e-9)
+    free = np.setdiff1d(np.arange(len(start)), np.asarray(held, int))
+
+    def with_free(kf):
+        k = start.copy()
+        k[free] = kf
+        return k
     weight = np.ones(len(q_record))
     weight[list(out_of_reach)] = OUT_OF_REACH_WEIGHT
     if base is not None and logk_d @ logk_d > 0:
@@ -89,12 +103,14 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
         simulations showed it; none where None); k: the log factors to evaluate at, not solved for."""
         R = np.asarray(R, float)
         dq = (lambda k: 0.0) if shift is None else shift
-        if k is None and base is None and np.all(R > 0) and shift is None:   # the linear model's exact answer, if the bounds allow it
+        if k is None and base is None and np.all(R > 0) and shift is None and not len(held):   # the linear model's exact answer, if the bounds allow it
             k = parameters(logk_d, J_q, np.log(q_record), logq_d, np.log(R))
             k = None if np.any((k < lo) | (k > hi)) else k
         if k is None:
-            k = least_squares(lambda k: weight * (np.exp(moved(k)[1]) * R + dq(k) - q_record) / sd_q, start, bounds=(lo, hi),
-                              method="trf", xtol=1e-12, ftol=1e-12).x
+            def misses(kf):
+                k = with_free(kf)
+                return weight * (np.exp(moved(k)[1]) * R + dq(k) - q_record) / sd_q
+            k = with_free(least_squares(misses, start[free], bounds=(lo, hi), method="trf", xtol=1e-12, ftol=1e-12).x)
         f, logq = moved(k)
         return f + S_f, np.exp(logq) * R + dq(k), k
     return at

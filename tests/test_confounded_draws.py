@@ -457,6 +457,34 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
     assert _verdict(_simulating_pipeline(sigs, with_effect, ran, 2), 10.0)["verdict"] == "no gap" and ran == []
 
 
+def test_the_explaining_effects_are_simulated_before_a_better_fitting_one_that_does_not_explain(monkeypatch):
+    """Record 14-00 (truth prestress) ranked eccentricity first by the emulated loss (14.22) though it
+    did not explain (largest z 3.31), then confinement and prestress (14.40 and 15.97, both
+    explaining). Here 'fits' explains regime a = 12.05 and 'misses' (moving b only) cannot; its
+    loss made the lowest, one hypothesis simulated is 'fits', and two simulate both."""
+    from postprocess import diagnosis as dg
+    from yade_scripts import diagnosis_confounded as dc
+    mean = np.array([10.0, 5.0])
+    sigs = {"fits": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "misses": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+    decide = dg.decide
+
+    def misses_made_best(*a, **k):
+        d = decide(*a, **k)
+        best = min(h["loss"] for h in d["ranking"])
+        for h in d["ranking"]:
+            if h["effect"] == "misses":
+                assert not h["explains"]
+                h["loss"] = best - 5.0
+        return d
+    monkeypatch.setattr(dc.dg, "decide", misses_made_best)
+    for n, simulated in ((1, ["fits"]), (2, ["fits", "misses"])):
+        ran = []
+        d = _verdict(_simulating_pipeline(sigs, {"fits": 12.05, "misses": 10.0}, ran, n), 12.05)
+        assert [h["effect"] for h in d["confirmation"]] == simulated
+        assert d["verdict"] == "attributed" and d["effect"] == "fits"
+
+
 def test_an_effect_the_emulation_keeps_from_explaining_is_attributed_once_its_simulation_shows_it_does():
     """The record's a is 12.05 (baseline 10). Emulated, 'true' moves a by only +1 at u = 1, so it
     cannot explain and the record is 'unexplained' without simulations; simulated at its fitted

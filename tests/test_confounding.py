@@ -107,6 +107,24 @@ def test_a_target_out_of_reach_is_not_traded_against_the_others():
     assert q[[0, 2]] == pytest.approx(q_rec[[0, 2]], rel=1e-4) and k[1] == pytest.approx(np.log(0.05), abs=1e-6)
 
 
+def test_a_factor_the_determination_held_stays_where_it_held_it():
+    """The same record with friction held (its slope out of reach): the factor stays at the
+    determined value (log 0.1 here) for any effect, where free it went to its lower bound; peak and
+    ft are met by the other two, and the slope's residual is the model's at the held factor, what is
+    left for an effect to explain."""
+    J_q = np.array([[0.691, 0.044, 0.071], [0.03, 0.293, -0.435], [0.0, 0.0, 0.98]])
+    q_d, q_rec = np.log([4.218, 0.750, 1.950]), np.array([4.640, 0.018, 1.755])
+    k_d = np.array([0.0, 0.1, 0.0])
+    model = cf.bounded_model([0.0], np.zeros((1, 3)), J_q, k_d, q_rec, q_d, [0.08, 0.03, 0.04], [0.05, 5.0],
+                             out_of_reach=[1], held=[1])
+    for R in (np.ones(3), np.array([1.1, 0.5, 0.95])):
+        _, q, k = model(R, np.zeros(1))
+        assert k[1] == pytest.approx(0.1, abs=1e-12)
+        assert q[[0, 2]] == pytest.approx(q_rec[[0, 2]], rel=1e-4)
+        assert q[1] == pytest.approx(R[1] * np.exp(q_d[1] + J_q[1] @ (k - k_d)), rel=1e-9)
+    assert q[1] > 10 * q_rec[1]   # still out of reach: a residual, not met
+
+
 def test_with_the_base_set_the_model_passes_through_both_simulated_points():
     """A world whose true slopes differ from the measured Jacobians: with the base set's values the
     model is exact at the base set, at k_d, and (the world being linear) on the segment between."""

@@ -172,7 +172,7 @@ class Pipeline:
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
         model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
                                  at_base,   # the base set's runs and the determined set's are paired (same seeds)
-                                 [det.QUANTITIES.index(q) for q in r["held"]])
+                                 [det.QUANTITIES.index(q) for q in r["held"]], [det.PARAMETERS.index(p) for p in r["held"].values()])
         sd, sigs = self.projected(library, lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
         nf = len(self.feats)
         base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
@@ -197,8 +197,9 @@ class Pipeline:
         that change can be another (record 14-02, confinement at 0.51 with cohesion 0.78: softening
         z 6.9 emulated, 0.1 simulated), which swapped prestress and confinement, and it can keep the
         true effect from explaining at all (the same record once the friction factor was held:
-        confinement's best emulated fit, at u 1.0, missed the explains limit). So the best
-        `confirm_hypotheses` effects by the emulated loss, explaining or not, are each simulated at
+        confinement's best emulated fit, at u 1.0, missed the explains limit). So
+        `confirm_hypotheses` effects, the explaining ones by the emulated loss and then the others by
+        it (one that does not explain emulated may in simulation), are each simulated at
         their fitted magnitude with the factors the record needs there (determined_with: found on
         simulations of the targets); each signature is corrected
         to pass through its simulation (confounding.corrected_signature) and fitted again. The rule
@@ -210,7 +211,9 @@ class Pipeline:
         if d["verdict"] == "no gap" or n == 0:
             return d
         rows, corrected = [], {}
-        for h in sorted(d["ranking"], key=lambda h: h["loss"])[:n]:   # each fitted with its prior by decide
+        # the explaining ones first (each fitted with its prior by decide), then the rest by loss: 14-00's
+        # truth, prestress, explained at loss 15.97, below eccentricity's 14.22 at a largest z of 3.31
+        for h in sorted(d["ranking"], key=lambda h: (not h["explains"], h["loss"]))[:n]:
             e, u = h["effect"], h["prior_magnitude"]
             k, xs, runs = self.determined_with(name, e, u, model, x, s)
             g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
