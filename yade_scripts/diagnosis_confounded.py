@@ -212,7 +212,7 @@ class Pipeline:
             return d
         rows, corrected = [], {}
         # the explaining ones first (each fitted with its prior by decide), then the rest by loss: 14-00's
-        # truth, prestress, explained at loss 15.97, below eccentricity's 14.22 at a largest z of 3.31
+        # truth, prestress, explained at loss 15.97, ranked behind eccentricity's 14.22 (largest z 3.31, not explaining)
         for h in sorted(d["ranking"], key=lambda h: (not h["explains"], h["loss"]))[:n]:
             e, u = h["effect"], h["prior_magnitude"]
             k, xs, runs = self.determined_with(name, e, u, model, x, s)
