@@ -183,7 +183,7 @@ def scores_markdown(s):
              f"{s['cases']} cases, {s['wall_time_s']:.0f} s. Regimes compared after determination: {', '.join(s['features'])}; "
              "and the targets, where the factors' bounds leave them a residual.", "",
              "| score | value | target |", "|---|---|---|",
-             f"| parameters inside their intervals (seed scatter and noise) | {share(s['parameter_coverage'])} | >= 0.9 |",
+             f"| parameters inside their intervals (seed scatter and noise; an unexplained record's widened by every effect) | {share(s['parameter_coverage'])} | >= 0.9 |",
              f"| ... inside the intervals widened by unrevealed effects | {share(s['parameter_coverage_with_unrevealed'])} "
              f"(median width x{np.exp(s['median_log_width_with_unrevealed'] or 0.0):.2f}) | >= 0.9 |",
              f"| cases with all their determined factors inside | {share(s['cases_all_parameters_covered'])} | - |",

@@ -242,6 +242,38 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     assert r["interval"]["friction"][1] > 2 * hi_s[1]   # the search's J would have made it far too narrow
 
 
+def test_an_unexplained_record_gives_its_factors_the_interval_over_every_effect(monkeypatch):
+    """A record whose slope is out of reach and whose regimes show no gap is 'unexplained': some
+    effect is in its targets, so its factors' interval is the one widened by every effect's shift
+    (here +-0.5 in log), not the one conditional on no effect; a record that is met stays 'no gap'
+    with the conditional interval."""
+    from postprocess import determination as det
+    from yade_scripts import determine
+    from postprocess import confounding as cf
+    from yade_scripts import diagnosis_confounded as dc
+    sd_logq, dof, J_q = [0.03, 0.15, 0.02], 3, np.eye(3)
+    sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
+    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
+    pl = object.__new__(dc.Pipeline)
+    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
+    pl.det_cfg = {"bounds": [0.01, 100.0]}
+    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
+    pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
+                                    "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
+    band = []
+    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: band.append(unexplained) or (np.full(3, -0.5), np.full(3, 0.5))
+    lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
+    for out_of_reach, verdict in ((False, "no gap"), (True, "unexplained")):
+        monkeypatch.setattr(determine, "search", lambda *a, **k: {
+            "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
+            "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": []})
+        r, _ = pl.run_record({"name": "r", "specimens": 3})
+        assert r["verdict"] == verdict and band[-1] == out_of_reach
+        for j, p in enumerate(det.PARAMETERS):
+            assert r["interval_with_unrevealed"][p] == pytest.approx([lo[j] * np.exp(-0.5), hi[j] * np.exp(0.5)])
+            assert r["interval"][p] == pytest.approx(r["interval_with_unrevealed"][p] if out_of_reach else [lo[j], hi[j]])
+
+
 def _attributed_record(monkeypatch, confirmation=()):
     """run_record on a stub whose diagnosis attributes effect e at u 0.5 (interval [0.3, 0.7]; the
     effect's change of the log targets S u, J_q fixed) with these confirmation rows. -> (the

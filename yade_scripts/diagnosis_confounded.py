@@ -402,6 +402,7 @@ class Pipeline:
         # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model, unexplained=name == "unexplained")
+        widened = within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"])
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "targets_held": r["held"],   # left out of it as out of reach: {target: the parameter held, not determined}
@@ -411,9 +412,12 @@ class Pipeline:
                 "magnitude_interval": verdict.get("magnitude_interval"),
                 # the explaining effects simulated to choose among them, and the emulation's own choice
                 "confirmation": verdict.get("confirmation", []), "emulated_choice": verdict.get("emulated_choice", verdict["effect"]),
-                "interval": within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
+                # an unexplained record has a gap that some effect made: the interval without one is
+                # conditional on what the verdict rejects, so it is the one over every effect's shift
+                # (14-05, 15-04: cohesion 1.35 and 1.86 without an effect, truths 0.82 and 1.32)
+                "interval": widened if name == "unexplained" else within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
-                "interval_with_unrevealed": within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"]),
+                "interval_with_unrevealed": widened,
                 "limits": verdict["limits"], "features": verdict["features"], "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"],
                 # per effect, the smallest magnitude whose signature after determination shows a gap here
