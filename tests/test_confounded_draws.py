@@ -210,32 +210,42 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
 
 
-def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(monkeypatch):
-    """The record's factors are the search's point moved onto its targets through the base set's
-    J_q; their interval is the targets' scatter through that same J_q, not the search's own
-    (Broyden-updated) one, whose sensitivities can be far larger than J_q's (record 13-01: friction
-    [0.263, 0.545] through the search's J, the truth 1.076; [0.069, 2.065] through J_q)."""
+def _no_gap_record(monkeypatch, J_q, sd_logq, dof, band, out_of_reach=False, **search):
+    """run_record on a stub whose search stops at the base set (targets all 1; with a target out of
+    reach if out_of_reach) and whose regimes show no gap, each effect's shift of the factors the log
+    band (lo, hi). -> (its result, the unexplained flags unrevealed_band was called with)."""
     from postprocess import determination as det
     from yade_scripts import determine
     from postprocess import confounding as cf
     from yade_scripts import diagnosis_confounded as dc
-    sd_logq, dof = [0.03, 0.15, 0.02], 3
-    J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])   # mu barely follows the friction factor
-    J_search = np.array([[0.8, 0.1, 0.2], [0.2, 1.5, -0.4], [0.0, 0.0, 1.0]])
-    lo_s, hi_s, _ = det.intervals(J_search, np.zeros(3), sd_logq, dof)
     sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
     monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
     monkeypatch.setattr(determine, "search", lambda *a, **k: {
-        "logk": np.zeros(3), "sim": sim, "lo": lo_s, "hi": hi_s, "sd_logq": sd_logq, "dof": dof, "unmet": [],
-        "within": True, "out_of_reach": False, "held": {}, "history": []})
+        "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
+        "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": [], **search})
     pl = object.__new__(dc.Pipeline)
     pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
     pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
     model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
-    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: (np.zeros(3), np.zeros(3))
+    called = []
+    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: called.append(unexplained) or band
     r, _ = pl.run_record({"name": "r", "specimens": 3})
+    return r, called
+
+
+def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(monkeypatch):
+    """The record's factors are the search's point moved onto its targets through the base set's
+    J_q; their interval is the targets' scatter through that same J_q, not the search's own
+    (Broyden-updated) one, whose sensitivities can be far larger than J_q's (record 13-01: friction
+    [0.263, 0.545] through the search's J, the truth 1.076; [0.069, 2.065] through J_q)."""
+    from postprocess import determination as det
+    sd_logq, dof = [0.03, 0.15, 0.02], 3
+    J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])   # mu barely follows the friction factor
+    J_search = np.array([[0.8, 0.1, 0.2], [0.2, 1.5, -0.4], [0.0, 0.0, 1.0]])
+    lo_s, hi_s, _ = det.intervals(J_search, np.zeros(3), sd_logq, dof)
+    r, _ = _no_gap_record(monkeypatch, J_q, sd_logq, dof, (np.zeros(3), np.zeros(3)), lo=lo_s, hi=hi_s)
     lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     for j, p in enumerate(det.PARAMETERS):
         assert r["interval"][p] == pytest.approx([lo[j], hi[j]])
@@ -248,27 +258,11 @@ def test_an_unexplained_record_gives_its_factors_the_interval_over_every_effect(
     (here +-0.5 in log), not the one conditional on no effect; a record that is met stays 'no gap'
     with the conditional interval."""
     from postprocess import determination as det
-    from yade_scripts import determine
-    from postprocess import confounding as cf
-    from yade_scripts import diagnosis_confounded as dc
     sd_logq, dof, J_q = [0.03, 0.15, 0.02], 3, np.eye(3)
-    sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
-    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
-    pl = object.__new__(dc.Pipeline)
-    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
-    pl.det_cfg = {"bounds": [0.01, 100.0]}
-    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
-    pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
-                                    "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
-    band = []
-    pl.unrevealed_band = lambda verdict, sigs, model, unexplained=False: band.append(unexplained) or (np.full(3, -0.5), np.full(3, 0.5))
     lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     for out_of_reach, verdict in ((False, "no gap"), (True, "unexplained")):
-        monkeypatch.setattr(determine, "search", lambda *a, **k: {
-            "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
-            "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": []})
-        r, _ = pl.run_record({"name": "r", "specimens": 3})
-        assert r["verdict"] == verdict and band[-1] == out_of_reach
+        r, called = _no_gap_record(monkeypatch, J_q, sd_logq, dof, (np.full(3, -0.5), np.full(3, 0.5)), out_of_reach)
+        assert r["verdict"] == verdict and called == [out_of_reach]
         for j, p in enumerate(det.PARAMETERS):
             assert r["interval_with_unrevealed"][p] == pytest.approx([lo[j] * np.exp(-0.5), hi[j] * np.exp(0.5)])
             assert r["interval"][p] == pytest.approx(r["interval_with_unrevealed"][p] if out_of_reach else [lo[j], hi[j]])
