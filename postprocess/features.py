@@ -12,6 +12,8 @@ INITIAL_FIT_FRACTION = 0.3   # initial stiffness: fit of tau-gamma below this fr
 SOFTENING_LEVEL = 0.75       # softening: plate travel from the peak until tau falls to this fraction
 HALF_PEAK = 0.5              # travel ratio: travel at the peak over the travel at this fraction of it
 BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
+BAND_MIN_CRACKS = 10         # a shear-part band (offset, angle) needs this many cracks: of 626 4 mm runs, the 10 with
+                              # 3-7 gave the three angles beyond 30 deg (a line through a few cracks), the rest had 20 or more
 TENSION_ONSET_SHARE = 0.0025  # tension onset: the stress when this share of the links has broken (a share, not a
                               # count, so that a finer lattice with more links reads the same)
 
@@ -27,8 +29,8 @@ FEATURES = {   # name: (unit, what it measures)
     "residual": ("-", "final tau over peak tau"),
     "outside_fraction": ("-", "fraction of the concrete cracks before the peak that lie off the shear plane"),
     "bending_first": ("1 = yes", "cracks on both sides of the shear plane before the first crack on it"),
-    "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane"),
-    "band_angle": ("deg", "inclination of the shear-part crack band from vertical"),
+    "band_offset": ("mm", "mean x offset of the shear-part cracks from the shear plane (none below 10 cracks)"),
+    "band_angle": ("deg", "inclination of the shear-part crack band from vertical (none below 10 cracks)"),
     "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
     "tension_onset": ("-", "direct tension: stress over ft when 0.25 % of the links have broken (1: the first breaks are the crack)"),
     "tension_stiffness": ("N/mm2 per mm", "direct tension: slope of stress against the plate's travel below 30 % of ft"),
@@ -164,10 +166,9 @@ def case_features(folder):
     f["prepeak_height"] = float(np.abs(pre.y - 0.5 * (lo + hi)).mean() * 1e3) if len(pre) else float("nan")
     f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
     sp = cracks[(cracks.y >= lo) & (cracks.y <= hi) & (np.abs(cracks.x - xs) <= 4 * band)] if len(cracks) else cracks
-    f["band_offset"] = float((sp.x - xs).mean() * 1e3) if len(sp) else 0.0
-    if len(sp) >= 3 and np.ptp(sp.y) > 0:
+    f["band_offset"] = f["band_angle"] = float("nan")   # no band: not a vertical one on the plane
+    if len(sp) >= BAND_MIN_CRACKS and np.ptp(sp.y) > 0:
+        f["band_offset"] = float((sp.x - xs).mean() * 1e3)
         slope = np.polyfit(sp.y, sp.x, 1)[0]   # dx/dy: 0 for a vertical band
         f["band_angle"] = float(np.degrees(np.arctan(slope)))
-    else:
-        f["band_angle"] = 0.0
     return f

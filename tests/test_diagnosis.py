@@ -640,6 +640,32 @@ def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
     assert case_features(tmp_path)["prepeak_height"] == pytest.approx(40.0)
 
 
+def test_a_band_needs_enough_shear_part_cracks_and_then_is_their_line(tmp_path):
+    """Ten concrete cracks in the shear part on the line x = 100 + 0.2 (y - 150) mm (inside the
+    window around the shear plane at x = 100) give a band of atan(0.2) = 11.31 deg and a mean offset
+    of 0.2 x (mean y - 150) = 1 mm; a crack outside the shear part does not count. With nine of
+    them there is no band: both features are missing (NaN), not a vertical band on the plane (0)."""
+    import pandas as pd
+    from postprocess.features import BAND_MIN_CRACKS, case_features
+    assert BAND_MIN_CRACKS == 10   # the hand computation below is for that count
+    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
+    steps = np.arange(0, 1100, 100)
+    tau = np.concatenate([np.linspace(0.0, 4.0, 6), np.linspace(3.5, 1.0, 5)]) * 1e6
+    pd.DataFrame({"step": steps, "tau": tau, "gamma": steps * 1e-7, "displacement": steps * 1e-7}).to_csv(
+        tmp_path / "history.csv", index=False)
+    ys = np.linspace(110.0, 200.0, 10)   # mean 155 mm
+    line = [(600, (100.0 + 0.2 * (y - 150.0)) * 1e-3, y * 1e-3, "concrete", "tension_cutoff") for y in ys]
+    beside = [(700, 0.100, 0.250, "concrete", "tension_cutoff")]   # above the shear part
+    cols = ["step", "x", "y", "link_class", "mode"]
+    pd.DataFrame(line + beside, columns=cols).to_csv(tmp_path / "events.csv", index=False)
+    f = case_features(tmp_path)
+    assert f["band_angle"] == pytest.approx(np.degrees(np.arctan(0.2))) and f["band_offset"] == pytest.approx(1.0)
+    pd.DataFrame(line[1:] + beside, columns=cols).to_csv(tmp_path / "events.csv", index=False)
+    f = case_features(tmp_path)
+    assert np.isnan(f["band_angle"]) and np.isnan(f["band_offset"])
+
+
 def test_travel_ratio_interpolates_the_half_peak_travel(tmp_path):
     """tau rises 0.6 N/mm2 per 0.1 um of plate travel to 2.4, then slower to its peak of 4 at 1 um:
     half the peak (2) is reached at 0.3333 um, between two history rows, so the ratio is 3 (2 for a
