@@ -233,6 +233,18 @@ def test_blind_record_round_trip_carries_no_answer(tmp_path):
     assert abs(r["values"]["peak_tau"] - 4.0) < 5 * 0.08                   # noise of the stated size
 
 
+def test_a_feature_not_measured_leaves_the_others_noise_as_it_was(tmp_path):
+    """The same truth with its band angle measured or not (a run without a band): the features after
+    it get the same noisy values, so a record's targets do not move when a regime goes missing."""
+    from yade_scripts.diagnosis_blind import write_blind_record
+    ans = {"name": "blind-7-01", "noise_rel": 0.02, "noise_seed": 7}
+    with_band = {"band_angle": -3.0, "peak_tau": 4.0, "ft": 2.5}
+    a = load_record(write_blind_record(tmp_path / "a", with_band, ans, "wc0.6-test", 0.0))
+    b = load_record(write_blind_record(tmp_path / "b", {**with_band, "band_angle": float("nan")}, ans, "wc0.6-test", 0.0))
+    assert "band_angle" in a["values"] and "band_angle" not in b["values"]
+    assert b["values"]["peak_tau"] == a["values"]["peak_tau"] != 4.0 and b["values"]["ft"] == a["values"]["ft"]
+
+
 def test_score_counts_every_way_to_be_wrong():
     from postprocess.diagnosis_scores import score
     key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5, "revealable": True},

@@ -72,7 +72,8 @@ def write_blind_record(folder, features, answer, material_set, sigma_n, measured
     rng = np.random.default_rng(answer["noise_seed"])
     measured = {}
     for f, v in features.items():
-        if np.isnan(v):
+        if np.isnan(v):   # not measured; its draw is still taken, so the others' noise does not depend on it
+            rng.standard_normal()
             continue
         if feature_of(f) == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
             seen = 1.0 - v if rng.random() < CRACK_SEQUENCE_NOISE ** 2 else v
