@@ -331,6 +331,24 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
         assert len(true) == (1 if i < 3 else 0)                      # baseline-only seeds have no effect runs
 
 
+def test_a_held_out_run_that_lacks_a_regime_reads_as_the_mean_it_is_compared_with():
+    """Seed 2's effect run has no band (NaN in b): in its fold it reads as the effect's own mean there
+    (b shifted by +4 from the baseline's 0), not the baseline's, which would put the whole effect into
+    a residual; its no-effect run lacking a: the baseline's mean."""
+    from yade_scripts.diagnosis_library import Library
+    lib = Library.__new__(Library)
+    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.names = ["e1"]
+    lib.base_rows = [{"a": 1.0 + k, "b": 0.1 * k} for k in range(5)]
+    lib.base_rows[1] = {"a": float("nan"), "b": 0.1}
+    lib.sens_rows = {("e1", 1.0): [{"a": r["a"], "b": r["b"] + 4.0} for r in lib.base_rows[:3]]}
+    lib.sens_rows[("e1", 1.0)][1] = {"a": 2.0, "b": float("nan")}
+    mean, sd, sigs, null, true = lib.folds(["a", "b"])[1]
+    (x, e, u), = true
+    assert e == "e1" and x[1] == pytest.approx(sigs["e1"](1.0)[0][1]) and x[1] == pytest.approx(mean[1] + 4.0)
+    assert null[0][0] == pytest.approx(mean[0])
+
+
 def test_limits_for_a_record_of_several_specimens_come_from_real_means_of_held_out_runs():
     """Records of 3 specimens: every set of 3 of the 5 baseline seeds that leaves a paired seed for the
     signatures (9 of 10) is held out of its model and their mean is a no-effect pseudo-record; a crack sequence of 0 / 1 keeps its own steps

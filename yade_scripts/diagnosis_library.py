@@ -254,12 +254,17 @@ class Library:
         out = []
         for i, seed in enumerate(self.base_seeds):
             mean, sd, sigs = self.model(features, exclude=(seed,))
-            fill = lambda v: np.where(np.isnan(v), mean, v)  # noqa: E731  (a feature the run lacks: no information)
-            null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0])]
+            # a feature the run lacks carries no information: it reads as the mean it is compared with,
+            # the baseline's for a no-effect run and the effect's own for a run with it (the baseline's
+            # there put a residual of the whole effect into it: confinement at 1 without a band in the
+            # shear part, band angle -6.7 against 0.66, raised chi2_explains from 18.6 to 22.8)
+            fill = lambda v, m: np.where(np.isnan(v), m, v)  # noqa: E731
+            null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0], mean)]
             true = []
             if seed in self.cfg["seeds"]:
                 j = self.cfg["seeds"].index(seed)
-                true = [(fill(dg.feature_matrix([g[j]], features)[0]), e, u) for (e, u), g in self.sens_rows.items()]
+                true = [(fill(dg.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
+                        for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
         return out
 
