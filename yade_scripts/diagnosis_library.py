@@ -256,8 +256,8 @@ class Library:
             mean, sd, sigs = self.model(features, exclude=(seed,))
             # a feature the run lacks carries no information: it reads as the mean it is compared with,
             # the baseline's for a no-effect run and the effect's own for a run with it (the baseline's
-            # there put a residual of the whole effect into it: confinement at 1 without a band in the
-            # shear part, band angle -6.7 against 0.66, raised chi2_explains from 18.6 to 22.8)
+            # there would put the whole effect into a residual: confinement at 1 moves the band angle
+            # from 0.66 to -6.7 where its runs have a band)
             fill = lambda v, m: np.where(np.isnan(v), m, v)  # noqa: E731
             null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0], mean)]
             true = []
