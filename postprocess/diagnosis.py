@@ -38,6 +38,12 @@ def feature_matrix(rows, features):
     return np.array([[r.get(f, np.nan) for f in features] for r in rows], float)
 
 
+def missing_as(values, reference):
+    """values with each feature they lack (NaN) read as the reference's: the mean it is compared
+    with, so that the missing feature carries no information."""
+    return np.where(np.isnan(values), reference, values)
+
+
 def _mean_sd(rows, features):
     a = feature_matrix(rows, features)
     return np.nanmean(a, 0), (np.nanstd(a, 0, ddof=1) if len(a) > 1 else np.zeros(len(features)))

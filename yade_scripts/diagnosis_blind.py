@@ -62,7 +62,7 @@ def revealable(answer, verdict, lib, true_features):
         m = sigs[answer["effect"]](answer["magnitude"])[0]
     else:
         m = np.array([true_features.get(f, np.nan) for f in feats], float)
-        m = np.where(np.isnan(m), mean, m)
+        m = dg.missing_as(m, mean)
     return bool(dg.revealable(m, s, mean, verdict["limits"]))
 
 

@@ -244,7 +244,7 @@ class Library:
             with warnings.catch_warnings():   # a regime no held-out run has: no information
                 warnings.simplefilter("ignore", RuntimeWarning)
                 x = np.nanmean(rows, 0)
-            out.append((mean, sd, sigs, [np.where(np.isnan(x), mean, x)], [], n, len(self.base_seeds) - n))
+            out.append((mean, sd, sigs, [dg.missing_as(x, mean)], [], n, len(self.base_seeds) - n))
         return out
 
     def folds(self, features):
@@ -254,16 +254,15 @@ class Library:
         out = []
         for i, seed in enumerate(self.base_seeds):
             mean, sd, sigs = self.model(features, exclude=(seed,))
-            # a feature the run lacks carries no information: it reads as the mean it is compared with,
-            # the baseline's for a no-effect run and the effect's own for a run with it (the baseline's
-            # there would put the whole effect into a residual: confinement at 1 moves the band angle
-            # from 0.66 to -6.7 where its runs have a band)
-            fill = lambda v, m: np.where(np.isnan(v), m, v)  # noqa: E731
-            null = [fill(dg.feature_matrix([self.base_rows[i]], features)[0], mean)]
+            # a feature the run lacks reads as the mean it is compared with: the baseline's for a
+            # no-effect run, the effect's own for a run with it (the baseline's there would put the
+            # whole effect into a residual: confinement at 1 moves the band angle from 0.66 to -6.7
+            # where its runs have a band)
+            null = [dg.missing_as(dg.feature_matrix([self.base_rows[i]], features)[0], mean)]
             true = []
             if seed in self.cfg["seeds"]:
                 j = self.cfg["seeds"].index(seed)
-                true = [(fill(dg.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
+                true = [(dg.missing_as(dg.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
                         for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
         return out
