@@ -122,13 +122,18 @@ def factor_penalty(logk, sd):
     return float(np.sum((np.asarray(logk, float) / sd) ** 2))
 
 
-def prior_on_magnitude(factors_at, sd, grid=21):
+def prior_on_magnitude(factors_at, sd, grid=21, nodes=()):
     """An effect's magnitude weighed by the factors the record needs with it: u -> the penalty of
-    factors_at(u) (the log factors that meet the record's targets with the effect at u in them),
-    read linearly between `grid` magnitudes (each solve costs a fit)."""
-    us = np.linspace(0.0, 1.0, grid)
-    pen = [factor_penalty(factors_at(u), sd) for u in us]
-    return lambda u: float(np.interp(u, us, pen))
+    factors_at(u) (the log factors that meet the record's targets with the effect at u in them).
+    The factors are solved at `grid` magnitudes and at the nodes, where the effect's change of the
+    targets is measured (each solve costs a fit), and read linearly between: they are linear in the
+    targets' log change, which is linear between the nodes, so this is exact where no bound stops
+    them. Reading the penalty itself linearly (a chord of a parabola) put its minima on the grid's
+    points; where a change is steep (the friction slope's under plate friction between u 0.875 and
+    1) that pinned fitted magnitudes to them, with intervals as narrow, that missed the truth."""
+    us = np.union1d(np.linspace(0.0, 1.0, grid), np.clip(np.asarray(nodes, float), 0.0, 1.0))
+    K = np.array([np.atleast_1d(factors_at(u)) for u in us], float)
+    return lambda u: factor_penalty([np.interp(u, us, K[:, j]) for j in range(K.shape[1])], sd)
 
 
 def corrected_penalty(penalty, u_star, at_star):

@@ -142,12 +142,28 @@ def test_with_the_base_set_the_model_passes_through_both_simulated_points():
 
 
 def test_the_prior_weighs_a_magnitude_by_the_factors_it_needs():
-    """Factors (0.3, -0.6, 0) at u = 1 and 0 at u = 0 with sd 0.3: penalty (1 + 4) u^2 on the grid,
-    read linearly between its points."""
+    """Factors (0.3, -0.6, 0) at u = 1 and 0 at u = 0 with sd 0.3: penalty (1 + 4) u^2, between the
+    grid's points too (the factors are read linearly there, not the penalty: its chord at 0.55
+    would be 0.5 (1.25 + 1.8))."""
     pen = cf.prior_on_magnitude(lambda u: u * np.array([0.3, -0.6, 0.0]), 0.3, grid=11)
     assert pen(0.0) == pytest.approx(0.0) and pen(1.0) == pytest.approx(5.0) and pen(0.5) == pytest.approx(1.25)
-    assert pen(0.55) == pytest.approx(0.5 * (5.0 * 0.25 + 5.0 * 0.36))   # between grid points 0.5 and 0.6
+    assert pen(0.55) == pytest.approx(5.0 * 0.55 ** 2)
     assert cf.factor_penalty([0.3, 0.0, -0.15], 0.3) == pytest.approx(1.25)
+
+
+def test_the_prior_is_exact_at_a_node_between_the_grid_points_and_has_its_minimum_off_them():
+    """A friction factor that the record needs -0.3 log at u 0.875 and +0.9 at u 1 (a change
+    measured at the nodes 0.875 and 1, linear between): it is 0 at u 0.90625, between the 21-point
+    grid's 0.9 and 0.95, and the penalty's minimum is there. Read without the node, the factor at
+    0.875 is the mean of the grid's 0.85 and 0.9; the penalty read linearly has its minimum on a
+    grid point."""
+    k = lambda u: np.array([np.interp(u, [0.0, 0.875, 1.0], [0.0, -0.3, 0.9])])  # noqa: E731
+    pen = cf.prior_on_magnitude(k, 0.3, grid=21, nodes=[0.875, 1.0])
+    assert pen(0.875) == pytest.approx(1.0)
+    assert pen(0.9) == pytest.approx((0.06 / 0.3) ** 2)
+    us = np.linspace(0.85, 1.0, 601)
+    assert us[np.argmin([pen(u) for u in us])] == pytest.approx(0.90625)
+    assert cf.prior_on_magnitude(k, 0.3, grid=21)(0.875) == pytest.approx(((-0.3 * 0.85 / 0.875 - 0.06) / 2 / 0.3) ** 2)
 
 
 def test_a_signature_corrected_through_its_simulation_passes_through_it_and_keeps_u_0():

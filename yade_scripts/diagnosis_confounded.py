@@ -157,6 +157,10 @@ class Pipeline:
         ratio = np.where(positive, np.abs(a) ** (1 - w) * np.abs(b) ** w, a + w * (b - a))
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
+    def q_nodes(self, effect):
+        """The magnitudes where the effect's change of the targets is measured (s_q is linear between)."""
+        return [p[0] for p in self.S_q[effect]]
+
     def diagnose(self, rec, r, q_rec):
         """The record's regimes and targets against the determined model (the search's answer r,
         the record's targets q_rec), moved within the bounds, with projected signatures. The
@@ -185,7 +189,7 @@ class Pipeline:
         feats = self.feats + list(det.QUANTITIES)
         nothing = np.zeros(nf)
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
-                                          MAGNITUDE_GRID) for e in sigs}
+                                          MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
         sigs_n = dg.of_record(sigs, n)
         d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
@@ -341,7 +345,8 @@ class Pipeline:
         def prior(e, u):
             k_d = rng.uniform(lo, hi) + J_inv @ log_ratio(self.s_q(e, u)[0])
             return {h: cf.prior_on_magnitude(lambda v, h=h: k_d - J_inv @ log_ratio(self.s_q(h, v)[0]),
-                                             self.cfg["factor_prior_sd"], MAGNITUDE_GRID) for h in self.lib.names}
+                                             self.cfg["factor_prior_sd"], MAGNITUDE_GRID, self.q_nodes(h))
+                    for h in self.lib.names}
         return prior
 
     def unrevealed_band(self, verdict, sigs, model, unexplained=False):
