@@ -158,7 +158,7 @@ class Pipeline:
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
     def q_nodes(self, effect):
-        """The magnitudes where the effect's change of the targets is measured (s_q is linear between)."""
+        """The magnitudes where the effect's change of the targets is measured (its log change is linear between)."""
         return [p[0] for p in self.S_q[effect]]
 
     def diagnose(self, rec, r, q_rec):
