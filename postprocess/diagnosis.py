@@ -102,16 +102,37 @@ def combined_z(records):
     return out
 
 
-def signature(u_points, means, sds=None):
+def signature(u_points, means, sds=None, realized=None):
     """Features against magnitude through the sensitivity points (piecewise linear in u), with
-    the seed-to-seed spread of the effect's own response (0 at the baseline) -> f(u) = (mean, sd)."""
+    the seed-to-seed spread of the effect's own response (0 at the baseline) -> f(u) = (mean, sd).
+    realized: per feature, how its specimen realizes u (yade_scripts.effects.Realized, or None):
+    that feature is read linearly in the realized magnitude between the points, and the
+    signature is laid on the knots where any of them steps."""
     u = np.asarray(u_points, float)
     m = np.asarray(means, float)
     sd = np.zeros_like(m) if sds is None else np.asarray(sds, float)
+    if realized is not None and any(r is not None and r.knots for r in realized):
+        u, m, sd = on_realized_knots(u, m, sd, realized)
     order = np.argsort(u)
     u, m, sd = u[order], m[order], sd[order]
     return lambda uu: (np.array([np.interp(uu, u, m[:, j]) for j in range(m.shape[1])]),
                        np.array([np.interp(uu, u, sd[:, j]) for j in range(sd.shape[1])]))
+
+
+def on_realized_knots(u, m, sd, realized):
+    """The points' values re-read at the union of the points and every feature's knots: feature j at
+    v is its points' values interpolated at realized_j(v) over realized_j(points) (points the lattice
+    realizes alike are one geometry measured more than once: their mean)."""
+    knots = np.union1d(u, np.clip([k for r in realized if r is not None for k in r.knots], 0.0, 1.0))
+    cols_m, cols_sd = [], []
+    for j, r in enumerate(realized):
+        x, xk = (u, knots) if r is None else (np.asarray(r.at(u), float), np.asarray(r.at(knots), float))
+        xs, inv = np.unique(x, return_inverse=True)
+        mj = np.bincount(inv, m[:, j]) / np.bincount(inv)
+        sdj = np.bincount(inv, sd[:, j]) / np.bincount(inv)
+        cols_m.append(np.interp(xk, xs, mj))
+        cols_sd.append(np.interp(xk, xs, sdj))
+    return knots, np.column_stack(cols_m), np.column_stack(cols_sd)
 
 
 def of_record(signatures, specimens=1):

@@ -373,6 +373,26 @@ def test_an_effects_ratio_is_log_linear_between_positive_magnitudes_and_linear_t
     assert pl.s_q("confinement", 0.0)[0] == pytest.approx(one) and pl.s_q("prestress", 1.0)[0][1] == pytest.approx(0.062)
 
 
+def test_an_effects_ratio_is_read_where_the_tests_specimen_realizes_its_magnitude():
+    """Eccentricity's targets measured at u 0.5, 0.75, 0.875 and 1 on 5 mm disks, where 0.875 and 1
+    are one geometry and u 0.77 is that of 0.75 (effects.realized_magnitude): the ratio at 0.77 is
+    the one at 0.75, at 0.9 the mean of 0.875's and 1's, and the prior's nodes carry the steps."""
+    from yade_scripts import diagnosis_confounded as dc, effects
+    d = json.loads((ROOT / "configs" / "specimen.json").read_text())
+    spec = {**{k: v for k, v in d.items() if not k.startswith("_")}, "radius": 5.0}
+    r = effects.realized_magnitude("eccentricity", spec)
+    pl = object.__new__(dc.Pipeline)
+    pl.realized = {"eccentricity": ([], r)}
+    one, zero = np.ones(3), np.zeros(3)
+    pl.S_q = {"eccentricity": [(0.0, one, zero), (0.5, np.array([1.27, 0.67, 1.0]), zero), (0.75, np.array([1.35, 0.94, 1.0]), zero),
+                               (0.875, np.array([1.5, 1.0, 1.0]), zero + 0.2), (1.0, np.array([1.6, 1.1, 1.0]), zero + 0.4)]}
+    assert pl.s_q("eccentricity", 0.77)[0] == pytest.approx([1.35, 0.94, 1.0])
+    R, sd = pl.s_q("eccentricity", 0.9)
+    assert R == pytest.approx([1.55, 1.05, 1.0]) and sd == pytest.approx(zero + 0.3)
+    assert set(r.knots) <= set(pl.q_nodes("eccentricity")) and 0.875 in pl.q_nodes("eccentricity")
+    assert pl.s_q("eccentricity", 0.74)[0][0] < 1.35   # the step before 0.75 (at 0.7436) is not yet taken
+
+
 def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_it_explains():
     """The record's regimes are the model's, its friction slope 0.05 against a model whose lowest,
     friction factor at its bound 0.05, is e^(0.3 log 0.05) = 0.41: a gap in the target itself, named

@@ -765,3 +765,24 @@ def test_every_regime_has_a_range_a_record_may_state():
     """A regime the diagnosis can compare is a value a record may carry: each has its range."""
     from postprocess.experiments import VALUE_RANGES
     assert set(FEATURES) <= set(VALUE_RANGES)
+
+
+def test_a_signature_is_read_in_the_magnitude_its_specimen_realizes():
+    """Points at u 0, 0.5, 0.8 and 1 (values 0, 1, 2, 4). On a specimen that realizes u in quarter
+    steps (floor(4u) / 4; 0.8 realizes 0.75) a feature is flat on each step and linear in the
+    realized magnitude between the points; on one of half steps 0.5 and 0.8 are one geometry, read
+    as their mean; a feature without a lattice stays linear in u."""
+    from yade_scripts.effects import Realized
+    quarter = Realized(lambda u: np.floor(4 * u + 1e-12) / 4, [0.25, 0.5, 0.75, 1.0])
+    halves = Realized(lambda u: np.floor(2 * u + 1e-12) / 2, [0.5, 1.0])
+    sig = dg.signature([0.0, 0.5, 0.8, 1.0], [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0], [4.0, 4.0, 4.0]],
+                       realized=[quarter, halves, None])
+    at = lambda u: sig(u)[0]
+    assert at(0.3)[0] == pytest.approx(0.5)     # realized 0.25: halfway from 0 to 1
+    assert at(0.45)[0] == pytest.approx(0.5)    # same step
+    assert at(0.6)[0] == pytest.approx(1.0)     # realized 0.5: the point at 0.5
+    assert at(0.9)[0] == pytest.approx(2.0)     # realized 0.75: the point at 0.8
+    assert at(1.0)[0] == pytest.approx(4.0)
+    # halves: 0.5 and 0.8 realize 0.5 alike, read as their mean 1.5, until 1
+    assert at(0.49)[1] == pytest.approx(0.0) and at(0.7)[1] == pytest.approx(1.5) and at(0.999)[1] == pytest.approx(1.5)
+    assert at(0.65)[2] == pytest.approx(1.0 + (0.65 - 0.5) / 0.3)   # as given: linear in u

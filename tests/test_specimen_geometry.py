@@ -35,3 +35,35 @@ def test_full_size_slots_are_the_5_mm_cuts_they_always_were():
     x, y = g.xy.T * 1e3
     assert len(g.xy) == 2686                      # the study's disk count (README)
     assert not np.any((x >= 100) & (y > 200) & (y < 205)) and not np.any((x <= 100) & (y > 95) & (y < 100))
+
+
+@pytest.mark.parametrize("radius", [2.5, 4.0, 5.0])
+def test_eccentricity_is_realized_in_steps_where_a_plate_edge_passes_a_disk_centre(radius):
+    """A plate holds whole disks: the eccentricity effect changes the specimen only where one of the
+    plates' four edges (inner and outer, load and support) crosses a centre of the row it bears on.
+    Those crossings, from the lattice's positions, are the steps realized_magnitude finds; between
+    them the realized magnitude is flat (5 mm: u 0.77 is u 0.75, u 0.875 is u 1)."""
+    from yade_scripts import effects
+    d = json.loads((ROOT / "configs" / "specimen.json").read_text())
+    spec = {**{k: v for k, v in d.items() if not k.startswith("_")}, "radius": radius}
+    g = _geometry(radius)
+    x, y = g.xy.T * 1e3
+    top, bottom = x[y > y.max() - 0.5 * radius], x[y < y.min() + 0.5 * radius]
+    xs, w = g.cfg.shear_plane_x, g.cfg.plate_width
+    e0, e1 = spec["eccentricity"], effects.library()["effects"]["eccentricity"]["alternative"]
+    # load plate: x <= xs - e and x >= xs - e - w; support plate: x >= xs + e and x <= xs + e + w
+    crossings = np.concatenate([xs - top, xs - w - top, bottom - xs, bottom - xs - w])
+    expected = np.unique(np.round((crossings[(crossings > e0) & (crossings < e1 - 1e-9)] - e0) / (e1 - e0), 6))
+    r = effects.realized_magnitude("eccentricity", spec)
+    # an edge exactly on a centre at u = 1 (a tie the floating point decides) may add a step there
+    assert [s for s in np.round(r.steps, 6).tolist() if s < 1.0] == expected.tolist()
+    assert r.at(0.0) == 0.0 and r.at(1.0) == 1.0
+    between = np.concatenate([[0.0], expected, [1.0 + 1e-9]])
+    for a, b in zip(between[:-1], between[1:]):   # flat between steps, rising across each
+        inside = np.linspace(a + 1e-5, b - 1e-5, 5)
+        assert len({r.at(u) for u in inside}) == 1
+        if b <= 1.0:
+            assert r.at(b + 1e-6) > r.at(b - 1e-5)
+    if radius == 5.0:
+        assert r.at(0.77) == r.at(0.75) and r.at(0.875) == r.at(1.0)
+    assert effects.realized_magnitude("prestress", spec).at(0.3) == 0.3   # a stress is realized as given

@@ -45,7 +45,7 @@ from postprocess.confounded_scores import NOT_DETERMINED, pooled, score, scores_
 from postprocess.experiments import load_record
 from postprocess.features import feature_of
 from postprocess.results_io import git_commit, results_root, write_atomic, write_json
-from yade_scripts import determine
+from yade_scripts import determine, effects
 from yade_scripts.cases import ROOT, check_case, read_config
 from yade_scripts.diagnosis_blind import stated_noise, write_blind_record
 from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, specimens_of
@@ -108,6 +108,7 @@ def compared_features(diag_cfg):
 class Pipeline:
     """Everything the blind pipeline knows before it reads a record: the library, the tests and
     the sensitivities (J_f, S_q) at the base set."""
+    realized = {}   # effect -> how its specimens realize u (per compared regime, the targets'); absent: as given
 
     def __init__(self, cfg, det_cfg, det_base, diag_cfg, diag_base):
         self.cfg, self.det_cfg, self.diag_cfg = cfg, det_cfg, diag_cfg
@@ -117,6 +118,8 @@ class Pipeline:
         self.lib = Library(diag_cfg, self.spec, self.loading, diag_cfg["material_set"], diagnosis_runs()).build()
         self.tests = determine.Tests(det_cfg, *det_base, determine.runs_root() / cfg["name"])
         self.name = f"conf-{self.base['name']}"
+        self.realized = {e: (self.lib.realized(e, self.feats), effects.realized_magnitude(e, self.tests.spec, self.lib.lib))
+                         for e in self.lib.names}
 
     def sensitivities(self):
         """J_f (regimes per log factor) and J_q (log targets per log factor), both from the same steps
@@ -147,9 +150,9 @@ class Pipeline:
         between the measured magnitudes (ratio 1 and sd 0 at u = 0): the ratio log-linear where both
         neighbours are positive (a friction slope that an effect takes from 0.56 of its value at
         u 0.5 to 0.06 at 1 decays about exponentially), linear where one is not; the sd linear."""
-        pts = sorted(self.S_q[effect], key=lambda t: t[0])
-        us = np.array([p[0] for p in pts])
-        R, sd = (np.array([p[j] for p in pts]) for j in (1, 2))
+        realized = self.targets_realized(effect)   # on a lattice, between the magnitudes it realizes
+        u = realized.at(u)
+        us, R, sd = self.s_q_table(effect)
         j = int(np.clip(np.searchsorted(us, u, side="right"), 1, len(us) - 1))   # u in [us[j-1], us[j]]
         w = float(np.clip((u - us[j - 1]) / (us[j] - us[j - 1]), 0.0, 1.0))
         a, b = R[j - 1], R[j]
@@ -157,9 +160,25 @@ class Pipeline:
         ratio = np.where(positive, np.abs(a) ** (1 - w) * np.abs(b) ** w, a + w * (b - a))
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
+    def s_q_table(self, effect):
+        """S_q's points in the realized magnitude, sorted; points realized alike are one geometry: their mean."""
+        key = (effect, tuple(p[0] for p in self.S_q[effect]))
+        cache = self.__dict__.setdefault("_s_q_tables", {})
+        if key not in cache:
+            realized = self.targets_realized(effect)
+            us, inv = np.unique([realized.at(p[0]) for p in self.S_q[effect]], return_inverse=True)
+            cache[key] = (us, *(np.array([np.mean([p[j] for p, i in zip(self.S_q[effect], inv) if i == k], 0)
+                                          for k in range(len(us))]) for j in (1, 2)))
+        return cache[key]
+
     def q_nodes(self, effect):
-        """The magnitudes where the effect's change of the targets is measured (its log change is linear between)."""
-        return [p[0] for p in self.S_q[effect]]
+        """The magnitudes where the effect's change of the targets is measured and where the tests'
+        specimen realizes a step of it (its log change is linear between)."""
+        return sorted({p[0] for p in self.S_q[effect]} | set(self.targets_realized(effect).knots))
+
+    def targets_realized(self, effect):
+        """How the determination's shear specimen realizes the effect's magnitude (effects.realized_magnitude)."""
+        return self.realized[effect][1] if effect in self.realized else effects.AS_GIVEN
 
     def diagnose(self, rec, r, q_rec):
         """The record's regimes and targets against the determined model (the search's answer r,
@@ -309,9 +328,12 @@ class Pipeline:
         the regimes S_f (the library's) in it, at the magnitudes where either is measured; the
         targets' seed spread is the effect's own on the determination's tests."""
         mean0, sd, sigs0 = library
-        us = sorted({0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])})
+        nodes = {0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])}
         sigs = {}
         for e, g in sigs0.items():
+            # and where any specimen realizes a step of it: each regime and the targets are constant between
+            steps = [k for r in [*self.realized.get(e, ([], None))[0], self.targets_realized(e)] if r is not None for k in r.knots]
+            us = sorted(nodes | set(np.clip(steps, 0.0, 1.0).tolist()))
             means, sds = zip(*[g(u) for u in us])
             feats = [model(self.s_q(e, u)[0], m - mean0) for u, m in zip(us, means)]
             spread = [np.concatenate([v, self.s_q(e, u)[1]]) if with_targets else v for u, v in zip(us, sds)]

@@ -117,6 +117,7 @@ def full_size_specimen(cfg, src):
 
 class Library:
     """Baseline and sensitivity runs of one material set, and the signatures they give."""
+    specimens = ()   # (specimen, its regimes, its tension block or None) per specimen, set up in __init__
 
     def __init__(self, cfg, spec, loading, material_set, runs_dir):
         self.cfg, self.runs = cfg, runs_dir
@@ -215,8 +216,17 @@ class Library:
                     delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
                 means.append(mean + np.nan_to_num(delta))
                 sds.append(np.nan_to_num(spread))
-            sigs[e] = dg.signature(us, means, sds)
+            sigs[e] = dg.signature(us, means, sds, self.realized(e, features))
         return mean, sd, sigs
+
+    def realized(self, effect, features):
+        """Per feature, how the specimen that compares it realizes the effect's magnitude
+        (effects.realized_magnitude; a tension block holds no plates: None)."""
+        own = [None if block else effects.realized_magnitude(effect, spec, self.lib) for spec, _, block in self.specimens]
+        of = {}
+        for r, (_, feats, _) in zip(own, self.specimens):   # as features_of: a further specimen's regime wins
+            of.update({f: r for f in feats})
+        return [of.get(f, own[0] if own else None) for f in features]
 
     def limits(self, features, noise, specimens=1):
         """The verdict's limits for a record of `specimens` with this noise, on the leave-one-seed-out

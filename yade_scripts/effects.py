@@ -5,19 +5,27 @@ from its baseline value (the effect's 'baseline' where the case lacks the field)
 alternative (or baseline x factor), linearly or, with "scale": "log", geometrically. u = 0 is the
 case unchanged; "shift" adds to the baseline instead (a confinement adds to whatever lateral
 stress a test has). A target may be nested (material.aggregates.volume_fraction); 'with' supplies
-the parent object's other fields when the case lacks it."""
+the parent object's other fields when the case lacks it. 'realized_as' names the measure by which a
+specimen realizes a field only on its lattice (realized_magnitude)."""
 import copy
+import functools
+import json
 from pathlib import Path
+
+import numpy as np
 
 from materials import numerics, params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import map_of, number, obj, optional, safe_name, text
 from yade_scripts.cases import DEFAULT_BASE, check_case, read_base
+from yade_scripts.specimen import SpecimenGeometry, load_specimen
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
 SECTIONS = ("specimen", "loading", "material")
 SCALES = ("linear", "log", "switch")   # switch: the alternative for any u > 0 (a packing needs its calibration)
+# realized_magnitude's measures of a specimen's geometry, in m
+REALIZED = {"plate_offset": lambda g: 0.5 * (g.support_x - g.load_x)}   # the plates' centres' mean distance from the shear plane
 
 
 def names(lib, group):
@@ -28,7 +36,8 @@ def names(lib, group):
 EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": optional(number(0.0, lo_open=True)),
                  "shift": optional(number()),
                  "baseline": optional(number()), "with": optional(map_of(safe_name, map_of(text(), schema.anything))),
-                 "scale": optional(text(SCALES), "linear"), "unit": text(), "mechanism": text()}
+                 "scale": optional(text(SCALES), "linear"), "realized_as": optional(text(tuple(REALIZED))),
+                 "unit": text(), "mechanism": text()}
 GROUPS = ("effects", "out_of_library", "model_checks")
 LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA)),
                   "model_checks": optional(map_of(safe_name, obj(EFFECT_SCHEMA)), {})}
@@ -48,6 +57,8 @@ def _checked_library(src):
                 raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e["target"])
             if sum(k in e for k in ("alternative", "factor", "shift")) != 1:
                 raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative', 'factor' or 'shift'")
+            if e.get("realized_as") and sec != "specimen":
+                raise ConfigError(src, f"{group}.{name}.realized_as", "a specimen field's effect", e["realized_as"])
             if "shift" in e and e["scale"] != "linear":
                 raise ConfigError(src, f"{group}.{name}.scale", "'linear' for a shift", e["scale"])
             for end in ("alternative", "baseline"):
@@ -130,3 +141,62 @@ def apply(case, name, u, lib=None):
         c["loading"]["max_steps"] = int(case["loading"]["max_steps"] * case["loading"]["plate_velocity"]
                                         / c["loading"]["plate_velocity"]) + 1
     return c
+
+
+class Realized:
+    """What a specimen makes of an effect's magnitude: at(u), the share of the effect's full change of
+    the realized measure at u, and knots, the magnitudes where that share steps (the last u before
+    each step, then the step), so that anything read piecewise linearly between knots follows it.
+    Identity (no knots) for an effect without 'realized_as'."""
+
+    def __init__(self, measure=None, steps=()):
+        self._measure, self.steps = measure, tuple(steps)
+        self.knots = tuple(v for s in self.steps for v in (s - STEP_WIDTH, s))
+
+    def at(self, u):
+        if self._measure is None:
+            return np.asarray(u, float) if np.ndim(u) else float(u)
+        return np.vectorize(self._measure)(u) if np.ndim(u) else self._measure(float(u))
+
+
+STEP_WIDTH = 1e-6   # a step is read as a ramp this wide in u
+AS_GIVEN = Realized()
+
+
+def realized_magnitude(name, spec, lib=None):
+    """Effect `name` on the specimen `spec` (a specimen config dict) as the specimen realizes it.
+
+    A plate bears on whole disks: moving its edge (eccentricity) changes which disks it holds only
+    where the edge passes a disk centre, so on 5 mm disks u 0.875 and 1 give one geometry and u 0.77
+    that of u 0.75. The measure ('realized_as') is read from the geometry at u, over its change from
+    u 0 to 1: a staircase in u."""
+    e = effect_spec(name, lib)
+    if not e.get("realized_as"):
+        return AS_GIVEN
+    return _lattice_realized(name, e["realized_as"], json.dumps(spec, sort_keys=True))
+
+
+@functools.lru_cache(maxsize=None)
+def _lattice_realized(name, measure, spec_json):
+    spec, of_geometry = json.loads(spec_json), REALIZED[measure]
+
+    @functools.lru_cache(maxsize=None)
+    def value(u):
+        c = apply({"specimen": spec}, name, u)["specimen"]
+        g = SpecimenGeometry(load_specimen(c, f"{name} at {u:g}"))
+        return round(of_geometry(g), 9)   # to the nm: the same disks give the same value
+
+    lo, hi = value(0.0), value(1.0)
+    if hi == lo:   # the lattice realizes none of the change: read as given
+        return AS_GIVEN
+    grid = np.linspace(0.0, 1.0, 401)   # finer than any step: a disk pitch is >= 0.1 in u for disks of 2.5 mm or more
+    vals = [value(float(u)) for u in grid]
+    steps = []
+    for a, b, va, vb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+        if va != vb:   # bisect to the step
+            a, b = float(a), float(b)
+            while b - a > 1e-9:
+                m = 0.5 * (a + b)
+                a, b = (m, b) if value(m) == va else (a, m)
+            steps.append(b)
+    return Realized(lambda u: (value(u) - lo) / (hi - lo), steps)
