@@ -189,11 +189,25 @@ def fit_effect(x, s, sig, refine=True, penalty=None):
 def magnitude_interval(x, s, sig, u_fit, grid=101, penalty=None):
     """95 % interval of a fitted magnitude: the hull of the u in [0, 1] whose -2 log-likelihood (the
     fit's Student-t loss, with the prior's penalty if there is one) is within the chi-square(1)
-    quantile of the fitted one's (Wilks)."""
+    quantile of the fitted one's (Wilks). Its ends are where the loss crosses the limit, between the
+    outermost grid points inside and their neighbours out: a steep loss (confinement near u 0.55,
+    where the friction slope it leaves nears 0) kept no more than the fit's own grid point, an
+    interval [0.55, 0.55] that missed truths 0.004 away."""
     loss = lambda u: misfit(x, s, sig, u)[1] + (penalty(u) if penalty else 0.0)  # noqa: E731
     limit = loss(u_fit) + stats.chi2.isf(P_MAGNITUDE, 1)   # once: the quantile costs more than a misfit
-    inside = [u for u in np.linspace(0.0, 1.0, grid) if loss(u) <= limit]
-    return float(min(inside + [u_fit])), float(max(inside + [u_fit]))
+    inside = [u for u in np.linspace(0.0, 1.0, grid) if loss(u) <= limit] + [u_fit]
+    step = 1.0 / (grid - 1)
+
+    def edge(u_in, u_out):
+        u_out = float(np.clip(u_out, 0.0, 1.0))
+        if loss(u_out) <= limit:
+            return u_out
+        for _ in range(30):   # bisection to 1e-9 of a grid step
+            mid = 0.5 * (u_in + u_out)
+            u_in, u_out = (mid, u_out) if loss(mid) <= limit else (u_in, mid)
+        return u_in
+    lo, hi = min(inside), max(inside)
+    return float(edge(lo, lo - step) if lo > 0 else lo), float(edge(hi, hi + step) if hi < 1 else hi)
 
 
 def rank_effects(x, s, base_mean, signatures, refine=True):

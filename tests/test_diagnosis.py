@@ -143,6 +143,11 @@ def test_the_magnitude_interval_is_the_profile_likelihoods():
     assert lo == pytest.approx(0.5 - d, abs=1e-3) and hi == pytest.approx(0.5 + d, abs=1e-3)
     lo, hi = dg.magnitude_interval(np.array([9.5]), s, sig, 0.95, grid=1001)
     assert lo == pytest.approx(0.95 - d, abs=1e-3) and hi == 1.0
+    # on the default grid (steps of 0.01) too, where the interval is about one step wide: its ends
+    # are found between the grid points, not rounded in to them
+    steep = dg.signature([0.0, 1.0], [[0.0], [200.0]])
+    lo, hi = dg.magnitude_interval(np.array([110.6]), s, steep, 0.553)
+    assert lo == pytest.approx(0.553 - d / 20, abs=1e-6) and hi == pytest.approx(0.553 + d / 20, abs=1e-6)
 
 
 def test_a_regime_the_record_lacks_carries_no_information():
