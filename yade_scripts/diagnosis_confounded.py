@@ -163,7 +163,7 @@ class Pipeline:
     def s_q_table(self, effect):
         """S_q's points in the realized magnitude, sorted; points realized alike are one geometry: their mean."""
         key = (effect, tuple(p[0] for p in self.S_q[effect]))
-        cache = self.__dict__.setdefault("_s_q_tables", {})
+        cache = self.__dict__.setdefault("_s_q_tables", {})   # s_q is read some 10^5 times per emulation
         if key not in cache:
             realized = self.targets_realized(effect)
             us, inv = np.unique([realized.at(p[0]) for p in self.S_q[effect]], return_inverse=True)
