@@ -224,6 +224,8 @@ def test_bad_diagnosis_config_names_file_and_field(tmp_path, base, over, field):
     (lambda d: d["effects"]["eccentricity"].update(factor=2.0), "effects.eccentricity"),
     (lambda d: d["effects"]["eccentricity"].update(scale="cubic"), "effects.eccentricity.scale"),
     (lambda d: d["effects"]["eccentricity"].update(mechansim="x"), "effects.eccentricity.mechansim"),
+    (lambda d: d["effects"]["eccentricity"].update(realized_as="plate_ofset"), "effects.eccentricity.realized_as"),
+    (lambda d: d["effects"]["precracking"].update(realized_as="plate_offset"), "effects.precracking.realized_as"),   # no specimen field
     (lambda d: d.update(draw_min=2.0), "draw_min"),
     (lambda d: d["effects"]["meso_structure"]["with"].update(aggregate={"diameter": [8.0, 16.0]}), "effects.meso_structure.with.aggregate"),
     (lambda d: d["effects"]["meso_structure"]["with"].update(aggregates=0.4), "effects.meso_structure.with.aggregates"),
