@@ -71,7 +71,7 @@ def score(key, results):
                                         "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
             "median_log_width_with_unrevealed": float(np.nanmedian(width)) if width else None,
             "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
-            "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in),   # over the right attributions
+            "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in), "magnitudes_covered": int(sum(u_in)),   # over the right attributions
             "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
             "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
             "effect_records": len(effect_records), "effect_misattributed": misattributed,
@@ -122,6 +122,7 @@ def counts_of(s):
     return {"parameter_coverage": (s["parameters_covered"], s["parameter_factors"]),
             "parameter_coverage_with_unrevealed": (s["parameters_covered_with_unrevealed"], s["parameter_factors"]),
             "top1": (s["top1_right"], s["revealable_effect_cases"]),
+            "magnitude_coverage": (s["magnitudes_covered"], s["magnitude_intervals"]),
             "null_attributed": (s["null_false_attributions"], s["null_cases"]),
             "parameter_only_attributed": (s["parameter_only_false_attributions"], s["parameter_only_cases"]),
             "effect_misattributed": (len(s["effect_misattributed"]), s["effect_records"])}
@@ -131,6 +132,7 @@ def pooled_markdown(p):
     label = {"parameter_coverage": ("true factors inside their intervals", ">= 0.9"),
              "parameter_coverage_with_unrevealed": ("... inside the intervals widened by unrevealed effects", ">= 0.9"),
              "top1": ("revealable effect records attributed to their effect (top-1)", ">= 0.9"),
+             "magnitude_coverage": ("... their true magnitude inside its 95 % interval", "0.95 (nominal)"),
              "null_attributed": ("null records attributed", "0"),
              "parameter_only_attributed": ("parameter-only records attributed", "0"),
              "effect_misattributed": ("effect records (revealable or not) attributed to another effect", "0")}
@@ -140,9 +142,10 @@ def pooled_markdown(p):
              f"{p['cases']} records. Each rate with its 95 % interval (Clopper-Pearson: the binomial's exact one).", "",
              "| score | pooled (95 %) | target |", "|---|---|---|",
              *[f"| {label[q][0]} | {fmt(v)} | {label[q][1]} |" for q, v in p["pooled"].items()], "",
-             "| seed | code | records | top-1 | factors covered | null / parameter-only attributed | effect records blamed on another |",
-             "|---|---|---|---|---|---|---|",
+             "| seed | code | records | top-1 | magnitudes covered | factors covered | null / parameter-only attributed | effect records blamed on another |",
+             "|---|---|---|---|---|---|---|---|",
              *[f"| {s['seed']} | {s['code'][:7] if s['code'] else 'not recorded'} | {s['cases']} | {s['top1'][0]} of {s['top1'][1]} | "
+               f"{s['magnitude_coverage'][0]} of {s['magnitude_coverage'][1]} | "
                f"{s['parameter_coverage'][0]} of {s['parameter_coverage'][1]} | {s['null_attributed'][0]} of {s['null_attributed'][1]} / "
                f"{s['parameter_only_attributed'][0]} of {s['parameter_only_attributed'][1]} | "
                f"{s['effect_misattributed'][0]} of {s['effect_misattributed'][1]} |" for s in p["seeds"]], "",

@@ -74,14 +74,15 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     from postprocess.confounded_scores import pooled
     f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
     inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
-    rec = lambda verdict, effect=None, iv=inside: {"verdict": verdict, "effect": effect, "factors": f, "interval": iv}  # noqa: E731
+    rec = lambda verdict, effect=None, iv=inside, u_iv=None: {"verdict": verdict, "effect": effect, "factors": f, "interval": iv,  # noqa: E731
+                                                              "magnitude_interval": u_iv}
     seeds = {"7": ([{"name": "a", "kind": "effect", "factors": f, "effect": "eccentricity", "magnitude": 0.8, "revealable": True},
                     {"name": "b", "kind": "parameters_only", "factors": f, "effect": None}],
-                   {"a": rec("attributed", "eccentricity"), "b": rec("no gap")}),
+                   {"a": rec("attributed", "eccentricity", u_iv=[0.7, 0.9]), "b": rec("no gap")}),
              "8": ([{"name": "c", "kind": "effect", "factors": f, "effect": "prestress", "magnitude": 0.7, "revealable": True},
                     {"name": "d", "kind": "effect", "factors": f, "effect": "prestress", "magnitude": 0.9, "revealable": True},
                     {"name": "e", "kind": "parameters_only", "factors": f, "effect": None}],
-                   {"c": rec("unexplained"), "d": rec("attributed", "prestress"),
+                   {"c": rec("unexplained"), "d": rec("attributed", "prestress", u_iv=[0.5, 0.6]),
                     "e": rec("no gap", iv={**inside, "ft": [1.2, 1.3]})}),
              "9": ([], {}), "8.old": ([], {})}
     for name, (key, res) in seeds.items():
@@ -97,6 +98,7 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     assert (cover["k"], cover["n"]) == (14, 15)
     assert (par["k"], par["n"]) == (0, 2) and par["interval_95"] == pytest.approx([0.0, 0.8419], abs=1e-4)
     assert (p["pooled"]["effect_misattributed"]["k"], p["pooled"]["effect_misattributed"]["n"]) == (0, 3)
+    assert (p["pooled"]["magnitude_coverage"]["k"], p["pooled"]["magnitude_coverage"]["n"]) == (1, 2)   # d's 0.9 is outside 0.5-0.6
     md = (tmp_path / "pooled.md").read_text()
     assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 |" in md and "| 8 | not recorded |" in md
     from materials.errors import ConfigError
