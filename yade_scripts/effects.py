@@ -189,7 +189,7 @@ def _lattice_realized(name, measure, spec_json):
     lo, hi = value(0.0), value(1.0)
     if hi == lo:   # the lattice realizes none of the change: read as given
         return AS_GIVEN
-    grid = np.linspace(0.0, 1.0, 401)   # finer than any step: a disk pitch is >= 0.1 in u for disks of 2.5 mm or more
+    grid = np.linspace(0.0, 1.0, 401)   # 0.0025 in u: two steps closer than that (0.1 mm of a plate edge) are read as one
     vals = [value(float(u)) for u in grid]
     steps = []
     for a, b, va, vb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
