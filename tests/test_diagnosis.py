@@ -778,8 +778,8 @@ def test_a_signature_is_read_in_the_magnitude_its_specimen_realizes():
     realized magnitude between the points; on one of half steps 0.5 and 0.8 are one geometry, read
     as their mean; a feature without a lattice stays linear in u."""
     from yade_scripts.effects import Realized
-    quarter = Realized(lambda u: np.floor(4 * u + 1e-12) / 4, [0.25, 0.5, 0.75, 1.0])
-    halves = Realized(lambda u: np.floor(2 * u + 1e-12) / 2, [0.5, 1.0])
+    quarter = Realized([0.25, 0.5, 0.75, 1.0], [0.0, 0.25, 0.5, 0.75, 1.0])
+    halves = Realized([0.5, 1.0], [0.0, 0.5, 1.0])
     sig = dg.signature([0.0, 0.5, 0.8, 1.0], [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0], [4.0, 4.0, 4.0]],
                        realized=[quarter, halves, None])
     at = lambda u: sig(u)[0]

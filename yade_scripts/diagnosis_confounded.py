@@ -176,6 +176,11 @@ class Pipeline:
         specimen realizes a step of it (its log change is linear between)."""
         return sorted({p[0] for p in self.S_q[effect]} | set(self.targets_realized(effect).knots))
 
+    def knots(self, effect):
+        """Where any specimen (the regimes' or the tests') realizes a step of the effect, in [0, 1]."""
+        regimes, targets = self.realized.get(effect, ([], effects.AS_GIVEN))
+        return np.clip([k for r in [*regimes, targets] if r is not None for k in r.knots], 0.0, 1.0).tolist()
+
     def targets_realized(self, effect):
         """How the determination's shear specimen realizes the effect's magnitude (effects.realized_magnitude)."""
         return self.realized[effect][1] if effect in self.realized else effects.AS_GIVEN
@@ -331,9 +336,7 @@ class Pipeline:
         nodes = {0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])}
         sigs = {}
         for e, g in sigs0.items():
-            # and where any specimen realizes a step of it: each regime and the targets are constant between
-            steps = [k for r in [*self.realized.get(e, ([], None))[0], self.targets_realized(e)] if r is not None for k in r.knots]
-            us = sorted(nodes | set(np.clip(steps, 0.0, 1.0).tolist()))
+            us = sorted(nodes | set(self.knots(e)))   # each regime and the targets are linear between
             means, sds = zip(*[g(u) for u in us])
             feats = [model(self.s_q(e, u)[0], m - mean0) for u, m in zip(us, means)]
             spread = [np.concatenate([v, self.s_q(e, u)[1]]) if with_targets else v for u, v in zip(us, sds)]

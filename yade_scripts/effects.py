@@ -144,19 +144,20 @@ def apply(case, name, u, lib=None):
 
 
 class Realized:
-    """What a specimen makes of an effect's magnitude: at(u), the share of the effect's full change of
-    the realized measure at u, and knots, the magnitudes where that share steps (the last u before
-    each step, then the step), so that anything read piecewise linearly between knots follows it.
-    Identity (no knots) for an effect without 'realized_as'."""
+    """What a specimen makes of an effect's magnitude, a staircase: at(u), the share of the effect's
+    full change of the realized measure at u (levels[i] from steps[i - 1] on), and knots, the last u
+    before each step and the step, so that anything read piecewise linearly between knots follows it.
+    Identity (no steps) for an effect without 'realized_as'."""
 
-    def __init__(self, measure=None, steps=()):
-        self._measure, self.steps = measure, tuple(steps)
+    def __init__(self, steps=(), levels=None):
+        self.steps, self._levels = tuple(steps), None if levels is None else np.asarray(levels, float)
         self.knots = tuple(v for s in self.steps for v in (s - STEP_WIDTH, s))
 
     def at(self, u):
-        if self._measure is None:
+        if self._levels is None:
             return np.asarray(u, float) if np.ndim(u) else float(u)
-        return np.vectorize(self._measure)(u) if np.ndim(u) else self._measure(float(u))
+        v = self._levels[np.searchsorted(self.steps, u, side="right")]
+        return v if np.ndim(u) else float(v)
 
 
 STEP_WIDTH = 1e-6   # a step is read as a ramp this wide in u
@@ -168,8 +169,8 @@ def realized_magnitude(name, spec, lib=None):
 
     A plate bears on whole disks: moving its edge (eccentricity) changes which disks it holds only
     where the edge passes a disk centre, so on 5 mm disks u 0.875 and 1 give one geometry and u 0.77
-    that of u 0.75. The measure ('realized_as') is read from the geometry at u, over its change from
-    u 0 to 1: a staircase in u."""
+    that of u 0.75. The measure ('realized_as') is read from the geometry, over its change from u 0
+    to 1, at every step: a staircase in u."""
     e = effect_spec(name, lib)
     if not e.get("realized_as"):
         return AS_GIVEN
@@ -189,14 +190,15 @@ def _lattice_realized(name, measure, spec_json):
     lo, hi = value(0.0), value(1.0)
     if hi == lo:   # the lattice realizes none of the change: read as given
         return AS_GIVEN
-    grid = np.linspace(0.0, 1.0, 401)   # 0.0025 in u: two steps closer than that (0.1 mm of a plate edge) are read as one
-    vals = [value(float(u)) for u in grid]
-    steps = []
-    for a, b, va, vb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
-        if va != vb:   # bisect to the step
-            a, b = float(a), float(b)
-            while b - a > 1e-9:
-                m = 0.5 * (a + b)
-                a, b = (m, b) if value(m) == va else (a, m)
-            steps.append(b)
-    return Realized(lambda u: (value(u) - lo) / (hi - lo), steps)
+    grid = np.linspace(0.0, 1.0, 401)   # a cell of 0.0025 in u may hold more than one step: each is found
+    steps, levels = [], [lo]
+    for a, b in zip(grid[:-1].tolist(), grid[1:].tolist()):
+        while levels[-1] != value(b):   # bisect to the first u past the next step in (a, b]
+            u_in, u_out = a, b
+            while u_out - u_in > 1e-9:
+                m = 0.5 * (u_in + u_out)
+                u_in, u_out = (m, u_out) if value(m) == levels[-1] else (u_in, m)
+            steps.append(u_out)
+            levels.append(value(u_out))
+            a = u_out
+    return Realized(steps, (np.array(levels) - lo) / (hi - lo))
