@@ -268,12 +268,15 @@ def residual_z(x, s, sig, u):
     return (x - m) / np.sqrt(s ** 2 + sd ** 2)
 
 
-def explains(x, s, sig, u, limits):
+def explains(x, s, sig, u, limits, known=None):
     """(does the effect at magnitude u explain the record?, its largest residual z): every feature
-    within z_feature and the chi-square within chi2_explains."""
+    within z_feature and the chi-square within chi2_explains. known: a mask of the features with a
+    gap whatever their z (decide's known_gaps); there the residual must also be below Z_GAP, as the
+    baseline's own z can be inside z_feature and an effect at u 0 would explain them unmoved."""
     rz = np.nan_to_num(residual_z(x, s, sig, u))
     z = float(np.max(np.abs(rz))) if len(rz) else 0.0
-    return bool(z <= limits["z_feature"] and misfit(x, s, sig, u)[0] <= limits["chi2_explains"]), z
+    moved = known is None or bool(np.all(np.abs(rz[np.asarray(known, bool)]) < Z_GAP))
+    return bool(z <= limits["z_feature"] and misfit(x, s, sig, u)[0] <= limits["chi2_explains"] and moved), z
 
 
 def gap_exists(x, s, base_mean, limits, ranking=None):
@@ -285,7 +288,7 @@ def gap_exists(x, s, base_mean, limits, ranking=None):
     return bool(beyond.any() or joint), beyond, z
 
 
-def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
+def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None, known_gaps=()):
     """The verdict: 'no gap', an attributed effect with its magnitude and confidence, or 'unexplained'.
 
     `gaps` names the regimes beyond their limit (with only the joint misfit beyond its limit, those
@@ -298,19 +301,27 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None):
     needs, confounding.prior_on_magnitude). It weighs between the effects that explain: each is
     fitted again with its penalty and they are ranked by that loss (where a gap shows, every effect
     is, for the checks on simulations that rank them all). Whether a gap exists and which
-    effects explain it stay the data's alone, so the verdict's kind never depends on the prior."""
+    effects explain it stay the data's alone, so the verdict's kind never depends on the prior.
+
+    known_gaps: features with a gap whatever their z, which an effect explains only by moving them
+    (explains' known): a target no model value reaches (a friction series' slope of 0, record
+    15-04: z -3.1 on the determined model's seed scatter, inside the limit 3.26)."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
+    known = np.isin(features, list(known_gaps))
     ranking = rank_effects(x, s, base_mean, signatures)
     nll0 = baseline_nll(x, s, base_mean)
     chi0 = float(np.nansum(((x - base_mean) / s) ** 2))
     for r in ranking:
         r["delta_nll"] = nll0 - r["nll"]   # likelihood-ratio statistic of the fitted magnitude
-        r["explains"], r["max_residual_z"] = explains(x, s, signatures[r["effect"]], r["magnitude"], limits)
+        r["explains"], r["max_residual_z"] = explains(x, s, signatures[r["effect"]], r["magnitude"], limits, known)
     gap, beyond, z = gap_exists(x, s, base_mean, limits, ranking)
+    beyond = beyond | known
+    gap = gap or bool(known.any())
     named = beyond if beyond.any() else np.abs(z) >= Z_GAP
     d = {"chi2_baseline": chi0, "p_baseline": float(stats.chi2.sf(chi0, len(x))), "nll_baseline": nll0,
          "limits": limits, "ranking": ranking, "effect": None, "magnitude": None, "confidence": 0.0,
+         "known_gaps": [f for f, k in zip(features, known) if k],
          "gaps": [f for f, b in zip(features, named) if b] if gap else []}
     if prior and gap:   # every effect, explaining or not: the simulated check ranks them all by this loss
         for r in ranking:

@@ -418,6 +418,28 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     assert 0.9 <= d["magnitude"] <= 1.0
 
 
+def test_a_friction_slope_of_0_inside_the_scatter_is_a_gap_only_an_effect_moving_it_explains():
+    """Record 15-04's case: a slope of 0 (below every simulated one) against a model's 1 whose seed
+    scatter 0.4 puts it at z -2.5, inside the limit; the regimes are the model's. It is a gap in the
+    slope, attributed to the effect that flattens it, not to one that leaves it (whose fit at u 0
+    keeps z -2.5 there). A slope of 0.05, as far inside, is no gap: only <= 0 is beyond the model."""
+    from postprocess import diagnosis as dg
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": dg.signature([0.0, 1.0], [mean, mean])}
+    pl = _stub_pipeline(sigs, mean, sd, np.diag([1.0, 0.3, 1.0]),
+                        {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
+                         "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.0, 1.0]), np.zeros(3))]})
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02, 0.4, 0.02],
+         "held": {"mu": "friction"}}   # as the search leaves a slope <= 0 out
+    rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}}
+    d, _, _ = pl.diagnose(rec, r, np.array([1.0, 0.0, 1.0]))
+    assert (0.0 - d["baseline_mean"][3]) / d["scatter"][3] == pytest.approx(-2.5)
+    assert d["verdict"] == "attributed" and d["effect"] == "flattens" and d["gaps"] == ["mu"] and d["known_gaps"] == ["mu"]
+    assert d["magnitude"] > 0.5
+    assert not next(h for h in d["ranking"] if h["effect"] == "moves_a")["explains"]
+    assert pl.diagnose(rec, r, np.array([1.0, 0.05, 1.0]))[0]["verdict"] == "no gap"
+
+
 def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base_set_is_attributed():
     """Two effects move regime a alike (+4 and +4.1 at u = 1; the record's a is 12.05); the first
     also moves b by 0.05, a small misfit, and leaves the targets alone; the second halves the friction

@@ -791,3 +791,20 @@ def test_a_signature_is_read_in_the_magnitude_its_specimen_realizes():
     # halves: 0.5 and 0.8 realize 0.5 alike, read as their mean 1.5, until 1
     assert at(0.49)[1] == pytest.approx(0.0) and at(0.7)[1] == pytest.approx(1.5) and at(0.999)[1] == pytest.approx(1.5)
     assert at(0.65)[2] == pytest.approx(1.0 + (0.65 - 0.5) / 0.3)   # as given: linear in u
+
+
+def test_a_known_gap_is_a_gap_whatever_its_z_and_explained_only_by_moving_it():
+    """A feature at z -3.1, inside the limit 3.26 (15-04's friction slope): without known_gaps 'no
+    gap'; with it a gap there, which the effect moving that feature explains (at u 3.1 / 4), not the
+    one moving another feature, whose fit near u 0 leaves the gap where it was."""
+    sigs = {"moves_f1": dg.signature([0.0, 1.0], [[0.0, 0.0], [0.0, -4.0]]),
+            "moves_f0": dg.signature([0.0, 1.0], [[0.0, 0.0], [-4.0, 0.0]])}
+    x, s, base = np.array([0.1, -3.1]), np.ones(2), np.zeros(2)
+    limits = {"z_feature": 3.26, "nll_baseline": 28.9, "lr": 13.9, "chi2_explains": 20.6}   # 15-04's
+    assert dg.decide(x, s, base, sigs, limits, ["f0", "f1"])["verdict"] == "no gap"
+    d = dg.decide(x, s, base, sigs, limits, ["f0", "f1"], known_gaps=["f1"])
+    assert d["gaps"] == ["f1"] and d["verdict"] == "attributed" and d["effect"] == "moves_f1"
+    assert d["magnitude"] == pytest.approx(3.1 / 4.0, abs=0.02)
+    assert [h["explains"] for h in sorted(d["ranking"], key=lambda h: h["effect"])] == [False, True]
+    only_f0 = dg.decide(x, s, base, {"moves_f0": sigs["moves_f0"]}, limits, ["f0", "f1"], known_gaps=["f1"])
+    assert only_f0["verdict"] == "unexplained"

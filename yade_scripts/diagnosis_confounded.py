@@ -215,7 +215,10 @@ class Pipeline:
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
                                           MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
         sigs_n = dg.of_record(sigs, n)
-        d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior), rec["name"], x, s, sigs_n, prior, model)
+        # a target <= 0 is below every simulated value (a friction series an effect flattened; det.out_of_reach
+        # leaves it out): a gap whatever its z on the model's seed scatter, for an effect to explain
+        known = [q for q, v in zip(det.QUANTITIES, q_rec) if v <= 0]
+        d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
 
@@ -239,6 +242,7 @@ class Pipeline:
         if d["verdict"] == "no gap" or n == 0:
             return d
         rows, corrected = [], {}
+        known = np.isin(self.feats + list(det.QUANTITIES), d.get("known_gaps", []))   # as decide read them
         # the explaining ones first (each fitted with its prior by decide), then the rest by loss: 14-00's
         # truth, prestress, explained at loss 15.97, ranked behind eccentricity's 14.22 (largest z 3.31, not explaining)
         for h in sorted(d["ranking"], key=lambda h: (not h["explains"], h["loss"]))[:n]:
@@ -247,7 +251,7 @@ class Pipeline:
             g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
             pen = cf.corrected_penalty(prior[e], u, cf.factor_penalty(k, self.cfg["factor_prior_sd"]))
             v, _, nll = dg.fit_effect(x, s, g, penalty=pen)
-            ok, z = dg.explains(x, s, g, v, d["limits"])
+            ok, z = dg.explains(x, s, g, v, d["limits"], known)
             rows.append({"effect": e, "magnitude": u, "emulated_loss": h["loss"], "target_checks": runs,
                          "factors": dict(zip(det.PARAMETERS, np.exp(k).tolist())),   # those simulated
                          "simulated_loss": dg.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
@@ -429,7 +433,7 @@ class Pipeline:
         # (a target left out as out of reach informs none, and its held parameter is not determined: its interval the bounds)
         lo, hi, sd = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"], r["held"], self.det_cfg["bounds"])
         half = np.where(np.isfinite(sd), 0.5 * np.log(hi / lo), np.inf)
-        # a target out of reach is a gap in the targets, which no effect is fitted to: not "no gap"
+        # a target out of reach (above 0: no known gap) that leaves no gap elsewhere is still a gap in the targets: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model, unexplained=name == "unexplained")
         widened = within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"])
