@@ -119,17 +119,28 @@ def signature(u_points, means, sds=None, realized=None):
                        np.array([np.interp(uu, u, sd[:, j]) for j in range(sd.shape[1])]))
 
 
+def mean_where_alike(x, *values):
+    """Points realized alike (equal x) are one geometry measured more than once: x's distinct values,
+    sorted, and each of `values` (one row per point) averaged over the points at each."""
+    xs, inv = np.unique(np.asarray(x, float), return_inverse=True)
+    n = np.bincount(inv)
+    out = []
+    for v in values:
+        v = np.asarray(v, float)
+        total = np.zeros((len(xs),) + v.shape[1:])
+        np.add.at(total, inv, v)
+        out.append(total / n.reshape((-1,) + (1,) * (v.ndim - 1)))
+    return (xs, *out)
+
+
 def on_realized_knots(u, m, sd, realized):
     """The points' values re-read at the union of the points and every feature's knots: feature j at
-    v is its points' values interpolated at realized_j(v) over realized_j(points) (points the lattice
-    realizes alike are one geometry measured more than once: their mean)."""
+    v is its points' values interpolated at realized_j(v) over realized_j(points) (mean_where_alike)."""
     knots = np.union1d(u, np.clip([k for r in realized if r is not None for k in r.knots], 0.0, 1.0))
     cols_m, cols_sd = [], []
     for j, r in enumerate(realized):
         x, xk = (u, knots) if r is None else (np.asarray(r.at(u), float), np.asarray(r.at(knots), float))
-        xs, inv = np.unique(x, return_inverse=True)
-        mj = np.bincount(inv, m[:, j]) / np.bincount(inv)
-        sdj = np.bincount(inv, sd[:, j]) / np.bincount(inv)
+        xs, mj, sdj = mean_where_alike(x, m[:, j], sd[:, j])
         cols_m.append(np.interp(xk, xs, mj))
         cols_sd.append(np.interp(xk, xs, sdj))
     return knots, np.column_stack(cols_m), np.column_stack(cols_sd)

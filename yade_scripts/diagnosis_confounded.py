@@ -161,14 +161,12 @@ class Pipeline:
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
     def s_q_table(self, effect):
-        """S_q's points in the realized magnitude, sorted; points realized alike are one geometry: their mean."""
+        """S_q's points in the realized magnitude, sorted (those realized alike: their mean, dg.mean_where_alike)."""
         key = (effect, tuple(p[0] for p in self.S_q[effect]))
         cache = self.__dict__.setdefault("_s_q_tables", {})   # s_q is read some 10^5 times per emulation
         if key not in cache:
-            realized = self.targets_realized(effect)
-            us, inv = np.unique([realized.at(p[0]) for p in self.S_q[effect]], return_inverse=True)
-            cache[key] = (us, *(np.array([np.mean([p[j] for p, i in zip(self.S_q[effect], inv) if i == k], 0)
-                                          for k in range(len(us))]) for j in (1, 2)))
+            realized, points = self.targets_realized(effect), self.S_q[effect]
+            cache[key] = dg.mean_where_alike([realized.at(p[0]) for p in points], [p[1] for p in points], [p[2] for p in points])
         return cache[key]
 
     def q_nodes(self, effect):
