@@ -149,10 +149,11 @@ def on_realized_knots(u, m, sd, realized):
 def of_record(signatures, specimens=1):
     """The signatures as a record that is the mean of n specimens sees them: the effect's own seed
     spread (of one specimen's change) over sqrt(n), as the record's seed scatter is (scatter); the
-    means are the same. Every rule and law below reads a record's signatures through this."""
-    if specimens == 1:
+    means are the same. Every rule and law below reads a record's signatures through this.
+    specimens: one count, or one per feature."""
+    if np.all(np.asarray(specimens) == 1):
         return signatures
-    k = 1.0 / np.sqrt(specimens)
+    k = 1.0 / np.sqrt(np.asarray(specimens, float))
 
     def scaled(g):
         def at(u):

@@ -34,7 +34,9 @@ def _paper_value(ref, source, field):
 
 MEASURED_SCHEMA = {"value": optional(number()), "ref": optional(text()), "unit": optional(text()),
                    "how": optional(text()), "noise": optional(number(0.0, lo_open=True)),
-                   "noise_rel": optional(number(0.0, 1.0, lo_open=True))}
+                   "noise_rel": optional(number(0.0, 1.0, lo_open=True)),
+                   # of the record's specimens, how many have this quantity (a band some did not form)
+                   "specimens": optional(integer(1, 1000))}
 CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "how": optional(text()),
                 "noise_rel": number(0.0, 1.0, lo_open=True)}   # of the peak, strain at peak and stiffness it gives
 
@@ -92,7 +94,8 @@ def read_curve(csv, src, field):
 
 
 def load_record(name_or_path):
-    """-> dict(name, material_set, sigma_n, values {q: value}, noise {q: sd}, how {q: text})."""
+    """-> dict(name, material_set, sigma_n, values {q: value}, noise {q: sd}, how {q: text},
+    specimens (how many the values are the mean of), specimens_of {q: fewer, where a quantity says so})."""
     path = record_path(name_or_path)
     src = str(path)
     d = schema.load(path, RECORD_SCHEMA)
@@ -123,6 +126,8 @@ def load_record(name_or_path):
             raise ConfigError(src, field + (".noise" if "noise" in m else ".noise_rel"),
                               f"a noise at most the span of the quantity's values ({hi - lo:g})", noise[q])
         how[q] = m.get("how", "")
+        if "specimens" in m and m["specimens"] > (d.get("specimens") or 1):
+            raise ConfigError(src, field + ".specimens", f"at most the record's specimens ({d.get('specimens') or 1})", m["specimens"])
     for j, c in enumerate(d["curves"]):
         df = read_curve(path.parent / c["file"], src, f"curves[{j}]")
         tau, gam = df["tau"].to_numpy(float), df["gamma"].to_numpy(float)
@@ -134,7 +139,8 @@ def load_record(name_or_path):
                 values[q], noise[q], how[q] = v, c["noise_rel"] * abs(v), c.get("how", f"from {c['file']}")
     return {"name": d["name"], "material_set": d["material_set"], "sigma_n": d["sigma_n"],
             "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src,
-            "specimens": d.get("specimens")}
+            "specimens": d.get("specimens"),
+            "specimens_of": {q: m["specimens"] for q, m in d["measured"].items() if "specimens" in m}}
 
 
 def paper_records():

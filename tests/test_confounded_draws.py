@@ -212,6 +212,22 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     assert d["verdict"] == "attributed" and d["effect"] == "moves_a" and d["magnitude"] == pytest.approx(0.5, abs=0.05)
 
 
+def test_a_regime_from_fewer_specimens_than_the_record_scatters_as_their_mean():
+    """A record of 3 specimens whose regime b came from 1 (a band the others did not form): the
+    diagnosis reads b's scatter as one specimen's, a's as three's (the model's mean of 4 runs in both)."""
+    from postprocess import diagnosis as dg
+    mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
+    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
+    pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]},
+                        b_spread=0.0)
+    r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3, "held": {}}
+    rec = {"name": "r", "values": {"a": 10.0, "b": 5.0}, "noise": {}, "specimens": 3}
+    all3 = pl.diagnose(rec, r, np.ones(3))[0]["scatter"]
+    one_b = pl.diagnose({**rec, "specimens_of": {"b": 1}}, r, np.ones(3))[0]["scatter"]
+    assert one_b[0] == pytest.approx(all3[0]) and one_b[2:] == pytest.approx(all3[2:])
+    assert one_b[1] / all3[1] == pytest.approx(np.sqrt((1 + 1 / 4) / (1 / 3 + 1 / 4)))
+
+
 def _no_gap_record(monkeypatch, J_q, sd_logq, dof, band, out_of_reach=False, **search):
     """run_record on a stub whose search stops at the base set (targets all 1; with a target out of
     reach if out_of_reach) and whose regimes show no gap, each effect's shift of the factors the log

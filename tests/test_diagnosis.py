@@ -43,6 +43,11 @@ def _record(tmp_path, **over):
     ({"measured": {"peak_tau": {"value": 5.0, "noise_rell": 0.1}}}, "measured.peak_tau.noise_rell"),
     ({"measured": {"peak_tau": {"value": float("inf"), "noise": 0.1}}}, "measured.peak_tau.value"),
     ({"materal_set": "wc0.6-test"}, "materal_set"),
+    # a regime from more specimens than the record averages, or from none
+    ({"specimens": 3, "measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimens": 4}}}, "measured.peak_tau.specimens"),
+    ({"measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimens": 2}}}, "measured.peak_tau.specimens"),
+    ({"specimens": 3, "measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimens": 0}}}, "measured.peak_tau.specimens"),
+    ({"specimens": 3, "measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimen": 2}}}, "measured.peak_tau.specimen"),
 ])
 def test_bad_records_name_the_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
@@ -248,6 +253,24 @@ def test_a_feature_not_measured_leaves_the_others_noise_as_it_was(tmp_path):
     b = load_record(write_blind_record(tmp_path / "b", {**with_band, "band_angle": float("nan")}, ans, "wc0.6-test", 0.0))
     assert "band_angle" in a["values"] and "band_angle" not in b["values"]
     assert b["values"]["peak_tau"] == a["values"]["peak_tau"] != 4.0 and b["values"]["ft"] == a["values"]["ft"]
+
+
+def test_a_regime_some_specimens_lack_is_the_mean_of_fewer_and_scatters_as_such(tmp_path):
+    """A record of 3 specimens whose band formed in 1 (16-03): the record says so for that regime,
+    and its scatter there is one specimen's, sqrt(3) that of a regime all 3 have."""
+    from yade_scripts.diagnosis_blind import write_blind_record
+    from yade_scripts.diagnosis_library import specimens_of
+    ans = {"name": "blind-7-02", "noise_rel": 0.02, "noise_seed": 7}
+    r = load_record(write_blind_record(tmp_path, {"band_offset": -1.0, "onset_tau": 3.0}, ans, "wc0.6-test", 0.0,
+                                       specimens=3, specimens_of={"band_offset": 1}))
+    assert r["specimens"] == 3 and r["specimens_of"] == {"band_offset": 1}
+    feats = ["band_offset", "onset_tau"]
+    n = specimens_of(r, feats)
+    assert n.tolist() == [1.0, 3.0] and specimens_of(r) == 3
+    s = dg.scatter(np.array([-1.0, 3.0]), np.array([0.5, 0.5]), [0.0, 0.0], n)
+    assert s[0] / s[1] == pytest.approx(np.sqrt(3))
+    g = dg.of_record({"e": dg.signature([0.0, 1.0], [[-1.0, 3.0], [0.0, 4.0]], [[0.3, 0.3], [0.3, 0.3]])}, n)["e"]
+    assert g(1.0)[1] == pytest.approx([0.3, 0.3 / np.sqrt(3)])
 
 
 def test_score_counts_every_way_to_be_wrong():

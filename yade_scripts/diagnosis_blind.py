@@ -66,9 +66,10 @@ def revealable(answer, verdict, lib, true_features):
     return bool(dg.revealable(m, s, mean, verdict["limits"]))
 
 
-def write_blind_record(folder, features, answer, material_set, sigma_n, measured_extra=None, specimens=None):
+def write_blind_record(folder, features, answer, material_set, sigma_n, measured_extra=None, specimens=None, specimens_of=None):
     """The experiment as a user would record it: measured values with noise, no hint of the cause
-    (measured_extra: further measured entries, already noisy; specimens: how many it averages)."""
+    (measured_extra: further measured entries, already noisy; specimens: how many it averages;
+    specimens_of: {feature: how many of them have it}, where fewer)."""
     rng = np.random.default_rng(answer["noise_seed"])
     measured = {}
     for f, v in features.items():
@@ -84,6 +85,9 @@ def write_blind_record(folder, features, answer, material_set, sigma_n, measured
         measured[f] = {"value": float(np.clip(v + sd * rng.standard_normal(), lo, hi)), "noise": sd,
                        "how": "synthetic measurement"}
     measured.update(measured_extra or {})
+    for f, k in (specimens_of or {}).items():
+        if f in measured:
+            measured[f]["specimens"] = int(k)
     rec = {"name": answer["name"], "specimen": "configs/specimen.json", "material_set": material_set,
            "sigma_n": sigma_n, "measured": measured, "curves": []}
     if specimens is not None:

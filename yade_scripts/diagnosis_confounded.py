@@ -204,15 +204,15 @@ class Pipeline:
         base_mean = np.concatenate(model(np.ones(3), np.zeros(nf))[:2])
         x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(q_rec))   # a regime the record lacks: no information
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
-        n = specimens_of(rec)
-        s = np.concatenate([dg.scatter(base_mean[:nf], sd, noise, n, len(runs)),   # the determined model's mean is of these runs
+        n, n_f = specimens_of(rec), specimens_of(rec, self.feats)   # a band some specimens lack: the mean of fewer
+        s = np.concatenate([dg.scatter(base_mean[:nf], sd, noise, n_f, len(runs)),   # the determined model's mean is of these runs
                             r["sd_q"]])
         limits = self.lib.limits(self.feats, noise, n)   # a target inside the bounds adds nothing to the null statistics
         feats = self.feats + list(det.QUANTITIES)
         nothing = np.zeros(nf)
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
                                           MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
-        sigs_n = dg.of_record(sigs, n)
+        sigs_n = dg.of_record(sigs, np.concatenate([n_f, [n] * len(det.QUANTITIES)]))
         # a target <= 0 is below every simulated value (a friction series an effect flattened; det.out_of_reach
         # leaves it out): a gap whatever its z on the model's seed scatter, for an effect to explain
         known = [q for q, v in zip(det.QUANTITIES, q_rec) if v <= 0]
@@ -529,14 +529,16 @@ def truth_record(pl, ans, folder, specimens):
     tests = determine.Tests({**pl.det_cfg, "seeds": seeds}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
     (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
     pl.lib.run(cases, f"{ans['name']}: truth regimes")
-    mean, _ = dg._mean_sd([pl.lib.features_of(r) for r in cases], pl.feats)
-    values = dict(zip(pl.feats, mean.tolist()))
+    rows = dg.feature_matrix([pl.lib.features_of(r) for r in cases], pl.feats)
+    values = dict(zip(pl.feats, np.nanmean(rows, 0).tolist()))
+    having = dict(zip(pl.feats, np.isfinite(rows).sum(0).tolist()))   # a band forms in some specimens only (16-03: 1 of 3)
     values.update(peak_tau=float(np.mean(m["peak_tau"])), ft=float(np.mean(m["ft"])))
     rng = np.random.default_rng(ans["noise_seed"] + 1)   # the slope's own noise stream
     mu = float(np.mean(m["mu"]))
     sd = ans["noise_rel"] * abs(mu)
     friction = {"value": float(max(mu + sd * rng.standard_normal(), 0.0)), "noise": sd, "how": "synthetic friction series slope"}
-    return write_blind_record(folder, values, ans, pl.base["name"], 0.0, {"friction": friction}, specimens=specimens)
+    return write_blind_record(folder, values, ans, pl.base["name"], 0.0, {"friction": friction}, specimens=specimens,
+                              specimens_of={f: k for f, k in having.items() if 0 < k < specimens})
 
 
 def claim_folder(out, cfg_path, configs):

@@ -278,9 +278,13 @@ class Library:
         return out
 
 
-def specimens_of(rec):
-    """How many specimens a record's values are the mean of, for its scatter: one if it does not say."""
-    return rec.get("specimens") or 1
+def specimens_of(rec, features=None):
+    """How many specimens a record's values are the mean of, for its scatter: one if it does not say.
+    With features: per feature, where a regime is the mean of fewer (specimens_of in load_record)."""
+    n = rec.get("specimens") or 1
+    if features is None:
+        return n
+    return np.array([rec.get("specimens_of", {}).get(f, n) for f in features], float)
 
 
 def features_of(runs, case):
@@ -307,11 +311,11 @@ def diagnose_record(lib, rec, rerun=True):
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
-    n = specimens_of(rec)
-    s = dg.scatter(mean, sd, noise, n, len(lib.base_seeds))
-    sigs = dg.of_record(sigs, n)
+    n, n_f = specimens_of(rec), specimens_of(rec, feats)   # the limits are calibrated on means of the record's n
+    s = dg.scatter(mean, sd, noise, n_f, len(lib.base_seeds))
+    sigs = dg.of_record(sigs, n_f)
     limits = lib.limits(feats, noise, n)
-    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n, len(lib.base_seeds))
+    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n_f, len(lib.base_seeds))
     d = dg.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
@@ -345,7 +349,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
     mean, sd = dg._mean_sd([features_of(runs, c) for c in cases], feats)
     z_limit = dg.sidak_z(len(feats))
-    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec), len(cases))
+    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(cases))
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
