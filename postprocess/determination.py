@@ -82,6 +82,12 @@ def free_indices(held):
             [j for j, p in enumerate(PARAMETERS) if p not in held.values()])
 
 
+def below_every_simulation(target):
+    """The targets <= 0 (a friction series an effect flattened): every simulated value is > 0, so no
+    parameter and no seed reaches them."""
+    return [q for q in QUANTITIES if target[q] <= 0]
+
+
 def out_of_reach(J, logq_center, logk_center, target, tolerance, bounds):
     """The targets left out of a search as out of reach, each with the parameter held at its start
     for it: {quantity: parameter}. Kept is the largest set of targets that the linear surrogate
@@ -106,7 +112,7 @@ def out_of_reach(J, logq_center, logk_center, target, tolerance, bounds):
         x, _, _ = solve(J, logq_center, logk_center, logq_t, bounds, held)
         fit = misfit(dict(zip(QUANTITIES, np.exp(logq_center + J @ (x - logk_center)))), target, tolerance)
         return {q: abs(f["error"]) / tolerance[q] for q, f in fit.items()}
-    always = {q for q in QUANTITIES if target[q] <= 0}
+    always = set(below_every_simulation(target))
     for n in range(len(always), len(QUANTITIES)):
         options = []
         for out in itertools.combinations(QUANTITIES, n):

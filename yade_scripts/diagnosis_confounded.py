@@ -213,9 +213,9 @@ class Pipeline:
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
                                           MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
         sigs_n = dg.of_record(sigs, np.concatenate([n_f, [n] * len(det.QUANTITIES)]))
-        # a target <= 0 is below every simulated value (a friction series an effect flattened; det.out_of_reach
-        # leaves it out): a gap whatever its z on the model's seed scatter, for an effect to explain
-        known = [q for q, v in zip(det.QUANTITIES, q_rec) if v <= 0]
+        # a target below every simulated value (det.out_of_reach leaves it out): a gap whatever its z on
+        # the model's seed scatter, for an effect to explain
+        known = det.below_every_simulation(dict(zip(det.QUANTITIES, q_rec)))
         d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
