@@ -2,6 +2,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from yade_scripts.study import longest_first, run_sweep
 
 
@@ -45,3 +47,16 @@ def test_one_worker_runs_them_in_that_order(tmp_path):
     ran = log.read_text().split()
     assert ran == [c["case_id"] for c in longest_first(cases)]
     assert ran[:3] == ["seed0-sn2", "seed1-sn2", "seed2-sn2"] and ran[-3:] == [f"seed{s}-tension" for s in range(3)]
+
+
+def test_the_eta_costs_each_pending_case_as_the_finished_ones_of_its_kind():
+    """Hand-computed: a shear test at 2.5 mm took 100 s at 10 mm/s, so one at 20 mm/s takes 50 s; a
+    tension test took 20 s; a 5 mm shear test has no finished kin and costs the mean of all (60 s
+    at 10 mm/s). Shared by 2 workers: (50 + 20 + 60) / 2."""
+    from yade_scripts.study import eta_s
+
+    def c(radius, v, test=None):
+        return {**({"test": test} if test else {}), "specimen": {"radius": radius}, "loading": {"plate_velocity": v}}
+    finished = [(c(2.5, 10.0), 100.0), (c(2.5, 10.0, "tension"), 20.0)]
+    assert eta_s(finished, [c(2.5, 20.0), c(2.5, 10.0, "tension"), c(5.0, 10.0)], 2) == pytest.approx(65.0)
+    assert eta_s([], [c(2.5, 10.0)], 2) is None

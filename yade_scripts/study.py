@@ -129,6 +129,32 @@ def running_progress(out, case_ids):
     return lines
 
 
+def kind_of(case):
+    """Cases of one kind cost alike per unit of plate travel: the test and the disk radius."""
+    return case.get("test", "shear"), case.get("specimen", {}).get("radius")
+
+
+def eta_s(finished, pending, workers):
+    """Seconds left for the pending cases, shared by the workers: each costs what the finished ones
+    of its kind (of any kind, where none) cost, scaled by plate velocity (steps go as 1 / velocity).
+    finished: [(case, wall seconds)]. None before the first case has finished."""
+    if not finished:
+        return None
+
+    def v(c):   # a case without a loading (a stub) counts as one of unit velocity
+        return c.get("loading", {}).get("plate_velocity") or 1.0
+    rate = {}   # kind -> wall seconds x plate velocity, the cost of a unit of travel
+    for c, wall in finished:
+        rate.setdefault(kind_of(c), []).append(wall * v(c))
+    every = [r for rs in rate.values() for r in rs]
+    cost = sum(sum(rate.get(kind_of(c), every)) / len(rate.get(kind_of(c), every)) / v(c) for c in pending)
+    return cost / max(1, workers)
+
+
+def eta_text(seconds):
+    return "ETA -" if seconds is None else f"ETA {seconds / 60:.0f} min" if seconds >= 90 else f"ETA {seconds:.0f} s"
+
+
 def longest_first(cases):
     """The cases in the order of their expected run time, longest first: finer disks first (more
     disks, smaller steps), a shear test before a tension test (which stops at its first crack
@@ -171,6 +197,7 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False,
                                   priority=len(order) - i) for i, c in enumerate(order)]
             pending, n, announced = set(futs), 0, 0
+            by_id, finished = {c["case_id"]: c for c in todo}, []
             while pending:
                 try:
                     done, pending = wait(pending, timeout=PROGRESS_EVERY_S, return_when="FIRST_COMPLETED")
@@ -185,11 +212,15 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
                         info = json.loads((out / r["case_id"] / "run.json").read_text())
                         what = "ft" if info.get("test") == "tension" else "peak tau"
                         extra = f"{what} {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
-                    print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s)",
+                        finished.append((by_id[r["case_id"]], info["wall_time_s"]))
+                    eta = eta_text(eta_s(finished, [by_id[f.key] for f in pending], workers))
+                    print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s, {eta})",
                           flush=True)
                 if not done:
                     for line in running_progress(out, [f.key for f in pending]):
                         print(line, flush=True)
+                    print(f"{label}: {n}/{len(todo)} done, {time.time() - t0:.0f} s, "
+                          f"{eta_text(eta_s(finished, [by_id[f.key] for f in pending], workers))}", flush=True)
                 if cluster and pending and len(cluster.workers) < workers:
                     # the scheduler dropped a worker whose process stalled past the heartbeat limit (a machine
                     # suspended for minutes); the cluster does not start another by itself
