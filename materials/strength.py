@@ -15,11 +15,12 @@ from materials.errors import ConfigError
 
 G0 = 9.80665                    # standard gravity, m/s2 (definition of the kgf)
 KGF_CM2_PER_N_MM2 = 100.0 / G0  # 1 N/mm2 = 10.197 kgf/cm2
+FC_MAX = 200.0                  # N/mm2: beyond ultra-high-performance concrete, where Eqs. 1-4 were never fitted
 
 
 def _check_fc(fc, source="f'c"):
-    if isinstance(fc, bool) or not isinstance(fc, (int, float)) or not fc > 0 or math.isinf(fc):
-        raise ConfigError(source, "fc", "a finite compressive strength > 0 N/mm2", fc)
+    if isinstance(fc, bool) or not isinstance(fc, (int, float)) or not 0 < fc <= FC_MAX:
+        raise ConfigError(source, "fc", f"a compressive strength in (0, {FC_MAX:g}] N/mm2", fc)
 
 
 def ft_direct_tension(fc):
@@ -66,8 +67,8 @@ def main(argv=None):
     except ValueError:
         fc = None
     try:
-        if fc is None or not math.isfinite(fc):
-            raise ConfigError("command line", "FC", "a finite number > 0 (N/mm2)", args.fc)
+        if fc is None or not 0 < fc <= FC_MAX:
+            raise ConfigError("command line", "FC", f"a number in (0, {FC_MAX:g}] (N/mm2)", args.fc)
         print(json.dumps(strengths(fc)))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)

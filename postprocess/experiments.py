@@ -88,6 +88,9 @@ def read_curve(csv, src, field):
         if len(v) < 3 or not np.all(np.isfinite(v)):
             raise ConfigError(str(csv), col, "at least 3 rows of finite numbers (no gaps, NaN or text)")
         df[col] = v
+    lo, hi = VALUE_RANGES["peak_tau"]
+    if np.any(df["tau"].to_numpy() < lo) or np.any(df["tau"].to_numpy() > hi):   # N/mm2, as the record's peak_tau
+        raise ConfigError(str(csv), "tau", f"shear stresses in [{lo:g}, {hi:g}] N/mm2")
     if np.any(np.diff(df["gamma"].to_numpy()) < 0):
         raise ConfigError(str(csv), "gamma", "sorted: not decreasing from row to row")
     return df
@@ -100,6 +103,8 @@ def load_record(name_or_path):
     src = str(path)
     d = schema.load(path, RECORD_SCHEMA)
     params.named_set(d["material_set"], src, "material_set")
+    if not (ROOT / d["specimen"]).is_file():   # a diagnosis and a determination build their specimen from it
+        raise ConfigError(src, "specimen", "a specimen config of the package (a path from its root)", d["specimen"])
     values, noise, how = {}, {}, {}
     for q, m in d["measured"].items():
         field = f"measured.{q}"

@@ -498,7 +498,7 @@ def test_a_set_determined_from_a_record_file_outside_the_package_is_run(tmp_path
     """determined_sets names records of materials/experiments/ or any record `make determine` has a folder for."""
     monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
     (tmp_path / "determine" / "mine").mkdir(parents=True)
-    (tmp_path / "determine" / "mine" / "material.json").write_text(json.dumps({**MATERIAL, "name": "det-mine"}))
+    (tmp_path / "determine" / "mine" / "summary.json").write_text(json.dumps({"material_set": {**MATERIAL, "name": "det-mine"}}))
     p = tmp_path / "study.json"
     p.write_text(json.dumps({**STUDY, "determined_sets": ["mine"]}))
     _, cases = resolve_study(p)
@@ -529,3 +529,57 @@ def test_a_checked_file_is_read_again_when_its_content_changes_and_an_error_is_r
             schema.once_per_content(checked, p)
         assert e.value.field == "v" and str(p) in e.value.source
     assert len(calls) == 4
+
+
+@pytest.mark.parametrize("config", ["configs/study.json", "configs/specimen.json", "configs/loading.json",
+                                    "configs/diagnosis.json", "configs/determine.json"])
+def test_a_config_whose_top_level_is_a_list_is_named(tmp_path, config):
+    from yade_scripts.cases import read_config
+    p = tmp_path / "list.json"
+    p.write_text(json.dumps([json.loads((ROOT / config).read_text())]))
+    with pytest.raises(ConfigError) as e:
+        read_config(p, "test")
+    assert e.value.field == "(top level)" and "list.json" in e.value.source
+
+
+def test_a_material_file_named_as_a_paper_set_with_other_values_is_refused(tmp_path):
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps({**MATERIAL, "cohesion": 9.0}))   # named wc0.6-test
+    s = tmp_path / "study.json"
+    s.write_text(json.dumps({**STUDY, "material_sets": ["wc0.6-test", str(p)]}))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(s)
+    assert e.value.field == "material_sets[1]" and "mine.json" in str(e.value) and "name" in str(e.value)
+    p.write_text(json.dumps({**MATERIAL, "cohesion": 9.0, "name": "mine"}))
+    p2 = tmp_path / "mine2.json"
+    p2.write_text(json.dumps({**MATERIAL, "cohesion": 8.0, "name": "mine"}))
+    s.write_text(json.dumps({**STUDY, "material_sets": [str(p), str(p2)]}))
+    with pytest.raises(ConfigError) as e:   # two files, one name: their cases would share an id prefix
+        resolve_study(s)
+    assert e.value.field == "material_sets" and "mine" in str(e.value)
+
+
+def test_a_curve_with_a_negative_shear_stress_is_refused(tmp_path):
+    (tmp_path / "c.csv").write_text("gamma,tau\n0,0\n1e-4,-1.0\n2e-4,2.0\n")
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps({**RECORD, "curves": [{"file": "c.csv", "x": "gamma", "y": "tau", "noise_rel": 0.1}]}))
+    with pytest.raises(ConfigError) as e:
+        load_record(p)
+    assert e.value.field == "tau" and "c.csv" in e.value.source
+
+
+def test_a_record_whose_specimen_does_not_exist_is_refused(tmp_path):
+    p = tmp_path / "mine.json"
+    p.write_text(json.dumps({**RECORD, "specimen": "configs/no-such-specimen.json"}))
+    with pytest.raises(ConfigError) as e:
+        load_record(p)
+    assert e.value.field == "specimen" and "mine.json" in e.value.source
+
+
+@pytest.mark.parametrize("fc", ["1e308", "inf", "250"])
+def test_strength_cli_refuses_an_fc_past_its_range(fc):
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-m", "materials.strength", fc], capture_output=True, text=True,
+                       env={"PYTHONPATH": str(ROOT)})
+    assert p.returncode == 2 and "FC" in p.stderr and p.stdout == ""
