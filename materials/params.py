@@ -77,7 +77,7 @@ class MaterialSet:
     SCHEMA = {
         "name": schema.safe_name,
         "wc": schema.text(),                               # water/cement ratio, e.g. "0.6"
-        "fc": schema.number(0.0, 200.0, lo_open=True),     # compressive strength N/mm2
+        "fc": schema.number(0.0, strength.FC_MAX, lo_open=True),     # compressive strength N/mm2
         "E": schema.number(1e3, 1e6),                      # Young's modulus N/mm2
         "nu": schema.number(lattice.NU_MIN, lattice.NU_MAX, lo_open=True),   # Poisson's ratio the lattice can represent
         "cohesion": schema.number(0.0, 100.0, lo_open=True),   # N/mm2
@@ -104,6 +104,11 @@ class MaterialSet:
         if agg and agg["diameter"][0] > agg["diameter"][1]:
             raise ConfigError(source, "aggregates.diameter", "[smallest, largest] with smallest <= largest", agg["diameter"])
         return cls(**d)
+
+    @classmethod
+    def within(cls, data, source):
+        """The set among a larger record's fields (a determination's material_set carries its factors too)."""
+        return cls.from_dict({k: v for k, v in data.items() if k in cls.SCHEMA}, source)
 
     def to_dict(self):
         """The set as a file would hold it; a mechanism at its default (off) is left out, so a
@@ -153,7 +158,11 @@ def material_set(spec):
         return paper_set(wc, kind)
     if not isinstance(spec, str) or not spec.endswith(".json"):
         raise ConfigError("material set", "name", "a paper set 'wc<0.6|0.9>-<test|eq>' or a path to a .json material file", spec)
-    return MaterialSet.from_dict(schema.read_json(spec), spec)
+    m = MaterialSet.from_dict(schema.read_json(spec), spec)
+    paper = {s.name: s for s in all_paper_sets()}
+    if m.name in paper and m != paper[m.name]:   # its cases would pass for the paper set's
+        raise ConfigError(spec, "name", f"a name no paper set has ({', '.join(paper)} are the paper's)", m.name)
+    return m
 
 
 def named_set(spec, source, field):

@@ -15,11 +15,11 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from materials import params  # noqa: E402
-from postprocess import features  # noqa: E402
-from postprocess.results_io import results_root, write_atomic  # noqa: E402
+from postprocess import features, paper_table  # noqa: E402
+from postprocess.results_io import determination_summary, results_root, write_atomic  # noqa: E402
 
 MODE_COLORS = {"crack_slide": "tab:blue", "crack_separation": "tab:orange", "tension_cutoff": "tab:red",
-               "separation": "tab:gray", "steel_yield": "tab:green", "steel_rupture": "black"}
+               "separation": "tab:purple", "steel_yield": "tab:green", "steel_rupture": "black"}
 MPA = params.MPA
 
 
@@ -81,8 +81,8 @@ def specimen_outline(ax, spec):
     ax.add_patch(plt.Rectangle((0, 0), W, H, fill=False, lw=0.8, color="k"))
     ax.add_patch(plt.Rectangle((xs, yt), W - xs, g, color="0.55", lw=0))            # slot from the right face
     ax.add_patch(plt.Rectangle((0, yb - g), xs, g, color="0.55", lw=0))             # slot from the left face
-    ax.add_patch(plt.Rectangle((xs - e - pw, H), pw, 0.04 * H, color="tab:purple"))  # load plate
-    ax.add_patch(plt.Rectangle((xs + e, -0.04 * H), pw, 0.04 * H, color="tab:brown"))  # support plate
+    ax.add_patch(plt.Rectangle((xs - e - pw, H), pw, 0.04 * H, color="0.2"))  # load plate
+    ax.add_patch(plt.Rectangle((xs + e, -0.04 * H), pw, 0.04 * H, color="0.2"))  # support plate
     ax.plot([xs, xs], [yb, yt], "k--", lw=0.8)
     ax.text(xs - e - pw / 2, 1.05 * H, "load", ha="center", fontsize=7)
     ax.text(xs + e + pw / 2, -0.09 * H, "support", ha="center", fontsize=7)
@@ -93,26 +93,31 @@ def specimen_outline(ax, spec):
     ax.set_ylabel("y (mm)")
 
 
+def largest_displacement(cases, snap="post_peak"):
+    """The largest disk displacement (m) of the compared cases in one snapshot."""
+    return max(np.linalg.norm(c.snap(snap)["xy"] - c.snap(snap)["xy0"], axis=1).max() for c in cases)
+
+
 def magnification(cases, snap="post_peak", fraction=0.05):
     """One displacement magnification for all compared cases: the largest displacement shows as
     `fraction` of the specimen height."""
-    umax = max(np.abs(c.snap(snap)["xy"] - c.snap(snap)["xy0"]).max() for c in cases)
     H = cases[0].case["specimen"]["height"] * 1e-3
-    return fraction * H / max(umax, 1e-12)
+    return fraction * H / max(largest_displacement(cases, snap), 1e-12)
 
 
-def fig_failure_mode(c, out, mag):
+def fig_failure_mode(c, out, mag, u_max):
+    """The deformed specimen after the peak: magnification and colour scale (|u| up to u_max, m) shared by every case."""
     s = c.snap("post_peak")
     u = (s["xy"] - s["xy0"])
     fig, ax = plt.subplots(figsize=(5, 6))
     specimen_outline(ax, c.case["specimen"])
     p = (s["xy0"] + mag * u) * 1e3
     broken = s["state"] > 0
-    sc = ax.scatter(p[:, 0], p[:, 1], s=2, c=np.linalg.norm(u, axis=1) * 1e3, cmap="viridis")
+    sc = ax.scatter(p[:, 0], p[:, 1], s=2, c=np.linalg.norm(u, axis=1) * 1e3, cmap="viridis", vmin=0.0, vmax=u_max * 1e3)
     segs = [p[[a, b]] for a, b in s["links"][broken]]
     ax.add_collection(LineCollection(segs, colors="r", lw=0.8, label=f"cracked or separated links ({len(segs)})"))
-    fig.colorbar(sc, ax=ax, label="|u| (mm)")
-    ax.legend(fontsize=7, loc="lower left")
+    fig.colorbar(sc, ax=ax, label="|u| (mm), same scale for every case")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1))
     ax.set_title(f"Failure mode after the peak, {c.id}\n(displacements x {mag:.0f}, same for every case)", fontsize=9)
     return savefig(fig, out, f"failure_mode_{c.id}")
 
@@ -127,16 +132,18 @@ def fig_crack_pattern(c, out):
         specimen_outline(a, c.case["specimen"])
     ev = c.events
     if len(ev):
-        cr = ev[ev["mode"].isin(CRACK_MODES + ("steel_yield", "steel_rupture"))]
-        for m in CRACK_MODES + ("steel_yield", "steel_rupture"):
+        modes = CRACK_MODES + ("steel_yield", "steel_rupture")
+        cr = ev[ev["mode"].isin(modes)]
+        counts = {m: int((cr["mode"] == m).sum()) for m in modes}
+        for z, m in enumerate(sorted((m for m in modes if counts[m]), key=lambda m: -counts[m])):   # the rarest on top
             g = cr[cr["mode"] == m]
-            if len(g):
-                ax.scatter(g.x * 1e3, g.y * 1e3, s=9 if m == "crack_slide" else 5, c=MODE_COLORS[m],
-                           marker="D" if m == "crack_slide" else "o", label=f"{m} ({len(g)} cracks)", zorder=3)
+            ax.scatter(g.x * 1e3, g.y * 1e3, s=12 if m == "crack_slide" else 7, c=MODE_COLORS[m],
+                       marker="D" if m == "crack_slide" else "o", label=f"{m} ({len(g)} cracks)", zorder=3 + z,
+                       edgecolors="none")
         sep = ev[ev["mode"] == "separation"]
         ax2.scatter(sep.x * 1e3, sep.y * 1e3, s=5, c=MODE_COLORS["separation"], label=f"separation beyond L_ut ({len(sep)} links)")
-        ax.legend(fontsize=7, loc="lower left")
-        ax2.legend(fontsize=7, loc="lower left")
+        for a in (ax, ax2):
+            a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1))
     ax.set_title(f"Cracks by Table 1 mode, {c.id}", fontsize=9)
     ax2.set_title("Cracked links that separated (after failure)", fontsize=9)
     return savefig(fig, out, f"crack_pattern_{c.id}")
@@ -164,17 +171,27 @@ def fig_displacements(c, out, u_scale):
     s = c.snap("peak")
     u = (s["xy"] - s["xy0"]) * 1e3
     xy = s["xy0"] * 1e3
-    step = max(1, len(xy) // 600)
+    H = c.case["specimen"]["height"]
+    pick = grid_pick(xy, H / 25)   # one arrow per cell of a square grid: every-k-th disk stripes with the lattice rows
     fig, ax = plt.subplots(figsize=(5, 6))
     specimen_outline(ax, c.case["specimen"])
-    H = c.case["specimen"]["height"]
     scale = u_scale * 1e3 / (0.05 * H)   # the largest displacement of all cases draws 5 % of the height
-    q = ax.quiver(xy[::step, 0], xy[::step, 1], u[::step, 0], u[::step, 1], np.linalg.norm(u[::step], axis=1),
-                  cmap="plasma", scale_units="xy", angles="xy", scale=scale)
-    ax.quiverkey(q, 0.75, 0.03, u_scale * 1e3, f"{u_scale * 1e3:.3f} mm", labelpos="E", fontproperties={"size": 7})
+    q = ax.quiver(xy[pick, 0], xy[pick, 1], u[pick, 0], u[pick, 1], np.linalg.norm(u[pick], axis=1),
+                  cmap="plasma", scale_units="xy", angles="xy", scale=scale, width=0.006, headwidth=4, headlength=5)
+    ax.quiverkey(q, 0.8, 1.02, u_scale * 1e3, f"{u_scale * 1e3:.3f} mm", labelpos="E", fontproperties={"size": 7})
     fig.colorbar(q, ax=ax, label="|u| (mm)")
     ax.set_title(f"Displacements at the peak, {c.id}", fontsize=9)
     return savefig(fig, out, f"displacements_{c.id}")
+
+
+def grid_pick(xy, cell):
+    """The index of the disk nearest each occupied cell's centre of a square grid of this size."""
+    key = np.floor(xy / cell).astype(int)
+    d = np.linalg.norm(xy - (key + 0.5) * cell, axis=1)
+    order = np.lexsort((d, key[:, 1], key[:, 0]))
+    first = np.ones(len(order), bool)
+    first[1:] = np.any(np.diff(key[order], axis=0) != 0, axis=1)
+    return order[first]
 
 
 def disk_stress(s, thickness):
@@ -236,21 +253,28 @@ def fig_photoelastic(c, out, scale, fringes=8):
 def fig_tau_gamma(cases, out):
     """Shear stress against the rosette's shear strain: the whole curve, and the pre-peak branch."""
     facts = params.paper_facts()["concrete"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
-    g_peak = max(c.hist.gamma[c.hist.tau.idxmax()] for c in cases) * 1e6
-    for c in cases:
-        for a in (a1, a2):
-            a.plot(c.hist.gamma * 1e6, c.hist.tau / MPA, ".-", ms=2, lw=0.8, label=c.mat["name"])
-    for wc, ls in (("0.6", "--"), ("0.9", ":")):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5.5))
+    colours = plt.get_cmap("tab10")
+    for k, c in enumerate(cases):
+        ip = int(c.hist.tau.idxmax())
+        g, t = c.hist.gamma * 1e6, c.hist.tau / MPA
+        ls = "-" if c.mat["wc"] == "0.6" else "--"
+        a1.plot(g, t, ls, marker=".", ms=2.5, lw=1.0, color=colours(k), label=c.mat["name"])
+        a1.plot(g[ip], t[ip], "o", ms=5, mfc="none", color=colours(k))
+        a2.plot(g[: ip + 1], t[: ip + 1], ls, marker=".", ms=2.5, lw=1.0, color=colours(k))
+    for wc, ls in (("0.6", "-"), ("0.9", "--")):
         if wc in facts:
-            a1.axhline(facts[wc]["shear_strength_test"]["value"], color="k", ls=ls, lw=0.8,
-                       label=f"test shear strength w/c={wc} (Table 2)")
-    a2.set_xlim(0, 1.1 * g_peak)
-    for a, t in ((a1, "whole test"), (a2, "up to the peak")):
+            v = facts[wc]["shear_strength_test"]["value"]
+            for a in (a1, a2):
+                a.axhline(v, color="k", ls=ls, lw=1.2)
+                a.annotate(f"measured C, w/c={wc}: {v:.2f}", (0.01, v), xycoords=("axes fraction", "data"),
+                           xytext=(0, 3), textcoords="offset points", fontsize=8)
+    for a, t in ((a1, "whole test (peak circled)"), (a2, "up to each case's peak")):
         a.set_xlabel("shear strain gamma at the gauge (1e-6)")
         a.set_ylabel("tau = P / A (N/mm2)")
-        a.set_title(f"Shear stress against shear strain, {t} (cf. Fig. 9)", fontsize=9)
-    a1.legend(fontsize=7)
+        a.set_title(f"Shear stress against shear strain, {t} (cf. Fig. 9)", fontsize=10)
+    fig.legend(*a1.get_legend_handles_labels(), loc="lower center", ncol=min(6, len(cases)), fontsize=8,
+               bbox_to_anchor=(0.5, -0.06))
     return savefig(fig, out, "tau_gamma")
 
 
@@ -342,22 +366,34 @@ def quasi_static(cases):
     return out
 
 
+def case_label(c):
+    """A case as a reader names it: set, series, lateral stress, plate velocity."""
+    return (f"{c.mat['name']}, {c.series}, sigma_n {c.sigma_n:g}, {c.case['loading']['plate_velocity']:g} mm/s")
+
+
 def fig_quasi_static(qs, cases, out):
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5))
     for name, q in qs.items():
         for c, ls in ((q["fast"], "-"), (q["slow"], "--")):
             a1.plot(c.hist.gamma * 1e6, c.hist.tau / MPA, ls, label=f"{name}, {c.case['loading']['plate_velocity']:g} mm/s")
-    for c in cases:
+    colours = plt.get_cmap("tab20")
+    for k, c in enumerate(cases):
         h = c.hist[c.hist.elastic_energy > 0]
-        a2.semilogy(h.displacement * 1e3, h.kinetic_energy / h.elastic_energy, lw=0.8, label=c.id)
+        ls = ("-", "--", ":")[k // 20]
+        a2.semilogy(h.displacement * 1e3, h.kinetic_energy / h.elastic_energy, ls, lw=0.9, color=colours(k % 20),
+                    label=case_label(c))
+        ip = int(c.hist.tau.idxmax())
+        if c.hist.elastic_energy[ip] > 0:
+            a2.plot(c.hist.displacement[ip] * 1e3, c.hist.kinetic_energy[ip] / c.hist.elastic_energy[ip], "o",
+                    ms=4, color=colours(k % 20))
     a1.set_xlabel("gamma (1e-6)")
     a1.set_ylabel("tau (N/mm2)")
     a1.legend(fontsize=7)
     a1.set_title("Loading rate halved")
     a2.set_xlabel("plate displacement (mm)")
     a2.set_ylabel("kinetic / elastic energy")
-    a2.legend(fontsize=5)
-    a2.set_title("Kinetic against elastic energy")
+    a2.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    a2.set_title("Kinetic against elastic energy (each peak a dot)")
     return savefig(fig, out, "quasi_static")
 
 
@@ -403,28 +439,65 @@ def rate_convergence(cases):
     return out
 
 
-def determination_rows(records):
-    """Each record's determination (its final resolution's seed means against the record) and each
-    blind prediction between these records, from their summary.json; [] where none has run."""
-    det, pred = [], []
+def elastic_of(assembly):
+    """w/c -> (E in 1e4 N/mm2, nu) of the virtual compression test (make calibrate) on this packing,
+    and the calibration's tolerances; ({}, None) where it has not run."""
+    p = results_root() / "materials" / "calibration.json"
+    if not p.exists():
+        return {}, None
+    cal = json.loads(p.read_text())
+    return ({params.paper_set(wc, "test").wc: (r["E_measured"] / MPA / 1e4, r["nu_measured"])
+             for wc in params.WC_VALUES for r in cal["cases"]
+             if r["assembly"] == assembly and r["material_set"] == params.paper_set(wc, "test").name}, cal["spec"])
+
+
+def table2(study_json, main, cases, tension):
+    """The paper's Table 2 reproduced (postprocess.paper_table) from this study's cases and the
+    determinations it ran -> (rows, comparison rows, {record: summary path}), ([], [], {}) without records."""
+    records = study_json["study"].get("determined_sets", [])
+    if not records or not main:
+        return [], [], {}
+    elastic, spec = elastic_of(main[0].case["assembly"])
+    if spec is None:
+        return [], [], {}
+    sources, determined, predicted = {}, {}, {}
     for rec in records:
-        p = results_root() / "determine" / rec / "summary.json"
-        if p.exists():
-            s = json.loads(p.read_text())
-            for q, v in s["simulated"].items():
-                det.append({"record": f"[{rec}](../determine/{rec}/index.html)", "quantity": q,
-                            "radius_mm": s["specimen"]["radius_mm"], "record_value": s["targets"][q],
-                            "simulated": v["mean"], "seed_sd": v["sd"], "difference_pct": pct(v["mean"], s["targets"][q]),
-                            "verdict": s["verdict"]})
-        for dst in records:
-            p = results_root() / "predict" / f"{rec}-to-{dst}" / "summary.json"
-            if dst != rec and p.exists():
-                s = json.loads(p.read_text())
-                for q, v in s["predicted"].items():
-                    pred.append({"from": rec, "to": dst, "quantity": q, "radius_mm": s.get("radius_mm"),
-                                 "predicted": v["mean"], "seed_sd": v["sd"], "measured": s["measured"][q],
-                                 "error_pct": 100 * s["error_rel"][q]})
-    return det, pred
+        p, s = determination_summary("determine", rec)
+        if s:
+            sources[rec], determined[rec] = str(p), s
+        for other in records:
+            q, ps = determination_summary("predict", f"{other}-to-{rec}")
+            if other != rec and ps:
+                sources[f"{other}-to-{rec}"], predicted[rec] = str(q), ps
+    peak = {c.mat["name"]: c.peak_tau for c in main if c.sigma_n == 0}
+    mu = {f"wc{wc}-test": f["mu_macro"] for wc in params.WC_VALUES if (f := friction_fit(cases, wc))}
+    strain = {c.mat["name"]: c.mat["tensile_strain"] * 1e6 for c in main}
+    rows = paper_table.rows(records, peak, mu, tension, elastic, strain, determined, predicted, spec)
+    names = {}
+    for rec in records:
+        wc = params.material_set(paper_table.load_record(rec)["material_set"]).wc
+        names[rec] = {"table2": f"wc{wc}-test", "eq": f"wc{wc}-eq", "determined": f"det-{rec}",
+                      "predicted": predicted[rec]["material_set"]["name"] if rec in predicted else None}
+    return rows, paper_table.comparison_rows(rows, names), sources
+
+
+def table2_markdown(rows, sources):
+    """Table 2 as the report's first table: one line per quantity, a column per model."""
+    def val(r, m):
+        v = r[m]
+        if v is None or (isinstance(v, float) and np.isnan(v)):
+            return "-"
+        sd = r.get(f"{m}_sd")
+        return f"{v:.3f}" + (f" ± {sd:.3f}" if sd else "")
+    lines = ["| record | quantity | measured (noise) | Table 2 set | Eq. set | determined (seed mean ± sd) | "
+             "predicted from the other w/c | verdict (within the record's noise) |", "|" + "---|" * 8]
+    for r in rows:
+        meas = "-" if r["measured"] is None else f"{r['measured']:.3f}" + (f" ({r['noise']:.3f})" if r["noise"] else "")
+        lines.append(f"| {r['record']} | {r['label']} | {meas} | " + " | ".join(val(r, m) for m in paper_table.MODELS)
+                     + f" | {r['verdict']} |")
+    lines += ["", "Sources: " + "; ".join(f"`{k}`: `{Path(v).relative_to(results_root().parent) if Path(v).is_relative_to(results_root().parent) else v}`"
+                                          for k, v in sources.items()) + "."]
+    return lines
 
 
 def md_table(rows, cols, fmt=None):
@@ -446,16 +519,23 @@ def to_html(md_lines, title):
     return ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>" + html.escape(title) + "</title><style>"
             "body{font-family:sans-serif;max-width:1150px;margin:auto;padding:0 1em} table{border-collapse:collapse;"
             "margin:0.5em 0;font-size:90%} th,td{border:1px solid #ccc;padding:3px 6px;text-align:right} "
-            "th{background:#eee} img{max-width:49%;margin:4px;vertical-align:top}</style></head><body>\n"
+            "th{background:#eee} img{max-width:49%;margin:4px;vertical-align:top} "
+            "img[alt=tau_gamma],img[alt=quasi_static],img[alt^=resolution]{max-width:100%} "
+            ".wide{overflow-x:auto}</style></head><body>\n"
             + body + "\n</body></html>\n")
 
 
 def build(study):
     cases = load_cases(study)
+    tension = {c.mat["name"]: c.run["ft"] / MPA for c in cases if c.case.get("test") == "tension"}
+    cases = [c for c in cases if c.case.get("test") != "tension"]
     out = results_root() / ("report" if study == "default" else f"report-{study}")
     figs = out / "figures"
     main = [c for c in cases if c.series == "table2"]
     facts = params.paper_facts()["concrete"]
+    listed = results_root() / study / "study.json"
+    study_json = json.loads(listed.read_text()) if listed.exists() else {"study": {}}
+    t2, t2_rows, t2_sources = table2(study_json, main, cases, tension)
     rows, seq = [], {}
     for c in main:
         seq[c.id] = crack_sequence(c)
@@ -476,13 +556,13 @@ def build(study):
                                 ("mu_macro", "mu_macro", facts[wc]["friction"]["value"])):
                 rows.append({"case": f"w/c={wc} friction series", "quantity": q, "simulation": fit[key],
                              "experiment": ref, "difference_pct": pct(fit[key], ref)})
-    write_atomic(out / "comparison.csv", pd.DataFrame(rows).to_csv(index=False))
+    write_atomic(out / "comparison.csv", pd.DataFrame(t2_rows + rows).to_csv(index=False))
     table = [case_row(c) for c in cases]
     write_atomic(out / "cases.csv", pd.DataFrame(table).to_csv(index=False))
     qs = quasi_static(cases)
     rc = rate_convergence(cases)
     # one scale per quantity across the compared cases
-    mag = magnification(main)
+    mag, u_max = magnification(main), largest_displacement(main)
     f_scale = max(np.abs(c.snap("peak")["Fn"]).max() for c in main)
     u_scale = max(np.abs(c.snap("peak")["xy"] - c.snap("peak")["xy0"]).max() for c in main)
     photo = max(np.percentile(d[ok], 99) for d, ok in (principal_difference(c) for c in main))
@@ -490,11 +570,11 @@ def build(study):
     sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)]),
                 ("Peak strength against lateral compression", [fig_friction(cases, figs)])]
     for c in main:
-        sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag), fig_crack_pattern(c, figs),
+        sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag, u_max), fig_crack_pattern(c, figs),
                                           fig_forces(c, figs, f_scale), fig_displacements(c, figs, u_scale),
                                           fig_photoelastic(c, figs, photo), fig_crack_sequence(c, figs)]))
     qs_json = {k: {f: v for f, v in q.items() if f not in ("fast", "slow")} for k, q in qs.items()}
-    write_atomic(out / "summary.json", json.dumps({"comparison": rows, "crack_sequence": seq, "quasi_static": qs_json,
+    write_atomic(out / "summary.json", json.dumps({"table2": t2, "comparison": t2_rows + rows, "crack_sequence": seq, "quasi_static": qs_json,
                                                    "rate_convergence": rc,
                                                    "cases": {r["case"]: {"peak_tau": r["peak_tau_N/mm2"], **r} for r in table}},
                                                   indent=2, default=str))
@@ -503,16 +583,35 @@ def build(study):
           f"`results/{study}/`; the case table is also in `cases.csv`.", ""]
     if diag.exists():
         md += ["[Sim-to-real gap diagnosis against the paper (make diagnose)](../diagnosis/report.html)", ""]
+    if t2:
+        md += ["## The paper's Table 2 reproduced", "",
+               "Each concrete's measured values (Table 2; the noise is the record's, `materials/experiments/`) against "
+               "the Table 2 set, the set with C and ft from Eqs. 1 and 4, the set determined from the record "
+               "(`make determine`: link cohesion, friction and ft for which the seed means over the determination's "
+               "full-size seeds meet the record's peak tau, mu and ft) and the blind prediction from the other "
+               "concrete's determination (`make predict`: only its f'c, E and nu). The paper sets are one seed of "
+               "this study: C is the peak at sigma_n 0, mu the slope of the friction series (run for the Table 2 "
+               "sets), ft a direct tension test of a block of the same lattice. E and nu are the virtual "
+               "compression test (`make calibrate`); the lattice's elasticity depends on E and nu alone, which all "
+               "sets of one w/c share. The determined and predicted sets are the seed means ± sd of their own runs. "
+               "Where the determinations come from, and how to redo them, is listed below the table.", ""]
+        md += table2_markdown(t2, t2_sources)
+        md += [""]
     md += ["## Simulation against experiment", ""]
     md += md_table(rows, ["case", "quantity", "simulation", "experiment", "difference_pct"],
                    {"simulation": "{:.3f}", "experiment": "{:.3f}", "difference_pct": "{:+.1f}"}) if rows else \
         ["No case of this study has a paper value to compare with."]
     md += ["", "## Every case", ""]
-    md += md_table(table, ["material_set", "series", "sigma_n_N/mm2", "peak_tau_N/mm2", "gamma_at_peak_1e-6",
-                           "stop_reason", "steps", "wall_time_s", "max_KE/E_el_before_peak"] +
-                   [f"n_{m}" for m in CRACK_MODES + ("separation",)],
-                   {"sigma_n_N/mm2": "{:g}", "peak_tau_N/mm2": "{:.3f}", "gamma_at_peak_1e-6": "{:.0f}",
-                    "wall_time_s": "{:.0f}", "max_KE/E_el_before_peak": "{:.1e}"})
+    md += md_table(table, ["case", "series", "sigma_n_N/mm2", "plate_velocity_mm/s", "peak_tau_N/mm2",
+                           "gamma_at_peak_1e-6", "stop_reason", "steps", "wall_time_s", "max_KE/E_el_before_peak"],
+                   {"sigma_n_N/mm2": "{:g}", "plate_velocity_mm/s": "{:g}", "peak_tau_N/mm2": "{:.3f}",
+                    "gamma_at_peak_1e-6": "{:.0f}", "wall_time_s": "{:.0f}", "max_KE/E_el_before_peak": "{:.1e}"})
+    md += ["", "Links broken, by Table 1 mode:", ""]
+    md += md_table(table, ["case"] + [f"n_{m}" for m in CRACK_MODES + ("separation",)] + ["false_breaks_undone"])
+    if tension:
+        md += ["", "Direct tension tests (a block of the same lattice, pulled; ft = peak stress):", ""]
+        md += md_table([{"material_set": k, "ft_N/mm2": v} for k, v in sorted(tension.items())],
+                       ["material_set", "ft_N/mm2"], {"ft_N/mm2": "{:.3f}"})
     md += ["", f"Steps in all: {sum(r['steps'] for r in table)}; wall time of the cases (one worker each): "
            f"{sum(r['wall_time_s'] for r in table):.0f} s.", ""]
     md += ["## Crack sequence (bending cracks on both sides before the shear-plane crack?)", ""]
@@ -536,20 +635,6 @@ def build(study):
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
-    listed = results_root() / study / "study.json"
-    det, pred = determination_rows(json.loads(listed.read_text())["study"].get("determined_sets", []) if listed.exists() else [])
-    if det:
-        md += ["", "## Determined link parameters (make determine) and blind prediction (make predict)", "",
-               "Seed means of the determination's tests (shear at sigma_n = 0, the friction series' slope, direct "
-               "tension) with the determined set, at the determination's final resolution, against the record:", ""]
-        md += md_table(det, ["record", "quantity", "radius_mm", "record_value", "simulated", "seed_sd", "difference_pct",
-                             "verdict"], {"radius_mm": "{:g}", "record_value": "{:.3f}", "simulated": "{:.3f}",
-                                          "seed_sd": "{:.3f}", "difference_pct": "{:+.1f}"})
-    if pred:
-        md += ["", "One concrete predicted from the other's determination, with only its f'c, E and nu:", ""]
-        md += md_table(pred, ["from", "to", "quantity", "radius_mm", "predicted", "seed_sd", "measured", "error_pct"],
-                       {"radius_mm": "{:g}", "predicted": "{:.3f}", "seed_sd": "{:.3f}", "measured": "{:.3f}",
-                        "error_pct": "{:+.1f}"})
     # make resolution [CONFIG=...]: which disk size a reduced specimen may use, regime by regime (each config's own folder)
     for res in sorted(results_root().glob("resolution*/summary.json"), key=lambda q: (q.parent.name != "resolution", q.parent.name)):
         from postprocess import resolution

@@ -6,11 +6,22 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "materials" / "determined"   # the determinations and predictions that come with the package
 
 
 def results_root():
     """The results folder: DEFA_RESULTS as the environment says now, else results/ of the package."""
     return Path(os.environ.get("DEFA_RESULTS", ROOT / "results")).resolve()
+
+
+def determination_summary(kind, name):
+    """A determination's (kind "determine", name the record) or a blind prediction's (kind "predict",
+    name "<from>-to-<to>") summary: the user's own under results/<kind>/<name>/, else the one shipped
+    in materials/determined/<kind>/<name>.json. -> (path, dict), or (None, None) where neither exists."""
+    for p in (results_root() / kind / name / "summary.json", SHIPPED / kind / f"{name}.json"):
+        if p.exists():
+            return p, json.loads(p.read_text())
+    return None, None
 
 
 def git_commit():

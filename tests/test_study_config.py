@@ -7,10 +7,13 @@ from materials.errors import ConfigError
 from yade_scripts.cases import ROOT, resolve_study
 
 
-def test_default_study_cases(results_dir):   # no determination in an empty results folder
+def test_default_study_cases(results_dir):   # no determination of the user's own: the shipped ones
     study, cases = resolve_study(ROOT / "configs/study.json")
     series = [c["series"] for c in cases]
-    assert series.count("table2") == 4 and series.count("friction") == 6 and series.count("rate_check") == 1
+    sets = 4 + len(study["determined_from"])
+    assert series.count("table2") == sets and series.count("friction") == 6 and series.count("rate_check") == 1
+    assert series.count("tension") == sets   # every set's ft, from the determination's own test
+    assert study["tension"] == json.loads((ROOT / "configs/determine.json").read_text())["tension"]
     assert series.count("rate_convergence") == 2
     fast = next(c for c in cases if c["series"] == "table2" and c["material"]["name"] == "wc0.6-test")
     slow = next(c for c in cases if c["series"] == "rate_check")
@@ -47,38 +50,54 @@ def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
     assert e.value.field == field
 
 
-def test_determined_sets_join_the_study_where_they_exist(results_dir):
+def determination(results_dir, record, **material):
+    """A determination's summary under results/determine/<record>/ whose set is the record's own with `material`."""
     from materials import params
-    _, before = resolve_study(ROOT / "configs/study.json")
-    d = results_dir / "determine" / "paper-wc0.6"
+    from postprocess.experiments import load_record
+    d = results_dir / "determine" / record
     d.mkdir(parents=True)
-    (d / "material.json").write_text(json.dumps({**params.paper_set("0.6", "test").to_dict(), "name": "det-paper-wc0.6",
-                                                 "cohesion": 6.0}))
+    base = params.material_set(load_record(record)["material_set"]).to_dict()
+    (d / "summary.json").write_text(json.dumps({"material_set": {**base, "name": f"det-{record}", "factor": 1.1, **material}}))
+    return d / "summary.json"
+
+
+def test_a_users_own_determination_runs_before_the_shipped_one(results_dir):
+    from postprocess.results_io import SHIPPED
+    study, before = resolve_study(ROOT / "configs/study.json")
+    shipped = {r: SHIPPED / "determine" / f"{r}.json" for r in ("paper-wc0.6", "paper-wc0.9")}
+    assert study["determined_from"] == {r: str(p) for r, p in shipped.items() if p.exists()}
+    own = determination(results_dir, "paper-wc0.6", cohesion=6.0)
     study, after = resolve_study(ROOT / "configs/study.json")
-    new = [c for c in after if c["material"]["name"] == "det-paper-wc0.6"]
-    assert len(after) == len(before) + 1 and new[0]["material"]["cohesion"] == 6.0
-    assert any("paper-wc0.9" in n for n in study["notes"])     # the other record has no determination yet
+    assert study["determined_from"]["paper-wc0.6"] == str(own)
+    mine = [c for c in after if c["material"]["name"] == "det-paper-wc0.6"]
+    assert {c["material"]["cohesion"] for c in mine} == {6.0} and len(mine) == 2   # its shear and its tension test
+    assert len(after) == len(before) + (0 if shipped["paper-wc0.6"].exists() else 2)
 
 
-def test_report_lists_each_determination_and_prediction_from_its_summary(results_dir):
-    """The study report's determination table is read from the summaries, per quantity, with the
-    difference computed (here +4 % and -10 %)."""
-    from postprocess.report import determination_rows
-    d = results_dir / "determine" / "paper-wc0.6"
-    d.mkdir(parents=True)
-    sim = {"peak_tau": {"mean": 5.616, "sd": 0.2, "n": 4}, "mu": {"mean": 0.45, "sd": 0.05, "n": 4},
-           "ft": {"mean": 2.65, "sd": 0.1, "n": 4}}
-    (d / "summary.json").write_text(json.dumps({"simulated": sim, "targets": {"peak_tau": 5.4, "mu": 0.43, "ft": 2.65},
-                                                "specimen": {"radius_mm": 2.5}, "verdict": "determined"}))
-    p = results_dir / "predict" / "paper-wc0.6-to-paper-wc0.9"
-    p.mkdir(parents=True)
-    (p / "summary.json").write_text(json.dumps({"predicted": {"peak_tau": {"mean": 3.69, "sd": 0.1}},
-                                                "measured": {"peak_tau": 4.1}, "error_rel": {"peak_tau": -0.1},
-                                                "radius_mm": 2.5}))
-    det, pred = determination_rows(["paper-wc0.6", "paper-wc0.9"])
-    peak = next(r for r in det if r["quantity"] == "peak_tau")
-    assert len(det) == 3 and peak["difference_pct"] == pytest.approx(4.0) and peak["radius_mm"] == 2.5
-    assert [(r["from"], r["to"], r["error_pct"]) for r in pred] == [("paper-wc0.6", "paper-wc0.9", pytest.approx(-10.0))]
+def test_table2_rows_from_hand_made_runs_and_summaries():
+    """Each model's value and verdict per quantity: a value within the record's noise (5 % in peak
+    tau and ft, 0.05 in mu) meets, one outside does not; E within the calibration's 3 %."""
+    from postprocess import paper_table
+    det = {"simulated": {"peak_tau": {"mean": 5.616, "sd": 0.2}, "mu": {"mean": 0.50, "sd": 0.05},
+                         "ft": {"mean": 2.65, "sd": 0.1}}, "material_set": {"tensile_strain": 4e-4}}
+    pred = {"predicted": {"peak_tau": {"mean": 4.86, "sd": 0.1}, "mu": {"mean": 0.45, "sd": 0.05},
+                          "ft": {"mean": 2.60, "sd": 0.1}}, "material_set": {"tensile_strain": 4e-4}}
+    rows = paper_table.rows(["paper-wc0.6"], {"wc0.6-test": 4.2, "wc0.6-eq": 3.5}, {"wc0.6-test": 0.80},
+                            {"wc0.6-test": 2.7, "wc0.6-eq": 2.0}, {"0.6": (2.60, 0.148)}, {"wc0.6-test": 400.0, "wc0.6-eq": 400.0},
+                            {"paper-wc0.6": det}, {"paper-wc0.6": pred}, {"E_tolerance_pct": 3.0, "nu_tolerance": 0.02})
+    by = {r["quantity"]: r for r in rows}
+    assert set(by) == {"E", "nu", "peak_tau", "mu", "ft", "tensile_strain"}
+    assert by["peak_tau"]["verdict"] == "met by determined"            # 5.616 is +4 %; 4.86 is -10 %
+    assert by["mu"]["verdict"] == "met by predicted"                   # 0.80 and 0.50 are off by more than 0.05
+    assert by["E"]["verdict"] == "met by table2, eq, determined, predicted"   # 2.60 is +2 % of 2.55
+    assert by["ft"]["eq"] == 2.0 and by["ft"]["verdict"] == "met by table2, determined, predicted"
+    assert by["mu"]["eq"] is None and by["tensile_strain"]["input"]
+    names = {"paper-wc0.6": {"table2": "wc0.6-test", "eq": "wc0.6-eq", "determined": "det-paper-wc0.6",
+                             "predicted": "pred-x"}}
+    cmp = paper_table.comparison_rows(rows, names)
+    peak = next(r for r in cmp if r["case"] == "det-paper-wc0.6" and r["quantity"] == "peak_tau")
+    assert peak["difference_pct"] == pytest.approx(4.0) and peak["experiment"] == 5.4
+    assert not any(r["quantity"] == "tensile_strain" for r in cmp)
 
 
 def test_diagnosis_takes_the_set_determined_on_its_own_disks(results_dir):

@@ -7,7 +7,7 @@ from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
 from postprocess.experiments import RECORDS
-from postprocess.results_io import results_root
+from postprocess.results_io import determination_summary, results_root
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import MM, load_specimen
 
@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 OVERRIDES = optional(map_of(text(), schema.anything), {})   # checked with the file they override
+TENSION_BLOCK = obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)})   # mm, a direct tension test's block
 STUDY_SCHEMA = {
     "name": schema.safe_name,
     "specimen": text(), "loading": text(),             # config paths, relative to the package root
@@ -26,6 +27,7 @@ STUDY_SCHEMA = {
     "rate_convergence": optional(nullable(obj({"material_set": text(),
                                                "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True)}))),
     "determined_sets": optional(list_of(schema.safe_name, 0, 20, distinct=True), []),   # records: run their determined set
+    "tension": optional(nullable(TENSION_BLOCK), None),   # a direct tension test of every material set: its ft
     "workers": integer(1, 64),
     "scheduler": nullable(text()),
 }
@@ -36,7 +38,10 @@ def read_config(path, source):
     p = Path(path) if Path(path).is_absolute() else ROOT / path
     if not p.is_file():
         raise ConfigError(source, "path", "an existing JSON file", str(path))
-    return {k: v for k, v in schema.read_json(p).items() if not k.startswith("_")}
+    d = schema.read_json(p)
+    if not isinstance(d, dict):
+        raise ConfigError(str(path), "(top level)", "a JSON object of the config's fields", type(d).__name__)
+    return {k: v for k, v in d.items() if not k.startswith("_")}
 
 
 # Bumped when a code change alters what a case computes, so cached runs of the old code are not reused.
@@ -61,8 +66,6 @@ def make_case(study_name, series, material, specimen, loading):
     c["case_id"] = f"{material['name']}-sn{specimen['lateral_stress']:g}-{case_key(c)}"
     return c
 
-
-TENSION_BLOCK = obj({"width": number(10.0, 1000.0), "height": number(10.0, 1000.0)})   # mm, a direct tension test's block
 
 
 def tension_case(case, block):
@@ -130,15 +133,21 @@ def resolve_study(path):
     mats = [params.named_set(m, src, f"material_sets[{j}]") for j, m in enumerate(study["material_sets"])]
     study["notes"] = []
     known = sorted(q.stem for q in RECORDS.glob("*.json"))
-    for j, rec in enumerate(study["determined_sets"]):   # the sets `make determine` found, where they exist
-        p = results_root() / "determine" / rec / "material.json"
-        if rec not in known and not p.parent.exists():   # a misspelt record would only ever say "no determination yet"
+    study["determined_from"] = {}
+    for j, rec in enumerate(study["determined_sets"]):   # the user's own determination, else the shipped one
+        p, summary = determination_summary("determine", rec)
+        if rec not in known and p is None:   # a misspelt record would only ever say "no determination yet"
             raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)}) "
-                              f"or one determined in {p.parent.parent}", rec)
-        if p.exists():
-            mats.append(params.named_set(str(p), src, "determined_sets"))
-        else:
+                              f"or one determined in {results_root() / 'determine'}", rec)
+        if p is None:
             study["notes"].append(f"determined_sets: no determination of {rec} yet (make determine RECORD={rec}); not run")
+            continue
+        mats.append(params.MaterialSet.within(summary["material_set"], f"{p} (material_set)"))
+        study["determined_from"][rec] = str(p)
+        study["notes"].append(f"determined_sets: {rec} from {p}")
+    names = [m.name for m in mats]
+    if len(set(names)) < len(names):   # a case id starts with its set's name
+        raise ConfigError(src, "material_sets", "sets of distinct names", next(n for n in names if names.count(n) > 1))
     cases = []
 
     def add(mat, lateral, series, load=loading):
@@ -146,6 +155,9 @@ def resolve_study(path):
 
     for m in mats:
         add(m, spec["lateral_stress"], "table2")
+        if study.get("tension"):
+            cases.append(tension_case(make_case(study["name"], "tension", m.to_dict(), {**spec, "lateral_stress": 0.0},
+                                                loading), study["tension"]))
     fs = study["friction_series"]
     if fs:
         for wc in params.WC_VALUES:

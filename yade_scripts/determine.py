@@ -16,20 +16,22 @@ results/predict/<from>-to-<to>/summary.json.
 Every simulation runs on the study's sweep runner and is reused by config hash: a stopped
 determination resumes without redoing finished runs."""
 import argparse
+import hashlib
 import json
+import shutil
 import sys
 import time
 
 import numpy as np
 
-from materials import params, strength
+from materials import numerics, params, strength
 from materials.errors import ConfigError
 from materials.schema import SAFE_NAME, check_fields, integer, list_of, nullable, number, obj, optional, text
 from postprocess import determination as det
 from postprocess.experiments import load_record
-from postprocess.results_io import results_root, move_aside, write_json
+from postprocess.results_io import SHIPPED, determination_summary, git_commit, results_root, move_aside, write_json
 from yade_scripts import effects
-from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config, tension_case
+from yade_scripts.cases import MODEL_VERSION, OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config, tension_case
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
 SEED = integer(0, 2 ** 32 - 1)
@@ -96,6 +98,25 @@ def final_stage(cfg, base, src):
              "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance"),
              "resolution_ratio": ref.get("resolution_ratio")},
             read_base({**cfg, **over}, f"{src} (refine)"))
+
+
+def determination_key(record, cfg_path="configs/determine.json"):
+    """A hash of what a determination's answer rests on besides the code: its config (without the
+    cluster's size) with both stages' specimen and loading resolved, the law's numerics, the record
+    and the set it starts from. A shipped determination whose key differs is stale."""
+    cfg, base = load_config(cfg_path)
+    _, final = final_stage(cfg, base, cfg_path)
+    rec = load_record(record)
+    body = {"config": {k: v for k, v in cfg.items() if k not in ("workers", "scheduler")}, "search": base,
+            "final": final, "numerics": numerics.load(), "record": {k: v for k, v in rec.items() if k != "path"},
+            "base_set": params.material_set(rec["material_set"]).to_dict()}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def provenance(record, cfg_path):
+    """What a shipped determination must still match: the model version and the config's key."""
+    return {"model_version": MODEL_VERSION, "config_key": determination_key(record, cfg_path),
+            "config": str(cfg_path), "commit": git_commit(), "date": time.strftime("%Y-%m-%d")}
 
 
 def targets_of(rec):
@@ -364,6 +385,7 @@ def determine(record, cfg_path="configs/determine.json"):
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
         "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
+        "provenance": provenance(rec["name"], cfg_path),
     }
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)
@@ -399,8 +421,7 @@ def set_file_name(radius):
 
 def material_file(mat):
     """The determined set as a material file holds it (a mechanism off is left out, as in the sets)."""
-    return params.MaterialSet.from_dict({k: v for k, v in mat.items() if k in params.MaterialSet.SCHEMA},
-                                        "determined set").to_dict()
+    return params.MaterialSet.within(mat, "determined set").to_dict()
 
 
 def stage_record(spec, r, tests):
@@ -430,10 +451,10 @@ def predict(src, dst, cfg_path="configs/determine.json"):
         raise ConfigError("make predict", "FROM", "the name of a determined record", src)
     if src == rec["name"]:
         raise ConfigError("make predict", "TO", "another record than FROM (a record predicted from its own determination is not blind)", dst)
-    p = results_root() / "determine" / src / "summary.json"
-    if not p.exists():
+    p, from_summary = determination_summary("determine", src)
+    if p is None:
         raise ConfigError("make predict", "FROM", f"a determined record (run: make determine RECORD={src})", src)
-    learnt = eq_mapping(json.loads(p.read_text()))
+    learnt = eq_mapping(from_summary)
     measured, _ = targets_of(rec)
     to_base = params.material_set(rec["material_set"]).to_dict()
     fc = rec["values"].get("fc", to_base["fc"])
@@ -454,11 +475,43 @@ def predict(src, dst, cfg_path="configs/determine.json"):
                "predicted": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"]} for q in det.QUANTITIES},
                "measured": measured,
                "error_rel": {q: sim[q]["mean"] / measured[q] - 1.0 for q in det.QUANTITIES},
-               "radius_mm": spec["radius"], "runs": tests.runs, "wall_s": time.time() - t0}
+               "radius_mm": spec["radius"], "seeds": stage_cfg["seeds"], "runs": tests.runs, "wall_s": time.time() - t0,
+               "determination": str(p), "provenance": {**provenance(rec["name"], cfg_path),
+                                                       "from_config_key": from_summary.get("provenance", {}).get("config_key")}}
     write_json(out / "summary.json", summary)
     print(f"predict {src} -> {rec['name']}: " + ", ".join(
         f"{q} {sim[q]['mean']:.3f} vs {measured[q]:.3f} ({100 * summary['error_rel'][q]:+.1f} %)" for q in det.QUANTITIES))
     return summary
+
+
+def ship(records, cfg_path="configs/determine.json"):
+    """Copy the user's finished determinations of `records` and the predictions between them into
+    materials/determined/, the sets a fresh clone's study runs; each must be current (its model
+    version and config key those of now) and determined."""
+    todo = []
+    for rec in records:
+        p = results_root() / "determine" / rec / "summary.json"
+        if not p.exists():
+            raise ConfigError("make ship-determinations", "RECORDS", f"determined records (run: make determine RECORD={rec})", rec)
+        s = json.loads(p.read_text())
+        want = {"model_version": MODEL_VERSION, "config_key": determination_key(rec, cfg_path)}
+        have = {k: s.get("provenance", {}).get(k) for k in want}
+        if have != want or s["verdict"] != "determined":
+            raise ConfigError(str(p), "provenance", f"a determination of the current model and config ({want}) that "
+                              f"met its record (rerun: make determine RECORD={rec})", {**have, "verdict": s["verdict"]})
+        todo.append((p, SHIPPED / "determine" / f"{rec}.json"))
+        for dst in records:
+            q = results_root() / "predict" / f"{rec}-to-{dst}" / "summary.json"
+            if dst != rec and q.exists():
+                ps = json.loads(q.read_text())
+                if ps.get("provenance", {}).get("from_config_key") != want["config_key"]:
+                    raise ConfigError(str(q), "provenance.from_config_key", f"a prediction from the shipped determination "
+                                      f"(rerun: make predict FROM={rec} TO={dst})", ps.get("provenance"))
+                todo.append((q, SHIPPED / "predict" / f"{rec}-to-{dst}.json"))
+    for src, dst in todo:
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dst)
+        print(f"shipped {src} -> {dst}")
 
 
 def main(argv=None):
@@ -471,8 +524,14 @@ def main(argv=None):
     p.add_argument("src", metavar="FROM")
     p.add_argument("dst", metavar="TO")
     p.add_argument("config", nargs="?", default="configs/determine.json")
+    sh = sub.add_parser("ship", help="copy current determinations and their predictions into materials/determined/")
+    sh.add_argument("records", nargs="+")
+    sh.add_argument("--config", default="configs/determine.json")
     a = ap.parse_args(argv)
     try:
+        if a.command == "ship":
+            ship(a.records, a.config)
+            return 0
         if a.command == "determine":
             s = determine(a.record, a.config)
             return 0 if s["verdict"] == "determined" else 3

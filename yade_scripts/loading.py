@@ -17,6 +17,7 @@ SCHEMA = {
     "fast_factor": optional(number(1.0, 10.0), 1.0),   # plate speed multiple until the first concrete crack
     "post_peak_travel": optional(number(0.0, 10.0), 0.0),   # mm past the peak to stop at (0: off)
     "history_interval_cracking": optional(integer(1, 10 ** 7)),   # history rows once cracking has begun
+    "history_interval_post_peak": optional(integer(1, 10 ** 7)),   # ... and once the load has fallen from its peak
 }
 
 

@@ -243,7 +243,9 @@ class ShearTest:
         self.plate_velocity(v)
         disp, cracking, last_print = 0.0, False, 0.0
         while O.iter - step0 < L["max_steps"]:
-            n = int(L.get("history_interval_cracking", L["history_interval"]) if cracking else L["history_interval"])
+            n = int(L["history_interval"] if not cracking else
+                    L.get("history_interval_post_peak", L.get("history_interval_cracking", L["history_interval"]))
+                    if self.peak_written and self.peak > 0 else L.get("history_interval_cracking", L["history_interval"]))
             O.run(n, True)
             disp += v * n * O.dt
             t_rec = time.perf_counter()
