@@ -1,10 +1,12 @@
-"""ParaView files of the links and cracks (pure numpy + meshio; a case writes them while it runs
-when its loading config sets vtk_interval): links-<step>.vtu holds every pore link and steel bar
+"""ParaView files of the disks, links and cracks (pure numpy + meshio; a case writes all three at
+the same steps, the last one included, when its loading config sets vtk_interval):
+disks-<step>.vtu the disks as points with radius (m) and displacement (m, from the bonded state);
+links-<step>.vtu holds every pore link and steel bar
 as a line between its disks' centres with cell data Fn, Fs (N), state (0 intact, 1 cracked,
 2 separated), mode (index into MODES of the link's latest event, -1 none) and link_class
 (0 concrete, 1 steel); cracks-<step>.vtu the events so far as points with mode and step;
-links.pvd and cracks.pvd the time series. meshio writes the VTK XML: a kept library beats a
-hand-written writer."""
+disks.pvd, links.pvd and cracks.pvd the time series, which ParaView opens (meshio reads each .vtu,
+not the .pvd collections). meshio writes the VTK XML: a kept library beats a hand-written writer."""
 from pathlib import Path
 
 import meshio
@@ -17,6 +19,31 @@ MODES = list(ALL_MODES)
 
 def _points(xy):
     return np.column_stack([xy, np.zeros(len(xy))])
+
+
+def write_disks(folder, snap):
+    """One .vtu of the disks at snap['step']: centres, radius and displacement as point data."""
+    xy = np.asarray(snap["xy"], float)
+    u = _points(xy - np.asarray(snap["xy0"], float))
+    p = Path(folder) / f"disks-{int(snap['step'])}.vtu"
+    meshio.write(p, meshio.Mesh(_points(xy), [("vertex", np.arange(len(xy)).reshape(-1, 1))],
+                                point_data={"radius": np.asarray(snap["radii"], float), "displacement": u}))
+    return p
+
+
+SERIES = ("disks", "links", "cracks")   # one .pvd each
+
+
+def write_series(folder, snap, time, events, steel, series):
+    """The disks and links at this step, and the cracks once there is one (meshio cannot read an
+    empty mesh back), appended to `series` ([(time, {name: file})]); the .pvd files rewritten."""
+    files = {"disks": write_disks(folder, snap), "links": write_links(folder, snap, events, steel)}
+    if events:
+        files["cracks"] = write_cracks(folder, int(snap["step"]), events)
+    series.append((time, files))
+    for name in SERIES:
+        write_pvd(Path(folder) / f"{name}.pvd", [(t, f[name]) for t, f in series if name in f])
+    return series
 
 
 def write_links(folder, snap, events, steel=()):

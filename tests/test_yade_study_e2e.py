@@ -1,7 +1,10 @@
 """End to end on a tiny specimen: study config -> cases -> YADE runs -> figures and report whose
 numbers match history.csv; reuse of finished cases; bad study configs stop before any run."""
 import json
+import re
 
+import meshio
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -33,11 +36,19 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
         run = json.loads((d / "run.json").read_text())
         h = pd.read_csv(d / "history.csv")
         assert run["completed"] and len(h) > 5
-        assert list((d / "vtk").glob("*.vtu")), "vtk_interval set: ParaView files expected"
-        import meshio
-        links = meshio.read(sorted((d / "vtk").glob("links-*.vtu"))[-1])
+        steps = {}
+        for name in ("disks", "links", "cracks"):   # one series each, at the same steps, the last one included
+            listed = re.findall(r'file="([^"]+)"', (d / "vtk" / f"{name}.pvd").read_text())
+            steps[name] = [int(f.split("-")[1].split(".")[0]) for f in listed]
+            for f in listed:
+                meshio.read(d / "vtk" / f)   # each file of the series is readable
+        assert steps["disks"] == steps["links"] and steps["disks"][-1] == run["steps"]
+        assert set(steps["cracks"]) <= set(steps["disks"]) and steps["cracks"][-1] == run["steps"]   # from the first crack
+        links = meshio.read(d / "vtk" / f"links-{run['steps']}.vtu")
         assert {"Fn", "Fs", "state", "mode", "link_class"} <= set(links.cell_data)
-        assert "links-" in (d / "vtk" / "links.pvd").read_text()
+        disks = meshio.read(d / "vtk" / f"disks-{run['steps']}.vtu")
+        snap = np.load(d / "snapshots" / "post_peak.npz")
+        assert disks.point_data["displacement"][:, :2] == pytest.approx(snap["xy"] - snap["xy0"])
         assert summary["cases"][run["case"]["case_id"]]["peak_tau"] == pytest.approx(h.tau.max() / 1e6)
     assert (results_dir / "report-e2e" / "index.html").exists()
     assert list((results_dir / "report-e2e" / "figures").glob("photoelastic_*.png"))

@@ -25,7 +25,6 @@ from yade_scripts.specimen import MM, SpecimenGeometry, load_specimen
 
 yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
-from yade.wrapper import VTKRecorder  # noqa: E402
 
 HISTORY_FIELDS = ["step", "time", "load", "displacement", "tau", "plate_velocity", "eps_0", "eps_45", "eps_90", "gamma",
                   "kinetic_energy", "elastic_energy", "intact_links"] + [f"n_{m}" for m in ALL_MODES]
@@ -53,7 +52,7 @@ class ShearTest:
         self.peak_snap, self.peak_written = None, True   # the peak snapshot is kept in memory while the load rises
         self.first_crack_step, self.stop_reason, self.record_s = None, "max_steps", 0.0
         self.last = {"load": 0.0, "tau": 0.0}
-        self.vtk_series, self.vtk_last = [], -10 ** 9   # ParaView files of links and cracks: (time, links, cracks)
+        self.vtk_series, self.vtk_last = [], -10 ** 9   # ParaView files: [(time, {series: file})]
 
     def _steel_links(self, t):
         s = params.assumed_facts()["steel"]
@@ -212,11 +211,8 @@ class ShearTest:
                          "completed": False, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
         (self.out / "run.json").write_text(json.dumps(self.run_info, indent=2))
         self.build()
-        vtk = int(self.loading.get("vtk_interval", 0))
-        if vtk:   # ParaView: the disks every vtk steps by YADE ("intr" crashes YADE 2023.02a here), links and cracks by us
+        if self.loading.get("vtk_interval", 0):   # ParaView: disks, links and cracks at the same steps
             (self.out / "vtk").mkdir(exist_ok=True)
-            O.engines = O.engines + [VTKRecorder(fileName=str(self.out / "vtk" / "defa-"), iterPeriod=vtk,
-                                                 recorders=["spheres"], label="vtk")]
         O.timingEnabled = True   # per-engine wall time, for the law's share of the case (run.json: time_shares)
         self.P0, self.preload_info = self.preload()
         with open(self.out / "history.csv", "w", newline="") as hf:
@@ -295,20 +291,18 @@ class ShearTest:
                 break
 
     def write_vtk(self):
-        """Links and cracks now, for ParaView (postprocess/paraview.py), and the time series so far."""
+        """Disks, links and cracks now, for ParaView (postprocess/paraview.py), and the time series so far."""
         from postprocess import paraview
-        d = self.out / "vtk"
         law = self.a.law
         steel = [(sl.a, sl.b, sl.last_force) for sl in law.steel if not sl.broken]
-        self.vtk_series.append((O.time, paraview.write_links(d, self.snapshot({}), law.events, steel),
-                                paraview.write_cracks(d, O.iter, law.events)))
-        paraview.write_pvd(d / "links.pvd", [(t, f) for t, f, _ in self.vtk_series])
-        paraview.write_pvd(d / "cracks.pvd", [(t, f) for t, _, f in self.vtk_series])
+        paraview.write_series(self.out / "vtk", self.snapshot({}), O.time, law.events, steel, self.vtk_series)
         self.vtk_last = O.iter
 
     def finish(self):
-        """The post-peak snapshot and the completed run.json."""
+        """The post-peak snapshot, the final ParaView files and the completed run.json."""
         self.write_snapshot("post_peak", self.snapshot(self.last))
+        if self.loading.get("vtk_interval", 0) and self.vtk_last != O.iter:
+            self.write_vtk()
         wall = time.time() - self.t0
         self.run_info.update({
             "completed": True, "wall_time_s": wall, "steps": O.iter, "dt": O.dt,
