@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict resolution check-signatures worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict ship-determinations resolution check-signatures worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -57,6 +57,9 @@ FROM ?= paper-wc0.6
 TO ?= paper-wc0.9
 predict: setup     ## blind prediction of a record from another's determination: make predict FROM=<name> TO=<name>
 	$(PY) -m yade_scripts.determine predict $(FROM) $(TO)
+
+ship-determinations:     ## copy the current determinations of the paper's records and their predictions into materials/determined/
+	$(PY) -m yade_scripts.determine ship $(or $(RECORDS),paper-wc0.6 paper-wc0.9)
 
 resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen; configs/resolution-tension.json: the direct tension test]
 	$(PY) -m yade_scripts.resolution $(or $(CONFIG),configs/resolution.json)

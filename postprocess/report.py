@@ -212,6 +212,48 @@ def disk_stress(s, thickness):
     return sig
 
 
+def plane_traction(s, spec, y_lo, y_hi):
+    """The vertical force (N) that the links crossing the shear plane between heights y_lo and y_hi
+    (m) carry across it, on the block right of the plane (the one the support holds)."""
+    xy, L, xs = s["xy"], s["links"], spec["shear_plane_x"] * 1e-3
+    a, b = xy[L[:, 0]], xy[L[:, 1]]
+    mid = 0.5 * (a[:, 1] + b[:, 1])
+    cross = ((a[:, 0] - xs) * (b[:, 0] - xs) < 0) & (mid > y_lo) & (mid < y_hi)
+    l = b - a
+    n = l / np.linalg.norm(l, axis=1)[:, None]
+    f = -s["Fn"][:, None] * n + s["Fs"][:, None] * np.column_stack([-n[:, 1], n[:, 0]])   # on disk 2 (disk_stress)
+    side = np.where(a[:, 0] < xs, 1.0, -1.0)   # on the disk right of the plane
+    return float((side[cross] * f[cross, 1]).sum())
+
+
+def stiffness_reading(c, snap="first_crack"):
+    """What the tau-gamma slope compares, read at a snapshot before cracking spreads: the nominal
+    tau = P / A; the share of P the links crossing the shear part carry across the plane (the rest
+    crosses the plane's line in the upper and lower parts); the shear stress on the plane over the
+    rosette's length; the rosette's gamma and the affine gamma of the disks within its circle (a
+    least-squares gradient); the set's E / 2(1 + nu). None where the snapshot is missing."""
+    s = c.snap(snap)
+    if s is None or not s["tau"]:
+        return None
+    spec = c.case["specimen"]
+    t, mm = spec["thickness"] * 1e-3, 1e-3
+    cy, half = spec["gauge_center"][1] * mm, 0.5 * spec["gauge_length"] * mm
+    P = float(s["load"])
+    share = plane_traction(s, spec, spec["shear_part_bottom"] * mm, spec["shear_part_top"] * mm) / P
+    tau_gauge = plane_traction(s, spec, cy - half, cy + half) / (2 * half * t)
+    centre = np.asarray(spec["gauge_center"]) * mm
+    inside = np.linalg.norm(s["xy0"] - centre, axis=1) <= half
+    x, u = s["xy0"][inside] - centre, s["xy"][inside] - s["xy0"][inside]
+    grad = np.linalg.lstsq(np.column_stack([x, np.ones(len(x))]), u, rcond=None)[0][:2].T   # du_i / dx_j
+    gamma_affine = abs(float(grad[0, 1] + grad[1, 0]))
+    gamma_rosette = abs(float(np.interp(int(s["step"]), c.hist.step, c.hist.gamma)))
+    tau_nominal = abs(float(s["tau"]))
+    return {"case": c.id, "snapshot": snap, "tau_nominal": tau_nominal / MPA, "shear_part_share": share,
+            "tau_at_gauge": tau_gauge / MPA, "gamma_rosette_1e-6": gamma_rosette * 1e6,
+            "gamma_affine_1e-6": gamma_affine * 1e6, "G_elastic": c.mat["E"] / (2 * (1 + c.mat["nu"])),
+            "G_nominal_rosette": tau_nominal / gamma_rosette / MPA, "G_gauge_affine": tau_gauge / gamma_affine / MPA}
+
+
 def principal_difference(c):
     """sigma1 - sigma2 per disk at the peak (Pa), and which disks carry it: not the loaded edge
     disks (their applied forces are not link forces) and not the disks with a cracked link."""
@@ -500,6 +542,28 @@ def table2_markdown(rows, sources):
     return lines
 
 
+QUASI_STATIC_PCT = 2.0   # a rate is quasi-static when halving it moves the peak by less than this
+
+
+def rate_remarks(rc):
+    """What the rate series says, in words computed from it: per set, the peak and stiffness at each
+    velocity against the study's own (factor 1), and the fastest rate still quasi-static."""
+    out = []
+    for name in sorted({r["set"] for r in rc}):
+        rows = sorted((r for r in rc if r["set"] == name), key=lambda r: r["factor"])
+        base = next((r for r in rows if r["factor"] == 1.0), None)
+        if base is None:
+            continue
+        faster = [f"{r['factor']:g}x: peak {pct(r['peak_tau'], base['peak_tau']):+.1f} %, initial stiffness "
+                  f"{pct(r['initial_stiffness'], base['initial_stiffness']):+.1f} %" for r in rows if r["factor"] > 1]
+        ok = [r["factor"] for r in rows if abs(r["peak_change_vs_half_rate_pct"]) < QUASI_STATIC_PCT]
+        out.append(f"* {name}, against the study's plate velocity ({base['velocity_mm/s']:g} mm/s): "
+                   + ("; ".join(faster) or "no faster run") + ". "
+                   + (f"The fastest run whose peak moves less than {QUASI_STATIC_PCT:g} % when its velocity is halved: "
+                      f"{max(ok):g}x." if ok else f"No run's peak is within {QUASI_STATIC_PCT:g} % of the half-rate run's."))
+    return out
+
+
 def md_table(rows, cols, fmt=None):
     """A Markdown table of dict rows: header, separator, one line per row."""
     fmt = fmt or {}
@@ -612,8 +676,15 @@ def build(study):
         md += ["", "Direct tension tests (a block of the same lattice, pulled; ft = peak stress):", ""]
         md += md_table([{"material_set": k, "ft_N/mm2": v} for k, v in sorted(tension.items())],
                        ["material_set", "ft_N/mm2"], {"ft_N/mm2": "{:.3f}"})
-    md += ["", f"Steps in all: {sum(r['steps'] for r in table)}; wall time of the cases (one worker each): "
-           f"{sum(r['wall_time_s'] for r in table):.0f} s.", ""]
+    timing = results_root() / study / "timing.json"
+    tm = json.loads(timing.read_text()) if timing.exists() else None
+    took = ""
+    if tm:
+        took = (f" The run that computed them took {tm['wall_time_s'] / 60:.0f} min on "
+                f"{tm.get('machine', 'a machine not recorded')} with {tm.get('workers', '?')} workers "
+                f"({tm['cases_run']} cases run, {tm['case_wall_time_total_s'] / 60:.0f} min of case time).")
+    md += ["", f"Steps in all: {sum(r['steps'] for r in table)}; wall time of the shear cases (one worker each): "
+           f"{sum(r['wall_time_s'] for r in table):.0f} s." + took, ""]
     md += ["## Crack sequence (bending cracks on both sides before the shear-plane crack?)", ""]
     md += md_table([{"case": k, **v} for k, v in seq.items()],
                    ["case", "first_left", "first_right", "first_shear_plane", "bending_before_shear"])
@@ -635,6 +706,7 @@ def build(study):
                        {"factor": "{:g}", "velocity_mm/s": "{:g}", "peak_tau": "{:.3f}",
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
+        md += [""] + rate_remarks(rc)
     # make resolution [CONFIG=...]: which disk size a reduced specimen may use, regime by regime (each config's own folder)
     for res in sorted(results_root().glob("resolution*/summary.json"), key=lambda q: (q.parent.name != "resolution", q.parent.name)):
         from postprocess import resolution

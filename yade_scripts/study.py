@@ -129,6 +129,15 @@ def running_progress(out, case_ids):
     return lines
 
 
+def machine():
+    """The CPU model and core count a time was measured on (times differ between machines of one kind)."""
+    try:
+        cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "unknown")
+    except OSError:
+        cpu = "unknown"
+    return f"{cpu}, {os.cpu_count()} cores"
+
+
 def kind_of(case):
     """Cases of one kind cost alike per unit of plate travel: the test and the disk radius."""
     return case.get("test", "shear"), case.get("specimen", {}).get("radius")
@@ -273,6 +282,7 @@ def main(argv=None):
                 per_case[c["case_id"]] = None
         done = [v for v in per_case.values() if v]
         write_json(out / "timing.json", {"wall_time_s": time.time() - t0, "cases_run": len(todo),
+                                         "machine": machine(), "workers": int(study["workers"]),
                                          "steps_total": sum(v["steps"] for v in done),
                                          "case_wall_time_total_s": sum(v["wall_time_s"] for v in done),
                                          "cases": per_case})
