@@ -60,6 +60,10 @@ def test_report_renders_in_a_browser(report, tmp_path):
     assert len(seen["headings"]) == len(set(seen["headings"])), seen["headings"]   # no section twice
     assert "|---" not in seen["text"] and "`" not in seen["text"]                  # no Markdown left over
     assert shot.exists() and mpimg.imread(shot).std() > 0.01                        # the screenshot is not blank
+    assert [h for h, _ in seen["sections"]] == seen["headings"]                     # one screenshot per section
+    for h, p in seen["sections"]:
+        img = mpimg.imread(p)
+        assert img.shape[0] > 40 and img.std() > 0.01, h                             # drawn, not blank
 
 
 def test_case_features_from_the_fixture():
