@@ -184,6 +184,14 @@ def fig_displacements(c, out, u_scale):
     return savefig(fig, out, f"displacements_{c.id}")
 
 
+def link_force_on_second(Fn, Fs, n):
+    """The force (N) a link puts on its second disk, n the unit vector from the first to the second:
+    Fn > 0 (compression) pushes it away along n, Fs along t = (-ny, nx). The links crossing a cut
+    then carry the plate load across it (tests/test_report_fit.py)."""
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    return np.asarray(Fn)[:, None] * n + np.asarray(Fs)[:, None] * t
+
+
 def grid_pick(xy, cell):
     """The index of the disk nearest each occupied cell's centre of a square grid of this size."""
     key = np.floor(xy / cell).astype(int)
@@ -195,7 +203,8 @@ def grid_pick(xy, cell):
 
 
 def disk_stress(s, thickness):
-    """Per-disk Love-Weber stress from the pore-link forces (Pa): sigma_i = sum f x l / (2 V_i)."""
+    """Per-disk Love-Weber stress from the pore-link forces (Pa, tension > 0): sigma_i = -sum f x l / (2 V_i),
+    f the force on a link's second disk, l the branch vector from its first."""
     xy, L = s["xy"], s["links"]
     n = len(xy)
     R = float(s["radius"])
@@ -203,8 +212,7 @@ def disk_stress(s, thickness):
     l = xy[L[:, 1]] - xy[L[:, 0]]
     dist = np.linalg.norm(l, axis=1)
     nrm = l / dist[:, None]
-    tng = np.column_stack([-nrm[:, 1], nrm[:, 0]])
-    f = -(s["Fn"][:, None] * nrm) + s["Fs"][:, None] * tng   # force on disk 2, tension > 0 in sigma
+    f = link_force_on_second(s["Fn"], s["Fs"], nrm)
     sig = np.zeros((n, 2, 2))
     contrib = -np.einsum("ki,kj->kij", f, l) / (2 * V)
     np.add.at(sig, L[:, 0], contrib)
@@ -213,17 +221,17 @@ def disk_stress(s, thickness):
 
 
 def plane_traction(s, spec, y_lo, y_hi):
-    """The vertical force (N) that the links crossing the shear plane between heights y_lo and y_hi
-    (m) carry across it, on the block right of the plane (the one the support holds)."""
+    """The downward force (N) that the links crossing the shear plane between heights y_lo and y_hi
+    (m) put on the block right of the plane, which the support holds: the load plate's force where
+    the cut spans the whole height."""
     xy, L, xs = s["xy"], s["links"], spec["shear_plane_x"] * 1e-3
     a, b = xy[L[:, 0]], xy[L[:, 1]]
     mid = 0.5 * (a[:, 1] + b[:, 1])
     cross = ((a[:, 0] - xs) * (b[:, 0] - xs) < 0) & (mid > y_lo) & (mid < y_hi)
     l = b - a
-    n = l / np.linalg.norm(l, axis=1)[:, None]
-    f = -s["Fn"][:, None] * n + s["Fs"][:, None] * np.column_stack([-n[:, 1], n[:, 0]])   # on disk 2 (disk_stress)
+    f = link_force_on_second(s["Fn"], s["Fs"], l / np.linalg.norm(l, axis=1)[:, None])
     side = np.where(a[:, 0] < xs, 1.0, -1.0)   # on the disk right of the plane
-    return float((side[cross] * f[cross, 1]).sum())
+    return -float((side[cross] * f[cross, 1]).sum())
 
 
 def stiffness_reading(c, snap="first_crack"):

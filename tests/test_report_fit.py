@@ -17,3 +17,4 @@ def test_rate_check_and_eq_cases_stay_out_of_the_fit():
     fit = friction_fit(cases, "0.6")
     assert fit["C_macro"] == pytest.approx(4.0) and fit["mu_macro"] == pytest.approx(0.5)
     assert fit["sigma_n"] == [0.0, 1.0, 2.0]
+
