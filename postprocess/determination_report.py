@@ -6,7 +6,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from postprocess.determination import PARAMETERS, QUANTITIES, joint_chance  # noqa: E402
-from postprocess.report import md_table, savefig, to_html  # noqa: E402
+from postprocess.figures import savefig  # noqa: E402
+from postprocess.report import to_html  # noqa: E402
+from postprocess.report_tables import md_table  # noqa: E402
 from postprocess.results_io import write_atomic  # noqa: E402
 
 UNITS = {"peak_tau": "N/mm2", "mu": "-", "ft": "N/mm2"}

@@ -3,7 +3,7 @@ from types import SimpleNamespace as NS
 
 import pytest
 
-from postprocess.report import friction_fit
+from postprocess.report_tables import friction_fit
 
 
 def case(series, name, sn, tau):

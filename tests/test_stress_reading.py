@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from postprocess.report import disk_stress, load_cases, plane_traction
+from postprocess.report import load_cases
+from postprocess.stresses import disk_stress, plane_traction
 
 FIXTURE = Path(__file__).parent / "fixtures" / "study-tiny"
 

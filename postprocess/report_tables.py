@@ -1,0 +1,200 @@
+"""The study report's tables and the numbers in them, computed from the cases: the case table,
+the friction fit, the crack sequence, the quasi-static and rate checks, Table 2 reproduced, and
+Markdown tables."""
+import json
+from pathlib import Path
+
+import numpy as np
+
+from materials import params
+from postprocess import features, paper_table
+from postprocess.results_io import determination_summary, results_root
+
+MPA = params.MPA
+
+
+CRACK_MODES = ("tension_cutoff", "crack_separation", "crack_slide")   # the breaks of intact links: the cracks
+
+
+def friction_fit(cases, wc):
+    # the series plus its sigma_n = 0 point, the Table 2 test-set case (not the half-rate rate_check case)
+    pts = sorted({(c.sigma_n, c.peak_tau) for c in cases if c.mat["wc"] == wc and
+                  (c.series == "friction" or (c.series == "table2" and c.mat["name"].endswith("test")))})
+    if len({p[0] for p in pts}) < 2:
+        return None
+    sn, tp = np.array(pts).T
+    mu, C = np.polyfit(sn, tp, 1)
+    return {"C_macro": float(C), "mu_macro": float(mu), "sigma_n": sn.tolist(), "tau_peak": tp.tolist()}
+
+
+def crack_sequence(c):
+    """Steps of the first crack off the shear plane (left / right) and on it (postprocess.features)."""
+    return features.crack_sequence(c.case["specimen"], c.events) if len(c.events) else {}
+
+
+KE_FROM_PEAK_FRACTION = 0.1   # the plate starts at full speed: judge KE from 10 % of the peak displacement on
+
+
+def kinetic_ratio_before_peak(c):
+    """Largest kinetic / elastic energy between KE_FROM_PEAK_FRACTION of the peak displacement and the peak."""
+    h = c.hist
+    ip = int(h.tau.idxmax())
+    d_peak = h.displacement[ip]
+    sel = h.iloc[: ip + 1]
+    sel = sel[(sel.displacement >= KE_FROM_PEAK_FRACTION * d_peak) & (sel.elastic_energy > 0)]
+    return float((sel.kinetic_energy / sel.elastic_energy).max()) if len(sel) else float("nan")
+
+
+def quasi_static(cases):
+    """Each rate_check case against the Table 2 case it slows down."""
+    out = {}
+    for slow in (c for c in cases if c.series == "rate_check"):
+        fast = next((c for c in cases if c.series == "table2" and c.mat["name"] == slow.mat["name"]
+                     and c.sigma_n == slow.sigma_n), None)
+        if fast is None:
+            continue
+        out[slow.mat["name"]] = {
+            "velocity_mm_s": fast.case["loading"]["plate_velocity"], "velocity_slow_mm_s": slow.case["loading"]["plate_velocity"],
+            "peak_tau": fast.peak_tau, "peak_tau_slow": slow.peak_tau,
+            "peak_change_pct": pct(fast.peak_tau, slow.peak_tau),
+            "ke_ratio_max_before_peak": kinetic_ratio_before_peak(fast),
+            "ke_ratio_max_before_peak_slow": kinetic_ratio_before_peak(slow), "fast": fast, "slow": slow}
+    return out
+
+
+def pct(sim, ref):
+    return 100.0 * (sim - ref) / ref
+
+
+def case_row(c):
+    """One row of the study's case table (units in the column names)."""
+    r, h = c.run, c.hist
+    ip = int(h.tau.idxmax())
+    ev = r.get("events_by_mode", {})
+    return {"case": c.id, "series": c.series, "material_set": c.mat["name"], "sigma_n_N/mm2": c.sigma_n,
+            "plate_velocity_mm/s": c.case["loading"]["plate_velocity"], "peak_tau_N/mm2": c.peak_tau,
+            "gamma_at_peak_1e-6": float(h.gamma[ip]) * 1e6, "displacement_at_peak_mm": float(h.displacement[ip]) * 1e3,
+            "stop_reason": r["stop_reason"], "steps": r["steps"], "wall_time_s": r["wall_time_s"],
+            "max_KE/E_el_before_peak": kinetic_ratio_before_peak(c),
+            **{f"n_{m}": ev.get(m, 0) for m in CRACK_MODES + ("separation",)},
+            "false_breaks_undone": r.get("false_breaks_undone", 0)}
+
+
+def rate_convergence(cases):
+    """Each set run at several plate velocities: peak and crack sequence against the half-rate run."""
+    out = []
+    for name in sorted({c.mat["name"] for c in cases if c.series in ("rate_convergence", "rate_check")}):
+        runs = [c for c in cases if c.mat["name"] == name and c.sigma_n == 0 and
+                c.series in ("table2", "rate_check", "rate_convergence")]
+        v0 = next((c.case["loading"]["plate_velocity"] for c in runs if c.series == "table2"), None)
+        if v0 is None:
+            continue
+        by_v = {c.case["loading"]["plate_velocity"]: c for c in runs}
+        for v, c in sorted(by_v.items()):
+            half = by_v.get(v / 2)
+            seq, seq_h = crack_sequence(c), crack_sequence(half) if half else {}
+            out.append({"set": name, "factor": v / v0, "velocity_mm/s": v, "peak_tau": c.peak_tau, "steps": c.run["steps"],
+                        "initial_stiffness": c.initial_shear_modulus(),
+                        "stiffness_change_vs_half_rate_pct": pct(c.initial_shear_modulus(), half.initial_shear_modulus())
+                        if half else float("nan"),
+                        "peak_change_vs_half_rate_pct": pct(c.peak_tau, half.peak_tau) if half else float("nan"),
+                        "bending_first": seq.get("bending_before_shear"),
+                        "same_sequence_as_half_rate": (seq.get("bending_before_shear") == seq_h.get("bending_before_shear"))
+                        if half else None})
+    return out
+
+
+def elastic_of(assembly):
+    """w/c -> (E in 1e4 N/mm2, nu) of the virtual compression test (make calibrate) on this packing,
+    and the calibration's tolerances; ({}, None) where it has not run."""
+    p = results_root() / "materials" / "calibration.json"
+    if not p.exists():
+        return {}, None
+    cal = json.loads(p.read_text())
+    return ({params.paper_set(wc, "test").wc: (r["E_measured"] / MPA / 1e4, r["nu_measured"])
+             for wc in params.WC_VALUES for r in cal["cases"]
+             if r["assembly"] == assembly and r["material_set"] == params.paper_set(wc, "test").name}, cal["spec"])
+
+
+def table2(study_json, main, cases, tension):
+    """The paper's Table 2 reproduced (postprocess.paper_table) from this study's cases and the
+    determinations it ran -> (rows, comparison rows, {record: summary path}), ([], [], {}) without records."""
+    records = study_json["study"].get("determined_sets", [])
+    if not records or not main:
+        return [], [], {}
+    elastic, spec = elastic_of(main[0].case["assembly"])
+    if spec is None:
+        return [], [], {}
+    sources, determined, predicted = {}, {}, {}
+    for rec in records:
+        p, s = determination_summary("determine", rec)
+        if s:
+            sources[rec], determined[rec] = str(p), s
+        for other in records:
+            q, ps = determination_summary("predict", f"{other}-to-{rec}")
+            if other != rec and ps:
+                sources[f"{other}-to-{rec}"], predicted[rec] = str(q), ps
+    peak = {c.mat["name"]: c.peak_tau for c in main if c.sigma_n == 0}
+    mu = {f"wc{wc}-test": f["mu_macro"] for wc in params.WC_VALUES if (f := friction_fit(cases, wc))}
+    strain = {c.mat["name"]: c.mat["tensile_strain"] * 1e6 for c in main}
+    rows = paper_table.rows(records, peak, mu, tension, elastic, strain, determined, predicted, spec)
+    names = {}
+    for rec in records:
+        wc = params.material_set(paper_table.load_record(rec)["material_set"]).wc
+        names[rec] = {"table2": f"wc{wc}-test", "eq": f"wc{wc}-eq", "determined": f"det-{rec}",
+                      "predicted": predicted[rec]["material_set"]["name"] if rec in predicted else None}
+    return rows, paper_table.comparison_rows(rows, names), sources
+
+
+def table2_markdown(rows, sources):
+    """Table 2 as the report's first table: one line per quantity, a column per model."""
+    def val(r, m):
+        v = r[m]
+        if v is None or (isinstance(v, float) and np.isnan(v)):
+            return "-"
+        sd = r.get(f"{m}_sd")
+        return f"{v:.3f}" + (f" ± {sd:.3f}" if sd else "")
+    lines = ["| record | quantity | measured (noise) | Table 2 set | Eq. set | determined (seed mean ± sd) | "
+             "predicted from the other w/c | verdict (within the record's noise) |", "|" + "---|" * 8]
+    for r in rows:
+        meas = "-" if r["measured"] is None else f"{r['measured']:.3f}" + (f" ({r['noise']:.3f})" if r["noise"] else "")
+        lines.append(f"| {r['record']} | {r['label']} | {meas} | " + " | ".join(val(r, m) for m in paper_table.MODELS)
+                     + f" | {r['verdict']} |")
+    lines += ["", "Sources: " + "; ".join(f"`{k}`: `{Path(v).relative_to(results_root().parent) if Path(v).is_relative_to(results_root().parent) else v}`"
+                                          for k, v in sources.items()) + "."]
+    return lines
+
+
+QUASI_STATIC_PCT = 2.0   # a rate is quasi-static when halving it moves the peak by less than this
+
+
+def rate_remarks(rc):
+    """What the rate series says, in words computed from it: per set, the peak and stiffness at each
+    velocity against the study's own (factor 1), and the fastest rate still quasi-static."""
+    out = []
+    for name in sorted({r["set"] for r in rc}):
+        rows = sorted((r for r in rc if r["set"] == name), key=lambda r: r["factor"])
+        base = next((r for r in rows if r["factor"] == 1.0), None)
+        if base is None:
+            continue
+        faster = [f"{r['factor']:g}x: peak {pct(r['peak_tau'], base['peak_tau']):+.1f} %, initial stiffness "
+                  f"{pct(r['initial_stiffness'], base['initial_stiffness']):+.1f} %" for r in rows if r["factor"] > 1]
+        ok = [r["factor"] for r in rows if abs(r["peak_change_vs_half_rate_pct"]) < QUASI_STATIC_PCT]
+        out.append(f"* {name}, against the study's plate velocity ({base['velocity_mm/s']:g} mm/s): "
+                   + ("; ".join(faster) or "no faster run") + ". "
+                   + (f"The fastest run whose peak moves less than {QUASI_STATIC_PCT:g} % when its velocity is halved: "
+                      f"{max(ok):g}x." if ok else f"No run's peak is within {QUASI_STATIC_PCT:g} % of the half-rate run's."))
+    return out
+
+
+def md_table(rows, cols, fmt=None):
+    """A Markdown table of dict rows: header, separator, one line per row."""
+    fmt = fmt or {}
+
+    def cell(r, k):
+        v = r[k]
+        if v is None or (isinstance(v, float) and np.isnan(v)):
+            return "-"
+        return fmt[k].format(v) if k in fmt and isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)] + \
+           ["| " + " | ".join(cell(r, k) for k in cols) + " |" for r in rows]
