@@ -44,7 +44,8 @@ def missing_as(values, reference):
     return np.where(np.isnan(values), reference, values)
 
 
-def _mean_sd(rows, features):
+def mean_sd(rows, features):
+    """Each feature's mean over the rows (runs) and its sample sd (0 for a single row), NaN skipped."""
     a = feature_matrix(rows, features)
     return np.nanmean(a, 0), (np.nanstd(a, 0, ddof=1) if len(a) > 1 else np.zeros(len(features)))
 

@@ -120,9 +120,9 @@ def _synthetic_library(rng, n_seeds=4):
     draw = lambda m: [dict(zip(feats, m + sd * rng.standard_normal(4))) for _ in range(n_seeds)]  # noqa: E731
     base_rows = draw(base)
     sens = {(e, u): draw(base + u * s) for e, s in slopes.items() for u in (0.5, 1.0)}
-    mean, _ = dg._mean_sd(base_rows, feats)
+    mean, _ = dg.mean_sd(base_rows, feats)
     sdp = dg.pooled_sd([base_rows] + list(sens.values()), feats)
-    sigs = {e: dg.signature([0, 0.5, 1.0], [mean] + [dg._mean_sd(sens[(e, u)], feats)[0] for u in (0.5, 1.0)])
+    sigs = {e: dg.signature([0, 0.5, 1.0], [mean] + [dg.mean_sd(sens[(e, u)], feats)[0] for u in (0.5, 1.0)])
             for e in slopes}
     return feats, base, slopes, sd, mean, sdp, sigs
 

@@ -42,9 +42,9 @@ def paper(cfg_path="configs/diagnosis.json"):
     for name in cfg["records"]:
         rec = load_record(name)
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
-        det = determined_set(name, spec["radius"])
-        if det.exists():   # the determined model: its parameters absorb what they can; the rest is model form
-            lib = Library(cfg, spec_r, loading, str(det), runs_root()).build()
+        det_file = determined_set(name, spec["radius"])
+        if det_file.exists():   # the determined model: its parameters absorb what they can; the rest is model form
+            lib = Library(cfg, spec_r, loading, str(det_file), runs_root()).build()
             r = diagnose_record(lib, rec)
             r["absorbed"] = absorbed_by_parameters(cfg, spec_r, loading, rec, lib, r)
         else:
@@ -92,7 +92,7 @@ def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
     paper = Library(cfg, spec, loading, rec["material_set"], runs_root())
     base = [paper.base_case(s) for s in paper.base_seeds]
     paper.run(base, f"baseline of {rec['material_set']}")
-    mean, _ = dg._mean_sd([paper.features_of(b) for b in base], r["features"])
+    mean, _ = dg.mean_sd([paper.features_of(b) for b in base], r["features"])
     s = np.array(r["scatter"])
     out = []
     for j, f in enumerate(r["features"]):

@@ -193,7 +193,7 @@ class Pipeline:
         mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         self.lib.run(runs, f"{rec['name']}: determined set")
-        f_d, _ = dg._mean_sd([self.lib.features_of(run) for run in runs], self.feats)
+        f_d, _ = dg.mean_sd([self.lib.features_of(run) for run in runs], self.feats)
         library = self.lib.model(self.feats)
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
         model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
@@ -326,7 +326,7 @@ class Pipeline:
         mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
         runs = [self.lib.add_effect(self.lib.case_of(mat, seed, "confirmed"), effect, u) for seed in self.lib.base_seeds]
         self.lib.run(runs, f"{name}: {effect} at {u:.2f}, simulated")
-        return dg._mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
+        return dg.mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
 
     def projected(self, library, model, with_targets=False):
         """The library's seed sd and each effect's signature after determination (library: its

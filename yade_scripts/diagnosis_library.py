@@ -202,7 +202,7 @@ class Library:
         paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed not in exclude]
         base = [self.base_rows[i] for i in keep]
         sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
-        mean, _ = dg._mean_sd(base, features)
+        mean, _ = dg.mean_sd(base, features)
         sd = dg.pooled_sd([base] + list(sens.values()), features)
         b = dg.feature_matrix([self.base_rows[i] for i in paired], features)
         sigs = {}
@@ -325,7 +325,7 @@ def diagnose_record(lib, rec, rerun=True):
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
         lib.run(rerun, f"rerun with {d['effect']}")
-        after, _ = dg._mean_sd([lib.features_of(r) for r in rerun], feats)
+        after, _ = dg.mean_sd([lib.features_of(r) for r in rerun], feats)
         z_before = (x - mean) / s
         z_after = (x - after) / s
         out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
@@ -347,7 +347,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     cases = [make_case(cfg["name"], "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
              for seed in cfg["full_size"]["seeds"]]
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
-    mean, sd = dg._mean_sd([features_of(runs, c) for c in cases], feats)
+    mean, sd = dg.mean_sd([features_of(runs, c) for c in cases], feats)
     z_limit = dg.sidak_z(len(feats))
     table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(cases))
     for g in table:
