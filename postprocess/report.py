@@ -17,8 +17,8 @@ from postprocess.figures import (fig_crack_pattern, fig_crack_sequence, fig_disp
                                  fig_friction, fig_photoelastic, fig_quasi_static, fig_tau_gamma, largest_displacement,
                                  magnification)
 from postprocess.report_tables import (CRACK_MODES, KE_FROM_PEAK_FRACTION, case_row, crack_sequence, friction_fit,
-                                       md_table, pct, quasi_static, rate_convergence, rate_remarks, table2,
-                                       table2_markdown)
+                                       gamma_reversals, md_table, pct, quasi_static, rate_convergence, rate_remarks,
+                                       stiffness_remarks, stiffness_rows, table2, table2_markdown)
 from postprocess.results_io import results_root, write_atomic
 from postprocess.stresses import principal_difference
 
@@ -103,8 +103,9 @@ def build(study):
         Gs = c.initial_shear_modulus()
         rows.append({"case": c.mat["name"], "quantity": "peak tau (N/mm2)", "simulation": c.peak_tau,
                      "experiment": test_tau, "difference_pct": pct(c.peak_tau, test_tau)})
-        rows.append({"case": c.mat["name"], "quantity": "initial shear stiffness (N/mm2)", "simulation": Gs,
-                     "experiment": G, "difference_pct": pct(Gs, G)})
+        rows.append({"case": c.mat["name"], "quantity": "initial tau-gamma slope (N/mm2) against E / 2(1 + nu) of "
+                     "Table 2 (derived: the paper gives no slope)", "simulation": Gs, "experiment": G,
+                     "difference_pct": pct(Gs, G)})
     for wc in sorted({c.mat["wc"] for c in cases} & set(facts)):
         fit = friction_fit(cases, wc)
         if fit:
@@ -123,12 +124,19 @@ def build(study):
     u_scale = max(np.abs(c.snap("peak")["xy"] - c.snap("peak")["xy0"]).max() for c in main)
     photo = max(np.percentile(d[ok], 99) for d, ok in (principal_difference(c) for c in main))
     qs_fig = fig_quasi_static(qs, cases, figs)
-    sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)]),
-                ("Peak strength against lateral compression", [fig_friction(cases, figs)])]
+    reversals = [r for c in main if (r := gamma_reversals(c))]
+    fig9_notes = ["The paper's gauges sat in the middle of the shear part (Section 4); the model's rosette reads "
+                  "0, 45 and 90 degree strains over the gauge length there (configs/specimen.json). Where gamma runs "
+                  "back before the peak, the first cracks have unloaded the gauge:", ""] + [
+        f"* {r['case']}: gamma falls by {r['gamma_fall_1e-6']:.0f} micro-strain between tau {r['tau_from']:.2f} and "
+        f"{r['tau_to']:.2f} N/mm2, while the tension cut-offs go from {r['cutoffs_from']} to {r['cutoffs_to']}."
+        for r in reversals]
+    sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)], fig9_notes if reversals else []),
+                ("Peak strength against lateral compression", [fig_friction(cases, figs)], [])]
     for c in main:
         sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag, u_max), fig_crack_pattern(c, figs),
                                           fig_forces(c, figs, f_scale), fig_displacements(c, figs, u_scale),
-                                          fig_photoelastic(c, figs, photo), fig_crack_sequence(c, figs)]))
+                                          fig_photoelastic(c, figs, photo), fig_crack_sequence(c, figs)], []))
     qs_json = {k: {f: v for f, v in q.items() if f not in ("fast", "slow")} for k, q in qs.items()}
     write_atomic(out / "summary.json", json.dumps({"table2": t2, "comparison": t2_rows + rows, "crack_sequence": seq, "quasi_static": qs_json,
                                                    "rate_convergence": rc,
@@ -157,6 +165,25 @@ def build(study):
     md += md_table(rows, ["case", "quantity", "simulation", "experiment", "difference_pct"],
                    {"simulation": "{:.3f}", "experiment": "{:.3f}", "difference_pct": "{:+.1f}"}) if rows else \
         ["No case of this study has a paper value to compare with."]
+    stiff = stiffness_rows(main)
+    if stiff:
+        md += ["", "### What the initial tau-gamma slope compares", "",
+               "Its experiment value is E / 2(1 + nu) computed from Table 2, not a measurement, and the slope is not "
+               "that modulus: tau = P / A is the mean shear stress over the whole plane, while the rosette reads the "
+               "strain at the plane's middle, where the shear stress is not the mean (stresses.stiffness_reading, "
+               "from the snapshot at the first crack: the links crossing the plane, whose forces carry the plate "
+               "load across it, and the disks' displacements within the rosette's circle):", ""]
+        md += md_table(stiff, ["case", "tau_nominal", "shear_part_share", "tau_at_gauge", "gamma_rosette_1e-6",
+                               "gamma_affine_1e-6", "G_elastic", "G_nominal_rosette", "G_gauge_affine"],
+                       {k: "{:.3f}" for k in ("tau_nominal", "shear_part_share", "tau_at_gauge")} |
+                       {k: "{:.0f}" for k in ("gamma_rosette_1e-6", "gamma_affine_1e-6", "G_elastic",
+                                              "G_nominal_rosette", "G_gauge_affine")})
+        md += [""] + stiffness_remarks(stiff) + [
+            "", "The first and last ratios are the gauge's position and reading, which the paper's own gauge shares; "
+            "its Fig. 9 slope, which would tell, is missing. The middle one is left open here: the stress on the "
+            "plane is the largest across the rosette's circle, and the lattice's shear modulus is not measured "
+            "apart (the calibration measures E and nu in compression), so it may be either. No determined "
+            "parameter moves it: C, mu and ft leave the elastic lattice as it is."]
     md += ["", "## Every case", ""]
     md += md_table(table, ["case", "series", "sigma_n_N/mm2", "plate_velocity_mm/s", "peak_tau_N/mm2",
                            "gamma_at_peak_1e-6", "stop_reason", "steps", "wall_time_s", "max_KE/E_el_before_peak"],
@@ -205,8 +232,8 @@ def build(study):
         summary_res = json.loads(res.read_text())
         fig = resolution.figure(summary_res, figs / f"{res.parent.name}.png")
         md += ["", f"## Resolution study ({res.parent.name})", ""] + resolution.markdown(summary_res, fig.relative_to(out))
-    for title, imgs in sections:
-        md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)]
+    for title, imgs, notes in sections:
+        md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)] + ([""] + notes if notes else [])
     write_atomic(out / "index.md", "\n".join(md) + "\n")
     write_atomic(out / "index.html", to_html(md, f"defa-yade report: {study}"))
     print(f"report: {out / 'index.html'}")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from materials import params
-from postprocess import features, paper_table
+from postprocess import features, paper_table, stresses
 from postprocess.results_io import determination_summary, results_root
 
 MPA = params.MPA
@@ -198,3 +198,40 @@ def md_table(rows, cols, fmt=None):
         return fmt[k].format(v) if k in fmt and isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
     return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)] + \
            ["| " + " | ".join(cell(r, k) for k in cols) + " |" for r in rows]
+
+
+def stiffness_rows(cases):
+    """What the tau-gamma slope compares (stresses.stiffness_reading) for each case at sigma_n 0."""
+    return [r for c in cases if c.sigma_n == 0 and (r := stresses.stiffness_reading(c))]
+
+
+def stiffness_remarks(rows):
+    """The initial slope's gap to E / 2(1 + nu), taken apart per case into the three ratios whose
+    product it is: nominal tau over the plane's stress at the gauge, that stress over G times the
+    gauge circle's affine gamma, and the affine gamma over the rosette's."""
+    out = []
+    for r in rows:
+        a = r["tau_nominal"] / r["tau_at_gauge"]
+        b = r["G_gauge_affine"] / r["G_elastic"]
+        g = r["gamma_affine_1e-6"] / r["gamma_rosette_1e-6"]
+        out.append(f"* {r['case']} (at its {r['snapshot'].replace('_', ' ')} snapshot): P / A over E / 2(1 + nu) "
+                   f"x the rosette's gamma is {r['G_nominal_rosette'] / r['G_elastic']:.2f} = {a:.2f} (P / A over the "
+                   f"shear stress on the plane along the rosette's {r['gauge_length_mm']:g} mm; the shear part carries "
+                   f"{r['shear_part_share']:.0%} of P across the plane) x {b:.2f} (that stress over G x the affine "
+                   f"gamma of the disks in the rosette's circle) x {g:.2f} (the affine gamma over the rosette's).")
+    return out
+
+
+def gamma_reversals(c):
+    """The largest fall of the rosette's gamma before the peak, with tau and the tension cut-offs
+    where it falls: the first cracks unload the gauge. None where gamma never falls."""
+    h = c.hist.iloc[: int(c.hist.tau.idxmax()) + 1]
+    g = h.gamma.to_numpy()
+    drop = np.maximum.accumulate(g) - g
+    k = int(np.argmax(drop))
+    if drop[k] <= 0:
+        return None
+    j = int(np.argmax(g[: k + 1]))   # where gamma was highest before it fell
+    return {"case": c.id, "gamma_fall_1e-6": float(drop[k]) * 1e6, "tau_from": float(h.tau.iloc[j]) / MPA,
+            "tau_to": float(h.tau.iloc[k]) / MPA, "cutoffs_from": int(h.n_tension_cutoff.iloc[j]),
+            "cutoffs_to": int(h.n_tension_cutoff.iloc[k])}

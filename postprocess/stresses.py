@@ -70,7 +70,8 @@ def stiffness_reading(c, snap="first_crack"):
     gamma_affine = abs(float(grad[0, 1] + grad[1, 0]))
     gamma_rosette = abs(float(np.interp(int(s["step"]), c.hist.step, c.hist.gamma)))
     tau_nominal = abs(float(s["tau"]))
-    return {"case": c.id, "snapshot": snap, "tau_nominal": tau_nominal / MPA, "shear_part_share": share,
+    return {"case": c.id, "snapshot": snap, "gauge_length_mm": spec["gauge_length"], "tau_nominal": tau_nominal / MPA,
+            "shear_part_share": share,
             "tau_at_gauge": tau_gauge / MPA, "gamma_rosette_1e-6": gamma_rosette * 1e6,
             "gamma_affine_1e-6": gamma_affine * 1e6, "G_elastic": c.mat["E"] / (2 * (1 + c.mat["nu"])),
             "G_nominal_rosette": tau_nominal / gamma_rosette / MPA, "G_gauge_affine": tau_gauge / gamma_affine / MPA}
