@@ -13,6 +13,14 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
 NAMES = ["tension_softening", "meso_structure", "eccentricity"]
 
 
+def pipeline(**given):
+    """A confounded-validation pipeline built through its constructor from what a test gives
+    (the rest empty): no library or tests are built, no run is made."""
+    from yade_scripts import diagnosis_confounded as dc
+    parts = {"cfg": {}, "det_cfg": {}, "diag_cfg": {}, "lib": None, "tests": None, "base": {}, "feats": [], "name": "t"}
+    return dc.Pipeline(**{**parts, **given})
+
+
 def test_draws_cover_the_offset_range_and_keep_null_cases_at_the_base_set():
     key = draw_cases(CONF, NAMES, 5, 200)
     kinds = [a["kind"] for a in key]
@@ -187,15 +195,12 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
         model = staticmethod(lambda feats: (mean, sd, sigs))
         limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
 
-    pl = object.__new__(dc.Pipeline)
-    pl.base, pl.name, pl.lib, pl.feats = {"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, "t", Library(), ["a", "b"]
-    pl.J_f, pl.J_q, pl.diag_cfg = np.zeros((2, 3)), J_q, {"sensitivity": {"magnitudes": [1.0]}}
-    pl.det_cfg = {"bounds": [0.05, 5.0], "tolerance": {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}}   # configs/determine.json
-    pl.S_q = S_q
-    pl.cfg = {"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0,
-              "confirm_refinements": 0}
-    pl.base_macro = {q: [1.0] for q in ("peak_tau", "mu", "ft")}
-    return pl
+    return pipeline(base={"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, lib=Library(), feats=["a", "b"],
+                    J_f=np.zeros((2, 3)), J_q=J_q, diag_cfg={"sensitivity": {"magnitudes": [1.0]}},
+                    det_cfg={"bounds": [0.05, 5.0], "tolerance": {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}},  # determine.json
+                    S_q=S_q, cfg={"effect_magnitudes": [1.0], "factor_prior_sd": prior_sd, "confirm_hypotheses": 0,
+                                  "confirm_refinements": 0},
+                    base_macro={q: [1.0] for q in ("peak_tau", "mu", "ft")})
 
 
 def test_a_record_without_one_regime_is_diagnosed_on_the_others():
@@ -241,9 +246,7 @@ def _no_gap_record(monkeypatch, J_q, sd_logq, dof, band, out_of_reach=False, **s
     monkeypatch.setattr(determine, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
         "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": [], **search})
-    pl = object.__new__(dc.Pipeline)
-    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
-    pl.det_cfg = {"bounds": [0.01, 100.0]}   # wide: the interval is not cut at a bound here
+    pl = pipeline(J_q=J_q, det_cfg={"bounds": [0.01, 100.0]})   # wide: the interval is not cut at a bound here
     model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
@@ -302,10 +305,8 @@ def _attributed_record(monkeypatch, confirmation=()):
     monkeypatch.setattr(determine, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": [],
         "within": True, "out_of_reach": False, "held": {}, "history": []})
-    pl = object.__new__(dc.Pipeline)
-    pl.tests, pl.base, pl.name, pl.J_q, pl.feats = None, {}, "t", J_q, []
-    pl.det_cfg = {"bounds": [1e-4, 1e4]}   # wide: no factor here is held at a bound
-    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp(S), np.zeros(3))]}
+    pl = pipeline(J_q=J_q, det_cfg={"bounds": [1e-4, 1e4]},   # wide: no factor here is held at a bound
+                  S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp(S), np.zeros(3))]})
     model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
                                     "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
@@ -354,9 +355,7 @@ def test_an_unexplained_record_widens_its_factors_by_every_effect_at_every_magni
     magnitude may be in the factors (down to -0.5)."""
     from postprocess import diagnosis as dg
     from yade_scripts import diagnosis_confounded as dc
-    pl = object.__new__(dc.Pipeline)
-    pl.feats = ["a"]
-    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.5, 0.0, 0.0]), np.zeros(3))]}
+    pl = pipeline(feats=["a"], S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.5, 0.0, 0.0]), np.zeros(3))]})
     sigs = {"e": dg.signature([0.0, 1.0], [np.zeros(1), np.array([10.0])])}
     model = lambda R, S_f: (None, None, -np.log(R))   # noqa: E731  J_q = 1: the factors absorb the targets' change
     verdict = {"effect": None, "baseline_mean": [0.0], "scatter": [1.0], "limits": dg.default_limits(1, 1)}
@@ -380,10 +379,11 @@ def test_an_effects_ratio_is_log_linear_between_positive_magnitudes_and_linear_t
     """Prestress's friction slope (ratios 0.56 at u 0.5, 0.062 at 1) and confinement's (0.109 at
     0.5, -0.083 at 1): between 0.5 and 1 at 0.75 the first is sqrt(0.56 * 0.062), the second the mean."""
     from yade_scripts import diagnosis_confounded as dc
-    pl = object.__new__(dc.Pipeline)
     one, zero = np.ones(3), np.zeros(3)
-    pl.S_q = {"prestress": [(0.0, one, zero), (0.5, np.array([1.0, 0.56, 1.0]), zero + 0.1), (1.0, np.array([1.0, 0.062, 1.0]), zero + 0.3)],
-              "confinement": [(0.0, one, zero), (1.0, np.array([1.0, -0.083, 1.0]), zero), (0.5, np.array([1.0, 0.109, 1.0]), zero)]}
+    pl = pipeline(S_q={"prestress": [(0.0, one, zero), (0.5, np.array([1.0, 0.56, 1.0]), zero + 0.1),
+                                     (1.0, np.array([1.0, 0.062, 1.0]), zero + 0.3)],
+                       "confinement": [(0.0, one, zero), (1.0, np.array([1.0, -0.083, 1.0]), zero),
+                                       (0.5, np.array([1.0, 0.109, 1.0]), zero)]})
     R, sd = pl.s_q("prestress", 0.75)
     assert R[1] == pytest.approx(np.sqrt(0.56 * 0.062)) and sd == pytest.approx(zero + 0.2)
     assert pl.s_q("prestress", 0.25)[0][1] == pytest.approx(np.sqrt(0.56))
@@ -399,11 +399,12 @@ def test_an_effects_ratio_is_read_where_the_tests_specimen_realizes_its_magnitud
     d = json.loads((ROOT / "configs" / "specimen.json").read_text())
     spec = {**{k: v for k, v in d.items() if not k.startswith("_")}, "radius": 5.0}
     r = effects.realized_magnitude("eccentricity", spec)
-    pl = object.__new__(dc.Pipeline)
-    pl.realized = {"eccentricity": ([], r)}
     one, zero = np.ones(3), np.zeros(3)
-    pl.S_q = {"eccentricity": [(0.0, one, zero), (0.5, np.array([1.27, 0.67, 1.0]), zero), (0.75, np.array([1.35, 0.94, 1.0]), zero),
-                               (0.875, np.array([1.5, 1.0, 1.0]), zero + 0.2), (1.0, np.array([1.6, 1.1, 1.0]), zero + 0.4)]}
+    pl = pipeline(realized={"eccentricity": ([], r)},
+                  S_q={"eccentricity": [(0.0, one, zero), (0.5, np.array([1.27, 0.67, 1.0]), zero),
+                                        (0.75, np.array([1.35, 0.94, 1.0]), zero),
+                                        (0.875, np.array([1.5, 1.0, 1.0]), zero + 0.2),
+                                        (1.0, np.array([1.6, 1.1, 1.0]), zero + 0.4)]})
     assert pl.s_q("eccentricity", 0.77)[0] == pytest.approx([1.35, 0.94, 1.0])
     R, sd = pl.s_q("eccentricity", 0.9)
     assert R == pytest.approx([1.55, 1.05, 1.0]) and sd == pytest.approx(zero + 0.3)
@@ -652,11 +653,10 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
 
     class Library:
         names = ["e", "other"]
-    pl = object.__new__(dc.Pipeline)
-    pl.lib, pl.J_q = Library(), np.eye(3)
-    pl.cfg = {"factor_prior_sd": 0.3, "offsets": {p: [1.0, 1.0] for p in ("cohesion", "friction", "ft")}}
-    pl.S_q = {"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.0, -1.0, 0.0]), np.zeros(3))],
-              "other": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]}
+    pl = pipeline(lib=Library(), J_q=np.eye(3),
+                  cfg={"factor_prior_sd": 0.3, "offsets": {p: [1.0, 1.0] for p in ("cohesion", "friction", "ft")}},
+                  S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.0, -1.0, 0.0]), np.zeros(3))],
+                       "other": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]})
     pr = pl.emulated_prior(np.random.default_rng(0))("e", 0.5)
     assert pr["e"](0.5) == pytest.approx(0.0, abs=1e-12) and pr["e"](1.0) == pytest.approx((0.5 / 0.3) ** 2)
     assert pr["other"](0.0) == pytest.approx(pr["other"](1.0)) == pytest.approx((0.5 / 0.3) ** 2)

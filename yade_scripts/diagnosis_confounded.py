@@ -107,19 +107,33 @@ def compared_features(diag_cfg):
 
 class Pipeline:
     """Everything the blind pipeline knows before it reads a record: the library, the tests and
-    the sensitivities (J_f, S_q) at the base set."""
-    realized = {}   # effect -> how its specimens realize u (per compared regime, the targets'); absent: as given
+    the sensitivities (J_f, S_q) at the base set. The constructor only stores; of_configs builds
+    the library and the tests, sensitivities() measures J_f, J_q and S_q."""
 
-    def __init__(self, cfg, det_cfg, det_base, diag_cfg, diag_base):
+    def __init__(self, cfg, det_cfg, diag_cfg, lib, tests, base, feats, name, realized=None,
+                 J_f=None, J_q=None, S_q=None, base_macro=None):
         self.cfg, self.det_cfg, self.diag_cfg = cfg, det_cfg, diag_cfg
-        self.spec, self.loading = diag_base
-        self.base = params.material_set(diag_cfg["material_set"]).to_dict()
-        self.feats = compared_features(diag_cfg)
-        self.lib = Library(diag_cfg, self.spec, self.loading, diag_cfg["material_set"], diagnosis_runs()).build()
-        self.tests = determine.Tests(det_cfg, *det_base, determine.runs_root() / cfg["name"])
-        self.name = f"conf-{self.base['name']}"
-        self.realized = {e: (self.lib.realized(e, self.feats), effects.realized_magnitude(e, self.tests.spec, self.lib.lib))
-                         for e in self.lib.names}
+        self.lib, self.tests, self.base, self.feats, self.name = lib, tests, base, feats, name
+        self.realized = realized or {}   # effect -> how its specimens realize u (per compared regime, the targets')
+        self.J_f, self.J_q, self.S_q, self.base_macro = J_f, J_q, S_q, base_macro
+        self._s_q_tables = {}   # s_q is read some 10^5 times per emulation
+
+    @classmethod
+    def of_configs(cls, cfg, det_cfg, det_base, diag_cfg, diag_base):
+        """The pipeline of a validation's configs: the diagnosis library built on its specimen, the
+        determination's tests, and how their specimens realize each effect's magnitude."""
+        spec, loading = diag_base
+        base = params.material_set(diag_cfg["material_set"]).to_dict()
+        feats = compared_features(diag_cfg)
+        lib = Library(diag_cfg, spec, loading, diag_cfg["material_set"], diagnosis_runs()).build()
+        tests = determine.Tests(det_cfg, *det_base, determine.runs_root() / cfg["name"])
+        realized = {e: (lib.realized(e, feats), effects.realized_magnitude(e, tests.spec, lib.lib)) for e in lib.names}
+        return cls(cfg, det_cfg, diag_cfg, lib, tests, base, feats, f"conf-{base['name']}", realized)
+
+    @property
+    def A(self):
+        """How a change of the regimes is carried through the determination (cf.carried of J_f and J_q)."""
+        return cf.carried(self.J_f, self.J_q)
 
     def sensitivities(self):
         """J_f (regimes per log factor) and J_q (log targets per log factor), both from the same steps
@@ -136,7 +150,6 @@ class Pipeline:
         self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([self.lib.features_of(r) for r in steps[p]], self.feats) - b, 0) / d
                                     for p in det.PARAMETERS])
         self.J_q, _ = determine.jacobian_at(self.tests, self.base, np.zeros(3), d, self.name, "base set")
-        self.A = cf.carried(self.J_f, self.J_q)
         macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
         self.S_q = {e: [(0.0, np.ones(3), np.zeros(3))] for e in self.lib.names}
@@ -163,11 +176,11 @@ class Pipeline:
     def s_q_table(self, effect):
         """S_q's points in the realized magnitude, sorted (those realized alike: their mean, dg.mean_where_alike)."""
         key = (effect, tuple(p[0] for p in self.S_q[effect]))
-        cache = self.__dict__.setdefault("_s_q_tables", {})   # s_q is read some 10^5 times per emulation
-        if key not in cache:
+        if key not in self._s_q_tables:
             realized, points = self.targets_realized(effect), self.S_q[effect]
-            cache[key] = dg.mean_where_alike([realized.at(p[0]) for p in points], [p[1] for p in points], [p[2] for p in points])
-        return cache[key]
+            self._s_q_tables[key] = dg.mean_where_alike([realized.at(p[0]) for p in points], [p[1] for p in points],
+                                                        [p[2] for p in points])
+        return self._s_q_tables[key]
 
     def q_nodes(self, effect):
         """The magnitudes where the effect's change of the targets is measured and where the tests'
@@ -564,7 +577,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
     claim_folder(out, cfg_path, {"confounded": cfg, "determine": det_cfg, "diagnosis": diag_cfg})
-    pl = Pipeline(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
+    pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
     noise_mid = float(np.mean(cfg["noise_rel"]))
     power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(noise_mid, k)
