@@ -29,3 +29,17 @@ def test_the_reference_shares_only_table1_names_with_the_engine():
     text = (ROOT / "postprocess/reference_law.py").read_text()
     imports = {a or b for a, b in re.findall(r"^(?:from ([\w.]+) import|import ([\w.]+))", text, re.M)}
     assert imports <= {"numpy", "materials.table1"}, imports
+
+
+def test_the_model_imports_what_the_readme_says():
+    """README, code layout: yade_scripts/model imports materials, YADE, yade_scripts' cases,
+    specimen, loading and geometry, postprocess' results_io, reference_law and paraview."""
+    allowed = {"yade_scripts.cases", "yade_scripts.specimen", "yade_scripts.loading", "yade_scripts.geometry",
+               "postprocess.results_io", "postprocess.reference_law", "postprocess.paraview", "postprocess"}
+    found = set()
+    for p in modules("yade_scripts/model"):
+        for a, b in re.findall(r"^\s*(?:from ([\w.]+) import|import ([\w.]+))", p.read_text(), re.M):
+            m = a or b
+            if m.startswith(("yade_scripts", "postprocess")) and not m.startswith("yade_scripts.model"):
+                found.add(m)
+    assert found <= allowed, found - allowed

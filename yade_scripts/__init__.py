@@ -1,1 +1,3 @@
-"""Everything that runs inside YADE. Only this package imports YADE."""
+"""Runs: configs into cases (cases, specimen, loading, effects), the sweep runner (study), the
+determination, the diagnosis and the resolution study. Only its model/ sub-package imports YADE;
+the rest starts YADE only through case processes and the model's commands."""
