@@ -35,8 +35,8 @@ BENCH ?= configs/bench-law.json
 bench-law: setup     ## one YADE thread, as each study case runs (yade_threads in law.json); BENCH=configs/bench-mechanisms.json for the mechanisms only
 	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.model.bench_law $(BENCH)
 
-diagnose: setup materials     ## the paper's records against the model and the effect library
-	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json
+diagnose: setup materials     ## the paper's records against the model and the effect library [RECORDS="name or path/to/own.json ..."]
+	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json $(if $(RECORDS),--records $(RECORDS))
 
 SEED ?= 1
 N ?= 12

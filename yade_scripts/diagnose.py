@@ -33,14 +33,18 @@ from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, compared_feat
                                             full_size_specimen, load_config, runs_root, study_peak)
 
 
-def paper(cfg_path="configs/diagnosis.json"):
+def paper(cfg_path="configs/diagnosis.json", records=None):
+    """Each of the config's records (or `records`: names or .json paths, from the command line)
+    against the model and the effect library."""
     t0 = time.time()
-    cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA)
+    cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA,
+                                       ({"records": records}, "RECORDS of the command line") if records else None)
     out = results_root() / "diagnosis"
     full_spec = full_size_specimen(cfg, cfg_path) if cfg["full_size"] else None
     results = []
-    for name in cfg["records"]:
-        rec = load_record(name)
+    for given in cfg["records"]:
+        rec = load_record(given)
+        name = rec["name"]
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
         det_file = determined_set(name, spec["radius"])
         if det_file.exists():   # the determined model: its parameters absorb what they can; the rest is model form
@@ -109,6 +113,8 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("paper", help="the paper's records against the model (make diagnose)")
     p.add_argument("config", nargs="?", default="configs/diagnosis.json")
+    p.add_argument("--records", nargs="+", metavar="RECORD", help="records to diagnose instead of the config's: "
+                   "names of materials/experiments/ or paths to your own .json records")
     v = sub.add_parser("validate", help="blind validation on synthetic records (make validate-diagnosis)")
     v.add_argument("seed", type=int, help="seed of the draws (an integer >= 0)")
     v.add_argument("n", type=int, help="number of synthetic records (an integer >= 1)")
@@ -123,7 +129,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     try:
         if args.command == "paper":
-            return paper(args.config)
+            return paper(args.config, args.records)
         if args.command == "pooled":
             print(confounded_scores.pooled_markdown(confounded_scores.pooled()))
             return 0

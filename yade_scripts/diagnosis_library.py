@@ -44,7 +44,7 @@ COMMON_SCHEMA = {   # both diagnosis configs
     "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
-PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(safe_name, 1, 20, distinct=True),
+PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(text(), 1, 20, distinct=True),   # names or .json paths
                 # a record's regimes that the reduced specimen does not reproduce, compared on this one
                 "full_size": optional(nullable(obj({"specimen_overrides": OVERRIDES,
                                                     "seeds": list_of(SEED, 2, 50, distinct=True)})), None)}
