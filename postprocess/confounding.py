@@ -68,11 +68,9 @@ def bounded_model(f_d, J_f, J_q, logk_d, q_record, logq_d, sd_q, bounds, base=No
 
     held: indices of the factors the determination held for want of a target in reach (a friction
     factor whose slope no friction reaches): they stay at logk_d, as the determination left them.
-    Free, such a factor chases its target to a bound, the others' residuals no check on it: in
-    records 15-04 and 16-03 it went to 0.05 for every magnitude of confinement but a window about
-    0.2 wide, a factor prior penalty near 100 outside it. That window then decided the magnitude:
-    the four records of seeds 14-16 attributed with friction held had intervals 0.01-0.05 wide
-    (against 0.30 and 0.69 with nothing held), and 15-04's confinement was blamed on prestress."""
+    Free, such a factor chases its target to a bound, the others' residuals no check on it, for
+    every magnitude but a narrow window; the factor prior's penalty outside that window then
+    decides the magnitude, with intervals a few hundredths wide."""
     from scipy.optimize import least_squares
     J_f, J_q, logk_d = np.asarray(J_f, float), np.asarray(J_q, float), np.asarray(logk_d, float)
     q_record, sd_q = np.asarray(q_record, float), np.asarray(sd_q, float)

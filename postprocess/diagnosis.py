@@ -317,8 +317,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None, 
     effects explain it stay the data's alone, so the verdict's kind never depends on the prior.
 
     known_gaps: features with a gap whatever their z, which an effect explains only by moving them
-    (explains' known): a target no model value reaches (a friction series' slope of 0, record
-    15-04: z -3.1 on the determined model's seed scatter, inside the limit 3.26)."""
+    (explains' known): a target no model value reaches (a friction series' slope of 0, which can
+    sit inside the limits on the determined model's seed scatter)."""
     limits = limits or default_limits(len(x), len(signatures))
     features = list(features) if features is not None else [f"f{j}" for j in range(len(x))]
     known = np.isin(features, list(known_gaps))

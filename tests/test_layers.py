@@ -43,3 +43,13 @@ def test_the_model_imports_what_the_readme_says():
             if m.startswith(("yade_scripts", "postprocess")) and not m.startswith("yade_scripts.model"):
                 found.add(m)
     assert found <= allowed, found - allowed
+
+
+def test_no_validation_record_or_run_log_in_product_code_configs_or_the_model():
+    """History goes into commit bodies and the validation log: no validation record id (seed-index,
+    such as 14-02) or 'seeds 14-18' in the package's code, configs or MODEL.md."""
+    pattern = re.compile(r"\b\d{1,2}-0\d\b(?!-)|\bseeds \d{1,2}-\d{1,2}\b")
+    files = [p for folder in ("materials", "yade_scripts", "postprocess", "configs") for p in (ROOT / folder).rglob("*")
+             if p.suffix in (".py", ".json", ".md") and "determined" not in p.parts and "experiments" not in p.parts]
+    found = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files for m in pattern.finditer(p.read_text())]
+    assert found == []

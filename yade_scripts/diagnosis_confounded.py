@@ -236,10 +236,8 @@ class Pipeline:
     def confirmed(self, d, name, x, s, sigs, prior, model):
         """The verdict d checked on simulations where a gap shows. The emulation adds an effect's
         change measured at the base set to the determined model; with factors far from the base set
-        that change can be another (record 14-02, confinement at 0.51 with cohesion 0.78: softening
-        z 6.9 emulated, 0.1 simulated), which swapped prestress and confinement, and it can keep the
-        true effect from explaining at all (the same record once the friction factor was held:
-        confinement's best emulated fit, at u 1.0, missed the explains limit). So
+        that change can be another (a softening emulated 7 sd off, simulated on it), which can swap
+        two effects that mimic each other or keep the true effect from explaining at all. So
         `confirm_hypotheses` effects, the explaining ones by the emulated loss and then the others by
         it (one that does not explain emulated may in simulation), are each simulated at
         their fitted magnitude with the factors the record needs there (determined_with: found on
@@ -254,8 +252,8 @@ class Pipeline:
             return d
         rows, corrected = [], {}
         known = np.isin(self.feats + list(det.QUANTITIES), d.get("known_gaps", []))   # as decide read them
-        # the explaining ones first (each fitted with its prior by decide), then the rest by loss: 14-00's
-        # truth, prestress, explained at loss 15.97, ranked behind eccentricity's 14.22 (largest z 3.31, not explaining)
+        # the explaining ones first (each fitted with its prior by decide), then the rest by loss: a true
+        # effect that explains can have a larger loss than one that does not
         for h in sorted(d["ranking"], key=lambda h: (not h["explains"], h["loss"]))[:n]:
             e, u = h["effect"], h["prior_magnitude"]
             k, xs, runs = self.determined_with(name, e, u, model, x, s)
@@ -303,7 +301,7 @@ class Pipeline:
         k = model(R, nothing)[2]
         checks = [(k, self.targets_with(name, effect, u, k))]
         for _ in range(self.cfg["confirm_refinements"]):
-            if self.meets_targets(checks[-1][1], x[nf:]):   # as the determination stops (15-04: a further step overshot the slope)
+            if self.meets_targets(checks[-1][1], x[nf:]):   # as the determination stops: a further step can overshoot
                 break
             D = checks[-1][1] - model(np.ones(3), nothing, k=k)[1]   # the effect's change of the targets at k
             dk = k - k_prev
@@ -425,7 +423,7 @@ class Pipeline:
         # where the attributed effect was simulated, its target checks settled on factors k_s that meet
         # the record's targets with it at u_s: the factors are then the secant in u from the
         # determination's (u = 0) to k_s, both simulated, not the emulation's curve, whose ratio can be
-        # far off (14-02: friction factor 1.71 emulated at confinement 0.65, 0.87 from the checks)
+        # far off (a friction factor emulated at twice what the checks found)
         sim = next((h for h in verdict.get("confirmation", []) if h["effect"] == verdict["effect"] and h.get("factors")), None)
         if sim and sim["magnitude"] > 1e-6:
             k_0, k_s, u_s = emulated(0.0), np.log([sim["factors"][p] for p in det.PARAMETERS]), sim["magnitude"]
@@ -459,7 +457,6 @@ class Pipeline:
                 "confirmation": verdict.get("confirmation", []), "emulated_choice": verdict.get("emulated_choice", verdict["effect"]),
                 # an unexplained record has a gap that some effect made: the interval without one is
                 # conditional on what the verdict rejects, so it is the one over every effect's shift
-                # (14-05, 15-04: cohesion 1.35 and 1.86 without an effect, truths 0.82 and 1.32)
                 "interval": widened if name == "unexplained" else within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
                 "interval_with_unrevealed": widened,
@@ -544,7 +541,7 @@ def truth_record(pl, ans, folder, specimens):
     pl.lib.run(cases, f"{ans['name']}: truth regimes")
     rows = dg.feature_matrix([pl.lib.features_of(r) for r in cases], pl.feats)
     values = dict(zip(pl.feats, np.nanmean(rows, 0).tolist()))
-    having = dict(zip(pl.feats, np.isfinite(rows).sum(0).tolist()))   # a band forms in some specimens only (16-03: 1 of 3)
+    having = dict(zip(pl.feats, np.isfinite(rows).sum(0).tolist()))   # a band forms in some specimens only
     values.update(peak_tau=float(np.mean(m["peak_tau"])), ft=float(np.mean(m["ft"])))
     rng = np.random.default_rng(ans["noise_seed"] + 1)   # the slope's own noise stream
     mu = float(np.mean(m["mu"]))
