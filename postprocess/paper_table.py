@@ -11,7 +11,7 @@ from postprocess.experiments import load_record
 # quantity -> (label with unit, the record's field); the determinations' three targets keep their names
 QUANTITIES = {"E": ("E (1e4 N/mm2)", "E"), "nu": ("nu (-)", "nu"), "peak_tau": ("C = peak tau at sigma_n 0 (N/mm2)", "peak_tau"),
               "mu": ("mu, friction series (-)", "friction"), "ft": ("ft, direct tension (N/mm2)", "ft"),
-              "tensile_strain": ("tensile strain (1e-6)", None)}
+              "tensile_strain": ("tensile strain (1e-6)", None)}   # Table 2's, not among a record's values
 MODELS = ("table2", "eq", "determined", "predicted")   # the columns, in this order
 RELATIVE = ("E", "peak_tau", "ft")   # judged relative to the measured value; mu and nu absolute
 
@@ -47,7 +47,8 @@ def rows(records, shear_peak, friction_mu, ft, elastic, strain, determined, pred
         tol = tolerances(rec, calibration_spec)
         d, p = determined.get(name), predicted.get(name)
         for q, (label, field) in QUANTITIES.items():
-            r = {"record": name, "quantity": q, "label": label, "measured": rec["values"].get(field),
+            measured = rec["values"].get(field) if field else params.paper_facts()["concrete"][wc][q]["value"]
+            r = {"record": name, "quantity": q, "label": label, "measured": measured,
                  "noise": rec["noise"].get(field) or None, "tolerance": tol.get(q)}
             for m in ("table2", "eq"):
                 r[m] = {"E": (elastic.get(wc) or (None, None))[0], "nu": (elastic.get(wc) or (None, None))[1],

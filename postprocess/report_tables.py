@@ -8,7 +8,7 @@ import numpy as np
 
 from materials import params
 from postprocess import features, paper_table, stresses
-from postprocess.results_io import determination_summary, results_root
+from postprocess.results_io import ROOT, determination_summary, results_root
 
 MPA = params.MPA
 
@@ -129,11 +129,11 @@ def table2(study_json, main, cases, tension):
     for rec in records:
         p, s = determination_summary("determine", rec)
         if s:
-            sources[rec], determined[rec] = str(p), s
+            sources[f"determined from {rec}"], determined[rec] = (str(p), s.get("provenance"), s["wall_s"]), s
         for other in records:
             q, ps = determination_summary("predict", f"{other}-to-{rec}")
             if other != rec and ps:
-                sources[f"{other}-to-{rec}"], predicted[rec] = str(q), ps
+                sources[f"{rec} predicted from {other}"], predicted[rec] = (str(q), ps.get("provenance"), ps["wall_s"]), ps
     peak = {c.mat["name"]: c.peak_tau for c in main if c.sigma_n == 0}
     mu = {f"wc{wc}-test": f["mu_macro"] for wc in params.WC_VALUES if (f := friction_fit(cases, wc))}
     strain = {c.mat["name"]: c.mat["tensile_strain"] * 1e6 for c in main}
@@ -153,16 +153,32 @@ def table2_markdown(rows, sources):
         if v is None or (isinstance(v, float) and np.isnan(v)):
             return "-"
         sd = r.get(f"{m}_sd")
-        return f"{v:.3f}" + (f" ± {sd:.3f}" if sd else "")
+        f = "{:.0f}" if r["quantity"] == "tensile_strain" else "{:.3f}"
+        return f.format(v) + (f" ± {sd:.3f}" if sd else "")
     lines = ["| record | quantity | measured (noise) | Table 2 set | Eq. set | determined (seed mean ± sd) | "
              "predicted from the other w/c | verdict (within the record's noise) |", "|" + "---|" * 8]
     for r in rows:
-        meas = "-" if r["measured"] is None else f"{r['measured']:.3f}" + (f" ({r['noise']:.3f})" if r["noise"] else "")
+        meas = "-" if r["measured"] is None else ("{:.0f}" if r["input"] else "{:.3f}").format(r["measured"]) + (
+            f" ({r['noise']:.3f})" if r["noise"] else "")
         lines.append(f"| {r['record']} | {r['label']} | {meas} | " + " | ".join(val(r, m) for m in paper_table.MODELS)
                      + f" | {r['verdict']} |")
-    lines += ["", "Sources: " + "; ".join(f"`{k}`: `{Path(v).relative_to(results_root().parent) if Path(v).is_relative_to(results_root().parent) else v}`"
-                                          for k, v in sources.items()) + "."]
+    lines += ["", "Where the determined and predicted columns come from (the user's own results where they exist, "
+              "else the determinations shipped with the package in `materials/determined/`):", ""]
+    for k, (path, prov, wall) in sources.items():
+        made = (f"model version {prov.get('model_version')}, config key {prov.get('config_key')}, commit "
+                f"{(prov.get('commit') or '?')[:10]}, {prov.get('date')}") if prov else "no provenance recorded"
+        lines.append(f"* {k}: {shown(path)} ({made}; {wall / 60:.0f} min of wall time)")
+    lines += ["", "To redo them: `make determine RECORD=paper-wc0.6`, `make determine RECORD=paper-wc0.9`, "
+              "`make predict FROM=paper-wc0.6 TO=paper-wc0.9` and the other way, then `make ship-determinations` "
+              "to make them the package's."]
     return lines
+
+
+def shown(path):
+    """A path as the reader finds it: from the package root, or the results folder's parent, where it lies inside."""
+    p = Path(path)
+    root = next((r for r in (ROOT, results_root().parent) if p.is_relative_to(r)), None)
+    return str(p.relative_to(root)) if root else str(p)
 
 
 QUASI_STATIC_PCT = 2.0   # a rate is quasi-static when halving it moves the peak by less than this

@@ -103,3 +103,28 @@ def test_a_case_folder_the_study_did_not_list_is_not_reported(tmp_path, monkeypa
     from postprocess import report as rep
     assert stale.name not in {c.id for c in rep.load_cases("tiny")}
     assert len(rep.load_cases("tiny")) == len(json.loads((FIXTURE / "study.json").read_text())["cases"])
+
+
+def test_table2_opens_the_report_with_the_shipped_determination(tmp_path, monkeypatch):
+    """A study that lists the paper's records: the first table is Table 2 reproduced, its determined
+    column the shipped determination's own seed means, comparison.csv the same rows."""
+    from postprocess.results_io import SHIPPED
+    shipped = json.loads((SHIPPED / "determine" / "paper-wc0.6.json").read_text())
+    shutil.copytree(FIXTURE, tmp_path / "tiny")
+    listed = json.loads((FIXTURE / "study.json").read_text())
+    listed["study"]["determined_sets"] = ["paper-wc0.6"]
+    (tmp_path / "tiny" / "study.json").write_text(json.dumps(listed))
+    (tmp_path / "materials").mkdir()
+    (tmp_path / "materials" / "calibration.json").write_text(json.dumps({
+        "spec": {"E_tolerance_pct": 3.0, "nu_tolerance": 0.02},
+        "cases": [{"assembly": "hex", "material_set": "wc0.6-test", "E_measured": 25.5e9, "nu_measured": 0.147}]}))
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
+    from postprocess import report as rep
+    out = rep.build("tiny")
+    md = (out / "index.md").read_text()
+    assert md.index("## The paper's Table 2 reproduced") < md.index("|")       # the first table
+    cmp = pd.read_csv(out / "comparison.csv")
+    det = cmp[(cmp.case == "det-paper-wc0.6") & (cmp.quantity == "peak_tau")].iloc[0]
+    assert det.simulation == pytest.approx(shipped["simulated"]["peak_tau"]["mean"]) and det.experiment == 5.4
+    assert set(cmp[cmp.case == "det-paper-wc0.6"].quantity) >= {"peak_tau", "mu", "ft", "E", "nu"}
+    assert "materials/determined/determine/paper-wc0.6.json" in md and "make ship-determinations" in md
