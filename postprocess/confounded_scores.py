@@ -79,30 +79,39 @@ def score(key, results):
             "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
 
 
-def pooled(root=None):
-    """The scores over every finished validation (a seed folder with its scores.json), records of
-    all seeds together, each rate with its 95 % Clopper-Pearson interval: one seed's few revealable
-    records cannot tell a top-1 of 0.9 from 0.6. -> the pooled scores (also written beside the
-    seed folders as pooled.json and pooled.md)."""
+def pooled(root=None, log=None):
+    """The scores over every finished validation (a seed folder with its scores.json), the records
+    of the seeds of one method version and split (test or development, from the validation log;
+    development where the log has no row for it) together, each rate with its 95 % Clopper-Pearson
+    interval: one seed's few revealable records cannot tell a top-1 of 0.9 from 0.6, and records
+    of different methods are never pooled. -> {seeds, groups} (also written beside the seed
+    folders as pooled.json and pooled.md). log: the log's rows (validation/log.csv if None)."""
+    from postprocess import validation_log
+    log = validation_log.read() if log is None else log   # each row's method version checked against its commit
+    split_of = {(int(r["seed"]), r["method_version"]): r["split"] for r in log}
     root = Path(root or results_root() / "confounded-validation")
     done = sorted(int(p.name) for p in root.glob("*") if p.name.isdigit() and (p / "scores.json").exists())
     if not done:
         raise ConfigError(root, "<SEED>/scores.json", "written by a finished make validate-confounded SEED=<int> N=<int>")
-    key, results, seeds = [], {}, []
+    groups, seeds = {}, []
     for seed in done:
         d = root / str(seed)
         k, r = read_result(d / "answers" / "key.json"), read_result(d / "results.json")
-        key, results = key + k, {**results, **r}
-        sc = score(k, r)
-        seeds.append({"seed": seed, "code": read_result(d / "scores.json").get("code"), "cases": len(k),
+        sc, scores_file = score(k, r), read_result(d / "scores.json")
+        version = scores_file.get("method_version")
+        split = split_of.get((seed, version), "development")
+        g = groups.setdefault((version or "not recorded", split), {"key": [], "results": {}, "seeds": []})
+        g["key"], g["results"], g["seeds"] = g["key"] + k, {**g["results"], **r}, g["seeds"] + [seed]
+        seeds.append({"seed": seed, "code": scores_file.get("code"), "method_version": version, "split": split, "cases": len(k),
                       **counts_of(sc), "records": [{"name": a["name"], "kind": a["kind"], "effect": a.get("effect"),
                                                    "magnitude": a.get("magnitude"), "revealable": a.get("revealable", False),
                                                    "verdict": r[a["name"]]["verdict"], "found": r[a["name"]]["effect"]}
                                                   for a in k]})
-    total = counts_of(score(key, results))
-    out = {"seeds": seeds, "cases": len(key),
-           "pooled": {q: {"k": k, "n": n, "rate": k / n if n else None, "interval_95": dsc.binomial_interval(k, n)}
-                      for q, (k, n) in total.items()}}
+    out = {"seeds": seeds, "cases": sum(s["cases"] for s in seeds), "groups": [
+        {"method_version": v, "split": sp, "seeds": g["seeds"], "cases": len(g["key"]),
+         "pooled": {q: {"k": k, "n": n, "rate": k / n if n else None, "interval_95": dsc.binomial_interval(k, n)}
+                    for q, (k, n) in counts_of(score(g["key"], g["results"])).items()}}
+        for (v, sp), g in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] != "test"))]}
     write_result(root / "pooled.json", out)
     write_result(root / "pooled.md", pooled_markdown(out))
     return out
@@ -138,13 +147,17 @@ def pooled_markdown(p):
              "effect_misattributed": ("effect records (revealable or not) attributed to another effect", "0")}
     fmt = lambda v: "-" if v["rate"] is None else (f"{v['k']} of {v['n']} = {v['rate']:.2f} "   # noqa: E731
                                                    f"({v['interval_95'][0]:.2f}-{v['interval_95'][1]:.2f})")
-    lines = [f"# Confounded validation, pooled over seeds {', '.join(str(s['seed']) for s in p['seeds'])}", "",
-             f"{p['cases']} records. Each rate with its 95 % interval (Clopper-Pearson: the binomial's exact one).", "",
-             "| score | pooled (95 %) | target |", "|---|---|---|",
-             *[f"| {label[q][0]} | {fmt(v)} | {label[q][1]} |" for q, v in p["pooled"].items()], "",
-             "| seed | code | records | top-1 | magnitudes covered | factors covered | null / parameter-only attributed | effect records blamed on another |",
-             "|---|---|---|---|---|---|---|---|",
-             *[f"| {s['seed']} | {s['code'][:7] if s['code'] else 'not recorded'} | {s['cases']} | {s['top1'][0]} of {s['top1'][1]} | "
+    lines = [f"# Confounded validation, seeds {', '.join(str(s['seed']) for s in p['seeds'])}", "",
+             f"{p['cases']} records. Records are pooled only within one method version and split (a test seed was "
+             "drawn after its method version was committed and shaped no rule; validation/README.md), each rate "
+             "with its 95 % interval (Clopper-Pearson: the binomial's exact one).", ""]
+    for g in p["groups"]:
+        lines += [f"## Method version {g['method_version']}, {g['split']} seeds {', '.join(map(str, g['seeds']))} "
+                  f"({g['cases']} records)", "", "| score | pooled (95 %) | target |", "|---|---|---|",
+                  *[f"| {label[q][0]} | {fmt(v)} | {label[q][1]} |" for q, v in g["pooled"].items()], ""]
+    lines += ["| seed | code | method version | split | records | top-1 | magnitudes covered | factors covered | null / parameter-only attributed | effect records blamed on another |",
+             "|---|---|---|---|---|---|---|---|---|---|",
+             *[f"| {s['seed']} | {s['code'][:7] if s['code'] else 'not recorded'} | {s['method_version'] or 'not recorded'} | {s['split']} | {s['cases']} | {s['top1'][0]} of {s['top1'][1]} | "
                f"{s['magnitude_coverage'][0]} of {s['magnitude_coverage'][1]} | "
                f"{s['parameter_coverage'][0]} of {s['parameter_coverage'][1]} | {s['null_attributed'][0]} of {s['null_attributed'][1]} / "
                f"{s['parameter_only_attributed'][0]} of {s['parameter_only_attributed'][1]} | "

@@ -1,6 +1,7 @@
 """The confounded validation's draws and scores (no YADE): the truths cover the configured range,
 and the scorer counts coverage, top-1 and false attributions as defined."""
 import json
+import subprocess
 
 import numpy as np
 import pytest
@@ -99,8 +100,11 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
         (tmp_path / name / "results.json").write_text(json.dumps(res))
         if name in ("7", "8", "8.old"):
             (tmp_path / name / "scores.json").write_text(json.dumps({"code": "0123456789abcdef"} if name == "7" else {}))
-    p = pooled(tmp_path)
+    p = pooled(tmp_path, log=[])
     assert [s["seed"] for s in p["seeds"]] == [7, 8] and p["cases"] == 5
+    (g,) = p["groups"]   # neither states a method version: one group, development
+    assert (g["method_version"], g["split"], g["seeds"]) == ("not recorded", "development", [7, 8])
+    p["pooled"] = g["pooled"]
     top1, cover, par = (p["pooled"][q] for q in ("top1", "parameter_coverage", "parameter_only_attributed"))
     assert (top1["k"], top1["n"]) == (2, 3) and top1["interval_95"] == pytest.approx([0.0943, 0.9916], abs=1e-4)
     assert (cover["k"], cover["n"]) == (14, 15)
@@ -108,13 +112,14 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     assert (p["pooled"]["effect_misattributed"]["k"], p["pooled"]["effect_misattributed"]["n"]) == (0, 3)
     assert (p["pooled"]["magnitude_coverage"]["k"], p["pooled"]["magnitude_coverage"]["n"]) == (1, 2)   # d's 0.9 is outside 0.5-0.6
     md = (tmp_path / "pooled.md").read_text()
-    assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 |" in md and "| 8 | not recorded |" in md
+    assert "2 of 3 = 0.67 (0.09-0.99)" in md and "| 7 | 0123456 | not recorded | development |" in md
+    assert "| 8 | not recorded |" in md
     from materials.errors import ConfigError
     with pytest.raises(ConfigError, match="scores.json"):   # nothing finished yet: said, not an empty table
-        pooled(tmp_path / "9")
+        pooled(tmp_path / "9", log=[])
     (tmp_path / "8" / "results.json").write_text("{")   # a damaged seed folder: named, not a traceback
     with pytest.raises(ConfigError, match="8/results.json"):
-        pooled(tmp_path)
+        pooled(tmp_path, log=[])
 
 
 def test_a_record_the_determination_refused_is_scored_apart_not_as_a_coverage_miss():
@@ -686,3 +691,58 @@ def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chos
                                          "max_residual_z": 5.94, "explains": False}]
     (row,) = [r for r in scores_markdown(s).splitlines() if r.startswith("| c-02 | confinement")]
     assert row == "| c-02 | confinement | 0.75 | 3 | 0.659 / 1.109 / 1.322 | 41.1 / 21.8 / 21.8 (0.75) | 5.94 | False |"
+
+
+def test_seeds_of_other_method_versions_are_pooled_apart_test_and_development_too(tmp_path):
+    """Seed 1 ran version a as a test seed, seed 2 version a as a development seed, seed 3 version
+    b: three groups, none mixing versions or splits; the log says which seed is which."""
+    from postprocess.confounded_scores import pooled
+    f = {"cohesion": 1.0, "friction": 1.0, "ft": 1.0}
+    for seed, version in ((1, "a"), (2, "a"), (3, "b")):
+        d = tmp_path / str(seed)
+        (d / "answers").mkdir(parents=True)
+        (d / "answers" / "key.json").write_text(json.dumps([{"name": f"{seed}", "kind": "null", "factors": f, "effect": None}]))
+        (d / "results.json").write_text(json.dumps({f"{seed}": {"verdict": "attributed" if seed == 3 else "no gap",
+                                                               "effect": "prestress" if seed == 3 else None, "factors": f,
+                                                               "interval": {p: [0.9, 1.1] for p in f}}}))
+        (d / "scores.json").write_text(json.dumps({"method_version": version}))
+    log = [{"seed": "1", "method_version": "a", "split": "test"}, {"seed": "2", "method_version": "a", "split": "development"}]
+    groups = {(g["method_version"], g["split"]): g for g in pooled(tmp_path, log=log)["groups"]}
+    assert {k: g["seeds"] for k, g in groups.items()} == {("a", "test"): [1], ("a", "development"): [2],
+                                                          ("b", "development"): [3]}
+    assert groups[("b", "development")]["pooled"]["null_attributed"]["k"] == 1
+    assert groups[("a", "test")]["pooled"]["null_attributed"]["k"] == 0
+    assert "Method version a, test seeds 1" in (tmp_path / "pooled.md").read_text()
+
+
+def test_a_log_row_whose_method_version_is_not_its_commits_is_named(tmp_path):
+    """validation/log.csv: the row's method version must be its commit's (postprocess.method_version.at_commit)."""
+    from materials.errors import ConfigError
+    from postprocess import method_version as mv, validation_log as vl
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
+    counts = {q: (0, 1) for q in vl.COUNTS}
+    good = vl.row_of(counts, 5, mv.at_commit(head), head, "test", "make validate-confounded SEED=5 N=1", "2026-12-23", 1, 0, 10.0)
+    log = tmp_path / "log.csv"
+    vl.append(good, log)
+    assert vl.read(log)[0]["split"] == "test"
+    vl.append({**good, "seed": 6, "method_version": "0123456789ab"}, log)
+    with pytest.raises(ConfigError) as e:
+        vl.read(log)
+    assert e.value.field == "row 3: method_version" and "log.csv" in str(e.value.source)
+    log.write_text(log.read_text().replace(",test,", ",tested,", 1))
+    with pytest.raises(ConfigError) as e:
+        vl.read(log, check_history=False)
+    assert e.value.field == "row 2: split"
+
+
+def test_the_method_version_ignores_docstrings_and_notes_but_not_code():
+    from postprocess import method_version as mv
+    src = {p: (ROOT / p).read_text() for p in mv.METHOD_FILES}
+    v = mv.version_of(src.__getitem__)
+    doc = {**src, "postprocess/diagnosis.py": src["postprocess/diagnosis.py"].replace('"""', '"""A note. ', 1)}
+    note = json.loads(src["configs/determine.json"])
+    notes = {**src, "configs/determine.json": json.dumps({**note, "_notes": {"x": "y"}})}
+    code = {**src, "postprocess/diagnosis.py": src["postprocess/diagnosis.py"] + "\nZ_EXTRA = 1\n"}
+    conf = {**src, "configs/determine.json": json.dumps({**note, "log_step": 0.3})}
+    assert mv.version_of(doc.__getitem__) == mv.version_of(notes.__getitem__) == v
+    assert len({v, mv.version_of(code.__getitem__), mv.version_of(conf.__getitem__)}) == 3

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from materials.errors import ConfigError
-from postprocess import confounded_scores
+from postprocess import confounded_scores, method_version
 from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_result
@@ -69,7 +69,10 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
                 if full["gaps"] and r["verdict"] == "no gap":   # a gap the library cannot be asked about
                     r["verdict"], r["gaps"] = "unexplained", full["gaps"]
         results.append(r)
-    summary = {"records": results, "combined": dg.combined_z(results) if len(results) > 1 else [],
+    version = method_version.method_version()
+    for r in results:   # every verdict names the method that made it
+        r["method_version"] = version
+    summary = {"records": results, "method_version": version, "combined": dg.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}
     write_result(out / "summary.json", summary, volatile=("wall_time_s",))

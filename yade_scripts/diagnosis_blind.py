@@ -8,6 +8,7 @@ import numpy as np
 
 from materials.errors import ConfigError
 from postprocess import diagnosis as dg
+from postprocess import method_version
 from postprocess.diagnosis_scores import score, scores_markdown
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import feature_of
@@ -127,7 +128,8 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     for k in key:   # the truth's regimes judged by the data alone
         k["revealable"] = revealable(k, verdicts[k["name"]], lib, lib.features_of(cases[k["name"]]))
     write_json(out / "answers" / "key.json", key)
-    scores = {**score(key, verdicts), "seed": seed, "wall_time_s": time.time() - t0,
+    scores = {**score(key, verdicts), "seed": seed, "method_version": method_version.method_version(),
+              "wall_time_s": time.time() - t0,
               "features": lib.features, "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
               "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
                                                                                 "chi2_explains", "loo_top1")} if key else {},

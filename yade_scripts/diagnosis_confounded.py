@@ -39,9 +39,10 @@ from materials import params
 from materials.errors import ConfigError
 from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text
 from postprocess import confounding as cf
+from postprocess import method_version, validation_log
 from postprocess import determination as det
 from postprocess import diagnosis as dg
-from postprocess.confounded_scores import NOT_DETERMINED, pooled, score, scores_markdown, share
+from postprocess.confounded_scores import NOT_DETERMINED, counts_of, pooled, score, scores_markdown, share
 from postprocess.experiments import load_record
 from postprocess.features import feature_of
 from postprocess.results_io import git_commit, results_root, write_atomic, write_json
@@ -567,6 +568,8 @@ def claim_folder(out, cfg_path, configs):
 
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     t0 = time.time()
+    version = method_version.method_version()   # the method that runs: a test of it only where committed
+    committed = version == method_version.at_commit("HEAD")
     cfg, (det_cfg, det_base), (diag_cfg, diag_base) = load_config(cfg_path)
     if n < 1:
         raise ConfigError("make validate-confounded", "N", "an integer >= 1", n)
@@ -619,11 +622,13 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             a["without_determination"] = d["verdict"] + (f" ({d['effect']})" if d["effect"] else "")
             without += d["verdict"] == "attributed"
     write_json(out / "answers" / "key.json", key)
-    s = {**score(key, results), "seed": seed, "code": git_commit(), "wall_time_s": time.time() - t0, "features": pl.feats,
+    s = {**score(key, results), "seed": seed, "code": git_commit(), "method_version": version, "method_committed": committed,
+         "wall_time_s": time.time() - t0, "features": pl.feats,
          "specimens": cfg["specimens"], "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg["offsets"],
          "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
+                       "method_version": version,
                        "found_magnitude": results[a["name"]]["magnitude"],
                        "found_magnitude_interval": results[a["name"]].get("magnitude_interval"),
                        "emulated_choice": results[a["name"]].get("emulated_choice"),
@@ -635,10 +640,16 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
                        "targets_held": results[a["name"]].get("targets_held", {})} for a in key]}
     write_json(out / "scores.json", s)
     write_atomic(out / "scores.md", scores_markdown(s))
+    rows = validation_log.read(check_history=False)   # the package's log, whatever the results folder
+    validation_log.append(validation_log.row_of(
+        counts_of(s), seed, version, git_commit(), validation_log.split_for(seed, version, committed, rows),
+        f"make validate-confounded SEED={seed} N={n}", time.strftime("%Y-%m-%d"), len(key),
+        s["revealable_effect_cases"], s["wall_time_s"]))
     print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
                                          "null_false_attributions", "parameter_only_false_attributions",
                                          "without_determination_false", "wall_time_s")}))
-    p = pooled(out.parent)
-    print(f"pooled over seeds {', '.join(str(v['seed']) for v in p['seeds'])}: " + ", ".join(
-        f"{q} {v['k']} of {v['n']}" for q, v in p["pooled"].items()) + f" ({out.parent / 'pooled.md'})")
+    for g in pooled(out.parent)["groups"]:
+        print(f"pooled, method version {g['method_version']}, {g['split']} seeds {', '.join(map(str, g['seeds']))}: "
+              + ", ".join(f"{q} {v['k']} of {v['n']}" for q, v in g["pooled"].items()))
+    print(f"({out.parent / 'pooled.md'})")
     return 0

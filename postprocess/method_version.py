@@ -1,0 +1,63 @@
+"""The method version: a hash of what decides a determination's or a diagnosis's verdict, the
+code (its syntax tree without docstrings, so a comment or docstring edit is the same method) and
+the configs (without their `_` notes), with the simulation model's version. A score counts as a
+test of a method only on records drawn after its version was committed (validation/README.md)."""
+import ast
+import hashlib
+import json
+import subprocess
+
+from postprocess.results_io import ROOT
+
+METHOD_FILES = (
+    "postprocess/diagnosis.py", "postprocess/confounding.py", "postprocess/determination.py",
+    "postprocess/features.py", "postprocess/experiments.py", "postprocess/diagnosis_scores.py",
+    "postprocess/confounded_scores.py",
+    "yade_scripts/diagnose.py", "yade_scripts/diagnosis_library.py", "yade_scripts/diagnosis_blind.py",
+    "yade_scripts/diagnosis_confounded.py", "yade_scripts/determine.py", "yade_scripts/effects.py",
+    "yade_scripts/cases.py",
+    "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/confounded-validation.json",
+    "configs/determine.json", "materials/effects.json",
+)
+
+
+def canonical(path, text):
+    """What of a file decides the method: a Python module's tree without docstrings, a JSON
+    config's fields without its `_` notes."""
+    if path.endswith(".json"):
+        d = json.loads(text)
+        return json.dumps({k: v for k, v in d.items() if not k.startswith("_")}, sort_keys=True)
+    tree = ast.parse(text)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) and \
+                isinstance(getattr(body[0], "value", None), ast.Constant) and isinstance(body[0].value.value, str):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree)
+
+
+def version_of(read):
+    """The hash (12 hex digits) of METHOD_FILES as read(path) gives their text."""
+    h = hashlib.sha256()
+    for path in METHOD_FILES:
+        h.update(path.encode() + b"\0" + canonical(path, read(path)).encode() + b"\0")
+    return h.hexdigest()[:12]
+
+
+def method_version():
+    """The method version of the working tree."""
+    return version_of(lambda path: (ROOT / path).read_text())
+
+
+def at_commit(commit):
+    """The method version of a commit of this repository; None where it lacks a method file or
+    git cannot show it."""
+    def read(path):
+        p = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True, cwd=ROOT)
+        if p.returncode != 0:
+            raise LookupError(path)
+        return p.stdout
+    try:
+        return version_of(read)
+    except (LookupError, OSError, SyntaxError, json.JSONDecodeError):
+        return None

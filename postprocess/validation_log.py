@@ -1,0 +1,79 @@
+"""The validation log (validation/log.csv): one row per finished validation, with the method
+version it ran, whether its seed is a test or a development seed for that version, and its scores
+as k of n. make validate-confounded appends its row; make validate-confounded-pooled reads it.
+A seed is a test seed of a method version when the version was committed before the seed was
+drawn (the working tree's version is HEAD's) and the seed appears under no earlier version: a seed
+whose records were read under one version has shaped what came after it."""
+import csv
+from pathlib import Path
+
+from materials.errors import ConfigError
+from postprocess import method_version as mv
+from postprocess.results_io import ROOT, write_atomic
+
+LOG = ROOT / "validation" / "log.csv"
+COLUMNS = ("date", "command", "method_version", "commit", "seed", "split", "records", "revealable",
+           "top1_k", "top1_n", "null_attributed_k", "null_n", "parameter_only_attributed_k", "parameter_only_n",
+           "blamed_on_another_k", "effect_records", "factor_coverage_k", "factor_coverage_n",
+           "magnitude_coverage_k", "magnitude_coverage_n", "wall_s")
+SPLITS = ("test", "development")
+COUNTS = {"top1": ("top1_k", "top1_n"), "null_attributed": ("null_attributed_k", "null_n"),
+          "parameter_only_attributed": ("parameter_only_attributed_k", "parameter_only_n"),
+          "effect_misattributed": ("blamed_on_another_k", "effect_records"),
+          "parameter_coverage": ("factor_coverage_k", "factor_coverage_n"),
+          "magnitude_coverage": ("magnitude_coverage_k", "magnitude_coverage_n")}
+
+
+def read(path=LOG, check_history=True):
+    """The log's rows, each checked: its columns, its split, its counts (integers, k <= n) and, with
+    check_history, that its method version is that of its commit. A bad row is a ConfigError
+    naming the file, the row and the field."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != COLUMNS:
+            raise ConfigError(path, "(header)", f"the columns {', '.join(COLUMNS)}", reader.fieldnames)
+        rows = list(reader)
+    for j, r in enumerate(rows, start=2):   # line 1 is the header
+        where = f"row {j}"
+        if r["split"] not in SPLITS:
+            raise ConfigError(path, f"{where}: split", f"one of {SPLITS}", r["split"])
+        for a, b in COUNTS.values():
+            try:
+                k, n = int(r[a]), int(r[b])
+            except (TypeError, ValueError):
+                raise ConfigError(path, f"{where}: {a}", "an integer count", r[a]) from None
+            if not 0 <= k <= n:
+                raise ConfigError(path, f"{where}: {a}", f"a count in [0, {b} = {n}]", k)
+        if check_history and mv.at_commit(r["commit"]) != r["method_version"]:
+            raise ConfigError(path, f"{where}: method_version", f"the method version of commit {r['commit']} "
+                              f"({mv.at_commit(r['commit']) or 'no such commit with the method files'})",
+                              r["method_version"])
+    return rows
+
+
+def split_for(seed, version, committed, rows):
+    """'test' where `version` is committed and the seed appears under no other version, else 'development'."""
+    seen_elsewhere = any(int(r["seed"]) == int(seed) and r["method_version"] != version for r in rows)
+    return "test" if committed and not seen_elsewhere else "development"
+
+
+def row_of(counts, seed, version, commit, split, command, date, records, revealable, wall_s):
+    """A log row from a validation's counts ({score: (k, n)}, confounded_scores.counts_of)."""
+    r = {"date": date, "command": command, "method_version": version, "commit": commit, "seed": seed, "split": split,
+         "records": records, "revealable": revealable, "wall_s": f"{wall_s:.0f}"}
+    for q, (a, b) in COUNTS.items():
+        r[a], r[b] = counts[q]
+    return r
+
+
+def append(row, path=LOG):
+    """The log with one more row (written whole, atomically)."""
+    import io
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, COLUMNS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(read(path, check_history=False) + [row])
+    write_atomic(path, buf.getvalue())
