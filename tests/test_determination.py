@@ -387,7 +387,7 @@ def test_a_slope_out_of_reach_no_longer_takes_the_shear_strength_with_it():
 
 def test_a_record_may_have_a_friction_slope_of_zero_but_not_a_strength_of_zero():
     from materials.errors import ConfigError
-    from yade_scripts.determine import targets_of
+    from postprocess.determination import targets_of
     rec = {"path": "r.json", "sigma_n": 0.0, "values": {"peak_tau": 5.0, "friction": 0.0, "ft": 2.0},
            "noise": {"peak_tau": 0.1, "friction": 0.01, "ft": 0.05}}
     assert targets_of(rec)[0]["mu"] == 0.0

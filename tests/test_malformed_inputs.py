@@ -483,11 +483,13 @@ def test_bad_stated_facts_stop_the_study_before_any_run(tmp_path, monkeypatch, w
     ("paper-wc0.6", "paper-wc0.6", "TO"),      # its own determination: not blind
     ("paper-wc0.6", "paper-wc06", "TO"),       # misspelt: named before the missing determination is
     ("../paper-wc0.6", "paper-wc0.9", "FROM"),  # a path out of results/determine/
-    ("paper-wc0.6", "paper-wc0.9", "FROM"),    # not determined in this results folder
+    ("paper-wc0.6", "paper-wc0.9", "FROM"),    # not determined in this results folder, none shipped
 ])
 def test_bad_prediction_arguments_name_the_make_variable(tmp_path, monkeypatch, src, dst, field):
+    from postprocess import results_io
     from yade_scripts.determine import predict
     monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
+    monkeypatch.setattr(results_io, "SHIPPED", tmp_path / "no-shipped-determinations")
     with pytest.raises(ConfigError) as e:
         predict(src, dst)
     assert e.value.source == "make predict" and e.value.field == field, str(e.value)
@@ -595,3 +597,21 @@ def test_a_users_record_is_diagnosed_by_path_and_a_bad_one_named(tmp_path):
     with pytest.raises(ConfigError) as e:
         load_config(ROOT / "configs/diagnosis.json", PAPER_SCHEMA, ({"records": [str(tmp_path / "none.json")]}, "RECORDS"))
     assert e.value.field == "records[0]" and "RECORDS" in e.value.source
+
+
+def test_a_listed_record_make_determine_would_refuse_stops_the_study_before_any_run(tmp_path, monkeypatch):
+    """determined_sets names a record at sigma_n 2 that has no determination yet: named now, not
+    'no determination yet' and a refusal once the study's runs are done."""
+    from postprocess import experiments
+    from yade_scripts import cases
+    recs = tmp_path / "experiments"
+    recs.mkdir()
+    (recs / "at-sn2.json").write_text(json.dumps({**RECORD, "name": "at-sn2", "sigma_n": 2.0}))
+    monkeypatch.setattr(experiments, "RECORDS", recs)
+    monkeypatch.setattr(cases, "RECORDS", recs)
+    monkeypatch.setenv("DEFA_RESULTS", str(tmp_path / "results"))
+    s = tmp_path / "study.json"
+    s.write_text(json.dumps({**STUDY, "determined_sets": ["at-sn2"]}))
+    with pytest.raises(ConfigError) as e:
+        resolve_study(s)
+    assert e.value.field == "determined_sets[0]" and "sigma_n" in str(e.value)

@@ -6,7 +6,8 @@ from pathlib import Path
 from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
-from postprocess.experiments import RECORDS
+from postprocess.determination import targets_of
+from postprocess.experiments import RECORDS, load_record
 from postprocess.results_io import determination_summary, results_root
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import MM, load_specimen
@@ -140,6 +141,10 @@ def resolve_study(path):
             raise ConfigError(src, f"determined_sets[{j}]", f"a record of materials/experiments/ ({', '.join(known)}) "
                               f"or one determined in {results_root() / 'determine'}", rec)
         if p is None:
+            try:   # a record make determine would refuse is named now, not after the study's runs
+                targets_of(load_record(rec))
+            except ConfigError as e:
+                raise ConfigError(src, f"determined_sets[{j}]", f"a record make determine accepts ({e})", rec) from None
             study["notes"].append(f"determined_sets: no determination of {rec} yet (make determine RECORD={rec}); not run")
             continue
         mats.append(params.MaterialSet.within(summary["material_set"], f"{p} (material_set)"))

@@ -28,6 +28,7 @@ from materials import numerics, params, strength
 from materials.errors import ConfigError
 from materials.schema import SAFE_NAME, check_fields, integer, list_of, nullable, number, obj, optional, text
 from postprocess import determination as det
+from postprocess.determination import targets_of
 from postprocess.experiments import load_record
 from postprocess.results_io import SHIPPED, determination_summary, git_commit, results_root, move_aside, write_json
 from yade_scripts import effects
@@ -63,7 +64,6 @@ SCHEMA = {
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
     return results_root() / "determine-runs"
-NEEDED = {"peak_tau": "peak_tau", "mu": "friction", "ft": "ft"}   # quantity -> the record's field
 
 
 def load_config(path):
@@ -117,25 +117,6 @@ def provenance(record, cfg_path):
     """What a shipped determination must still match: the model version and the config's key."""
     return {"model_version": MODEL_VERSION, "config_key": determination_key(record, cfg_path),
             "config": str(cfg_path), "commit": git_commit(), "date": time.strftime("%Y-%m-%d")}
-
-
-def targets_of(rec):
-    """The record's three macro values and their noise (sd); a missing one names the field. A
-    friction slope of 0 (the record schema's least) is a measurement, out of reach of the model
-    (search), a shear or tensile strength of 0 is not."""
-    if rec["sigma_n"] != 0.0:
-        raise ConfigError(rec["path"], "sigma_n", "0: the determination's shear strength is the one without lateral stress",
-                          rec["sigma_n"])
-    t, noise = {}, {}
-    for q, field in NEEDED.items():
-        if field not in rec["values"]:
-            raise ConfigError(rec["path"], f"measured.{field}", "present: the determination targets it")
-        t[q], noise[q] = rec["values"][field], rec["noise"].get(field, 0.0)
-        if t[q] <= 0 and q != "mu":
-            raise ConfigError(rec["path"], f"measured.{field}", "a value > 0: the determination fits its logarithm", t[q])
-        if noise[q] <= 0:
-            raise ConfigError(rec["path"], f"measured.{field}.noise", "a measurement uncertainty > 0")
-    return t, noise
 
 
 class Tests:
