@@ -36,36 +36,36 @@ bench-law: setup     ## one YADE thread, as each study case runs (yade_threads i
 	OMP_NUM_THREADS=$(or $(THREADS),1) $(PY) -m yade_scripts.model.bench_law $(BENCH)
 
 diagnose: setup materials     ## the paper's records against the model and the effect library [RECORDS="name or path/to/own.json ..."]
-	$(PY) -m yade_scripts.diagnose paper configs/diagnosis.json $(if $(RECORDS),--records $(RECORDS))
+	$(PY) -m inverse.diagnose paper configs/diagnosis.json $(if $(RECORDS),--records $(RECORDS))
 
 SEED ?= 1
 N ?= 12
 validate-diagnosis: setup     ## blind: make validate-diagnosis SEED=<int> N=<int> [CONFIG=<diagnosis validation config>]
-	$(PY) -m yade_scripts.diagnose validate $(SEED) $(N) $(or $(CONFIG),configs/diagnosis-validation.json)
+	$(PY) -m inverse.diagnose validate $(SEED) $(N) $(or $(CONFIG),configs/diagnosis-validation.json)
 
 validate-confounded: setup     ## parameter offsets + hidden effects, determination in the loop: make validate-confounded SEED=<int> N=<int> [CONFIG=...]
-	$(PY) -m yade_scripts.diagnose confounded $(SEED) $(N) $(or $(CONFIG),configs/confounded-validation.json)
+	$(PY) -m inverse.diagnose confounded $(SEED) $(N) $(or $(CONFIG),configs/confounded-validation.json)
 
 validate-confounded-pooled:     ## the scores of every finished confounded validation together, each rate with its 95 % interval
-	$(PY) -m yade_scripts.diagnose pooled
+	$(PY) -m inverse.diagnose pooled
 
 RECORD ?= paper-wc0.6
 determine: setup materials     ## link parameters from a record: make determine RECORD=<name>
-	$(PY) -m yade_scripts.determine determine $(RECORD)
+	$(PY) -m inverse.determine determine $(RECORD)
 
 FROM ?= paper-wc0.6
 TO ?= paper-wc0.9
 predict: setup     ## blind prediction of a record from another's determination: make predict FROM=<name> TO=<name>
-	$(PY) -m yade_scripts.determine predict $(FROM) $(TO)
+	$(PY) -m inverse.determine predict $(FROM) $(TO)
 
 ship-determinations:     ## copy the current determinations of the paper's records and their predictions into materials/determined/
-	$(PY) -m yade_scripts.determine ship $(or $(RECORDS),paper-wc0.6 paper-wc0.9)
+	$(PY) -m inverse.determine ship $(or $(RECORDS),paper-wc0.6 paper-wc0.9)
 
 resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen; configs/resolution-tension.json: the direct tension test]
 	$(PY) -m yade_scripts.resolution $(or $(CONFIG),configs/resolution.json)
 
 check-signatures: setup materials     ## whether the effects' changes on the diagnosis' reduced specimens are the full-size ones
-	$(PY) -m yade_scripts.signature_check configs/signature-check.json
+	$(PY) -m inverse.runs.signature_check configs/signature-check.json
 
 ADDR ?=
 worker: setup     ## a Dask worker for a study on a cluster: make worker ADDR=tcp://scheduler:8786

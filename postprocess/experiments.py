@@ -150,3 +150,25 @@ def load_record(name_or_path):
 
 def paper_records():
     return [load_record(p) for p in sorted(RECORDS.glob("paper-*.json"))]
+
+
+NEEDED = {"peak_tau": "peak_tau", "mu": "friction", "ft": "ft"}   # quantity -> the record's field
+
+
+def targets_of(rec):
+    """The record's three macro values and their noise (sd); a missing one names the field. A
+    friction slope of 0 (the record schema's least) is a measurement, out of reach of the model
+    (search), a shear or tensile strength of 0 is not."""
+    if rec["sigma_n"] != 0.0:
+        raise ConfigError(rec["path"], "sigma_n", "0: the determination's shear strength is the one without lateral stress",
+                          rec["sigma_n"])
+    t, noise = {}, {}
+    for q, field in NEEDED.items():
+        if field not in rec["values"]:
+            raise ConfigError(rec["path"], f"measured.{field}", "present: the determination targets it")
+        t[q], noise[q] = rec["values"][field], rec["noise"].get(field, 0.0)
+        if t[q] <= 0 and q != "mu":
+            raise ConfigError(rec["path"], f"measured.{field}", "a value > 0: the determination fits its logarithm", t[q])
+        if noise[q] <= 0:
+            raise ConfigError(rec["path"], f"measured.{field}.noise", "a measurement uncertainty > 0")
+    return t, noise

@@ -13,12 +13,36 @@ import pandas as pd
 
 from materials import params
 from postprocess import features
-from postprocess.figures import (fig_crack_pattern, fig_crack_sequence, fig_displacements, fig_failure_mode, fig_forces,
-                                 fig_friction, fig_photoelastic, fig_quasi_static, fig_tau_gamma, largest_displacement,
-                                 magnification)
-from postprocess.report_tables import (CRACK_MODES, KE_FROM_PEAK_FRACTION, case_row, crack_sequence, friction_fit,
-                                       gamma_reversals, md_table, pct, quasi_static, rate_convergence, rate_remarks,
-                                       stiffness_remarks, stiffness_rows, table2, table2_markdown)
+from postprocess.figures import (
+    fig_crack_pattern,
+    fig_crack_sequence,
+    fig_displacements,
+    fig_failure_mode,
+    fig_forces,
+    fig_friction,
+    fig_photoelastic,
+    fig_quasi_static,
+    fig_tau_gamma,
+    largest_displacement,
+    magnification,
+)
+from postprocess.report_tables import (
+    CRACK_MODES,
+    KE_FROM_PEAK_FRACTION,
+    case_row,
+    crack_sequence,
+    friction_fit,
+    gamma_reversals,
+    md_table,
+    pct,
+    quasi_static,
+    rate_convergence,
+    rate_remarks,
+    stiffness_remarks,
+    stiffness_rows,
+    table2,
+    table2_markdown,
+)
 from postprocess.results_io import results_root, write_atomic
 from postprocess.stresses import principal_difference
 
@@ -228,7 +252,7 @@ def build(study):
         md += [""] + rate_remarks(rc)
     # make resolution [CONFIG=...]: which disk size a reduced specimen may use, regime by regime (each config's own folder)
     for res in sorted(results_root().glob("resolution*/summary.json"), key=lambda q: (q.parent.name != "resolution", q.parent.name)):
-        from postprocess import resolution
+        from postprocess import resolution_summary as resolution
         summary_res = json.loads(res.read_text())
         fig = resolution.figure(summary_res, figs / f"{res.parent.name}.png")
         md += ["", f"## Resolution study ({res.parent.name})", ""] + resolution.markdown(summary_res, fig.relative_to(out))
@@ -242,6 +266,7 @@ def build(study):
 
 def main(argv=None):
     import argparse
+
     from materials.errors import ConfigError
     from materials.schema import safe_name
     ap = argparse.ArgumentParser(prog="python3 -m postprocess.report",

@@ -6,9 +6,14 @@ import subprocess
 import numpy as np
 import pytest
 
+from inverse.numbers import attribution as at
+from inverse.numbers import signatures as sg
+from inverse.numbers import verdicts as vd
+from inverse.numbers.confounded_scores import score
+from inverse.pages.confounded_tables import power_markdown
+from inverse.runs import pipeline as pipe
+from inverse.runs.truths import draw_cases
 from yade_scripts.cases import ROOT
-from postprocess.confounded_scores import power_markdown, score
-from yade_scripts.diagnosis_confounded import draw_cases
 
 CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
 NAMES = ["tension_softening", "meso_structure", "eccentricity"]
@@ -17,9 +22,8 @@ NAMES = ["tension_softening", "meso_structure", "eccentricity"]
 def pipeline(**given):
     """A confounded-validation pipeline built through its constructor from what a test gives
     (the rest empty): no library or tests are built, no run is made."""
-    from yade_scripts import diagnosis_confounded as dc
     parts = {"cfg": {}, "det_cfg": {}, "diag_cfg": {}, "lib": None, "tests": None, "base": {}, "feats": [], "name": "t"}
-    return dc.Pipeline(**{**parts, **given})
+    return pipe.Pipeline(**{**parts, **given})
 
 
 def test_draws_cover_the_offset_range_and_keep_null_cases_at_the_base_set():
@@ -80,7 +84,7 @@ def test_seeds_are_pooled_record_by_record_with_exact_binomial_intervals(tmp_pat
     """Two finished seeds (and an unfinished one and a kept-aside folder, both left out): the pooled
     counts are the records' together, not a mean of the seeds' rates; each rate carries its
     Clopper-Pearson interval (2 of 3: 0.094-0.992; 0 of 2: 0-0.842)."""
-    from postprocess.confounded_scores import pooled
+    from inverse.runs.pooled import pooled
     f = {"cohesion": 0.8, "friction": 1.2, "ft": 1.0}
     inside = {p: [0.9 * v, 1.1 * v] for p, v in f.items()}
     rec = lambda verdict, effect=None, iv=inside, u_iv=None: {"verdict": verdict, "effect": effect, "factors": f, "interval": iv,  # noqa: E731
@@ -153,7 +157,7 @@ def test_an_effects_change_of_the_targets_is_a_ratio_of_means_with_its_paired_sp
     """A friction series flattened below 0 (confinement at u = 1: mu -0.026, -0.020, -0.187,
     -0.016 against 0.839, 0.787, 0.681, 0.694) keeps its sign in the ratio; the log change only
     approximates it to first order where the ratio is not positive."""
-    from yade_scripts.diagnosis_confounded import effect_on_targets, log_ratio
+    from inverse.numbers.confounding import effect_on_targets, log_ratio
     without = {"peak_tau": [4.0, 4.4], "mu": [0.8, 0.7], "ft": [2.0, 2.0]}
     R, sd = effect_on_targets({"peak_tau": [6.0, 6.6], "mu": [-0.05, 0.01], "ft": [2.0, 2.0]}, without)
     assert R == pytest.approx([1.5, -0.02 / 0.75, 1.0])
@@ -162,7 +166,7 @@ def test_an_effects_change_of_the_targets_is_a_ratio_of_means_with_its_paired_sp
 
 
 def test_a_truth_of_n_specimens_keeps_its_drawn_seed_first_and_adds_distinct_ones():
-    from yade_scripts.diagnosis_confounded import truth_seeds
+    from inverse.runs.truths import truth_seeds
     a = {"seed": 123456, "noise_seed": 99}
     assert truth_seeds(a, 1) == [123456]   # a record of one specimen is the one drawn
     three = truth_seeds(a, 3)
@@ -189,8 +193,6 @@ def test_the_power_paragraph_states_the_rules_top1_beside_its_ceiling():
 def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
     """A Pipeline on a two-regime library stub (a, b; four paired seeds), the base set's targets all
     1, J_f 0, factors bounded to [0.05, 5]: what diagnose reads, no simulation."""
-    from postprocess import diagnosis as dg
-    from yade_scripts import diagnosis_confounded as dc
 
     class Library:
         base_seeds = [1, 2, 3, 4]
@@ -198,7 +200,7 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
         run = staticmethod(lambda runs, label: None)
         features_of = staticmethod(lambda run: {"a": 10.0 + 0.1 * (run[0] - 2.5), "b": 5.0 + b_spread * (run[0] - 2.5)})
         model = staticmethod(lambda feats: (mean, sd, sigs))
-        limits = staticmethod(lambda feats, noise, n: dg.default_limits(len(feats), len(sigs)))
+        limits = staticmethod(lambda feats, noise, n: vd.default_limits(len(feats), len(sigs)))
 
     return pipeline(base={"cohesion": 5.4, "friction": 0.43, "ft": 2.65}, lib=Library(), feats=["a", "b"],
                     J_f=np.zeros((2, 3)), J_q=J_q, diag_cfg={"sensitivity": {"magnitudes": [1.0]}},
@@ -211,10 +213,9 @@ def _stub_pipeline(sigs, mean, sd, J_q, S_q, b_spread=0.1, prior_sd=0.3):
 def test_a_record_without_one_regime_is_diagnosed_on_the_others():
     """A synthetic record leaves out a regime its truth run did not have (no crack before the peak,
     no pre-peak height): the pipeline compares the rest instead of failing on the missing name."""
-    from postprocess import diagnosis as dg
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
-            "moves_b": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+    sigs = {"moves_a": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "moves_b": sg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
     pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))] for e in sigs},
                         b_spread=0.0)
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3, "held": {}}
@@ -225,9 +226,8 @@ def test_a_record_without_one_regime_is_diagnosed_on_the_others():
 def test_a_regime_from_fewer_specimens_than_the_record_scatters_as_their_mean():
     """A record of 3 specimens whose regime b came from 1 (a band the others did not form): the
     diagnosis reads b's scatter as one specimen's, a's as three's (the model's mean of 4 runs in both)."""
-    from postprocess import diagnosis as dg
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
+    sigs = {"moves_a": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
     pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]},
                         b_spread=0.0)
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.05] * 3, "held": {}}
@@ -242,13 +242,11 @@ def _no_gap_record(monkeypatch, J_q, sd_logq, dof, band, out_of_reach=False, **s
     """run_record on a stub whose search stops at the base set (targets all 1; with a target out of
     reach if out_of_reach) and whose regimes show no gap, each effect's shift of the factors the log
     band (lo, hi). -> (its result, the unexplained flags unrevealed_band was called with)."""
-    from postprocess import determination as det
-    from yade_scripts import determine
-    from postprocess import confounding as cf
-    from yade_scripts import diagnosis_confounded as dc
+    from inverse.numbers import confounding as cf
+    from inverse.numbers import determination as det
     sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
-    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
-    monkeypatch.setattr(determine, "search", lambda *a, **k: {
+    monkeypatch.setattr(pipe.experiments, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
+    monkeypatch.setattr(pipe.detr, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
         "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": [], **search})
     pl = pipeline(J_q=J_q, det_cfg={"bounds": [0.01, 100.0]})   # wide: the interval is not cut at a bound here
@@ -266,7 +264,7 @@ def test_the_interval_of_a_record_goes_through_the_jacobian_that_made_its_step(m
     J_q; their interval is the targets' scatter through that same J_q, not the search's own
     (Broyden-updated) one, whose sensitivities can be far larger than J_q's (record 13-01: friction
     [0.263, 0.545] through the search's J, the truth 1.076; [0.069, 2.065] through J_q)."""
-    from postprocess import determination as det
+    from inverse.numbers import determination as det
     sd_logq, dof = [0.03, 0.15, 0.02], 3
     J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])   # mu barely follows the friction factor
     J_search = np.array([[0.8, 0.1, 0.2], [0.2, 1.5, -0.4], [0.0, 0.0, 1.0]])
@@ -283,7 +281,7 @@ def test_an_unexplained_record_gives_its_factors_the_interval_over_every_effect(
     effect is in its targets, so its factors' interval is the one widened by every effect's shift
     (here +-0.5 in log), not the one conditional on no effect; a record that is met stays 'no gap'
     with the conditional interval."""
-    from postprocess import determination as det
+    from inverse.numbers import determination as det
     sd_logq, dof, J_q = [0.03, 0.15, 0.02], 3, np.eye(3)
     lo, hi, _ = det.intervals(J_q, np.zeros(3), sd_logq, dof)
     for out_of_reach, verdict in ((False, "no gap"), (True, "unexplained")):
@@ -298,16 +296,14 @@ def _attributed_record(monkeypatch, confirmation=()):
     """run_record on a stub whose diagnosis attributes effect e at u 0.5 (interval [0.3, 0.7]; the
     effect's change of the log targets S u, J_q fixed) with these confirmation rows. -> (the
     record's result, u -> the emulated log factors, their interval half-widths)."""
-    from postprocess import determination as det
-    from yade_scripts import determine
-    from postprocess import confounding as cf
-    from yade_scripts import diagnosis_confounded as dc
+    from inverse.numbers import confounding as cf
+    from inverse.numbers import determination as det
     sd_logq, dof = [0.03, 0.05, 0.02], 3
     J_q = np.array([[0.8, 0.1, 0.2], [0.2, 0.3, -0.4], [0.0, 0.0, 1.0]])
     S = np.array([-0.3, -2.0, 0.0])   # the effect's change of the log targets at u = 1
     sim = {q: {"mean": 1.0} for q in det.QUANTITIES}
-    monkeypatch.setattr(determine, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
-    monkeypatch.setattr(determine, "search", lambda *a, **k: {
+    monkeypatch.setattr(pipe.experiments, "targets_of", lambda rec: ({q: 1.0 for q in det.QUANTITIES}, {q: 0.01 for q in det.QUANTITIES}))
+    monkeypatch.setattr(pipe.detr, "search", lambda *a, **k: {
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": [],
         "within": True, "out_of_reach": False, "held": {}, "history": []})
     pl = pipeline(J_q=J_q, det_cfg={"bounds": [1e-4, 1e4]},   # wide: no factor here is held at a bound
@@ -327,7 +323,7 @@ def test_an_attributed_records_interval_carries_the_uncertainty_of_its_magnitude
     its change of the targets at 0.5 taken out, and their interval reaches the factors solved at
     either end, widened by the targets' scatter (record 13-04: plate friction found at 0.93, true
     0.99, where mu's log change is 2 per unit magnitude)."""
-    from postprocess import determination as det
+    from inverse.numbers import determination as det
     r, at, half = _attributed_record(monkeypatch)   # the ratio log-linear in u between positive ones
     for j, p in enumerate(det.PARAMETERS):
         assert r["factors"][p] == pytest.approx(np.exp(at(0.5)[j]))
@@ -341,7 +337,7 @@ def test_an_attributed_effect_simulated_gives_the_factors_its_target_checks_sett
     log factors k_s = (0.3, -0.5, 0.1): the record's factors (at u 0.5) and their interval (over u
     in [0.3, 0.7]) follow the secant from the determination's factors at u = 0 (here 0) to k_s,
     k_s u / 0.4, not the emulation's curve; a simulated other effect changes nothing."""
-    from postprocess import determination as det
+    from inverse.numbers import determination as det
     k_s = np.array([0.3, -0.5, 0.1])
     row = {"effect": "e", "magnitude": 0.4, "factors": dict(zip(det.PARAMETERS, np.exp(k_s)))}
     plain, at, half = _attributed_record(monkeypatch, [{**row, "effect": "other"}])
@@ -358,13 +354,11 @@ def test_an_unexplained_record_widens_its_factors_by_every_effect_at_every_magni
     truth with it has log k_cohesion shifted by -0.5 u. In a record with no gap, e can only sit below
     u 0.3 (shift >= -0.15); in an unexplained record a gap shows that no effect fits, so e at any
     magnitude may be in the factors (down to -0.5)."""
-    from postprocess import diagnosis as dg
-    from yade_scripts import diagnosis_confounded as dc
     pl = pipeline(feats=["a"], S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.5, 0.0, 0.0]), np.zeros(3))]})
-    sigs = {"e": dg.signature([0.0, 1.0], [np.zeros(1), np.array([10.0])])}
+    sigs = {"e": sg.signature([0.0, 1.0], [np.zeros(1), np.array([10.0])])}
     model = lambda R, S_f: (None, None, -np.log(R))   # noqa: E731  J_q = 1: the factors absorb the targets' change
-    verdict = {"effect": None, "baseline_mean": [0.0], "scatter": [1.0], "limits": dg.default_limits(1, 1)}
-    u0 = dg.revealable_from(sigs["e"], np.zeros(1), np.ones(1), verdict["limits"])
+    verdict = {"effect": None, "baseline_mean": [0.0], "scatter": [1.0], "limits": vd.default_limits(1, 1)}
+    u0 = vd.revealable_from(sigs["e"], np.zeros(1), np.ones(1), verdict["limits"])
     lo, hi = pl.unrevealed_band(verdict, sigs, model)
     assert 0.2 < u0 < 0.4 and lo[0] == pytest.approx(-0.5 * u0, abs=0.03) and hi[0] == 0.0
     lo, hi = pl.unrevealed_band(verdict, sigs, model, unexplained=True)
@@ -374,7 +368,7 @@ def test_an_unexplained_record_widens_its_factors_by_every_effect_at_every_magni
 def test_an_interval_stops_at_the_determinations_bounds():
     """A factor the record does not determine (record 14-02: a friction slope of 0.04, its friction
     interval through J_q [1e-10, 4.6e9]) is reported over the range the search covers, the bounds."""
-    from yade_scripts.diagnosis_confounded import within_bounds
+    from inverse.numbers.confounding import within_bounds
     iv = within_bounds(np.log([0.5, 1e-10, 1.1]), np.log([2.0, 4.6e9, 30.0]), [0.05, 5.0])
     want = {"cohesion": [0.5, 2.0], "friction": [0.05, 5.0], "ft": [1.1, 5.0]}
     assert set(iv) == set(want) and all(iv[p] == pytest.approx(want[p]) for p in want)
@@ -383,7 +377,6 @@ def test_an_interval_stops_at_the_determinations_bounds():
 def test_an_effects_ratio_is_log_linear_between_positive_magnitudes_and_linear_through_a_negative_one():
     """Prestress's friction slope (ratios 0.56 at u 0.5, 0.062 at 1) and confinement's (0.109 at
     0.5, -0.083 at 1): between 0.5 and 1 at 0.75 the first is sqrt(0.56 * 0.062), the second the mean."""
-    from yade_scripts import diagnosis_confounded as dc
     one, zero = np.ones(3), np.zeros(3)
     pl = pipeline(S_q={"prestress": [(0.0, one, zero), (0.5, np.array([1.0, 0.56, 1.0]), zero + 0.1),
                                      (1.0, np.array([1.0, 0.062, 1.0]), zero + 0.3)],
@@ -400,7 +393,7 @@ def test_an_effects_ratio_is_read_where_the_tests_specimen_realizes_its_magnitud
     """Eccentricity's targets measured at u 0.5, 0.75, 0.875 and 1 on 5 mm disks, where 0.875 and 1
     are one geometry and u 0.77 is that of 0.75 (effects.realized_magnitude): the ratio at 0.77 is
     the one at 0.75, at 0.9 the mean of 0.875's and 1's, and the prior's nodes carry the steps."""
-    from yade_scripts import diagnosis_confounded as dc, effects
+    from inverse.runs import effects
     d = json.loads((ROOT / "configs" / "specimen.json").read_text())
     spec = {**{k: v for k, v in d.items() if not k.startswith("_")}, "radius": 5.0}
     r = effects.realized_magnitude("eccentricity", spec)
@@ -422,9 +415,8 @@ def test_a_friction_slope_beyond_any_factor_is_a_gap_that_the_effect_flattening_
     friction factor at its bound 0.05, is e^(0.3 log 0.05) = 0.41: a gap in the target itself, named
     'mu', and attributed to the effect that takes the slope to 0.1 of its value (not to the one that
     moves a regime)."""
-    from postprocess import diagnosis as dg
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": dg.signature([0.0, 1.0], [mean, mean])}
+    sigs = {"moves_a": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": sg.signature([0.0, 1.0], [mean, mean])}
 
     pl = _stub_pipeline(sigs, mean, sd, np.diag([1.0, 0.3, 1.0]),
                         {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
@@ -445,9 +437,8 @@ def test_a_friction_slope_of_0_inside_the_scatter_is_a_gap_only_an_effect_moving
     scatter 0.4 puts it at z -2.5, inside the limit; the regimes are the model's. It is a gap in the
     slope, attributed to the effect that flattens it, not to one that leaves it (whose fit at u 0
     keeps z -2.5 there). A slope of 0.05, as far inside, is no gap: only <= 0 is beyond the model."""
-    from postprocess import diagnosis as dg
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"moves_a": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": dg.signature([0.0, 1.0], [mean, mean])}
+    sigs = {"moves_a": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "flattens": sg.signature([0.0, 1.0], [mean, mean])}
     pl = _stub_pipeline(sigs, mean, sd, np.diag([1.0, 0.3, 1.0]),
                         {"moves_a": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))],
                          "flattens": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.0, 0.0, 1.0]), np.zeros(3))]})
@@ -469,10 +460,9 @@ def test_of_two_effects_that_explain_alike_the_one_needing_factors_near_the_base
     e^0.35 near u 0.5: penalty (0.35 / 0.3)^2 = 1.3 under a prior sd of 0.3. With that prior the
     first is attributed; with a prior sd of 5 (penalty 0.005) the second, by its better fit. Either
     way the verdict is an attribution."""
-    from postprocess import diagnosis as dg
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
-    sigs = {"keeps": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
-            "halves_mu": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
+    sigs = {"keeps": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
+            "halves_mu": sg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
 
     def verdict(prior_sd):
         pl = _stub_pipeline(sigs, mean, sd, np.eye(3),
@@ -523,10 +513,9 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
     library's seeds and the determination's targets once; with 0 the emulation's choice stands and
     nothing is simulated; a record without a gap is never simulated. The verdict is an attribution
     either way."""
-    from postprocess import diagnosis as dg
     mean = np.array([10.0, 5.0])
-    sigs = {"simulated": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
-            "emulated": dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
+    sigs = {"simulated": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.05]]),
+            "emulated": sg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])}
     with_effect, ran = {"simulated": 12.05, "emulated": 11.0}, []
     one = _verdict(_simulating_pipeline(sigs, with_effect, ran, 0), 12.05)
     assert one["verdict"] == "attributed" and one["effect"] == "emulated" and ran == []
@@ -536,7 +525,7 @@ def test_the_choice_among_explaining_effects_is_made_on_their_simulations():
     rows = {h["effect"]: h for h in two["confirmation"]}
     # at the simulated point itself the loss is the simulation's misfit
     assert rows["emulated"]["simulated_loss"] - rows["simulated"]["simulated_loss"] == pytest.approx(
-        dg.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
+        at.t_nll((12.05 - 11.0) / two["scatter"][0]), abs=0.1)
     assert rows["simulated"]["loss"] < rows["emulated"]["loss"]
     assert two["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
     # the confidence: the attributed one's Akaike weight among the explaining simulated ones ('emulated',
@@ -554,12 +543,10 @@ def test_the_explaining_effects_are_simulated_before_a_better_fitting_one_that_d
     did not explain (largest z 3.31), then confinement and prestress (14.40 and 15.97, both
     explaining). Here 'fits' explains regime a = 12.05 and 'misses' (moving b only) cannot; its
     loss made the lowest, one hypothesis simulated is 'fits', and two simulate both."""
-    from postprocess import diagnosis as dg
-    from yade_scripts import diagnosis_confounded as dc
     mean = np.array([10.0, 5.0])
-    sigs = {"fits": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
-            "misses": dg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
-    decide = dg.decide
+    sigs = {"fits": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "misses": sg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+    decide = vd.decide
 
     def misses_made_best(*a, **k):
         d = decide(*a, **k)
@@ -569,7 +556,7 @@ def test_the_explaining_effects_are_simulated_before_a_better_fitting_one_that_d
                 assert not h["explains"]
                 h["loss"] = best - 5.0
         return d
-    monkeypatch.setattr(dc.dg, "decide", misses_made_best)
+    monkeypatch.setattr(pipe.vd, "decide", misses_made_best)
     for n, simulated in ((1, ["fits"]), (2, ["fits", "misses"])):
         ran = []
         d = _verdict(_simulating_pipeline(sigs, {"fits": 12.05, "misses": 10.0}, ran, n), 12.05)
@@ -584,10 +571,9 @@ def test_an_effect_the_emulation_keeps_from_explaining_is_attributed_once_its_si
     refit finds u = 2.05 / 4. 'false' explains by its emulation (+4.1 at u = 1, fitted at 0.5) but
     simulated there moves a by 0.5 only: corrected, +1 u, it reaches 11 at most and no longer explains. So with 2 hypotheses simulated 'true' is
     attributed near u 0.51; with 'false' alone in the library the record is 'unexplained'."""
-    from postprocess import diagnosis as dg
     mean = np.array([10.0, 5.0])
-    true = dg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]])
-    false = dg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])
+    true = sg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]])
+    false = sg.signature([0.0, 1.0], [mean, mean + [4.1, 0.0]])
     with_effect, ran = {"true": 14.0, "false": 10.5}, []
     assert _verdict(_simulating_pipeline({"true": true}, with_effect, ran, 0), 12.05)["verdict"] == "unexplained"
     d = _verdict(_simulating_pipeline({"true": true, "false": false}, with_effect, ran, 2), 12.05)
@@ -610,9 +596,8 @@ def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_fa
     'unexplained'. Stepped on the checks' targets (the effect's change of them a shift, linear in
     the log factors through the base set and each check), the factors reach the truth's within a
     few checks, the regimes are simulated there and the effect is attributed at u 1."""
-    from postprocess import diagnosis as dg
     mean = np.array([10.0, 5.0])
-    sig = {"subtracts": dg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
+    sig = {"subtracts": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]])}
     ran = []
     pl = _simulating_pipeline(sig, {"subtracts": 14.0}, ran, 1)
     pl.S_q = {"subtracts": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.array([1.5, 0.4, 1.0]), np.zeros(3))]}
@@ -654,7 +639,6 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
     -1 at u = 1, J_q = I) is determined at k_d = (0, -0.5, 0); effect e at 0.5 then needs the base
     set's factors (penalty 0), at u = 1 a friction factor of e^0.5 (penalty (0.5 / 0.3)^2), and an
     effect that leaves the targets alone needs k_d at every u."""
-    from yade_scripts import diagnosis_confounded as dc
 
     class Library:
         names = ["e", "other"]
@@ -668,7 +652,7 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
 
 
 def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chose_another():
-    from postprocess.confounded_scores import scores_markdown
+    from inverse.pages.confounded_tables import scores_markdown
     iv = {p: [0.9, 1.1] for p in ("cohesion", "friction", "ft")}
     case = {"name": "c-00", "kind": "effect", "factors": {p: 1.0 for p in iv}, "effect": "prestress", "magnitude": 0.76,
             "revealable": True, "verdict": "attributed", "found": "prestress", "found_magnitude": 0.82,
@@ -696,7 +680,7 @@ def test_the_scores_table_names_the_emulations_choice_where_the_simulations_chos
 def test_seeds_of_other_method_versions_are_pooled_apart_test_and_development_too(tmp_path):
     """Seed 1 ran version a as a test seed, seed 2 version a as a development seed, seed 3 version
     b: three groups, none mixing versions or splits; the log says which seed is which."""
-    from postprocess.confounded_scores import pooled
+    from inverse.runs.pooled import pooled
     f = {"cohesion": 1.0, "friction": 1.0, "ft": 1.0}
     for seed, version in ((1, "a"), (2, "a"), (3, "b")):
         d = tmp_path / str(seed)
@@ -716,9 +700,10 @@ def test_seeds_of_other_method_versions_are_pooled_apart_test_and_development_to
 
 
 def test_a_log_row_whose_method_version_is_not_its_commits_is_named(tmp_path):
-    """validation/log.csv: the row's method version must be its commit's (postprocess.method_version.at_commit)."""
+    """validation/log.csv: the row's method version must be its commit's (inverse.method_version.at_commit)."""
+    from inverse import method_version as mv
+    from inverse import validation_log as vl
     from materials.errors import ConfigError
-    from postprocess import method_version as mv, validation_log as vl
     head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     counts = {q: (0, 1) for q in vl.COUNTS}
     good = vl.row_of(counts, 5, mv.at_commit(head), head, "test", "make validate-confounded SEED=5 N=1", "2026-12-23", 1, 0, 10.0)
@@ -736,13 +721,13 @@ def test_a_log_row_whose_method_version_is_not_its_commits_is_named(tmp_path):
 
 
 def test_the_method_version_ignores_docstrings_and_notes_but_not_code():
-    from postprocess import method_version as mv
+    from inverse import method_version as mv
     src = {p: (ROOT / p).read_text() for p in mv.METHOD_FILES}
     v = mv.version_of(src.__getitem__)
-    doc = {**src, "postprocess/diagnosis.py": src["postprocess/diagnosis.py"].replace('"""', '"""A note. ', 1)}
+    doc = {**src, "inverse/numbers/verdicts.py": src["inverse/numbers/verdicts.py"].replace('"""', '"""A note. ', 1)}
     note = json.loads(src["configs/determine.json"])
     notes = {**src, "configs/determine.json": json.dumps({**note, "_notes": {"x": "y"}})}
-    code = {**src, "postprocess/diagnosis.py": src["postprocess/diagnosis.py"] + "\nZ_EXTRA = 1\n"}
+    code = {**src, "inverse/numbers/verdicts.py": src["inverse/numbers/verdicts.py"] + "\nZ_EXTRA = 1\n"}
     conf = {**src, "configs/determine.json": json.dumps({**note, "log_step": 0.3})}
     assert mv.version_of(doc.__getitem__) == mv.version_of(notes.__getitem__) == v
     assert len({v, mv.version_of(code.__getitem__), mv.version_of(conf.__getitem__)}) == 3

@@ -1,9 +1,10 @@
-"""Calibration and discrepancy, linearised (postprocess.confounding), in a linear world where the
+"""Calibration and discrepancy, linearised (inverse.numbers.confounding), in a linear world where the
 answer is known: targets and regimes are exact linear functions of the log factors and an effect."""
 import numpy as np
 import pytest
 
-from postprocess import confounding as cf
+from inverse.numbers import confounding as cf
+from inverse.numbers import signatures as sg
 
 RNG = np.random.default_rng(7)
 J_Q = np.array([[0.9, 0.3, 0.2], [0.05, 0.8, -0.1], [0.1, 0.0, 1.0]])   # log targets per log factor
@@ -170,9 +171,8 @@ def test_a_signature_corrected_through_its_simulation_passes_through_it_and_keep
     """Emulated, the effect moves regime a by +1 at u = 1; simulated at u 0.5 it gives +2 there: the
     corrected signature is +4 u (through the simulation, nothing at u = 0), its spread the
     emulation's; a simulation at u = 0 leaves the emulation as it was."""
-    from postprocess import diagnosis as dg
     mean = np.array([10.0, 5.0])
-    sig = dg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]], [np.zeros(2), np.array([0.2, 0.1])])
+    sig = sg.signature([0.0, 1.0], [mean, mean + [1.0, 0.0]], [np.zeros(2), np.array([0.2, 0.1])])
     g = cf.corrected_signature(sig, 0.5, [12.0, 5.0])
     assert g(0.0)[0] == pytest.approx(mean)
     assert g(0.5)[0] == pytest.approx([12.0, 5.0])

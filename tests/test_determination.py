@@ -3,7 +3,7 @@ factors that meet the target, Broyden refines a wrong Jacobian, intervals cover 
 import numpy as np
 import pytest
 
-from postprocess import determination as det
+from inverse.numbers import determination as det
 
 A = np.array([[0.6, 0.1, 0.5], [0.05, 0.9, 0.0], [0.0, 0.0, 1.0]])   # d log q / d log k, like the shear test's
 Q0 = np.log([4.0, 0.5, 1.9])
@@ -125,7 +125,7 @@ def test_a_records_own_scatter_is_relative_to_its_value_where_the_target_is_miss
     """A record whose friction slope is a tenth of what any factor in range gives (an effect that
     flattens the series): the scatter of its 3 specimens (the simulated seeds' sd / sqrt(3)) is
     scatter of log(record), so relative to the record's value, ten times its share at the simulated mean."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     target["mu"], noise["mu"] = 0.1 * target["mu"], 0.1 * noise["mu"]
     r = search(FakeTests(base), base, target, noise, {**cfg, "bounds": [0.5, 2.0]}, "c", "coarse", specimens=3)
@@ -144,7 +144,7 @@ def coarse_start(coarse):
 def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the_target():
     """The coarse search meets the target on its specimen; the finer one, 8-12 % off in log q,
     starts with the coarse answer as its first check (no Jacobian runs) and ends within tolerance."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     assert coarse["within"]
@@ -162,7 +162,7 @@ def test_a_known_resolution_ratio_aims_the_first_fine_check_at_the_target():
     """With the finer specimen's true ratio (exp(bias)), the first check is one step from the coarse
     answer to target / ratio on the coarse Jacobian: it meets at once, where the coarse answer as it
     is misses; the ratio it measured (fine means over the coarse surrogate there) is the bias."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     bias = np.array([0.12, -0.08, 0.1])
@@ -183,7 +183,7 @@ def test_a_known_resolution_ratio_aims_the_first_fine_check_at_the_target():
 def test_the_search_makes_its_jacobian_at_its_origin():
     """origin: the log factors of the Jacobian's centre, so the first step starts there (a start near
     the answer meets in fewer checks than one from the record's set)."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     seen = []
 
@@ -203,7 +203,7 @@ def test_the_search_makes_its_jacobian_at_its_origin():
 def test_a_jacobian_centre_that_meets_the_target_is_the_answer_without_a_check():
     """The centre ran every seed: it is check 0, and when it meets every target no check runs
     (make determine RECORD=paper-wc0.9 from start_factors: the centre met, checks 1-2 then missed mu)."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     tests = FakeTests(base)
     truth = np.log([1.3, 0.8, 1.1])
@@ -269,7 +269,7 @@ def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one()
     """With screen_seeds 4 of 8, the first check on the biased specimen (the bias shows beyond
     tolerance and scatter) stops after 4 seeds and still steers the next step; the check that
     meets runs all 8 (the 4 again, reused by hash in the real runner), and it is the answer."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
@@ -286,8 +286,10 @@ def test_determined_set_file_is_a_material_set_the_study_can_load(tmp_path):
     """material.json of a determination: the scaled set minus what a set file does not hold
     (mechanisms at their default are left out, as the paper sets leave them out)."""
     import json
+
+    from inverse.runs.determination import material_file
+    from inverse.runs.simulated_tests import scaled
     from materials import params
-    from yade_scripts.determine import material_file, scaled
     base = params.paper_set("0.6", "test").to_dict()
     fin = scaled(base, np.log([1.1, 0.9, 1.2]), "det-x")
     p = tmp_path / "material.json"
@@ -301,8 +303,9 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     """The refine block gives the last stage its specimen, checks, seeds and screening; without its own seeds
     it keeps the search's, and without a refine block the search is the last stage."""
     import json
+
+    from inverse.runs.determination_config import final_stage, load_config
     from yade_scripts.cases import ROOT
-    from yade_scripts.determine import final_stage, load_config
     cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
     stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
     assert fine["radius"] == cfg["refine"]["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
@@ -329,7 +332,7 @@ def test_search_names_a_target_no_factor_in_the_bounds_reaches(ft_factor, out_of
     'unexplained'): ft 40 times the model's needs a factor far beyond the bound 5 (d log ft / d log T
     is 1), so ft is left out, its factor held at the start, and the peak and mu are met without it;
     1.1 times is met within the bounds."""
-    from yade_scripts.determine import search, verdict_of
+    from inverse.runs.determination import search, verdict_of
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     target = dict(zip(det.QUANTITIES, np.exp(Q0) * [1.0, 1.0, ft_factor]))
     cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.5, "max_iterations": 6,
@@ -367,7 +370,7 @@ def test_a_slope_out_of_reach_no_longer_takes_the_shear_strength_with_it():
     4.22, 0.75, 1.95. Fitting the slope too spent every step on it (the trust region scales the whole
     step to the friction factor's) and ended 3 checks at peak 4.29, friction at its bound. With mu
     left out, peak and ft are met within the same 3 checks, the friction factor held at 1."""
-    from yade_scripts.determine import search
+    from inverse.runs.determination import search
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     target, tol = {"peak_tau": 5.402, "mu": 0.018, "ft": 2.564}, {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
     cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 3, "tolerance": tol}
@@ -387,7 +390,7 @@ def test_a_slope_out_of_reach_no_longer_takes_the_shear_strength_with_it():
 
 def test_a_record_may_have_a_friction_slope_of_zero_but_not_a_strength_of_zero():
     from materials.errors import ConfigError
-    from postprocess.determination import targets_of
+    from postprocess.experiments import targets_of
     rec = {"path": "r.json", "sigma_n": 0.0, "values": {"peak_tau": 5.0, "friction": 0.0, "ft": 2.0},
            "noise": {"peak_tau": 0.1, "friction": 0.01, "ft": 0.05}}
     assert targets_of(rec)[0]["mu"] == 0.0
@@ -398,9 +401,10 @@ def test_a_record_may_have_a_friction_slope_of_zero_but_not_a_strength_of_zero()
 def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
     """The first seeds of a check are the same cases (same hashes) as in the check over all seeds,
     so a full check after a screening runs only the other seeds."""
+    from inverse.runs.determination_config import final_stage, load_config
+    from inverse.runs.simulated_tests import Tests
     from materials import params
     from yade_scripts.cases import ROOT
-    from yade_scripts.determine import Tests, final_stage, load_config
     cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
     stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
     tests = Tests(stage, fine, fine_loading, tmp_path)
@@ -414,7 +418,7 @@ def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
 def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
     """The iterations table has a chance_to_meet column: the product of a screened check's chances
     (0.27 x 0.56 x 0.81 = 0.122), '-' for a check that ran all its seeds without a screening."""
-    from postprocess.determination_report import write_report
+    from inverse.pages.determination import write_report
     sim = {"peak_tau": 4.15, "mu": 0.55, "ft": 2.12}
     fac = dict(zip(det.PARAMETERS, [1.4, 0.5, 1.4]))
     checks = [{"iteration": 1, "factors": fac, "simulated": sim, "seeds": 4, "screened_out": ["peak_tau"],
@@ -440,7 +444,7 @@ def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
 
 
 def test_report_says_which_parameter_a_target_out_of_reach_leaves_undetermined(tmp_path):
-    from postprocess.determination_report import write_report
+    from inverse.pages.determination import write_report
     sim = {"peak_tau": 5.4, "mu": 0.75, "ft": 2.56}
     s = {"record": "r", "verdict": "unreachable within the bounds [0.05, 5.0]: mu (friction held ...)", "runs": 3,
          "wall_s": 10.0, "specimen": {"radius_mm": 5.0, "seeds": [1, 2, 3, 4], "lateral_stress": [2.0],
@@ -459,9 +463,10 @@ def test_report_says_which_parameter_a_target_out_of_reach_leaves_undetermined(t
 def test_a_tension_case_is_named_by_its_block_and_stays_one_under_an_effect(tmp_path):
     """The tension test's block is part of its case's hash: a config with another block runs its own
     tension tests instead of reusing the first block's. An effect on it gives a tension case again."""
+    from inverse.runs.determination_config import load_config
+    from inverse.runs.simulated_tests import Tests, with_effect
     from materials import params
     from yade_scripts.cases import ROOT
-    from yade_scripts.determine import Tests, load_config, with_effect
     cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
     mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
     tension = lambda c: [x for x in Tests(c, spec, loading, tmp_path).cases(mat) if x.get("test") == "tension"]  # noqa: E731

@@ -3,15 +3,18 @@ feature tables built so that the right answer is known."""
 import json
 
 import numpy as np
-
-from yade_scripts.cases import ROOT
 import pytest
 
+from inverse.numbers import attribution as at
+from inverse.numbers import emulation as em
+from inverse.numbers import gaps as gp
+from inverse.numbers import signatures as sg
+from inverse.numbers import verdicts as vd
+from inverse.runs import effects
 from materials.errors import ConfigError
-from postprocess import diagnosis as dg
 from postprocess.experiments import load_record, paper_records
 from postprocess.features import FEATURES
-from yade_scripts import effects
+from yade_scripts.cases import ROOT
 
 
 def test_paper_records_carry_table2_values():
@@ -120,9 +123,9 @@ def _synthetic_library(rng, n_seeds=4):
     draw = lambda m: [dict(zip(feats, m + sd * rng.standard_normal(4))) for _ in range(n_seeds)]  # noqa: E731
     base_rows = draw(base)
     sens = {(e, u): draw(base + u * s) for e, s in slopes.items() for u in (0.5, 1.0)}
-    mean, _ = dg.mean_sd(base_rows, feats)
-    sdp = dg.pooled_sd([base_rows] + list(sens.values()), feats)
-    sigs = {e: dg.signature([0, 0.5, 1.0], [mean] + [dg.mean_sd(sens[(e, u)], feats)[0] for u in (0.5, 1.0)])
+    mean, _ = gp.mean_sd(base_rows, feats)
+    sdp = gp.pooled_sd([base_rows] + list(sens.values()), feats)
+    sigs = {e: sg.signature([0, 0.5, 1.0], [mean] + [gp.mean_sd(sens[(e, u)], feats)[0] for u in (0.5, 1.0)])
             for e in slopes}
     return feats, base, slopes, sd, mean, sdp, sigs
 
@@ -131,7 +134,7 @@ def test_diagnosis_finds_the_effect_and_its_magnitude():
     rng = np.random.default_rng(5)
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
     x = base + 0.7 * slopes["e3"] + sd * rng.standard_normal(4)
-    d = dg.decide(x, dg.scatter(mean, sdp, np.zeros(4)), mean, sigs)
+    d = vd.decide(x, gp.scatter(mean, sdp, np.zeros(4)), mean, sigs)
     assert d["verdict"] == "attributed" and d["effect"] == "e3"   # e1 shares the first feature's shift
     assert d["magnitude"] == pytest.approx(0.7, abs=0.15)
 
@@ -141,17 +144,17 @@ def test_the_magnitude_interval_is_the_profile_likelihoods():
     the Student-t loss (nu + 1) log(1 + (10 d)^2 / nu) reaches the chi-square(1) 95 % quantile at
     |d| = sqrt(nu (exp(3.841 / (nu + 1)) - 1)) / 10 (0.220 for nu = 3); at the range's end it stops at 1."""
     from scipy import stats
-    sig = dg.signature([0.0, 1.0], [[0.0], [10.0]])
+    sig = sg.signature([0.0, 1.0], [[0.0], [10.0]])
     s = np.array([1.0])
-    d = np.sqrt(dg.NU_T * np.expm1(stats.chi2.isf(0.05, 1) / (dg.NU_T + 1.0))) / 10.0
-    lo, hi = dg.magnitude_interval(np.array([5.0]), s, sig, 0.5, grid=1001)
+    d = np.sqrt(at.NU_T * np.expm1(stats.chi2.isf(0.05, 1) / (at.NU_T + 1.0))) / 10.0
+    lo, hi = at.magnitude_interval(np.array([5.0]), s, sig, 0.5, grid=1001)
     assert lo == pytest.approx(0.5 - d, abs=1e-3) and hi == pytest.approx(0.5 + d, abs=1e-3)
-    lo, hi = dg.magnitude_interval(np.array([9.5]), s, sig, 0.95, grid=1001)
+    lo, hi = at.magnitude_interval(np.array([9.5]), s, sig, 0.95, grid=1001)
     assert lo == pytest.approx(0.95 - d, abs=1e-3) and hi == 1.0
     # on the default grid (steps of 0.01) too, where the interval is about one step wide: its ends
     # are found between the grid points, not rounded in to them
-    steep = dg.signature([0.0, 1.0], [[0.0], [200.0]])
-    lo, hi = dg.magnitude_interval(np.array([110.6]), s, steep, 0.553)
+    steep = sg.signature([0.0, 1.0], [[0.0], [200.0]])
+    lo, hi = at.magnitude_interval(np.array([110.6]), s, steep, 0.553)
     assert lo == pytest.approx(0.553 - d / 20, abs=1e-6) and hi == pytest.approx(0.553 + d / 20, abs=1e-6)
 
 
@@ -162,7 +165,7 @@ def test_a_regime_the_record_lacks_carries_no_information():
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
     x = base + 0.7 * slopes["e3"] + sd * rng.standard_normal(4)
     x[3] = np.nan
-    d = dg.decide(x, dg.scatter(mean, sdp, np.zeros(4)), mean, sigs)
+    d = vd.decide(x, gp.scatter(mean, sdp, np.zeros(4)), mean, sigs)
     assert d["verdict"] == "attributed" and d["effect"] == "e3" and d["magnitude"] == pytest.approx(0.7, abs=0.15)
     assert np.isfinite(d["nll_baseline"]) and all(np.isfinite(r["nll"]) for r in d["ranking"])
 
@@ -170,28 +173,28 @@ def test_a_regime_the_record_lacks_carries_no_information():
 def test_no_gap_and_unexplained_are_not_attributed():
     rng = np.random.default_rng(6)
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
-    s = dg.scatter(mean, sdp, np.zeros(4))
-    null = dg.decide(base + sd * rng.standard_normal(4), s, mean, sigs)
+    s = gp.scatter(mean, sdp, np.zeros(4))
+    null = vd.decide(base + sd * rng.standard_normal(4), s, mean, sigs)
     assert null["verdict"] == "no gap" and null["effect"] is None
-    odd = dg.decide(base + np.array([0.0, -1.0, -0.5, 1.0]), s, mean, sigs)   # no effect moves b down
+    odd = vd.decide(base + np.array([0.0, -1.0, -0.5, 1.0]), s, mean, sigs)   # no effect moves b down
     assert odd["verdict"] == "unexplained"
 
 
 def test_gap_inside_scatter_is_no_gap():
-    rows = dg.gap_table({"a": 10.1, "b": 7.0}, {"a": 0.0, "b": 0.0}, np.array([10.0, 5.0]), np.array([0.1, 0.1]), ["a", "b"])
+    rows = gp.gap_table({"a": 10.1, "b": 7.0}, {"a": 0.0, "b": 0.0}, np.array([10.0, 5.0]), np.array([0.1, 0.1]), ["a", "b"])
     assert [r["verdict"] for r in rows] == ["no gap", "gap"]
     # shrink counts the gap beyond scatter (E z^2 = 1) on the features with a gap: by hand,
     # before sqrt(16 - 1), after sqrt(4 - 1); the scatter-included ratio is 1 - 2 / 4
-    assert dg.shrink_squared(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - np.sqrt(3 / 15))
-    assert dg.shrink_raw(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(0.5)
+    assert at.shrink_squared(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - np.sqrt(3 / 15))
+    assert at.shrink_raw(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(0.5)
     # the verdict's loss: (NU_T + 1) log(1 + z^2 / NU_T) beyond its value at |z| = 1, by hand
     loss = lambda z: 4 * np.log(1 + z * z / 3) - 4 * np.log(1 + 1 / 3)  # noqa: E731
-    assert dg.NU_T == 3.0
-    assert dg.shrink(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - loss(2.0) / loss(4.0))
-    assert dg.shrink(np.array([4.0]), np.array([0.8])) == pytest.approx(1.0)   # inside scatter: all of it closed
+    assert at.NU_T == 3.0
+    assert at.shrink(np.array([4.0, 0.5]), np.array([2.0, 3.0])) == pytest.approx(1 - loss(2.0) / loss(4.0))
+    assert at.shrink(np.array([4.0]), np.array([0.8])) == pytest.approx(1.0)   # inside scatter: all of it closed
     # one jumped feature left open: the t-loss still credits the three that closed
     before, after = np.array([6.0, 6.0, 6.0, 6.0]), np.array([0.5, 0.5, 0.5, 9.0])
-    assert dg.shrink(before, after) > 0.5 > dg.shrink_squared(before, after)
+    assert at.shrink(before, after) > 0.5 > at.shrink_squared(before, after)
 
 
 def _folds(rng, n_folds=6):
@@ -207,30 +210,30 @@ def _folds(rng, n_folds=6):
 
 def test_calibrated_limits_separate_null_from_true_effects():
     rng = np.random.default_rng(8)
-    lim = dg.calibrate(_folds(rng), np.zeros(4), rng)
-    ref = dg.default_limits(4, 3)
+    lim = vd.calibrate(_folds(rng), np.zeros(4), rng)
+    ref = vd.default_limits(4, 3)
     assert lim["lr"] >= ref["lr"] and lim["nll_baseline"] >= ref["nll_baseline"]   # never below the chi-square ones
     assert lim["loo_top1"] > 0.8           # distinct signatures 10-60 sd apart: the rule finds them
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
-    s = dg.scatter(mean, sdp, np.zeros(4))
-    d = dg.decide(base + 0.8 * slopes["e2"] + sd * rng.standard_normal(4), s, mean, sigs, lim)
+    s = gp.scatter(mean, sdp, np.zeros(4))
+    d = vd.decide(base + 0.8 * slopes["e2"] + sd * rng.standard_normal(4), s, mean, sigs, lim)
     assert d["effect"] == "e2" and d["limits"]["source"] == "leave-one-seed-out"
-    nulls = [dg.decide(base + sd * rng.standard_normal(4), s, mean, sigs, lim)["verdict"] for _ in range(20)]
+    nulls = [vd.decide(base + sd * rng.standard_normal(4), s, mean, sigs, lim)["verdict"] for _ in range(20)]
     assert nulls.count("attributed") <= 1
 
 
 def test_revealable_from_is_the_magnitude_where_a_regime_leaves_its_limit():
     base, s = np.array([1.0, 1.0]), np.array([0.1, 0.1])
-    sig = dg.signature([0.0, 1.0], [base, base + np.array([2.0, 0.0])])   # feature a moves 20 sd at u = 1
-    lim = dg.default_limits(2, 1)
+    sig = sg.signature([0.0, 1.0], [base, base + np.array([2.0, 0.0])])   # feature a moves 20 sd at u = 1
+    lim = vd.default_limits(2, 1)
     # z = 20 u passes the per-regime limit (Sidak, 2 regimes) before the joint one: at u = z_feature / 20
-    u = dg.revealable_from(sig, base, s, lim)
+    u = vd.revealable_from(sig, base, s, lim)
     assert u == pytest.approx(lim["z_feature"] / 20, abs=0.021)
-    assert dg.revealable_from(sig, base, s, {**lim, "z_feature": 50.0, "nll_baseline": 1e3}) is None
+    assert vd.revealable_from(sig, base, s, {**lim, "z_feature": 50.0, "nll_baseline": 1e3}) is None
 
 
 def test_blind_record_round_trip_carries_no_answer(tmp_path):
-    from yade_scripts.diagnosis_blind import write_blind_record
+    from inverse.runs.blind import write_blind_record
     ans = {"name": "blind-7-00", "kind": "library", "effect": "eccentricity", "magnitude": 0.6, "seed": 123456,
            "noise_rel": 0.02, "noise_seed": 99}
     feats = {"peak_tau": 4.0, "bending_first": 1.0, "band_angle": float("nan")}
@@ -246,7 +249,7 @@ def test_blind_record_round_trip_carries_no_answer(tmp_path):
 def test_a_feature_not_measured_leaves_the_others_noise_as_it_was(tmp_path):
     """The same truth with its band angle measured or not (a run without a band): the features after
     it get the same noisy values, so a record's targets do not move when a regime goes missing."""
-    from yade_scripts.diagnosis_blind import write_blind_record
+    from inverse.runs.blind import write_blind_record
     ans = {"name": "blind-7-01", "noise_rel": 0.02, "noise_seed": 7}
     with_band = {"band_angle": -3.0, "peak_tau": 4.0, "ft": 2.5}
     a = load_record(write_blind_record(tmp_path / "a", with_band, ans, "wc0.6-test", 0.0))
@@ -258,8 +261,8 @@ def test_a_feature_not_measured_leaves_the_others_noise_as_it_was(tmp_path):
 def test_a_regime_some_specimens_lack_is_the_mean_of_fewer_and_scatters_as_such(tmp_path):
     """A record of 3 specimens whose band formed in 1 (16-03): the record says so for that regime,
     and its scatter there is one specimen's, sqrt(3) that of a regime all 3 have."""
-    from yade_scripts.diagnosis_blind import write_blind_record
-    from yade_scripts.diagnosis_library import specimens_of
+    from inverse.runs.blind import write_blind_record
+    from inverse.runs.library import specimens_of
     ans = {"name": "blind-7-02", "noise_rel": 0.02, "noise_seed": 7}
     r = load_record(write_blind_record(tmp_path, {"band_offset": -1.0, "onset_tau": 3.0}, ans, "wc0.6-test", 0.0,
                                        specimens=3, specimens_of={"band_offset": 1}))
@@ -267,14 +270,14 @@ def test_a_regime_some_specimens_lack_is_the_mean_of_fewer_and_scatters_as_such(
     feats = ["band_offset", "onset_tau"]
     n = specimens_of(r, feats)
     assert n.tolist() == [1.0, 3.0] and specimens_of(r) == 3
-    s = dg.scatter(np.array([-1.0, 3.0]), np.array([0.5, 0.5]), [0.0, 0.0], n)
+    s = gp.scatter(np.array([-1.0, 3.0]), np.array([0.5, 0.5]), [0.0, 0.0], n)
     assert s[0] / s[1] == pytest.approx(np.sqrt(3))
-    g = dg.of_record({"e": dg.signature([0.0, 1.0], [[-1.0, 3.0], [0.0, 4.0]], [[0.3, 0.3], [0.3, 0.3]])}, n)["e"]
+    g = sg.of_record({"e": sg.signature([0.0, 1.0], [[-1.0, 3.0], [0.0, 4.0]], [[0.3, 0.3], [0.3, 0.3]])}, n)["e"]
     assert g(1.0)[1] == pytest.approx([0.3, 0.3 / np.sqrt(3)])
 
 
 def test_score_counts_every_way_to_be_wrong():
-    from postprocess.diagnosis_scores import score
+    from inverse.numbers.blind_scores import score
     key = [{"name": "a", "kind": "library", "effect": "e1", "magnitude": 0.5, "revealable": True},
            {"name": "b", "kind": "library", "effect": "e2", "magnitude": 0.8, "revealable": True},
            {"name": "b2", "kind": "library", "effect": "e2", "magnitude": 0.1, "revealable": False},
@@ -313,36 +316,36 @@ def _signatures(n):
 def test_a_gap_in_one_regime_is_a_gap_and_is_named():
     n = 6
     s, base = np.ones(n), np.zeros(n)
-    lim = dg.default_limits(n, 2)
+    lim = vd.default_limits(n, 2)
     x = np.zeros(n)
     x[2] = lim["z_feature"] + 0.5          # one regime beyond its family-wise limit, the others exact
-    d = dg.decide(x, s, base, _signatures(n), lim, [f"f{j}" for j in range(n)])
+    d = vd.decide(x, s, base, _signatures(n), lim, [f"f{j}" for j in range(n)])
     assert d["verdict"] == "unexplained" and d["gaps"] == ["f2"]     # no effect moves feature 2
     x[2] = lim["z_feature"] - 0.5
-    assert dg.decide(x, s, base, _signatures(n), lim)["verdict"] == "no gap"
+    assert vd.decide(x, s, base, _signatures(n), lim)["verdict"] == "no gap"
 
 
 def test_an_effect_is_attributed_only_if_it_brings_every_regime_back():
     n = 6
     s, base, sigs = np.ones(n), np.zeros(n), _signatures(n)
-    lim = dg.default_limits(n, 2)
+    lim = vd.default_limits(n, 2)
     x = np.zeros(n)
     x[0] = 4.0                              # effect a at u = 0.8
-    d = dg.decide(x, s, base, sigs, lim)
+    d = vd.decide(x, s, base, sigs, lim)
     assert d["verdict"] == "attributed" and d["effect"] == "a" and d["magnitude"] == pytest.approx(0.8, abs=0.01)
     x[3] = lim["z_feature"] + 1.0           # and a regime neither effect moves
-    d = dg.decide(x, s, base, sigs, lim)
+    d = vd.decide(x, s, base, sigs, lim)
     assert d["verdict"] == "unexplained" and set(d["gaps"]) == {"f0", "f3"}
-    assert not dg.revealable(np.zeros(n), s, base, lim) and dg.revealable(x, s, base, lim)
+    assert not vd.revealable(np.zeros(n), s, base, lim) and vd.revealable(x, s, base, lim)
 
 
 def test_sidak_limit_grows_with_the_number_of_regimes():
-    assert dg.sidak_z(1) == pytest.approx(2.5758, abs=1e-3)          # two-sided 1 %
-    assert dg.sidak_z(10) > dg.sidak_z(5) > dg.sidak_z(1)
+    assert vd.sidak_z(1) == pytest.approx(2.5758, abs=1e-3)          # two-sided 1 %
+    assert vd.sidak_z(10) > vd.sidak_z(5) > vd.sidak_z(1)
 
 
 def test_library_folds_hold_each_seed_out_of_its_own_model():
-    from yade_scripts.diagnosis_library import Library
+    from inverse.runs.library import Library
     rng = np.random.default_rng(3)
     lib = Library.__new__(Library)
     lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
@@ -363,7 +366,7 @@ def test_a_held_out_run_that_lacks_a_regime_reads_as_the_mean_it_is_compared_wit
     """Seed 2's effect run has no band (NaN in b): in its fold it reads as the effect's own mean there
     (b shifted by +4 from the baseline's 0), not the baseline's, which would put the whole effect into
     a residual; its no-effect run lacking a: the baseline's mean."""
-    from yade_scripts.diagnosis_library import Library
+    from inverse.runs.library import Library
     lib = Library.__new__(Library)
     lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
     lib.names = ["e1"]
@@ -381,7 +384,7 @@ def test_limits_for_a_record_of_several_specimens_come_from_real_means_of_held_o
     """Records of 3 specimens: every set of 3 of the 5 baseline seeds that leaves a paired seed for the
     signatures (9 of 10) is held out of its model and their mean is a no-effect pseudo-record; a crack sequence of 0 / 1 keeps its own steps
     (means 1/3, 2/3, 1), which a scaled single run would not. One specimen: leave-one-seed-out as before."""
-    from yade_scripts.diagnosis_library import Library
+    from inverse.runs.library import Library
     lib = Library.__new__(Library)
     lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
     lib.names = ["e1"]
@@ -400,7 +403,8 @@ def test_limits_for_a_record_of_several_specimens_come_from_real_means_of_held_o
 
 def test_blind_draws_cover_every_effect_over_its_whole_range():
     from types import SimpleNamespace
-    from yade_scripts.diagnosis_blind import draw_experiments
+
+    from inverse.runs.blind import draw_experiments
     lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"out_of_library": {"x": {}, "y": {}}},
                           with_effect=lambda e, u, seed, series: {"effect": e, "u": u, "seed": seed})
     cfg = {"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]}
@@ -420,7 +424,7 @@ def test_blind_draws_cover_every_effect_over_its_whole_range():
 
 
 def test_blind_crack_sequence_is_misread_at_its_stated_noise(tmp_path):
-    from yade_scripts.diagnosis_blind import CRACK_SEQUENCE_NOISE, write_blind_record
+    from inverse.runs.blind import CRACK_SEQUENCE_NOISE, write_blind_record
     flips = 0
     for k in range(400):
         ans = {"name": f"b{k}", "noise_rel": 0.02, "noise_seed": k}
@@ -433,7 +437,7 @@ def test_blind_crack_sequence_is_misread_at_its_stated_noise(tmp_path):
 def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
     (a range beyond a field's limits once failed 8 runs after the library had started)."""
-    from yade_scripts import diagnosis_library as diagnose
+    from inverse.runs import library as diagnose
     from yade_scripts.cases import check_case
     fields = diagnose.PAPER_SCHEMA if cfg_name == "diagnosis.json" else diagnose.VALIDATION_SCHEMA
     cfg, (spec, loading) = diagnose.load_config(ROOT / "configs" / cfg_name, fields)
@@ -447,7 +451,7 @@ def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
 def test_combined_z_is_stouffers_over_the_features_all_records_have():
     recs = [{"gap_table": [{"feature": "peak_tau", "z": 2.6}, {"feature": "bending_first", "z": 1.9}]},
             {"gap_table": [{"feature": "peak_tau", "z": 1.8}, {"feature": "band_angle", "z": 5.0}]}]
-    c = dg.combined_z(recs)
+    c = gp.combined_z(recs)
     assert [r["feature"] for r in c] == ["peak_tau"]
     assert c[0]["z"] == pytest.approx(4.4 / np.sqrt(2)) and c[0]["verdict"] == "gap"
 
@@ -457,7 +461,7 @@ def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, 
     """The paper record's crack sequence (bending first, noise 0.3) is not a feature of the reduced
     diagnosis; at full size 4 runs that all bend first leave no gap, 4 that never do leave one
     (|z| 3.3 over the Sidak limit for one regime), named and unexplained: no library runs there."""
-    from yade_scripts import diagnosis_library as dl
+    from inverse.runs import library as dl
     cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis.json", dl.PAPER_SCHEMA)
     assert "bending_first" not in cfg["features"]
     ran = []
@@ -474,22 +478,22 @@ def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, 
 def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_cannot():
     # by hand: seed sd 0.4 of one specimen, mean of 4 -> 0.2, with noise 0.3: sqrt(0.04 + 0.09);
     # against a model mean of 16 seeds (0.1) too: sqrt(0.04 + 0.01 + 0.09)
-    assert dg.scatter(np.array([10.0]), np.array([0.4]), [0.3], specimens=4)[0] == pytest.approx(np.sqrt(0.13))
-    assert dg.scatter(np.array([10.0]), np.array([0.4]), [0.3], 4, model_runs=16)[0] == pytest.approx(np.sqrt(0.14))
+    assert gp.scatter(np.array([10.0]), np.array([0.4]), [0.3], specimens=4)[0] == pytest.approx(np.sqrt(0.13))
+    assert gp.scatter(np.array([10.0]), np.array([0.4]), [0.3], 4, model_runs=16)[0] == pytest.approx(np.sqrt(0.14))
     rng = np.random.default_rng(11)
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng, n_seeds=16)
     folds = _folds(rng)
     # the folds' means are of 3 seeds, the model's of 16: their error is part of the scatter
-    one, nine = (dg.calibrate(folds, np.zeros(4), np.random.default_rng(0), specimens=n, model_runs=3) for n in (1, 9))
-    s1, s9 = (dg.scatter(mean, sdp, np.zeros(4), n, model_runs=16) for n in (1, 9))
+    one, nine = (vd.calibrate(folds, np.zeros(4), np.random.default_rng(0), specimens=n, model_runs=3) for n in (1, 9))
+    s1, s9 = (gp.scatter(mean, sdp, np.zeros(4), n, model_runs=16) for n in (1, 9))
     # e2 at u = 0.06 moves b by 0.12: 2.3 of one specimen's scatter, below the family-wise limit (3.0);
     # 5.8 of the scatter of a mean of nine
     x = base + 0.06 * slopes["e2"] + sd * rng.standard_normal((9, 4))
-    assert dg.decide(x[0], s1, mean, sigs, one)["verdict"] == "no gap"
-    d = dg.decide(x.mean(0), s9, mean, sigs, nine)
+    assert vd.decide(x[0], s1, mean, sigs, one)["verdict"] == "no gap"
+    d = vd.decide(x.mean(0), s9, mean, sigs, nine)
     assert d["verdict"] == "attributed" and d["effect"] == "e2" and d["gaps"] == ["f1"]
     # and the mean of nine no-effect specimens stays inside the limits calibrated for nine
-    nulls = [dg.decide((base + sd * rng.standard_normal((9, 4))).mean(0), s9, mean, sigs, nine)["verdict"]
+    nulls = [vd.decide((base + sd * rng.standard_normal((9, 4))).mean(0), s9, mean, sigs, nine)["verdict"]
              for _ in range(50)]
     assert nulls.count("no gap") >= 48
 
@@ -497,9 +501,9 @@ def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_c
 def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones():
     rng = np.random.default_rng(12)
     feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
-    s = dg.scatter(mean, sdp, np.zeros(4))
-    lim = dg.default_limits(4, 3)
-    out = dg.emulated_verdicts(sigs, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
+    s = gp.scatter(mean, sdp, np.zeros(4))
+    lim = vd.default_limits(4, 3)
+    out = em.emulated_verdicts(sigs, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     # signatures 10-60 sd apart at u = 1: nearly every record shows, and the rule names its effect
     assert out["revealable"] >= 100 and out["top1"] > 0.9 and out["null_attributed"] <= 2
     # and one left out of the library is not blamed on the others, so far from it: 'unexplained'
@@ -510,12 +514,12 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     json.dumps(out)   # written as it is to power_at_base_set.json: plain numbers only
     # two effects with one signature cannot be told apart: about half of their records go to the other
     twins = {"e1": sigs["e1"], "e1_twin": sigs["e1"]}
-    t = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
+    t = em.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40)
     assert 0.3 < t["top1"] < 0.7 and 0.3 < t["top1_ceiling"] < 0.7   # no rule can do better than a coin
     assert t["withheld_unexplained"] < 0.1   # its twin fits a withheld one's records exactly: no data can tell
     # ... unless the factors each one needs tell them: a prior that costs the wrong twin 10 at every u
     told = lambda e, u: {k: (lambda v: 0.0) if k == e else (lambda v: 10.0) for k in twins}  # noqa: E731
-    p = dg.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40, prior=told)
+    p = em.emulated_verdicts(twins, mean, s, np.zeros(4), lim, feats, np.random.default_rng(0), draws=40, prior=told)
     assert p["top1"] > 0.95 and p["top1_ceiling"] > 0.95 and p["revealable"] == t["revealable"]
 
 
@@ -526,15 +530,15 @@ def test_the_most_probable_effect_errs_as_the_closed_form_for_two_known_means_an
     emulated records does not beat the ceiling it reports."""
     from scipy import stats
     base, s = np.zeros(2), np.ones(2)
-    shift = lambda v: dg.signature([0.0, 1e-6, 1.0], [base, base + v, base + v])  # noqa: E731
+    shift = lambda v: sg.signature([0.0, 1e-6, 1.0], [base, base + v, base + v])  # noqa: E731
     rng = np.random.default_rng(3)
     for d in (1.0, 2.0, 4.0):
         sigs = {"e1": shift(np.array([10.0, 0.0])), "e2": shift(np.array([10.0, d]))}
-        laws = dg.effect_laws(sigs, s, np.zeros(2))
-        right = [dg.most_probable_effect(sigs[e](1.0)[0] + rng.standard_normal(2), laws) == e
+        laws = em.effect_laws(sigs, s, np.zeros(2))
+        right = [em.most_probable_effect(sigs[e](1.0)[0] + rng.standard_normal(2), laws) == e
                  for e in ("e1", "e2") for _ in range(1500)]
         assert np.mean(right) == pytest.approx(stats.norm.cdf(d / 2), abs=0.03)   # 3 binomial se of 3000
-    out = dg.emulated_verdicts(sigs, base, s, np.zeros(2), dg.default_limits(2, 2), ["f0", "f1"],
+    out = em.emulated_verdicts(sigs, base, s, np.zeros(2), vd.default_limits(2, 2), ["f0", "f1"],
                                np.random.default_rng(3), draws=60)
     assert out["revealable"] == 120 and out["top1"] <= out["top1_ceiling"] + 0.03
     assert out["top1_ceiling"] == pytest.approx(stats.norm.cdf(2.0), abs=0.05)   # the last pair, d = 4
@@ -544,7 +548,7 @@ def test_a_run_on_several_specimens_takes_each_regime_from_the_specimen_that_com
     """further_specimens: one run is a case per specimen (the main one's fields, then the further
     overrides on top), an effect moves each, and its regimes merge: the further specimen's for the
     regimes it compares, the main one's for the rest."""
-    from yade_scripts import diagnosis_library as dl
+    from inverse.runs import library as dl
     cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA)
     cfg = {**cfg, "further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["residual", "band_angle"]}]}
     lib = dl.Library(cfg, {**spec, "lateral_stress": 2.0}, loading, "wc0.6-test", ROOT / "nowhere")
@@ -565,7 +569,7 @@ def test_a_labelled_specimen_compares_its_own_regimes_under_its_own_load(monkeyp
     """A further specimen with a label (the friction series' lateral-stress specimen) names its regimes
     feature@label, so it compares a feature the main specimen compares too, each from its own case;
     an effect on the lateral stress (confinement) shifts both loads."""
-    from yade_scripts import diagnosis_library as dl
+    from inverse.runs import library as dl
     cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA,
                                           ({"further_specimens": [{"label": "sn2", "specimen_overrides": {"lateral_stress": 2.0},
                                                                    "features": ["onset_tau", "outside_fraction"]}]}, "test"))
@@ -578,10 +582,10 @@ def test_a_labelled_specimen_compares_its_own_regimes_under_its_own_load(monkeyp
     monkeypatch.setattr(dl, "features_of", lambda runs, case: {f: own[case["case_id"]] for f in FEATURES})
     merged = lib.features_of(run)
     assert merged["onset_tau"] == spec["lateral_stress"] + shift and merged["onset_tau@sn2"] == 2.0 + shift
-    from yade_scripts.diagnosis_blind import stated_noise
+    from inverse.runs.blind import stated_noise
     assert stated_noise("bending_first@sn2", 1.0, 0.02) == stated_noise("bending_first", 1.0, 0.02)
     assert stated_noise("onset_tau@sn2", 3.0, 0.02) == pytest.approx(0.06)
-    from yade_scripts.diagnosis_blind import write_blind_record   # a record states them as measured, and reads back
+    from inverse.runs.blind import write_blind_record  # a record states them as measured, and reads back
     p = write_blind_record(tmp_path, {"onset_tau": 2.0, "onset_tau@sn2": 3.0, "bending_first@sn2": 1.0},
                            {"name": "r", "noise_seed": 1, "noise_rel": 0.02}, "wc0.6-test", 0.0)
     rec = load_record(p)
@@ -593,7 +597,7 @@ def test_signature_check_judges_an_effects_change_against_the_regimes_level():
     """The reduced and full-size changes agree within one pooled sd or 5 % of the full-size level:
     a change of -10 against -10.4 (sd 0.2) on a level of 40 agrees, -10 against -14 does not; a
     regime the effect does not move (0 against 0.01 on a level of 1) agrees although its change is 0."""
-    from yade_scripts.signature_check import compare
+    from inverse.runs.signature_check import compare
     rows = lambda a, b: [{"a": x, "b": y} for x, y in zip(a, b)]  # noqa: E731  (per seed)
     red = rows([-10.2, -9.8, -10.0, -10.0], [0.0, 0.0, 0.0, 0.0])
     close = rows([-10.6, -10.2, -10.4, -10.4], [0.01, 0.01, 0.01, 0.01])
@@ -608,6 +612,7 @@ def test_stiffness_is_fitted_on_the_loading_branch_only():
     post-peak tail falls to 0.5, below 30 % of the peak again: the tail must not enter the fit (it once
     turned a plate stiffness of 36.8 into 7.4)."""
     import pandas as pd
+
     from postprocess.features import initial_stiffness, plate_stiffness
     d = np.linspace(0.0, 0.1, 51)                                 # mm, rising to the peak
     tail = np.linspace(0.11, 0.4, 30)
@@ -628,21 +633,21 @@ def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
     feats, n = ["a", "b", "c", "d"], 9
     base, seed_sd = np.array([10.0, 5.0, 1.0, 2.0]), np.array([0.1, 0.05, 0.02, 0.05])
     slope, spread = np.array([-3.0, 2.0, 0.0, 0.5]), 3.0 * seed_sd
-    sigs = {"wide": dg.signature([0.0, 1.0], [base, base + slope], [np.zeros(4), spread]),
-            "other": dg.signature([0.0, 1.0], [base, base + np.array([0.0, 2.0, 0.6, 0.0])], [np.zeros(4), seed_sd])}
-    s = dg.scatter(base, seed_sd, np.zeros(4), n)
+    sigs = {"wide": sg.signature([0.0, 1.0], [base, base + slope], [np.zeros(4), spread]),
+            "other": sg.signature([0.0, 1.0], [base, base + np.array([0.0, 2.0, 0.6, 0.0])], [np.zeros(4), seed_sd])}
+    s = gp.scatter(base, seed_sd, np.zeros(4), n)
     rng = np.random.default_rng(21)
     recs = [base + 0.8 * slope + (seed_sd * rng.standard_normal((n, 4)) + 0.8 * spread * rng.standard_normal((n, 4))).mean(0)
             for _ in range(300)]
-    z = np.array([dg.residual_z(x, s, dg.of_record(sigs, n)["wide"], 0.8) for x in recs])
+    z = np.array([vd.residual_z(x, s, sg.of_record(sigs, n)["wide"], 0.8) for x in recs])
     assert np.var(z) == pytest.approx(1.0, abs=0.12)   # 1200 residuals: se of the variance ~0.04
-    assert np.var([dg.residual_z(x, s, sigs["wide"], 0.8) for x in recs]) < 0.2
-    lim = dg.default_limits(4, 2)
-    named = [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["effect"] for x in recs[:100]]
+    assert np.var([vd.residual_z(x, s, sigs["wide"], 0.8) for x in recs]) < 0.2
+    lim = vd.default_limits(4, 2)
+    named = [vd.decide(x, s, base, sg.of_record(sigs, n), lim)["effect"] for x in recs[:100]]
     assert named.count("wide") >= 90
     off = [x + np.array([0.0, 0.0, 5.0, 0.0]) * seed_sd for x in recs[:100]]
-    assert [dg.decide(x, s, base, dg.of_record(sigs, n), lim)["verdict"] for x in off].count("unexplained") >= 90
-    assert [dg.decide(x, s, base, sigs, lim)["effect"] for x in off].count("wide") >= 90
+    assert [vd.decide(x, s, base, sg.of_record(sigs, n), lim)["verdict"] for x in off].count("unexplained") >= 90
+    assert [vd.decide(x, s, base, sigs, lim)["effect"] for x in off].count("wide") >= 90
 
 
 def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatter():
@@ -650,7 +655,7 @@ def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatt
     plane 0.70 against 0.75 with sd 0.01 differ (0.05 > max(pooled sd, 5 % of 0.75)); a softening 0.011
     +- 0.013 against 0.0043 +- 0.0003 agrees only because the pooled sd (0.0093) exceeds the difference
     (0.0067), and the table flags it with the sd ratio. The table states the lateral stress."""
-    from postprocess.resolution import markdown, summarize
+    from postprocess.resolution_summary import markdown, summarize
     runs = lambda cols: [{**{f: 1.0 for f in FEATURES}, **dict(zip(cols, v))} for v in zip(*cols.values())]  # noqa: E731
     full = runs({"peak_tau": [5.30, 5.35, 5.40, 5.35], "outside_fraction": [0.74, 0.75, 0.76, 0.75],
                  "softening_disp": [0.0040, 0.0045, 0.0041, 0.0046]})
@@ -669,7 +674,7 @@ def test_resolution_rule_by_hand_and_its_flag_on_an_agreement_through_wide_scatt
 def test_a_tension_resolution_study_compares_the_tension_regimes_only():
     """Runs of a direct tension test carry its two regimes: the table and the agreement cover those,
     and a stiffness 6 % above full size's (sd 0) differs while an onset within its sd agrees."""
-    from postprocess.resolution import markdown, summarize
+    from postprocess.resolution_summary import markdown, summarize
     full = [{"tension_onset": v, "tension_stiffness": 81.0} for v in (0.97, 0.99, 1.0, 0.98)]
     red = [{"tension_onset": v, "tension_stiffness": 86.0} for v in (0.96, 1.0, 0.99, 1.0)]
     s = summarize({5.0: red, 2.5: full}, {"material_set": "wc0.6-test", "seeds": [1, 2, 3, 4], "tolerance_rel": 0.05})
@@ -683,6 +688,7 @@ def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
     """Four concrete cracks before the peak at 10, 30, 40 and 80 mm above or below the shear part's
     middle (150 mm) give 40 mm; a crack after the peak, a separation and a steel break do not count."""
     import pandas as pd
+
     from postprocess.features import case_features
     spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
     (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
@@ -704,6 +710,7 @@ def test_a_band_needs_enough_shear_part_cracks_and_then_is_their_line(tmp_path):
     of 0.2 x (mean y - 150) = 1 mm; a crack outside the shear part does not count. With nine of
     them there is no band: both features are missing (NaN), not a vertical band on the plane (0)."""
     import pandas as pd
+
     from postprocess.features import BAND_MIN_CRACKS, case_features
     assert BAND_MIN_CRACKS == 10   # the hand computation below is for that count
     spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
@@ -729,6 +736,7 @@ def test_travel_ratio_interpolates_the_half_peak_travel(tmp_path):
     half the peak (2) is reached at 0.3333 um, between two history rows, so the ratio is 3 (2 for a
     linear rise), and the peak travel 1e-3 mm."""
     import pandas as pd
+
     from postprocess.features import case_features
     spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
     (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
@@ -746,6 +754,7 @@ def test_tension_regimes_by_hand(tmp_path):
     onset is the row before it, 2.2, over the peak 3. The stiffness is the slope below 30 % of the
     peak: 100 N/mm2 per mm. A brittle run, whose breaks all come with the crack, reads 1."""
     import pandas as pd
+
     from postprocess.features import case_features
     (tmp_path / "run.json").write_text(json.dumps({"test": "tension", "links": 2000, "case": {"specimen": {}}}))
     stress = np.array([0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 1.0])
@@ -765,7 +774,7 @@ def test_a_tension_specimen_of_the_library_is_a_tension_test_under_every_effect(
     """A further specimen with a 'tension' block: its case of each run is a direct tension test of that
     block (named by a hash with the block in it), an effect keeps it one, and it gives only its own
     regimes. Tension features on a shear specimen, or shear features on the block, are refused."""
-    from yade_scripts import diagnosis_library as dl
+    from inverse.runs import library as dl
     from yade_scripts.cases import tension_case
     block = {"width": 200.0, "height": 300.0}
     over = {"further_specimens": [{"specimen_overrides": {}, "tension": block, "features": ["tension_onset", "tension_stiffness"]}]}
@@ -800,10 +809,10 @@ def test_a_signature_is_read_in_the_magnitude_its_specimen_realizes():
     steps (floor(4u) / 4; 0.8 realizes 0.75) a feature is flat on each step and linear in the
     realized magnitude between the points; on one of half steps 0.5 and 0.8 are one geometry, read
     as their mean; a feature without a lattice stays linear in u."""
-    from yade_scripts.effects import Realized
+    from inverse.runs.effects import Realized
     quarter = Realized([0.25, 0.5, 0.75, 1.0], [0.0, 0.25, 0.5, 0.75, 1.0])
     halves = Realized([0.5, 1.0], [0.0, 0.5, 1.0])
-    sig = dg.signature([0.0, 0.5, 0.8, 1.0], [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0], [4.0, 4.0, 4.0]],
+    sig = sg.signature([0.0, 0.5, 0.8, 1.0], [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0], [4.0, 4.0, 4.0]],
                        realized=[quarter, halves, None])
     at = lambda u: sig(u)[0]
     assert at(0.3)[0] == pytest.approx(0.5)     # realized 0.25: halfway from 0 to 1
@@ -820,14 +829,14 @@ def test_a_known_gap_is_a_gap_whatever_its_z_and_explained_only_by_moving_it():
     """A feature at z -3.1, inside the limit 3.26 (15-04's friction slope): without known_gaps 'no
     gap'; with it a gap there, which the effect moving that feature explains (at u 3.1 / 4), not the
     one moving another feature, whose fit near u 0 leaves the gap where it was."""
-    sigs = {"moves_f1": dg.signature([0.0, 1.0], [[0.0, 0.0], [0.0, -4.0]]),
-            "moves_f0": dg.signature([0.0, 1.0], [[0.0, 0.0], [-4.0, 0.0]])}
+    sigs = {"moves_f1": sg.signature([0.0, 1.0], [[0.0, 0.0], [0.0, -4.0]]),
+            "moves_f0": sg.signature([0.0, 1.0], [[0.0, 0.0], [-4.0, 0.0]])}
     x, s, base = np.array([0.1, -3.1]), np.ones(2), np.zeros(2)
     limits = {"z_feature": 3.26, "nll_baseline": 28.9, "lr": 13.9, "chi2_explains": 20.6}   # 15-04's
-    assert dg.decide(x, s, base, sigs, limits, ["f0", "f1"])["verdict"] == "no gap"
-    d = dg.decide(x, s, base, sigs, limits, ["f0", "f1"], known_gaps=["f1"])
+    assert vd.decide(x, s, base, sigs, limits, ["f0", "f1"])["verdict"] == "no gap"
+    d = vd.decide(x, s, base, sigs, limits, ["f0", "f1"], known_gaps=["f1"])
     assert d["gaps"] == ["f1"] and d["verdict"] == "attributed" and d["effect"] == "moves_f1"
     assert d["magnitude"] == pytest.approx(3.1 / 4.0, abs=0.02)
     assert [h["explains"] for h in sorted(d["ranking"], key=lambda h: h["effect"])] == [False, True]
-    only_f0 = dg.decide(x, s, base, {"moves_f0": sigs["moves_f0"]}, limits, ["f0", "f1"], known_gaps=["f1"])
+    only_f0 = vd.decide(x, s, base, {"moves_f0": sigs["moves_f0"]}, limits, ["f0", "f1"], known_gaps=["f1"])
     assert only_f0["verdict"] == "unexplained"

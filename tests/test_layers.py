@@ -12,17 +12,34 @@ def modules(folder):
 
 
 def test_only_the_model_drives_yade():
-    outside = [str(p.relative_to(ROOT)) for folder in ("yade_scripts", "postprocess", "materials")
+    outside = [str(p.relative_to(ROOT)) for folder in ("yade_scripts", "postprocess", "materials", "inverse")
                for p in modules(folder) if "model" not in p.relative_to(ROOT).parts and YADE_IMPORT.search(p.read_text())]
     assert outside == []
     inside = [p.name for p in modules("yade_scripts/model") if YADE_IMPORT.search(p.read_text())]
     assert {"law.py", "scene.py", "shear_test.py"} <= set(inside)
 
 
-def test_postprocess_and_materials_never_import_the_runner():
+def test_postprocess_and_materials_never_import_the_runner_or_the_inverse_tools():
     bad = [str(p.relative_to(ROOT)) for folder in ("postprocess", "materials") for p in modules(folder)
-           if re.search(r"^\s*(from|import) yade_scripts", p.read_text(), re.M)]
+           if re.search(r"^\s*(from|import) (yade_scripts|inverse)\b", p.read_text(), re.M)]
     assert bad == []
+
+
+def test_the_runner_never_imports_the_inverse_tools():
+    bad = [str(p.relative_to(ROOT)) for p in modules("yade_scripts") if re.search(r"^\s*(from|import) inverse\b", p.read_text(), re.M)]
+    assert bad == []
+
+
+def test_the_inverse_numbers_are_pure():
+    """inverse/numbers: numpy, SciPy, the standard library, materials' errors and each other; no
+    runs, no result files, no YADE."""
+    allowed = ("numpy", "scipy", "itertools", "collections", "math", "materials.errors", "inverse.numbers")
+    found = {}
+    for p in modules("inverse/numbers"):
+        for a, b in re.findall(r"^\s*(?:from ([\w.]+) import|import ([\w.]+))", p.read_text(), re.M):
+            if not (a or b).startswith(allowed):
+                found.setdefault(p.name, []).append(a or b)
+    assert found == {}
 
 
 def test_the_reference_shares_only_table1_names_with_the_engine():
@@ -49,7 +66,7 @@ def test_no_validation_record_or_run_log_in_product_code_configs_or_the_model():
     """History goes into commit bodies and the validation log: no validation record id (seed-index,
     such as 14-02) or 'seeds 14-18' in the package's code, configs or MODEL.md."""
     pattern = re.compile(r"\b\d{1,2}-0\d\b(?!-)|\bseeds \d{1,2}-\d{1,2}\b")
-    files = [p for folder in ("materials", "yade_scripts", "postprocess", "configs") for p in (ROOT / folder).rglob("*")
+    files = [p for folder in ("materials", "yade_scripts", "postprocess", "inverse", "configs") for p in (ROOT / folder).rglob("*")
              if p.suffix in (".py", ".json", ".md") and "determined" not in p.parts and "experiments" not in p.parts]
     found = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files for m in pattern.finditer(p.read_text())]
     assert found == []

@@ -5,10 +5,11 @@ import json
 
 import pytest
 
+from inverse.runs import effects
+from inverse.runs import library as diagnose
 from materials import params, schema
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
-from yade_scripts import diagnosis_library as diagnose, effects
 from yade_scripts.cases import ROOT, resolve_study
 from yade_scripts.loading import SCHEMA as LOADING_SCHEMA
 from yade_scripts.specimen import SpecimenConfig
@@ -308,7 +309,7 @@ def test_study_command_gives_one_line_no_traceback(tmp_path, over):
     assert not (tmp_path / "results").exists()     # nothing written before the input was whole
 
 
-@pytest.mark.parametrize("args", [("yade_scripts.determine", "determine", "paper-wc0.6"),
+@pytest.mark.parametrize("args", [("inverse.determine", "determine", "paper-wc0.6"),
                                   ("yade_scripts.study", "configs/study-quick.json", "--no-report"),
                                   ("yade_scripts.resolution", "configs/resolution.json")])
 def test_a_results_folder_that_cannot_be_made_is_one_line(tmp_path, args):
@@ -349,7 +350,7 @@ CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
     ({"diagnosis_overrides": {"seed": [1, 2]}}, "seed"),
 ])
 def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
-    from yade_scripts.diagnosis_confounded import load_config
+    from inverse.runs.confounded import load_config
     p = tmp_path / "conf.json"
     p.write_text(json.dumps({**CONF, **over}))
     with pytest.raises(ConfigError) as e:
@@ -360,7 +361,7 @@ def test_bad_confounded_config_names_file_and_field(tmp_path, over, field):
 def test_a_confounded_validation_folder_resumes_only_with_its_own_configs(tmp_path):
     """A stopped validation resumes; the same seed with another config (here its noise) is refused,
     naming the config and the changed field, before any run, and the folder keeps its first configs."""
-    from yade_scripts.diagnosis_confounded import claim_folder
+    from inverse.runs.confounded import claim_folder
     configs = {"confounded": CONF, "determine": DET, "diagnosis": VALID}
     claim_folder(tmp_path, "conf.json", configs)
     claim_folder(tmp_path, "conf.json", json.loads(json.dumps(configs)))   # a resume
@@ -375,7 +376,7 @@ def test_determination_target_missing_or_not_positive_names_record_and_field(tmp
     """A record the determination cannot fit (a target absent, or a strength <= 0: it fits
     logarithms) stops before any run, naming the record and the field. A friction slope of 0 is a
     measurement, out of reach of the model (tests/test_determination.py)."""
-    from yade_scripts.determine import targets_of
+    from postprocess.experiments import targets_of
     rec = json.loads(json.dumps(RECORD))
     if value is None:
         rec["measured"].pop(field)
@@ -420,7 +421,7 @@ DET = json.loads((ROOT / "configs/determine.json").read_text())
 ])
 def test_bad_determination_config_names_file_and_field(tmp_path, over, field):
     """The refine stage's specimen is checked with the rest, before the coarse search runs."""
-    from yade_scripts.determine import load_config
+    from inverse.runs.determination_config import load_config
     p = tmp_path / "det.json"
     p.write_text(json.dumps({**DET, **over}))
     with pytest.raises(ConfigError) as e:
@@ -439,7 +440,7 @@ SIGCHECK = json.loads((ROOT / "configs/signature-check.json").read_text())
     ({"seeds": [11]}, "seeds"), ({"confounded": "configs/none.json"}, "confounded"), ({"tolerance": 0.05}, "tolerance"),
 ])
 def test_bad_signature_check_config_names_file_and_field(tmp_path, over, field):
-    from yade_scripts.signature_check import load_config
+    from inverse.runs.signature_check import load_config
     p = tmp_path / "sig.json"
     p.write_text(json.dumps({**SIGCHECK, **over}))
     with pytest.raises(ConfigError) as e:
@@ -486,8 +487,8 @@ def test_bad_stated_facts_stop_the_study_before_any_run(tmp_path, monkeypatch, w
     ("paper-wc0.6", "paper-wc0.9", "FROM"),    # not determined in this results folder, none shipped
 ])
 def test_bad_prediction_arguments_name_the_make_variable(tmp_path, monkeypatch, src, dst, field):
+    from inverse.runs.prediction import predict
     from postprocess import results_io
-    from yade_scripts.determine import predict
     monkeypatch.setenv("DEFA_RESULTS", str(tmp_path))
     monkeypatch.setattr(results_io, "SHIPPED", tmp_path / "no-shipped-determinations")
     with pytest.raises(ConfigError) as e:
@@ -589,7 +590,7 @@ def test_strength_cli_refuses_an_fc_past_its_range(fc):
 
 def test_a_users_record_is_diagnosed_by_path_and_a_bad_one_named(tmp_path):
     """make diagnose RECORDS=path/to/own.json: the record is read from its path before any run."""
-    from yade_scripts.diagnosis_library import PAPER_SCHEMA, load_config
+    from inverse.runs.library import PAPER_SCHEMA, load_config
     own = tmp_path / "own.json"
     own.write_text(json.dumps({**RECORD, "name": "own"}))
     cfg, _ = load_config(ROOT / "configs/diagnosis.json", PAPER_SCHEMA, ({"records": [str(own)]}, "RECORDS"))

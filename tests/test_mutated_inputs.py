@@ -8,10 +8,14 @@ from pathlib import Path
 
 import pytest
 
+from inverse.runs import confounded as conf
+from inverse.runs import determination_config as dcfg
+from inverse.runs import effects, signature_check
+from inverse.runs import library as dl
 from materials import numerics, params
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
-from yade_scripts import determine, diagnosis_confounded, diagnosis_library as dl, effects, resolution, signature_check
+from yade_scripts import resolution
 from yade_scripts.cases import ROOT, resolve_study
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import load_specimen
@@ -36,8 +40,8 @@ def _plain(f):
 
 LOADERS = {
     "configs/study.json": _plain(resolve_study), "configs/study-quick.json": _plain(resolve_study),
-    "configs/determine.json": _plain(determine.load_config),
-    "configs/confounded-validation.json": _plain(diagnosis_confounded.load_config),
+    "configs/determine.json": _plain(dcfg.load_config),
+    "configs/confounded-validation.json": _plain(conf.load_config),
     "configs/diagnosis.json": _plain(lambda p: dl.load_config(p, dl.PAPER_SCHEMA)),
     "configs/diagnosis-validation.json": _plain(lambda p: dl.load_config(p, dl.VALIDATION_SCHEMA)),
     "configs/resolution.json": _plain(resolution.load_config), "configs/resolution-sn2.json": _plain(resolution.load_config),

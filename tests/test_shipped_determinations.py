@@ -5,11 +5,11 @@ import json
 
 import pytest
 
+from inverse.runs.determination_config import determination_key, load_config
 from materials import params
 from postprocess.experiments import load_record
 from postprocess.results_io import SHIPPED
 from yade_scripts.cases import MODEL_VERSION, ROOT, full_size_radius
-from yade_scripts.determine import determination_key, load_config
 
 RECORDS = json.loads((ROOT / "configs/study.json").read_text())["determined_sets"]
 REFRESH = ("refresh them: make determine RECORD={r} for each record, make predict FROM=... TO=... both ways, "

@@ -43,7 +43,7 @@ def test_eccentricity_is_realized_in_steps_where_a_plate_edge_passes_a_disk_cent
     plates' four edges (inner and outer, load and support) crosses a centre of the row it bears on.
     Those crossings, from the lattice's positions, are the steps realized_magnitude finds; between
     them the realized magnitude is flat (5 mm: u 0.77 is u 0.75, u 0.875 is u 1)."""
-    from yade_scripts import effects
+    from inverse.runs import effects
     d = json.loads((ROOT / "configs" / "specimen.json").read_text())
     spec = {**{k: v for k, v in d.items() if not k.startswith("_")}, "radius": radius}
     g = _geometry(radius)

@@ -101,7 +101,7 @@ def test_table2_rows_from_hand_made_runs_and_summaries():
 
 
 def test_diagnosis_takes_the_set_determined_on_its_own_disks(results_dir):
-    from yade_scripts.diagnose import determined_set
+    from inverse.diagnose import determined_set
     d = results_dir / "determine" / "paper-wc0.6"
     d.mkdir(parents=True)
     assert determined_set("paper-wc0.6", 5.0) == d / "material.json" and not determined_set("paper-wc0.6", 5.0).exists()

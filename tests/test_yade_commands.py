@@ -8,12 +8,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-MODULES = sorted(set(re.findall(r"\$\(PY\) -m ((?:yade_scripts|postprocess|materials)[\w.]*)",
+MODULES = sorted(set(re.findall(r"\$\(PY\) -m ((?:yade_scripts|postprocess|materials|inverse)[\w.]*)",
                                 (ROOT / "Makefile").read_text())))
 
 
 def test_the_makefile_names_the_package_commands():
-    assert {"yade_scripts.study", "yade_scripts.model.calibrate", "yade_scripts.model.check_law"} <= set(MODULES)
+    assert {"yade_scripts.study", "yade_scripts.model.calibrate", "yade_scripts.model.check_law", "inverse.diagnose",
+            "inverse.determine"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("module", MODULES)

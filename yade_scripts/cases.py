@@ -6,8 +6,7 @@ from pathlib import Path
 from materials import mechanisms, numerics, params, schema
 from materials.errors import ConfigError
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, text
-from postprocess.determination import targets_of
-from postprocess.experiments import RECORDS, load_record
+from postprocess.experiments import RECORDS, load_record, targets_of
 from postprocess.results_io import determination_summary, results_root
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import MM, load_specimen
@@ -189,6 +188,7 @@ def case_command(argv, module, doc, run_one, done):
     no traceback."""
     import argparse
     import sys
+
     from yade_scripts.model.yadeenv import working_folder
     ap = argparse.ArgumentParser(prog=f"python3 -m {module}", description=doc)
     ap.add_argument("case", metavar="CASE.json", help="a fully resolved case (yade_scripts/cases.py)")

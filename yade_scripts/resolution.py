@@ -1,7 +1,7 @@
 """Resolution study: every regime feature (postprocess.features) per disk radius, mean and seed
 scatter, against the smallest radius (full size). A feature agrees with full size when its mean
 is within max(one pooled seed sd, tolerance_rel of full size); a reduced specimen may compare only
-the features that agree at its radius (postprocess.resolution).
+the features that agree at its radius (postprocess.resolution_summary).
 
   /usr/bin/python3 -m yade_scripts.resolution [configs/resolution.json]
 
@@ -14,7 +14,7 @@ from materials import params
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
-from postprocess.resolution import markdown, summarize
+from postprocess.resolution_summary import markdown, summarize
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config
 from yade_scripts.specimen import load_specimen
@@ -26,7 +26,7 @@ SCHEMA = {
     "material_set": text(),
     "radii": list_of(number(0.5, 20.0), 2, 8, distinct=True),           # mm; the smallest is full size
     "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
-    "tolerance_rel": number(0.0, 0.5),   # see postprocess.resolution
+    "tolerance_rel": number(0.0, 0.5),   # see postprocess.resolution_summary
     # a direct tension test of this block (width, height in mm) instead of the shear test: its own regimes
     "tension": optional(TENSION_BLOCK, None),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),

@@ -7,8 +7,8 @@ whose records were read under one version has shaped what came after it."""
 import csv
 from pathlib import Path
 
+from inverse import method_version as mv
 from materials.errors import ConfigError
-from postprocess import method_version as mv
 from postprocess.results_io import ROOT, write_atomic
 
 LOG = ROOT / "validation" / "log.csv"

@@ -10,17 +10,15 @@ specimen realizes a field only on its lattice (realized_magnitude)."""
 import copy
 import functools
 import json
-from pathlib import Path
 
 import numpy as np
 
 from materials import numerics, params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import map_of, number, obj, optional, safe_name, text
-from yade_scripts.cases import DEFAULT_BASE, check_case, read_base
+from yade_scripts.cases import DEFAULT_BASE, ROOT, check_case, read_base
 from yade_scripts.specimen import SpecimenGeometry, load_specimen
 
-ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "materials" / "effects.json"
 SECTIONS = ("specimen", "loading", "material")
 SCALES = ("linear", "log", "switch")   # switch: the alternative for any u > 0 (a packing needs its calibration)

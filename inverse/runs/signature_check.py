@@ -8,22 +8,22 @@ same seeds. A signature agrees when the two mean changes differ by at most the l
 pooled sd of the paired changes and tolerance_rel of the full-size baseline mean (the resolution
 study's rule, on the change instead of the level).
 
-  /usr/bin/python3 -m yade_scripts.signature_check [configs/signature-check.json]
+  /usr/bin/python3 -m inverse.runs.signature_check [configs/signature-check.json]
 
 Writes results/<name>/summary.json and summary.md. The full-size runs go to results/<name>/runs/,
 the reduced ones are the diagnosis library's (results/diagnosis-runs/); both reused by hash."""
 import argparse
 import sys
 
+from inverse.runs import confounded as conf
+from inverse.runs import effects
+from inverse.runs.library import Library, runs_root
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text
 from postprocess.features import FEATURES, feature_of
-from postprocess.resolution import agrees, feature_stats
+from postprocess.resolution_summary import agrees, feature_stats
 from postprocess.results_io import results_root, write_result
-from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, ROOT, read_config
-from yade_scripts import diagnosis_confounded
-from yade_scripts.diagnosis_library import Library, runs_root
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady
 
@@ -43,7 +43,7 @@ def load_config(path):
     cfg = check_fields(read_config(path, src), SCHEMA, src)
     if not (ROOT / cfg["confounded"]).is_file():
         raise ConfigError(src, "confounded", "the path of a confounded-validation config", cfg["confounded"])
-    _, _, (diag, (spec, loading)) = diagnosis_confounded.load_config(ROOT / cfg["confounded"])
+    _, _, (diag, (spec, loading)) = conf.load_config(ROOT / cfg["confounded"])
     names = effects.names(effects.library(), "effects")
     for j, e in enumerate(cfg["effects"]):
         if e["effect"] not in names:
@@ -101,7 +101,7 @@ def markdown(summary):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.signature_check", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python3 -m inverse.runs.signature_check", description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default="configs/signature-check.json")
     a = ap.parse_args(argv)
     try:

@@ -1,11 +1,12 @@
 """The determination's report page: targets against the simulated means, the determined
 parameters with their intervals, and the checks of each iteration (from summary.json only)."""
 import matplotlib
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from postprocess.determination import PARAMETERS, QUANTITIES, joint_chance  # noqa: E402
+from inverse.numbers.determination import PARAMETERS, QUANTITIES, joint_chance  # noqa: E402
 from postprocess.figures import savefig  # noqa: E402
 from postprocess.report import to_html  # noqa: E402
 from postprocess.report_tables import md_table  # noqa: E402

@@ -1,21 +1,22 @@
 """Blind validation of the diagnosis: synthetic records drawn from the simulator with a hidden
 effect (library, out-of-library or none), the answer key written after the records, the
-diagnosis run without it, and the scores (postprocess.diagnosis_scores)."""
+diagnosis run without it, and the scores (inverse.numbers.blind_scores)."""
 import json
 import time
 
 import numpy as np
 
+from inverse import method_version
+from inverse.numbers import gaps as gp
+from inverse.numbers import verdicts as vd
+from inverse.numbers.blind_scores import score, scores_markdown
+from inverse.runs import effects
+from inverse.runs.library import VALIDATION_SCHEMA, Library, diagnose_record, load_config, runs_root
 from materials.errors import ConfigError
-from postprocess import diagnosis as dg
-from postprocess import method_version
-from postprocess.diagnosis_scores import score, scores_markdown
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import feature_of
 from postprocess.results_io import results_root, write_atomic, write_json
-from yade_scripts import effects
 from yade_scripts.cases import ROOT, full_size_radius
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, Library, diagnose_record, load_config, runs_root
 
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
 
@@ -63,8 +64,8 @@ def revealable(answer, verdict, lib, true_features):
         m = sigs[answer["effect"]](answer["magnitude"])[0]
     else:
         m = np.array([true_features.get(f, np.nan) for f in feats], float)
-        m = dg.missing_as(m, mean)
-    return bool(dg.revealable(m, s, mean, verdict["limits"]))
+        m = gp.missing_as(m, mean)
+    return bool(vd.revealable(m, s, mean, verdict["limits"]))
 
 
 def write_blind_record(folder, features, answer, material_set, sigma_n, measured_extra=None, specimens=None, specimens_of=None):

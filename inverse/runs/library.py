@@ -1,22 +1,26 @@
 """The diagnosis' simulations: the effect library's baseline and sensitivity runs of one
 material set, the signatures they give, and one record diagnosed against them (the statistics
-are postprocess.diagnosis). Runs go through the study's sweep runner, reused by config hash."""
+are inverse.numbers). Runs go through the study's sweep runner, reused by config hash."""
 import itertools
 import json
 import warnings
 
 import numpy as np
 
+from inverse.numbers import attribution as at
+from inverse.numbers import gaps as gp
+from inverse.numbers import signatures as sg
+from inverse.numbers import verdicts as vd
+from inverse.runs import effects
 from materials import params
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
-from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.features import FEATURES, TENSION_FEATURES, case_features, feature_of, regime
 from postprocess.results_io import results_root
-from yade_scripts import effects
 from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, check_case, make_case, read_base, read_config
 from yade_scripts.study import run_sweep
+
 
 def runs_root():
     """Every library, synthetic and rerun case, reused by config hash."""
@@ -202,21 +206,21 @@ class Library:
         paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed not in exclude]
         base = [self.base_rows[i] for i in keep]
         sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
-        mean, _ = dg.mean_sd(base, features)
-        sd = dg.pooled_sd([base] + list(sens.values()), features)
-        b = dg.feature_matrix([self.base_rows[i] for i in paired], features)
+        mean, _ = gp.mean_sd(base, features)
+        sd = gp.pooled_sd([base] + list(sens.values()), features)
+        b = gp.feature_matrix([self.base_rows[i] for i in paired], features)
         sigs = {}
         for e in self.names:
             us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
             means, sds = [mean], [np.zeros(len(features))]
             for u in us[1:]:
-                a = dg.feature_matrix(sens[(e, u)], features)
+                a = gp.feature_matrix(sens[(e, u)], features)
                 with warnings.catch_warnings():   # a feature missing in every run of the group: no change known
                     warnings.simplefilter("ignore", RuntimeWarning)
                     delta, spread = np.nanmean(a - b, 0), np.nanstd(a - b, 0, ddof=1)
                 means.append(mean + np.nan_to_num(delta))
                 sds.append(np.nan_to_num(spread))
-            sigs[e] = dg.signature(us, means, sds, self.realized(e, features))
+            sigs[e] = sg.signature(us, means, sds, self.realized(e, features))
         return mean, sd, sigs
 
     def realized(self, effect, features):
@@ -236,7 +240,7 @@ class Library:
         folds = self.folds(features)
         if 1 < specimens <= len(self.base_seeds) - 2:   # the model of a mean fold keeps 2 seeds at least
             folds = [f[:3] + ([], f[4]) for f in folds] + self.mean_folds(features, specimens)
-        return dg.calibrate(folds, noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
+        return vd.calibrate(folds, noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
                             model_runs=len(self.base_seeds) - 1)
 
     def mean_folds(self, features, n):
@@ -250,15 +254,15 @@ class Library:
         out = []
         for held in sets:
             mean, sd, sigs = self.model(features, exclude=held)
-            rows = dg.feature_matrix([self.base_rows[self.base_seeds.index(seed)] for seed in held], features)
+            rows = gp.feature_matrix([self.base_rows[self.base_seeds.index(seed)] for seed in held], features)
             with warnings.catch_warnings():   # a regime no held-out run has: no information
                 warnings.simplefilter("ignore", RuntimeWarning)
                 x = np.nanmean(rows, 0)
-            out.append((mean, sd, sigs, [dg.missing_as(x, mean)], [], n, len(self.base_seeds) - n))
+            out.append((mean, sd, sigs, [gp.missing_as(x, mean)], [], n, len(self.base_seeds) - n))
         return out
 
     def folds(self, features):
-        """Leave-one-seed-out pseudo-experiments for dg.calibrate: per held-out seed the model
+        """Leave-one-seed-out pseudo-experiments for vd.calibrate: per held-out seed the model
         without it, its baseline run (no effect) and its runs of known effect. (Seed deviations of
         the sensitivity groups are not used as no-effect runs: some effects change the scatter.)"""
         out = []
@@ -268,11 +272,11 @@ class Library:
             # no-effect run, the effect's own for a run with it (the baseline's there would put the
             # whole effect into a residual: confinement at 1 moves the band angle from 0.66 to -6.7
             # where its runs have a band)
-            null = [dg.missing_as(dg.feature_matrix([self.base_rows[i]], features)[0], mean)]
+            null = [gp.missing_as(gp.feature_matrix([self.base_rows[i]], features)[0], mean)]
             true = []
             if seed in self.cfg["seeds"]:
                 j = self.cfg["seeds"].index(seed)
-                true = [(dg.missing_as(dg.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
+                true = [(gp.missing_as(gp.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
                         for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
         return out
@@ -312,26 +316,26 @@ def diagnose_record(lib, rec, rerun=True):
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
     n, n_f = specimens_of(rec), specimens_of(rec, feats)   # the limits are calibrated on means of the record's n
-    s = dg.scatter(mean, sd, noise, n_f, len(lib.base_seeds))
-    sigs = dg.of_record(sigs, n_f)
+    s = gp.scatter(mean, sd, noise, n_f, len(lib.base_seeds))
+    sigs = sg.of_record(sigs, n_f)
     limits = lib.limits(feats, noise, n)
-    gaps = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, n_f, len(lib.base_seeds))
-    d = dg.decide(x, s, mean, sigs, limits, feats)
+    gaps = gp.gap_table(rec["values"], rec["noise"], mean, sd, feats, n_f, len(lib.base_seeds))
+    d = vd.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
            "baseline_mean": mean.tolist(), "scatter": s.tolist(),
-           "revealable_from": {e: dg.revealable_from(g, mean, s, limits) for e, g in sigs.items()},
+           "revealable_from": {e: vd.revealable_from(g, mean, s, limits) for e, g in sigs.items()},
            "not_compared": [f for f in rec["values"] if feature_of(f) in FEATURES and f not in feats]}
     if d["verdict"] == "attributed" and rerun:
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
         lib.run(rerun, f"rerun with {d['effect']}")
-        after, _ = dg.mean_sd([lib.features_of(r) for r in rerun], feats)
+        after, _ = gp.mean_sd([lib.features_of(r) for r in rerun], feats)
         z_before = (x - mean) / s
         z_after = (x - after) / s
         out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
-        out["shrink"] = dg.shrink(z_before, z_after)
-        out["shrink_squared"] = dg.shrink_squared(z_before, z_after)
-        out["shrink_raw"] = dg.shrink_raw(z_before, z_after)
+        out["shrink"] = at.shrink(z_before, z_after)
+        out["shrink_squared"] = at.shrink_squared(z_before, z_after)
+        out["shrink_raw"] = at.shrink_raw(z_before, z_after)
     return out
 
 
@@ -347,9 +351,9 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     cases = [make_case(cfg["name"], "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
              for seed in cfg["full_size"]["seeds"]]
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
-    mean, sd = dg.mean_sd([features_of(runs, c) for c in cases], feats)
-    z_limit = dg.sidak_z(len(feats))
-    table = dg.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(cases))
+    mean, sd = gp.mean_sd([features_of(runs, c) for c in cases], feats)
+    z_limit = vd.sidak_z(len(feats))
+    table = gp.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(cases))
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]

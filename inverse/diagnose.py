@@ -1,36 +1,47 @@
 """Sim-to-real gap diagnosis: `make diagnose` (the paper) and `make validate-diagnosis` (blind).
 
-  /usr/bin/python3 -m yade_scripts.diagnose paper [configs/diagnosis.json]
-  /usr/bin/python3 -m yade_scripts.diagnose validate SEED N [configs/diagnosis-validation.json]
-  /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
-  /usr/bin/python3 -m yade_scripts.diagnose pooled   (the finished confounded validations' scores together)
+  /usr/bin/python3 -m inverse.diagnose paper [configs/diagnosis.json]
+  /usr/bin/python3 -m inverse.diagnose validate SEED N [configs/diagnosis-validation.json]
+  /usr/bin/python3 -m inverse.diagnose confounded SEED N [configs/confounded-validation.json]
+  /usr/bin/python3 -m inverse.diagnose pooled   (the finished confounded validations' scores together)
 
 `paper` diagnoses each record against the model with its determined parameters where `make
 determine` has run (results/determine/<record>/: the set determined on the diagnosis' own disks,
 material-r<radius>.json, else the final material.json), and reports per regime what those
 parameters absorbed against the record's own set; otherwise against the record's own set.
-Both build the effect library's signatures from sensitivity runs (yade_scripts.diagnosis_library),
+Both build the effect library's signatures from sensitivity runs (inverse.runs.library),
 run on the Dask sweep runner and reused by config hash; the blind validation is
-yade_scripts.diagnosis_blind, the one with parameter offsets and determination in the loop
-yade_scripts.diagnosis_confounded; the numbers are computed by postprocess.diagnosis."""
+inverse.runs.blind, the one with parameter offsets and determination in the loop
+inverse.runs.confounded; the numbers are computed in inverse.numbers."""
 import argparse
 import sys
 import time
 
 import numpy as np
 
+from inverse import method_version
+from inverse.numbers import gaps as gp
+from inverse.pages import confounded_tables as ctab
+from inverse.runs import confounded as conf
+from inverse.runs import pooled as pool
+from inverse.runs.blind import validate
+from inverse.runs.determination import set_file_name
+from inverse.runs.library import (
+    PAPER_SCHEMA,
+    Library,
+    compared_features,
+    diagnose_record,
+    full_size_check,
+    full_size_specimen,
+    load_config,
+    runs_root,
+    study_peak,
+)
 from materials.errors import ConfigError
-from postprocess import confounded_scores, method_version
-from postprocess import diagnosis as dg
 from postprocess.experiments import load_record
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import ROOT, full_size_radius
-from yade_scripts.determine import set_file_name
 from yade_scripts.study import FolderBusy, WorkersNotReady
-from yade_scripts import diagnosis_confounded
-from yade_scripts.diagnosis_blind import validate
-from yade_scripts.diagnosis_library import (PAPER_SCHEMA, Library, compared_features, diagnose_record, full_size_check,
-                                            full_size_specimen, load_config, runs_root, study_peak)
 
 
 def paper(cfg_path="configs/diagnosis.json", records=None):
@@ -72,11 +83,11 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     version = method_version.method_version()
     for r in results:   # every verdict names the method that made it
         r["method_version"] = version
-    summary = {"records": results, "method_version": version, "combined": dg.combined_z(results) if len(results) > 1 else [],
+    summary = {"records": results, "method_version": version, "combined": gp.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}
     write_result(out / "summary.json", summary, volatile=("wall_time_s",))
-    from postprocess.diagnosis_report import write_paper_report
+    from inverse.pages.diagnosis import write_paper_report
     write_paper_report(out, summary)
     print(f"diagnosis: {out / 'report.html'} ({time.time() - t0:.0f} s)")
     return 0
@@ -99,7 +110,7 @@ def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
     paper = Library(cfg, spec, loading, rec["material_set"], runs_root())
     base = [paper.base_case(s) for s in paper.base_seeds]
     paper.run(base, f"baseline of {rec['material_set']}")
-    mean, _ = dg.mean_sd([paper.features_of(b) for b in base], r["features"])
+    mean, _ = gp.mean_sd([paper.features_of(b) for b in base], r["features"])
     s = np.array(r["scatter"])
     out = []
     for j, f in enumerate(r["features"]):
@@ -112,7 +123,7 @@ def absorbed_by_parameters(cfg, spec, loading, rec, lib, r):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.diagnose", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python3 -m inverse.diagnose", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("paper", help="the paper's records against the model (make diagnose)")
     p.add_argument("config", nargs="?", default="configs/diagnosis.json")
@@ -134,13 +145,13 @@ def main(argv=None):
         if args.command == "paper":
             return paper(args.config, args.records)
         if args.command == "pooled":
-            print(confounded_scores.pooled_markdown(confounded_scores.pooled()))
+            print(ctab.pooled_markdown(pool.pooled()))
             return 0
         if args.seed < 0:
             raise ConfigError(f"make validate-{'confounded' if args.command == 'confounded' else 'diagnosis'}", "SEED",
                               "an integer >= 0", args.seed)
         if args.command == "confounded":
-            return diagnosis_confounded.validate(args.seed, args.n, args.config)
+            return conf.validate(args.seed, args.n, args.config)
         return validate(args.seed, args.n, args.config)
     except (ConfigError, FolderBusy, WorkersNotReady, OSError) as e:   # OSError: results folder not writable, disk full
         print(f"error: {e}", file=sys.stderr)

@@ -1,140 +1,9 @@
-"""Scores of the confounded validation (make validate-confounded) from its answer key and the
-pipeline's results: coverage of the true factors by their intervals, top-1 over the revealable
-effect records, attributions on null and parameter-only records, effect records blamed on
-another effect, per seed (scores.json,
-scores.md) and over every finished seed (pooled.json, pooled.md). Pure Python: reads and writes
-files only."""
-import json
-from pathlib import Path
-
+"""The confounded validation's scores as Markdown: per seed, pooled, the confirmation runs and the
+rule's power beside its emulated ceiling."""
 import numpy as np
 
-from materials.errors import ConfigError
-from postprocess import determination as det
-from postprocess import diagnosis_scores as dsc
-from postprocess.results_io import results_root, write_result
-
-NOT_DETERMINED = "not determined"   # the verdict of a record whose determination stopped with a named field
-
-
-def score(key, results):
-    """Coverage of the true factors by the intervals, top-1 over revealable effect cases, false
-    attributions on null and parameter-only cases, and effect cases (revealable or not) blamed on
-    another effect. A record the determination refused (an effect
-    that flattens the friction series, say) has no interval: it is listed by kind under
-    not_determined, not counted as a miss of coverage or of top-1; a null or parameter-only one there
-    is a failure of the determination itself, shown as such."""
-    cover, all3, cover_mf, top, reveal, false_null, false_par, width, u_in = [], [], [], [], [], [], [], [], []
-    effect_records, misattributed = [], []   # every effect record, revealable or not: blamed on another effect
-    by_kind = {}   # the statistical interval is meant for records the model can reproduce: coverage per kind shows it
-    undetermined = {}   # records the determination refused (a field named): no interval to cover, scored apart
-    # factors a record cannot determine (a target out of reach): their interval is the bounds, which
-    # covers by construction, so they are listed apart and not counted in coverage or width
-    held = []
-    for a in key:
-        r = results[a["name"]]
-        if r["verdict"].startswith(NOT_DETERMINED):
-            undetermined.setdefault(a["kind"], []).append(a["name"])
-            continue
-        ps = determined_parameters(r)
-        held += [f"{a['name']} {p}" for p in det.PARAMETERS if p not in ps]
-        inside = [r["interval"][p][0] <= a["factors"][p] <= r["interval"][p][1] for p in ps]
-        cover += inside
-        all3.append(all(inside))
-        iv = r.get("interval_with_unrevealed", r["interval"])
-        inside_mf = [iv[p][0] <= a["factors"][p] <= iv[p][1] for p in ps]
-        cover_mf += inside_mf
-        k = by_kind.setdefault(a["kind"], {"statistical": [], "widened": []})
-        k["statistical"] += inside
-        k["widened"] += inside_mf
-        width += [np.log(iv[p][1] / iv[p][0]) for p in ps]
-        attributed = r["verdict"] == "attributed"
-        if a["kind"] == "null":
-            false_null.append(attributed)
-        elif a["kind"] == "parameters_only":
-            false_par.append(attributed)
-        else:
-            effect_records.append(a["name"])
-            if attributed and r["effect"] != a["effect"]:
-                misattributed.append(a["name"])
-        if a["kind"] == "effect" and a["revealable"]:
-            reveal.append(a["name"])
-            top.append(attributed and r["effect"] == a["effect"])
-            if top[-1] and r.get("magnitude_interval"):   # the interval the factors' one carries
-                u_in.append(r["magnitude_interval"][0] <= a["magnitude"] <= r["magnitude_interval"][1])
-    frac = lambda v: float(np.mean(v)) if v else None  # noqa: E731
-    return {"cases": len(key), "power": power(results), "parameter_coverage": frac(cover), "cases_all_parameters_covered": frac(all3),
-            "parameter_factors": len(cover), "parameters_covered": int(sum(cover)), "parameters_covered_with_unrevealed": int(sum(cover_mf)),
-            "top1_right": int(sum(top)),
-            "parameter_coverage_with_unrevealed": frac(cover_mf),
-            "coverage_by_kind": {kind: {"factors": len(v["statistical"]), "statistical": frac(v["statistical"]),
-                                        "widened": frac(v["widened"])} for kind, v in sorted(by_kind.items())},
-            "median_log_width_with_unrevealed": float(np.nanmedian(width)) if width else None,
-            "revealable_effect_cases": len(reveal), "top1_accuracy": frac(top),
-            "magnitude_coverage": frac(u_in), "magnitude_intervals": len(u_in), "magnitudes_covered": int(sum(u_in)),   # over the right attributions
-            "null_false_attributions": int(sum(false_null)), "null_cases": len(false_null),
-            "parameter_only_false_attributions": int(sum(false_par)), "parameter_only_cases": len(false_par),
-            "effect_records": len(effect_records), "effect_misattributed": misattributed,
-            "not_determined": undetermined, "factors_held": held,
-            "median_abs_log_error": {p: median_abs_log_error(key, results, p) for p in det.PARAMETERS} if key else {}}
-
-
-def pooled(root=None, log=None):
-    """The scores over every finished validation (a seed folder with its scores.json), the records
-    of the seeds of one method version and split (test or development, from the validation log;
-    development where the log has no row for it) together, each rate with its 95 % Clopper-Pearson
-    interval: one seed's few revealable records cannot tell a top-1 of 0.9 from 0.6, and records
-    of different methods are never pooled. -> {seeds, groups} (also written beside the seed
-    folders as pooled.json and pooled.md). log: the log's rows (validation/log.csv if None)."""
-    from postprocess import validation_log
-    log = validation_log.read() if log is None else log   # each row's method version checked against its commit
-    split_of = {(int(r["seed"]), r["method_version"]): r["split"] for r in log}
-    root = Path(root or results_root() / "confounded-validation")
-    done = sorted(int(p.name) for p in root.glob("*") if p.name.isdigit() and (p / "scores.json").exists())
-    if not done:
-        raise ConfigError(root, "<SEED>/scores.json", "written by a finished make validate-confounded SEED=<int> N=<int>")
-    groups, seeds = {}, []
-    for seed in done:
-        d = root / str(seed)
-        k, r = read_result(d / "answers" / "key.json"), read_result(d / "results.json")
-        sc, scores_file = score(k, r), read_result(d / "scores.json")
-        version = scores_file.get("method_version")
-        split = split_of.get((seed, version), "development")
-        g = groups.setdefault((version or "not recorded", split), {"key": [], "results": {}, "seeds": []})
-        g["key"], g["results"], g["seeds"] = g["key"] + k, {**g["results"], **r}, g["seeds"] + [seed]
-        seeds.append({"seed": seed, "code": scores_file.get("code"), "method_version": version, "split": split, "cases": len(k),
-                      **counts_of(sc), "records": [{"name": a["name"], "kind": a["kind"], "effect": a.get("effect"),
-                                                   "magnitude": a.get("magnitude"), "revealable": a.get("revealable", False),
-                                                   "verdict": r[a["name"]]["verdict"], "found": r[a["name"]]["effect"]}
-                                                  for a in k]})
-    out = {"seeds": seeds, "cases": sum(s["cases"] for s in seeds), "groups": [
-        {"method_version": v, "split": sp, "seeds": g["seeds"], "cases": len(g["key"]),
-         "pooled": {q: {"k": k, "n": n, "rate": k / n if n else None, "interval_95": dsc.binomial_interval(k, n)}
-                    for q, (k, n) in counts_of(score(g["key"], g["results"])).items()}}
-        for (v, sp), g in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] != "test"))]}
-    write_result(root / "pooled.json", out)
-    write_result(root / "pooled.md", pooled_markdown(out))
-    return out
-
-
-def read_result(path):
-    """A result file written by the validation (NaN where a refused record has no factors), or a
-    ConfigError naming it."""
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ConfigError(path, "<file>", f"a readable result of make validate-confounded ({e.__class__.__name__}: {e})") from None
-
-
-def counts_of(s):
-    """score()'s rates as (successes, trials)."""
-    return {"parameter_coverage": (s["parameters_covered"], s["parameter_factors"]),
-            "parameter_coverage_with_unrevealed": (s["parameters_covered_with_unrevealed"], s["parameter_factors"]),
-            "top1": (s["top1_right"], s["revealable_effect_cases"]),
-            "magnitude_coverage": (s["magnitudes_covered"], s["magnitude_intervals"]),
-            "null_attributed": (s["null_false_attributions"], s["null_cases"]),
-            "parameter_only_attributed": (s["parameter_only_false_attributions"], s["parameter_only_cases"]),
-            "effect_misattributed": (len(s["effect_misattributed"]), s["effect_records"])}
+from inverse.numbers import determination as det
+from inverse.numbers.confounded_scores import share
 
 
 def pooled_markdown(p):
@@ -166,32 +35,6 @@ def pooled_markdown(p):
              *[f"| {r['name']} | {r['kind']} | " + (f"{r['effect']} ({r['magnitude']:.2f})" if r["effect"] else "-")
                + f" | {r['revealable']} | {r['verdict']} | {r['found'] or '-'} |" for s in p["seeds"] for r in s["records"]]]
     return "\n".join(lines) + "\n"
-
-
-def determined_parameters(r):
-    """The parameters record result r determined: all but those held for a target out of reach."""
-    held = set(r.get("targets_held", {}).values())
-    return [p for p in det.PARAMETERS if p not in held]
-
-
-def median_abs_log_error(key, results, p):
-    """Median |log(determined / true)| of factor p over the records that determined it (None: none did)."""
-    e = [abs(np.log(results[a["name"]]["factors"][p] / a["factors"][p])) for a in key
-         if p in determined_parameters(results[a["name"]])]
-    e = [v for v in e if np.isfinite(v)]   # a refused record's factors are nan
-    return float(np.median(e)) if e else None
-
-
-def power(results):
-    """Per effect, over the records: from which magnitude its signature after determination would
-    show a gap (None: at no magnitude up to 1). What top-1 can be scored on at this resolution."""
-    out = {}
-    for r in results.values():
-        for e, u in r.get("revealable_from", {}).items():
-            out.setdefault(e, []).append(u)
-    return {e: {"records": len(v), "revealable": sum(u is not None for u in v),
-                "median_from": float(np.median([u for u in v if u is not None])) if any(u is not None for u in v) else None}
-            for e, v in sorted(out.items())}
 
 
 def scores_markdown(s):
@@ -293,8 +136,3 @@ def power_markdown(s):
 def interval_text(iv):
     """A factor's interval, three decimals (its ends lie within the bounds, >= 0.01 by the schema)."""
     return "[" + ", ".join(f"{v:.3f}" for v in iv) + "]"
-
-
-def share(v, digits=3):
-    """A fraction or magnitude for a line of text: `digits` decimals, '-' where there is none."""
-    return "-" if v is None else f"{v:.{digits}f}"

@@ -10,12 +10,14 @@ import subprocess
 from postprocess.results_io import ROOT
 
 METHOD_FILES = (
-    "postprocess/diagnosis.py", "postprocess/confounding.py", "postprocess/determination.py",
-    "postprocess/features.py", "postprocess/experiments.py", "postprocess/diagnosis_scores.py",
-    "postprocess/confounded_scores.py",
-    "yade_scripts/diagnose.py", "yade_scripts/diagnosis_library.py", "yade_scripts/diagnosis_blind.py",
-    "yade_scripts/diagnosis_confounded.py", "yade_scripts/determine.py", "yade_scripts/effects.py",
-    "yade_scripts/cases.py",
+    "inverse/numbers/gaps.py", "inverse/numbers/signatures.py", "inverse/numbers/attribution.py",
+    "inverse/numbers/verdicts.py", "inverse/numbers/emulation.py", "inverse/numbers/confounding.py",
+    "inverse/numbers/determination.py", "inverse/numbers/blind_scores.py", "inverse/numbers/confounded_scores.py",
+    "inverse/runs/effects.py", "inverse/runs/library.py", "inverse/runs/blind.py", "inverse/runs/pipeline.py",
+    "inverse/runs/truths.py", "inverse/runs/confounded.py", "inverse/runs/determination_config.py",
+    "inverse/runs/simulated_tests.py", "inverse/runs/determination.py", "inverse/runs/prediction.py",
+    "inverse/diagnose.py", "inverse/determine.py",
+    "postprocess/features.py", "postprocess/experiments.py", "yade_scripts/cases.py",
     "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/confounded-validation.json",
     "configs/determine.json", "materials/effects.json",
 )

@@ -1,5 +1,5 @@
 """Calibration and discrepancy, linearised (pure numpy): what the link parameters absorb of a
-record and what is left for the gap diagnosis (yade_scripts.diagnosis_confounded).
+record and what is left for the gap diagnosis (inverse.runs.confounded).
 
 Near the determined set the log targets q (shear strength, friction slope, tensile strength) and
 the other regimes f move with the log factors k as dq = J_q dk and df = J_f dk. Determining k
@@ -13,6 +13,8 @@ from q carries any change in q into f through A = J_f J_q^-1, so
 These closed forms hold inside the factors' bounds; bounded_model is the model the diagnosis
 compares with, which reduces to them there."""
 import numpy as np
+
+from inverse.numbers import determination as det
 
 
 def carried(J_f, J_q):
@@ -157,3 +159,23 @@ def corrected_signature(sig, u_star, simulated):
         m, sd = sig(u)
         return m + delta * (u / u_star), sd
     return at
+
+def within_bounds(log_lo, log_hi, bounds):
+    """Per factor, its interval within the determination's bounds, the range it searches: an interval
+    at both bounds says the record does not determine that factor (a friction slope near 0, say)."""
+    lo, hi = np.maximum(np.exp(log_lo), bounds[0]), np.minimum(np.exp(log_hi), bounds[1])
+    return {p: [float(lo[j]), float(hi[j])] for j, p in enumerate(det.PARAMETERS)}
+
+
+def effect_on_targets(with_effect, without):
+    """An effect's ratio of each target's mean over the seeds (a friction series it flattens can
+    have a mean <= 0: a ratio carries that, a log change cannot) and the seed sd of its paired change."""
+    ratio = np.array([float(np.mean(with_effect[q]) / np.mean(without[q])) for q in det.QUANTITIES])
+    sd = np.array([float(np.std(np.subtract(with_effect[q], without[q]), ddof=1)) for q in det.QUANTITIES])
+    return ratio, sd
+
+
+def log_ratio(R):
+    """The log change of a ratio of means; where it is not positive, its first-order value R - 1."""
+    R = np.asarray(R, float)
+    return np.where(R > 0, np.log(np.where(R > 0, R, 1.0)), R - 1.0)

@@ -1,18 +1,17 @@
-"""Validation with confounding: synthetic records whose truth has link-parameter offsets and a
-hidden library effect (or none), run through the whole pipeline blind.
+"""The blind pipeline of one record: determination, diagnosis after it, confirmation.
 
-The pipeline on each record: determine the link parameters from its macro values (shear strength,
-friction slope, tensile strength; yade_scripts.determine.search), then diagnose only what the
+On each record: determine the link parameters from its macro values (shear strength,
+friction slope, tensile strength; inverse.determine.search), then diagnose only what the
 determined parameters cannot fit. That is the split of calibration and discrepancy (Kennedy and
 O'Hagan): near the determined set the targets q and the other regimes f move with the log factors
 k as dq = J_q dk and df = J_f dk, so an effect whose change is (S_q, S_f) leaves, once the
 parameters have absorbed its share of the targets, the discrepancy P = S_f - J_f J_q^-1 S_q in the
 other regimes; and the record's own regimes are compared with the determined model corrected the
 same way for what the determination left of its targets. That holds inside the factors' bounds;
-the model compared (postprocess.confounding.bounded_model) also passes through the base set's runs,
+the model compared (inverse.numbers.confounding.bounded_model) also passes through the base set's runs,
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
-The verdict rule is postprocess.diagnosis' with these projected signatures; where a gap shows, the
+The verdict rule is inverse.numbers.verdicts' with these projected signatures; where a gap shows, the
 best effects are simulated at their fitted magnitude, with factors found on simulations of the
 targets under each (Pipeline.determined_with), and the rule is applied again to their signatures
 corrected through those simulations (Pipeline.confirmed), where the emulation's additive changes
@@ -26,79 +25,35 @@ specimen), so that A = J_f J_q^-1 pairs two slopes taken alike (a record's Broyd
 checks whose seed means are noisy, inflated A: effects showed from u 0.06 on a record that showed
 from 0.5 or never at the base set), S_f from the effect library, and each effect's ratio of the
 targets' means (S_q its log) from its determination tests at the config's magnitudes (piecewise
-linear in u through 1 at u = 0).
-
-  /usr/bin/python3 -m yade_scripts.diagnose confounded SEED N [configs/confounded-validation.json]
-writes results/confounded-validation/<SEED>/ (records, answer key, verdicts, scores.json, scores.md)."""
-import json
-import time
-
+linear in u through 1 at u = 0)."""
 import numpy as np
 
+from inverse.numbers import attribution as at
+from inverse.numbers import confounding as cf
+from inverse.numbers import determination as det
+from inverse.numbers import emulation as em
+from inverse.numbers import gaps as gp
+from inverse.numbers import signatures as sg
+from inverse.numbers import verdicts as vd
+from inverse.runs import determination as detr
+from inverse.runs import determination_config as dcfg
+from inverse.runs import effects
+from inverse.runs import simulated_tests as simt
+from inverse.runs.blind import stated_noise
+from inverse.runs.library import CALIBRATION_SEED, Library, specimens_of
+from inverse.runs.library import compared_features as diagnosis_features
+from inverse.runs.library import runs_root as diagnosis_runs
 from materials import params
-from materials.errors import ConfigError
-from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text
-from postprocess import confounding as cf
-from postprocess import method_version, validation_log
-from postprocess import determination as det
-from postprocess import diagnosis as dg
-from postprocess.confounded_scores import NOT_DETERMINED, counts_of, pooled, score, scores_markdown, share
-from postprocess.experiments import load_record
+from postprocess import experiments
 from postprocess.features import feature_of
-from postprocess.results_io import git_commit, results_root, write_atomic, write_json
-from yade_scripts import determine, effects
-from yade_scripts.cases import ROOT, check_case, read_config
-from yade_scripts.diagnosis_blind import stated_noise, write_blind_record
-from yade_scripts.diagnosis_library import VALIDATION_SCHEMA, CALIBRATION_SEED, Library, diagnose_record, specimens_of
-from yade_scripts.diagnosis_library import compared_features as diagnosis_features
-from yade_scripts.diagnosis_library import load_config as load_diagnosis_config
-from yade_scripts.diagnosis_library import runs_root as diagnosis_runs
 
 MAGNITUDE_GRID = 21    # magnitudes tried per effect: the band of unrevealed effects, the attributed one's interval
-PLACEMENT_SEEDS = 20   # specimen seeds tried for a truth whose aggregates must fit
+
+
 EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
+
+
 REFINE_STEP = 0.02     # log factors: a smaller step of a hypothesis' factors is not checked (seed scatter of the targets ~2-4 %)
-FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
-SCHEMA = {
-    "name": text(), "determine": text(), "diagnosis": text(),
-    # truth: each link parameter times a factor drawn log-uniform in its range
-    "offsets": obj({p: FACTOR_RANGE for p in det.PARAMETERS}),
-    "fractions": obj({"null": number(0.0, 1.0), "parameters_only": number(0.0, 1.0)}),   # the rest: offsets + an effect
-    "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2),
-    "effect_magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 5, distinct=True),    # where S_q is measured
-    "max_checks": integer(1, 10),   # of each record's determination (the determine config's max_iterations otherwise)
-    "specimens": integer(1, 20),    # a synthetic record is the mean of this many specimens (a test series)
-    "factor_prior_sd": number(0.01, 5.0),   # how far a record's link factors sit from the base set's (log, 1 sd)
-    "confirm_hypotheses": integer(0, 8),   # effects simulated where a gap shows, the verdict made on their corrected signatures (0: the emulation's)
-    "confirm_refinements": integer(0, 4),   # further checks of such an effect's targets, its factors stepped to meet them
-    # fields of the diagnosis config replaced for this validation (its further_specimens: the regimes
-    # left after determination on the specimens that have them at full size)
-    "diagnosis_overrides": optional(map_of(text(), anything), {}),
-}
-
-
-def load_config(path):
-    src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
-    for p, (lo, hi) in cfg["offsets"].items():
-        if not lo <= 1.0 <= hi:
-            raise ConfigError(src, f"offsets.{p}", "[low, high] with low <= 1 <= high", [lo, hi])
-    if sum(cfg["fractions"].values()) > 1.0:
-        raise ConfigError(src, "fractions", "null + parameters_only <= 1", cfg["fractions"])
-    if cfg["noise_rel"][0] > cfg["noise_rel"][1]:
-        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
-    for field, what in (("determine", "a determine config"), ("diagnosis", "a diagnosis validation config")):
-        if not (ROOT / cfg[field]).is_file():   # a nested config's own bad fields are named in that file
-            raise ConfigError(src, field, f"the path of {what} (JSON, from the package root)", cfg[field])
-    det_cfg, det_base = determine.load_config(cfg["determine"])
-    det_cfg = {**det_cfg, "max_iterations": cfg["max_checks"]}
-    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA,
-                                                (cfg["diagnosis_overrides"], f"{src} diagnosis_overrides"))
-    feats = compared_features(diag_cfg)
-    if not feats:
-        raise ConfigError(src, "diagnosis", "a diagnosis config that compares a regime besides the determination's targets",
-                          cfg["diagnosis"])
-    return cfg, (det_cfg, det_base), (diag_cfg, diag_base)
 
 
 def compared_features(diag_cfg):
@@ -127,7 +82,7 @@ class Pipeline:
         base = params.material_set(diag_cfg["material_set"]).to_dict()
         feats = compared_features(diag_cfg)
         lib = Library(diag_cfg, spec, loading, diag_cfg["material_set"], diagnosis_runs()).build()
-        tests = determine.Tests(det_cfg, *det_base, determine.runs_root() / cfg["name"])
+        tests = simt.Tests(det_cfg, *det_base, dcfg.runs_root() / cfg["name"])
         realized = {e: (lib.realized(e, feats), effects.realized_magnitude(e, tests.spec, lib.lib)) for e in lib.names}
         return cls(cfg, det_cfg, diag_cfg, lib, tests, base, feats, f"conf-{base['name']}", realized)
 
@@ -142,21 +97,21 @@ class Pipeline:
         with the seed spread of its paired change (effect_on_targets)."""
         d = self.det_cfg["log_step"]
         seeds = self.diag_cfg["seeds"]
-        steps = {p: [self.lib.case_of(determine.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
+        steps = {p: [self.lib.case_of(simt.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
                      for s in seeds] for j, p in enumerate(det.PARAMETERS)}
         effect_runs = [(e, u) for e in self.lib.names for u in self.cfg["effect_magnitudes"]]
         self.lib.run([r for g in steps.values() for r in g], "parameter steps")
         base_rows = self.lib.base_rows[:len(seeds)]   # the library's paired baseline runs
-        b = dg.feature_matrix(base_rows, self.feats)
-        self.J_f = np.column_stack([np.nanmean(dg.feature_matrix([self.lib.features_of(r) for r in steps[p]], self.feats) - b, 0) / d
+        b = gp.feature_matrix(base_rows, self.feats)
+        self.J_f = np.column_stack([np.nanmean(gp.feature_matrix([self.lib.features_of(r) for r in steps[p]], self.feats) - b, 0) / d
                                     for p in det.PARAMETERS])
-        self.J_q, _ = determine.jacobian_at(self.tests, self.base, np.zeros(3), d, self.name, "base set")
-        macros = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
+        self.J_q, _ = detr.jacobian_at(self.tests, self.base, np.zeros(3), d, self.name, "base set")
+        macros = self.tests.run([simt.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
         self.S_q = {e: [(0.0, np.ones(3), np.zeros(3))] for e in self.lib.names}
         for e, u in effect_runs:
-            (m,) = self.tests.run([determine.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
-            self.S_q[e].append((u, *effect_on_targets(m, self.base_macro)))
+            (m,) = self.tests.run([simt.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
+            self.S_q[e].append((u, *cf.effect_on_targets(m, self.base_macro)))
         return self
 
     def s_q(self, effect, u):
@@ -175,11 +130,11 @@ class Pipeline:
         return ratio, sd[j - 1] + w * (sd[j] - sd[j - 1])
 
     def s_q_table(self, effect):
-        """S_q's points in the realized magnitude, sorted (those realized alike: their mean, dg.mean_where_alike)."""
+        """S_q's points in the realized magnitude, sorted (those realized alike: their mean, sg.mean_where_alike)."""
         key = (effect, tuple(p[0] for p in self.S_q[effect]))
         if key not in self._s_q_tables:
             realized, points = self.targets_realized(effect), self.S_q[effect]
-            self._s_q_tables[key] = dg.mean_where_alike([realized.at(p[0]) for p in points], [p[1] for p in points],
+            self._s_q_tables[key] = sg.mean_where_alike([realized.at(p[0]) for p in points], [p[1] for p in points],
                                                         [p[2] for p in points])
         return self._s_q_tables[key]
 
@@ -204,10 +159,10 @@ class Pipeline:
         information); where a bound stops it, what is left of them is part of the gap an effect must
         explain. -> the verdict, the signatures, the model (cf.bounded_model)."""
         logk_d, logq_d = r["logk"], np.log([r["sim"][q]["mean"] for q in det.QUANTITIES])
-        mat_d = determine.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
+        mat_d = simt.scaled(self.base, logk_d, f"{self.name}-{rec['name']}")
         runs = [self.lib.case_of(mat_d, s, "determined") for s in self.lib.base_seeds]
         self.lib.run(runs, f"{rec['name']}: determined set")
-        f_d, _ = dg.mean_sd([self.lib.features_of(run) for run in runs], self.feats)
+        f_d, _ = gp.mean_sd([self.lib.features_of(run) for run in runs], self.feats)
         library = self.lib.model(self.feats)
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
         model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
@@ -219,18 +174,18 @@ class Pipeline:
         x = np.array([rec["values"].get(f, np.nan) for f in self.feats] + list(q_rec))   # a regime the record lacks: no information
         noise = [rec["noise"].get(f, 0.0) for f in self.feats]
         n, n_f = specimens_of(rec), specimens_of(rec, self.feats)   # a band some specimens lack: the mean of fewer
-        s = np.concatenate([dg.scatter(base_mean[:nf], sd, noise, n_f, len(runs)),   # the determined model's mean is of these runs
+        s = np.concatenate([gp.scatter(base_mean[:nf], sd, noise, n_f, len(runs)),   # the determined model's mean is of these runs
                             r["sd_q"]])
         limits = self.lib.limits(self.feats, noise, n)   # a target inside the bounds adds nothing to the null statistics
         feats = self.feats + list(det.QUANTITIES)
         nothing = np.zeros(nf)
         prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
                                           MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
-        sigs_n = dg.of_record(sigs, np.concatenate([n_f, [n] * len(det.QUANTITIES)]))
+        sigs_n = sg.of_record(sigs, np.concatenate([n_f, [n] * len(det.QUANTITIES)]))
         # a target below every simulated value (det.out_of_reach leaves it out): a gap whatever its z on
         # the model's seed scatter, for an effect to explain
         known = det.below_every_simulation(dict(zip(det.QUANTITIES, q_rec)))
-        d = self.confirmed(dg.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
+        d = self.confirmed(vd.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
 
@@ -260,11 +215,11 @@ class Pipeline:
             k, xs, runs = self.determined_with(name, e, u, model, x, s)
             g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
             pen = cf.corrected_penalty(prior[e], u, cf.factor_penalty(k, self.cfg["factor_prior_sd"]))
-            v, _, nll = dg.fit_effect(x, s, g, penalty=pen)
-            ok, z = dg.explains(x, s, g, v, d["limits"], known)
+            v, _, nll = at.fit_effect(x, s, g, penalty=pen)
+            ok, z = vd.explains(x, s, g, v, d["limits"], known)
             rows.append({"effect": e, "magnitude": u, "emulated_loss": h["loss"], "target_checks": runs,
                          "factors": dict(zip(det.PARAMETERS, np.exp(k).tolist())),   # those simulated
-                         "simulated_loss": dg.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
+                         "simulated_loss": at.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
                          "corrected_magnitude": v, "loss": nll + pen(v), "explains": ok, "max_residual_z": z})
             prior = {**prior, e: pen}
         explaining = sorted((c for c in rows if c["explains"]), key=lambda c: c["loss"])
@@ -276,7 +231,7 @@ class Pipeline:
             b = explaining[0]
             w = np.exp(-0.5 * (np.array([c["loss"] for c in explaining]) - b["loss"]))
             out.update(verdict="attributed", effect=b["effect"], magnitude=b["corrected_magnitude"], confidence=float(w[0] / w.sum()),
-                       magnitude_interval=dg.magnitude_interval(x, s, corrected[b["effect"]], b["corrected_magnitude"],
+                       magnitude_interval=at.magnitude_interval(x, s, corrected[b["effect"]], b["corrected_magnitude"],
                                                                   penalty=prior[b["effect"]]))
         out["confirmation"] = rows
         return out
@@ -325,7 +280,7 @@ class Pipeline:
     def targets_with(self, name, effect, u, logk):
         """The determination's targets (means over its seeds) of record `name`'s model with log
         factors logk and `effect` at u in it."""
-        mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
+        mat = simt.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
         (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets at factors "
                               + " / ".join(f"{v:.3f}" for v in np.exp(logk)), (effect, u))
         means = np.array([np.mean(m[q]) for q in det.QUANTITIES])
@@ -335,10 +290,10 @@ class Pipeline:
     def regimes_with(self, name, effect, u, logk):
         """The regimes (means over the library's seeds, those of the determined set's runs) of record
         `name`'s model with log factors logk and `effect` at u in it."""
-        mat = determine.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
+        mat = simt.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
         runs = [self.lib.add_effect(self.lib.case_of(mat, seed, "confirmed"), effect, u) for seed in self.lib.base_seeds]
         self.lib.run(runs, f"{name}: {effect} at {u:.2f}, simulated")
-        return dg.mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
+        return gp.mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
 
     def projected(self, library, model, with_targets=False):
         """The library's seed sd and each effect's signature after determination (library: its
@@ -354,7 +309,7 @@ class Pipeline:
             means, sds = zip(*[g(u) for u in us])
             feats = [model(self.s_q(e, u)[0], m - mean0) for u, m in zip(us, means)]
             spread = [np.concatenate([v, self.s_q(e, u)[1]]) if with_targets else v for u, v in zip(us, sds)]
-            sigs[e] = dg.signature(us, feats, spread)
+            sigs[e] = sg.signature(us, feats, spread)
         return sd, sigs
 
     def at_base_set(self, noise_rel, specimens):
@@ -364,12 +319,12 @@ class Pipeline:
         library = self.lib.model(self.feats)
         mean0 = library[0]
         # the regimes only, the targets met: every factor of the base set is far from the bounds
-        sd, sigs = self.projected(library, lambda R, S_f: mean0 + cf.after_determination(S_f, log_ratio(R), self.A))
+        sd, sigs = self.projected(library, lambda R, S_f: mean0 + cf.after_determination(S_f, cf.log_ratio(R), self.A))
         noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(self.feats, mean0)])   # as truth_record's records state it
-        s = dg.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
+        s = gp.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
         limits = self.lib.limits(self.feats, noise.tolist(), specimens)
-        return {"from_magnitude": {e: dg.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
-                "emulated": dg.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
+        return {"from_magnitude": {e: vd.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
+                "emulated": em.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
                                                  np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens,
                                                  self.emulated_prior(np.random.default_rng(CALIBRATION_SEED + 1)))}
 
@@ -382,8 +337,8 @@ class Pipeline:
         lo, hi = (np.log([self.cfg["offsets"][p][j] for p in det.PARAMETERS]) for j in (0, 1))
 
         def prior(e, u):
-            k_d = rng.uniform(lo, hi) + J_inv @ log_ratio(self.s_q(e, u)[0])
-            return {h: cf.prior_on_magnitude(lambda v, h=h: k_d - J_inv @ log_ratio(self.s_q(h, v)[0]),
+            k_d = rng.uniform(lo, hi) + J_inv @ cf.log_ratio(self.s_q(e, u)[0])
+            return {h: cf.prior_on_magnitude(lambda v, h=h: k_d - J_inv @ cf.log_ratio(self.s_q(h, v)[0]),
                                              self.cfg["factor_prior_sd"], MAGNITUDE_GRID, self.q_nodes(h))
                     for h in self.lib.names}
         return prior
@@ -402,7 +357,7 @@ class Pipeline:
             if e == verdict["effect"]:
                 continue
             for u in np.linspace(0.0, 1.0, MAGNITUDE_GRID):
-                if not unexplained and dg.revealable(g(u)[0], s, base_mean, verdict["limits"]):
+                if not unexplained and vd.revealable(g(u)[0], s, base_mean, verdict["limits"]):
                     break
                 d = model(self.s_q(e, u)[0], np.zeros(nf))[2] - k0
                 lo, hi = np.minimum(lo, d), np.maximum(hi, d)
@@ -410,8 +365,8 @@ class Pipeline:
 
     def run_record(self, rec):
         """Determination, diagnosis after it, and the parameters once an attributed effect is out."""
-        target, noise = determine.targets_of(rec)
-        r = determine.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
+        target, noise = experiments.targets_of(rec)
+        r = detr.search(self.tests, self.base, target, noise, self.det_cfg, self.name, f"{rec['name']}: determine",
                              specimens=rec.get("specimens"))
         verdict, sigs, model = self.diagnose(rec, r, np.array([target[q] for q in det.QUANTITIES]))
         attributed = verdict["verdict"] == "attributed"
@@ -446,7 +401,7 @@ class Pipeline:
         # a target out of reach (above 0: no known gap) that leaves no gap elsewhere is still a gap in the targets: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model, unexplained=name == "unexplained")
-        widened = within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"])
+        widened = cf.within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"])
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "targets_held": r["held"],   # left out of it as out of reach: {target: the parameter held, not determined}
@@ -458,198 +413,11 @@ class Pipeline:
                 "confirmation": verdict.get("confirmation", []), "emulated_choice": verdict.get("emulated_choice", verdict["effect"]),
                 # an unexplained record has a gap that some effect made: the interval without one is
                 # conditional on what the verdict rejects, so it is the one over every effect's shift
-                "interval": widened if name == "unexplained" else within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
+                "interval": widened if name == "unexplained" else cf.within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
                 "interval_with_unrevealed": widened,
                 "limits": verdict["limits"], "features": verdict["features"], "baseline_mean": verdict["baseline_mean"],
                 "scatter": verdict["scatter"],
                 # per effect, the smallest magnitude whose signature after determination shows a gap here
-                "revealable_from": {e: dg.revealable_from(g, np.array(verdict["baseline_mean"]), np.array(verdict["scatter"]),
+                "revealable_from": {e: vd.revealable_from(g, np.array(verdict["baseline_mean"]), np.array(verdict["scatter"]),
                                                           verdict["limits"]) for e, g in sigs.items()}}, sigs
-
-
-
-def within_bounds(log_lo, log_hi, bounds):
-    """Per factor, its interval within the determination's bounds, the range it searches: an interval
-    at both bounds says the record does not determine that factor (a friction slope near 0, say)."""
-    lo, hi = np.maximum(np.exp(log_lo), bounds[0]), np.minimum(np.exp(log_hi), bounds[1])
-    return {p: [float(lo[j]), float(hi[j])] for j, p in enumerate(det.PARAMETERS)}
-
-
-def effect_on_targets(with_effect, without):
-    """An effect's ratio of each target's mean over the seeds (a friction series it flattens can
-    have a mean <= 0: a ratio carries that, a log change cannot) and the seed sd of its paired change."""
-    ratio = np.array([float(np.mean(with_effect[q]) / np.mean(without[q])) for q in det.QUANTITIES])
-    sd = np.array([float(np.std(np.subtract(with_effect[q], without[q]), ddof=1)) for q in det.QUANTITIES])
-    return ratio, sd
-
-
-def log_ratio(R):
-    """The log change of a ratio of means; where it is not positive, its first-order value R - 1."""
-    R = np.asarray(R, float)
-    return np.where(R > 0, np.log(np.where(R > 0, R, 1.0)), R - 1.0)
-
-
-def draw_cases(cfg, names, seed, n):
-    """N truths: (kind, factors, effect, u, seed, noise). Parameter offsets log-uniform over the
-    whole configured range; effects drawn over their whole magnitude range."""
-    rng = np.random.default_rng(seed)
-    n_null = int(round(cfg["fractions"]["null"] * n))
-    n_par = int(round(cfg["fractions"]["parameters_only"] * n))
-    kinds = (["null"] * n_null + ["parameters_only"] * n_par + ["effect"] * max(n - n_null - n_par, 0))[:n]
-    rng.shuffle(kinds)
-    out = []
-    for i, kind in enumerate(kinds):
-        factors = {p: 1.0 if kind == "null" else float(np.exp(rng.uniform(*np.log(cfg["offsets"][p]))))
-                   for p in det.PARAMETERS}
-        effect = str(rng.choice(names)) if kind == "effect" else None
-        out.append({"name": f"confounded-{seed}-{i:02d}", "kind": kind, "factors": factors, "effect": effect,
-                    "magnitude": float(rng.uniform(0.0, 1.0)) if effect else 0.0,
-                    "seed": int(rng.integers(10 ** 5, 10 ** 6)),
-                    "noise_rel": float(rng.uniform(*cfg["noise_rel"])), "noise_seed": int(rng.integers(2 ** 31))})
-    return out
-
-
-def truth_seeds(ans, specimens):
-    """The specimens' seeds of a truth: its drawn seed, then further ones from its noise seed (so a
-    record of one specimen is the one drawn)."""
-    more = np.random.default_rng(ans["noise_seed"] + 3).integers(10 ** 5, 10 ** 6, specimens - 1)
-    return [ans["seed"]] + [int(s) for s in more]
-
-
-def truth_record(pl, ans, folder, specimens):
-    """The synthetic experiment: `specimens` specimens of the truth (factors and effect), their mean
-    macro values from the determination's tests and mean regimes from the diagnosis specimen, with noise."""
-    mat = determine.scaled(pl.base, np.log([ans["factors"][p] for p in det.PARAMETERS]), f"truth-{ans['name']}")
-    effect = (ans["effect"], ans["magnitude"]) if ans["effect"] else None
-    rng = np.random.default_rng(ans["noise_seed"] + 2)
-    seeds, cases = truth_seeds(ans, specimens), []
-    for i in range(specimens):
-        for _ in range(PLACEMENT_SEEDS):   # a specimen whose grains can be placed (the tension block has its outline)
-            run = pl.lib.case_of(mat, seeds[i], "truth")
-            if effect:
-                run = pl.lib.add_effect(run, *effect)
-            try:
-                for c in run:
-                    check_case(c, f"truth of {ans['name']}")
-                break
-            except ConfigError:
-                seeds[i] = int(rng.integers(10 ** 5, 10 ** 6))
-        cases.append(run)
-    ans["seed"], ans["seeds"] = seeds[0], seeds
-    tests = determine.Tests({**pl.det_cfg, "seeds": seeds}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
-    (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
-    pl.lib.run(cases, f"{ans['name']}: truth regimes")
-    rows = dg.feature_matrix([pl.lib.features_of(r) for r in cases], pl.feats)
-    values = dict(zip(pl.feats, np.nanmean(rows, 0).tolist()))
-    having = dict(zip(pl.feats, np.isfinite(rows).sum(0).tolist()))   # a band forms in some specimens only
-    values.update(peak_tau=float(np.mean(m["peak_tau"])), ft=float(np.mean(m["ft"])))
-    rng = np.random.default_rng(ans["noise_seed"] + 1)   # the slope's own noise stream
-    mu = float(np.mean(m["mu"]))
-    sd = ans["noise_rel"] * abs(mu)
-    friction = {"value": float(max(mu + sd * rng.standard_normal(), 0.0)), "noise": sd, "how": "synthetic friction series slope"}
-    return write_blind_record(folder, values, ans, pl.base["name"], 0.0, {"friction": friction}, specimens=specimens,
-                              specimens_of={f: k for f, k in having.items() if 0 < k < specimens})
-
-
-def claim_folder(out, cfg_path, configs):
-    """The folder of one validation: resumed only with the configs it was started with (a stopped
-    run resumes; another config would mix its records with the first one's)."""
-    configs = json.loads(json.dumps(configs, sort_keys=True))
-    p = out / "configs.json"
-    old = json.loads(p.read_text()) if p.exists() else configs
-    if old != configs:
-        changed = sorted(f"{k}.{f}" for k in configs for f in set(configs[k]) | set(old.get(k, {}))
-                         if configs[k].get(f) != old.get(k, {}).get(f))
-        raise ConfigError(cfg_path, ", ".join(changed), f"as when {out} was started ({p}; move that folder aside to start "
-                          "another validation with this seed)")
-    write_json(p, configs)
-
-
-def validate(seed, n, cfg_path="configs/confounded-validation.json"):
-    t0 = time.time()
-    version = method_version.method_version()   # the method that runs: a test of it only where committed
-    committed = version == method_version.at_commit("HEAD")
-    cfg, (det_cfg, det_base), (diag_cfg, diag_base) = load_config(cfg_path)
-    if n < 1:
-        raise ConfigError("make validate-confounded", "N", "an integer >= 1", n)
-    out = results_root() / "confounded-validation" / str(seed)
-    if (out / "scores.json").exists():
-        raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
-    claim_folder(out, cfg_path, {"confounded": cfg, "determine": det_cfg, "diagnosis": diag_cfg})
-    pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
-    # what the regimes can reveal after determination at all, before any record: one specimen and the config's
-    noise_mid = float(np.mean(cfg["noise_rel"]))
-    power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(noise_mid, k)
-                                                        for k in sorted({1, cfg["specimens"]})}}
-    write_json(out / "power_at_base_set.json", power_base)
-    for k, v in power_base["specimens"].items():
-        print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
-              f"{json.dumps({e: None if u is None else round(u, 2) for e, u in v['from_magnitude'].items()})}; "
-              f"emulated records: top-1 {share(v['emulated']['top1'])} (ceiling {share(v['emulated']['top1_ceiling'])}) over "
-              f"{v['emulated']['revealable']} revealable, "
-              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
-              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}, "
-              f"true magnitude inside its interval {share(v['emulated']['magnitude_coverage'])}", flush=True)
-    key = draw_cases(cfg, pl.lib.names, seed, n)
-    for a in key:
-        truth_record(pl, a, out / "experiments", cfg["specimens"])
-    write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
-    results, sigs_of = {}, {}
-    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
-        rec = load_record(p)
-        try:
-            results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
-        except ConfigError as e:   # a record the determination cannot take: its verdict, not the end of the run
-            nan = float("nan")
-            results[rec["name"]] = {"record": rec["name"], "verdict": f"{NOT_DETERMINED}: {e}", "effect": None,
-                                    "magnitude": None, "confidence": 0.0, "gaps": [],
-                                    "factors": {q: nan for q in det.PARAMETERS},
-                                    "interval": {q: [nan, nan] for q in det.PARAMETERS},
-                                    "interval_with_unrevealed": {q: [nan, nan] for q in det.PARAMETERS}}
-            sigs_of[rec["name"]] = None
-        write_json(out / "results.json", results)
-    without = 0   # contrast: the same records diagnosed on the base set, no determination
-    for a in key:
-        r = results[a["name"]]
-        if a["effect"] and sigs_of[a["name"]] is None:
-            a["revealable"] = False
-        elif a["effect"]:   # revealable: the truth's projected signature shows a gap by the verdict rule
-            m = sigs_of[a["name"]][a["effect"]](a["magnitude"])[0]
-            a["revealable"] = bool(dg.revealable(m, np.array(r["scatter"]), np.array(r["baseline_mean"]), r["limits"]))
-        else:
-            d = diagnose_record(pl.lib, load_record(out / "experiments" / f"{a['name']}.json"), rerun=False)
-            a["without_determination"] = d["verdict"] + (f" ({d['effect']})" if d["effect"] else "")
-            without += d["verdict"] == "attributed"
-    write_json(out / "answers" / "key.json", key)
-    s = {**score(key, results), "seed": seed, "code": git_commit(), "method_version": version, "method_committed": committed,
-         "wall_time_s": time.time() - t0, "features": pl.feats,
-         "specimens": cfg["specimens"], "power_at_base_set": power_base,
-         "without_determination_false": without, "offsets": cfg["offsets"],
-         "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
-         "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
-                       "method_version": version,
-                       "found_magnitude": results[a["name"]]["magnitude"],
-                       "found_magnitude_interval": results[a["name"]].get("magnitude_interval"),
-                       "emulated_choice": results[a["name"]].get("emulated_choice"),
-                       "confirmation": results[a["name"]].get("confirmation", []),
-                       "determined": results[a["name"]]["factors"],
-                       "interval": results[a["name"]]["interval"], "gaps": results[a["name"]]["gaps"],
-                       "interval_with_unrevealed": results[a["name"]]["interval_with_unrevealed"],
-                       "targets_not_met": results[a["name"]].get("targets_not_met", []),
-                       "targets_held": results[a["name"]].get("targets_held", {})} for a in key]}
-    write_json(out / "scores.json", s)
-    write_atomic(out / "scores.md", scores_markdown(s))
-    rows = validation_log.read(check_history=False)   # the package's log, whatever the results folder
-    validation_log.append(validation_log.row_of(
-        counts_of(s), seed, version, git_commit(), validation_log.split_for(seed, version, committed, rows),
-        f"make validate-confounded SEED={seed} N={n}", time.strftime("%Y-%m-%d"), len(key),
-        s["revealable_effect_cases"], s["wall_time_s"]))
-    print(json.dumps({k: s[k] for k in ("cases", "parameter_coverage", "parameter_coverage_with_unrevealed", "top1_accuracy", "revealable_effect_cases",
-                                         "null_false_attributions", "parameter_only_false_attributions",
-                                         "without_determination_false", "wall_time_s")}))
-    for g in pooled(out.parent)["groups"]:
-        print(f"pooled, method version {g['method_version']}, {g['split']} seeds {', '.join(map(str, g['seeds']))}: "
-              + ", ".join(f"{q} {v['k']} of {v['n']}" for q, v in g["pooled"].items()))
-    print(f"({out.parent / 'pooled.md'})")
-    return 0
