@@ -19,6 +19,9 @@ VALUE_RANGES = {   # what a measured value may be, in the units of postprocess.f
     "prepeak_height": (0.0, 1000.0),
     "peak_travel": (0.0, 100.0),
     "travel_ratio": (1.0, 1000.0),
+    "upper_share": (0.0, 1.0), "shear_share": (0.0, 1.0), "lower_share": (0.0, 1.0), "upper_share_end": (0.0, 1.0),
+    "shear_share_end": (0.0, 1.0), "lower_share_end": (0.0, 1.0), "plate_share": (0.0, 1.0), "plate_cracking": (0.0, 1.0),
+    "failure_outside": (0.0, 1.0),
     "tension_onset": (0.0, 1.0), "tension_stiffness": (0.0, 1e6),
     "fc": (0.0, 200.0), "E": (0.0, 100.0), "nu": (0.0, 0.5), "friction": (0.0, 5.0), "ft": (0.0, 50.0)}
 

@@ -14,6 +14,8 @@ HALF_PEAK = 0.5              # travel ratio: travel at the peak over the travel 
 BAND_RADII = 2.5             # a crack within this many disk radii of the shear plane is on it
 BAND_MIN_CRACKS = 10         # a shear-part band (offset, angle) needs this many cracks: of 626 4 mm runs, the 10 with
                               # 3-7 gave the three angles beyond 30 deg (a line through a few cracks), the rest had 20 or more
+PLATE_MIN_CRACKS = 10       # cracks under a plate are "seen" (a record's yes) from this many: about 5 cm of crack
+                              # at the study's 2.5 mm disks, as BAND_MIN_CRACKS marks a band
 TENSION_ONSET_SHARE = 0.0025  # tension onset: the stress when this share of the links has broken (a share, not a
                               # count, so that a finer lattice with more links reads the same)
 
@@ -32,6 +34,15 @@ FEATURES = {   # name: (unit, what it measures)
     "band_offset": ("mm", f"mean x offset of the shear-part cracks from the shear plane (none below {BAND_MIN_CRACKS} cracks)"),
     "band_angle": ("deg", f"inclination of the shear-part crack band from vertical (none below {BAND_MIN_CRACKS} cracks)"),
     "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
+    "upper_share": ("-", "share of the concrete cracks before the peak in the upper part (above the upper slot's centre line)"),
+    "shear_share": ("-", "share of the concrete cracks before the peak in the shear part (between the slots' centre lines)"),
+    "lower_share": ("-", "share of the concrete cracks before the peak in the lower part (below the lower slot's centre line)"),
+    "upper_share_end": ("-", "share of all concrete cracks by the end of the run in the upper part"),
+    "shear_share_end": ("-", "share of all concrete cracks by the end of the run in the shear part"),
+    "lower_share_end": ("-", "share of all concrete cracks by the end of the run in the lower part"),
+    "plate_share": ("-", "share of the concrete cracks before the peak within a plate's width of the load or the support plate"),
+    "plate_cracking": ("1 = yes", f"at least {PLATE_MIN_CRACKS} concrete cracks within a plate's width of the load or support plate before the peak"),
+    "failure_outside": ("1 = yes", "most concrete cracks after the peak lie in the upper or lower part: the specimen failed there, not in the shear part"),
     "tension_onset": ("-", "direct tension: stress over ft when 0.25 % of the links have broken (1: the first breaks are the crack)"),
     "tension_stiffness": ("N/mm2 per mm", "direct tension: slope of stress against the plate's travel below 30 % of ft"),
 }
@@ -123,6 +134,47 @@ def crack_sequence(spec, events):
     return r
 
 
+def part_of(spec, y):
+    """-1 lower part, 0 shear part, 1 upper part for heights y (m): the parts begin at the slots'
+    centre lines, as the specimen's blocks do (yade_scripts/specimen.py)."""
+    g = 0.5 * spec["slot_width"]
+    y = np.asarray(y, float) * 1e3
+    return np.where(y > spec["shear_part_top"] + g, 1, np.where(y < spec["shear_part_bottom"] - g, -1, 0))
+
+
+def part_shares(spec, cracks):
+    """Shares of the cracks in the (upper, shear, lower) parts; NaN each without cracks."""
+    if not len(cracks):
+        return (float("nan"),) * 3
+    part = part_of(spec, cracks.y)
+    return tuple(float(np.mean(part == k)) for k in (1, 0, -1))
+
+
+def near_plates(spec, cracks):
+    """Whether each crack lies within a plate's width of the load plate (on the top face, its inner
+    edge at the eccentricity left of the shear plane) or the support plate (bottom face, right)."""
+    x, y = cracks.x.to_numpy() * 1e3, cracks.y.to_numpy() * 1e3
+    w, e, xs = spec["plate_width"], spec["eccentricity"], spec["shear_plane_x"]
+
+    def within(x0, x1, yp):   # distance from the plate's footprint, a segment on a face
+        dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+        return np.hypot(dx, y - yp) <= w
+    return within(xs - e - w, xs - e, spec["height"]) | within(xs + e, xs + e + w, 0.0)
+
+
+def location_features(spec, cracks, peak_step):
+    """Where the concrete cracks lie: by part before the peak and at the end, under the plates,
+    and the part the post-peak cracking (the failure) is in."""
+    pre, post = cracks[cracks.step <= peak_step], cracks[cracks.step > peak_step]
+    f = dict(zip(("upper_share", "shear_share", "lower_share"), part_shares(spec, pre)))
+    f.update(zip(("upper_share_end", "shear_share_end", "lower_share_end"), part_shares(spec, cracks)))
+    near = near_plates(spec, pre) if len(pre) else np.zeros(0, bool)
+    f["plate_share"] = float(near.mean()) if len(pre) else float("nan")
+    f["plate_cracking"] = float(near.sum() >= PLATE_MIN_CRACKS)
+    f["failure_outside"] = float(np.mean(part_of(spec, post.y) != 0) > 0.5) if len(post) else float("nan")
+    return f
+
+
 def tension_features(run, h):
     """A direct-tension run's regimes (its run.json, and its history: step, displacement, stress,
     cumulative link events)."""
@@ -165,6 +217,7 @@ def case_features(folder):
     lo, hi = spec["shear_part_bottom"] * 1e-3, spec["shear_part_top"] * 1e-3
     f["prepeak_height"] = float(np.abs(pre.y - 0.5 * (lo + hi)).mean() * 1e3) if len(pre) else float("nan")
     f["bending_first"] = float(crack_sequence(spec, ev)["bending_before_shear"])
+    f.update(location_features(spec, cracks, peak_step))
     sp = cracks[(cracks.y >= lo) & (cracks.y <= hi) & (np.abs(cracks.x - xs) <= 4 * band)] if len(cracks) else cracks
     f["band_offset"] = f["band_angle"] = float("nan")   # no band: not a vertical one on the plane
     if len(sp) >= BAND_MIN_CRACKS and np.ptp(sp.y) > 0:

@@ -7,6 +7,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 import numpy as np  # noqa: E402
 
 from materials import params  # noqa: E402
+from postprocess import features  # noqa: E402
 from postprocess.report_tables import CRACK_MODES, friction_fit  # noqa: E402
 from postprocess.stresses import principal_difference  # noqa: E402
 
@@ -232,6 +233,41 @@ def fig_crack_sequence(c, out):
     ax.set_ylabel("x - x of the shear plane (mm)")
     ax.set_title(f"Crack sequence (peak dotted), {c.id}", fontsize=9)
     return savefig(fig, out, f"crack_sequence_{c.id}")
+
+
+PART_COLORS = {1: ("upper part", "tab:blue"), 0: ("shear part", "tab:red"), -1: ("lower part", "tab:green")}
+
+
+def crack_parts(c):
+    """Concrete cracks per part {1 upper, 0 shear, -1 lower}, before the peak and by the end."""
+    cr = features.concrete_cracks(c.events)
+    if not len(cr):
+        return {k: 0 for k in PART_COLORS}, {k: 0 for k in PART_COLORS}
+    peak_step = int(c.hist.step[c.hist.tau.idxmax()])
+    spec = c.case["specimen"]
+    count = lambda sel: {k: int(np.sum(features.part_of(spec, sel.y) == k)) for k in PART_COLORS}  # noqa: E731
+    return count(cr[cr.step <= peak_step]), count(cr)
+
+
+def fig_crack_parts(cases, out):
+    """Where each case cracks: its concrete cracks in the upper, shear and lower parts, before the
+    peak and by the end (the paper's preliminary tests without bars failed in the upper and lower parts)."""
+    fig, ax = plt.subplots(figsize=(10, 0.8 + 0.7 * len(cases)))
+    ticks, labels = [], []
+    for i, c in enumerate(cases):
+        for j, (phase, counts) in enumerate(zip(("before the peak", "by the end"), crack_parts(c))):
+            y, left = -(2.2 * i + j), 0
+            for k, (name, colour) in PART_COLORS.items():
+                ax.barh(y, counts[k], left=left, color=colour, alpha=1.0 if j == 0 else 0.55,
+                        label=name if i == 0 and j == 0 else None)
+                left += counts[k]
+            ticks.append(y)
+            labels.append(f"{c.id}, {phase}")
+    ax.set_yticks(ticks, labels, fontsize=7)
+    ax.set_xlabel("concrete cracks (links broken)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_title("Concrete cracks by part of the specimen", fontsize=9)
+    return savefig(fig, out, "crack_parts")
 
 
 def case_label(c):

@@ -15,6 +15,7 @@ from materials import params
 from postprocess import features
 from postprocess.figures import (
     fig_crack_pattern,
+    fig_crack_parts,
     fig_crack_sequence,
     fig_displacements,
     fig_failure_mode,
@@ -33,6 +34,7 @@ from postprocess.report_tables import (
     crack_sequence,
     friction_fit,
     gamma_reversals,
+    location_notes,
     md_table,
     pct,
     quasi_static,
@@ -156,7 +158,8 @@ def build(study):
         f"{r['tau_to']:.2f} N/mm2, while the tension cut-offs go from {r['cutoffs_from']} to {r['cutoffs_to']}."
         for r in reversals]
     sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)], fig9_notes if reversals else []),
-                ("Peak strength against lateral compression", [fig_friction(cases, figs)], [])]
+                ("Peak strength against lateral compression", [fig_friction(cases, figs)], []),
+                ("Where the specimen cracks", [fig_crack_parts(main, figs)], location_notes(main))]
     for c in main:
         sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag, u_max), fig_crack_pattern(c, figs),
                                           fig_forces(c, figs, f_scale), fig_displacements(c, figs, u_scale),

@@ -251,3 +251,26 @@ def gamma_reversals(c):
     return {"case": c.id, "gamma_fall_1e-6": float(drop[k]) * 1e6, "tau_from": float(h.tau.iloc[j]) / MPA,
             "tau_to": float(h.tau.iloc[k]) / MPA, "cutoffs_from": int(h.n_tension_cutoff.iloc[j]),
             "cutoffs_to": int(h.n_tension_cutoff.iloc[k])}
+
+
+LOCATION_FEATURES = ("upper_share", "shear_share", "lower_share", "plate_share", "plate_cracking", "failure_outside")
+
+
+def location_notes(cases):
+    """Where each case cracks and fails (postprocess.features' crack-location regimes), with what the
+    paper saw of its set-up (Section 4)."""
+    rows = []
+    for c in cases:
+        f = features.location_features(c.case["specimen"], features.concrete_cracks(c.events),
+                                       int(c.hist.step[c.hist.tau.idxmax()]))
+        sp = c.case["specimen"]
+        rows.append({"case": c.id, "prestress": sp["prestress"], "bars": len(sp["bar_rows"]), **f})
+    return (["Shares of the concrete cracks before the peak by part, the share within a plate's width of the load "
+             f"and support plates, whether at least {features.PLATE_MIN_CRACKS} cracks lie there, and whether most "
+             "cracks after the peak lie outside the shear part (postprocess/features.py). The paper's set-up has "
+             "bars in the upper and lower parts and post-tensions them; it reports (Section 4) that its first "
+             "specimens, without bars, failed in the upper and lower parts instead of on the shear plane, and that "
+             "with bars but no prestress cracks still formed under the load and the support.", ""]
+            + md_table(rows, ["case", "prestress", "bars", *LOCATION_FEATURES],
+                       {k: "{:.2f}" for k in LOCATION_FEATURES[:4]} | {"prestress": "{:g}", "plate_cracking": "{:.0f}",
+                                                                     "failure_outside": "{:.0f}"}))

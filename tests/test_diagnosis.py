@@ -684,13 +684,17 @@ def test_a_tension_resolution_study_compares_the_tension_regimes_only():
     assert [r.split(" (")[0] for r in rows] == ["| tension_onset", "| tension_stiffness"]
 
 
+SPEC = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0, "slot_width": 5.0,
+        "plate_width": 40.0, "eccentricity": 1.0, "height": 300.0, "width": 200.0}   # mm, the features' geometry
+
+
 def test_prepeak_height_counts_concrete_cracks_before_the_peak(tmp_path):
     """Four concrete cracks before the peak at 10, 30, 40 and 80 mm above or below the shear part's
     middle (150 mm) give 40 mm; a crack after the peak, a separation and a steel break do not count."""
     import pandas as pd
 
     from postprocess.features import case_features
-    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    spec = SPEC
     (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
     steps = np.arange(0, 1100, 100)
     tau = np.concatenate([np.linspace(0.0, 4.0, 6), np.linspace(3.5, 1.0, 5)]) * 1e6   # peak at step 500
@@ -713,7 +717,7 @@ def test_a_band_needs_enough_shear_part_cracks_and_then_is_their_line(tmp_path):
 
     from postprocess.features import BAND_MIN_CRACKS, case_features
     assert BAND_MIN_CRACKS == 10   # the hand computation below is for that count
-    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    spec = SPEC
     (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
     steps = np.arange(0, 1100, 100)
     tau = np.concatenate([np.linspace(0.0, 4.0, 6), np.linspace(3.5, 1.0, 5)]) * 1e6
@@ -738,7 +742,7 @@ def test_travel_ratio_interpolates_the_half_peak_travel(tmp_path):
     import pandas as pd
 
     from postprocess.features import case_features
-    spec = {"shear_plane_x": 100.0, "radius": 5.0, "shear_part_bottom": 100.0, "shear_part_top": 200.0}
+    spec = SPEC
     (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": spec}}))
     disp = np.arange(13) * 1e-7
     tau = np.array([0.0, 0.6, 1.2, 1.8, 2.4, 2.7, 3.0, 3.3, 3.6, 3.8, 4.0, 3.0, 2.0]) * 1e6
@@ -840,3 +844,44 @@ def test_a_known_gap_is_a_gap_whatever_its_z_and_explained_only_by_moving_it():
     assert [h["explains"] for h in sorted(d["ranking"], key=lambda h: h["effect"])] == [False, True]
     only_f0 = vd.decide(x, s, base, {"moves_f0": sigs["moves_f0"]}, limits, ["f0", "f1"], known_gaps=["f1"])
     assert only_f0["verdict"] == "unexplained"
+
+
+def _case_with_cracks(tmp_path, cracks, peak_step=500):
+    """A case folder whose tau peaks at peak_step, with concrete cracks (step, x mm, y mm)."""
+    import pandas as pd
+    (tmp_path / "run.json").write_text(json.dumps({"case": {"specimen": SPEC}}))
+    steps = np.arange(0, 1100, 100)
+    tau = np.where(steps <= peak_step, steps, 2 * peak_step - steps).clip(1) * 1e4
+    pd.DataFrame({"step": steps, "tau": tau, "gamma": steps * 1e-7, "displacement": steps * 1e-7}).to_csv(
+        tmp_path / "history.csv", index=False)
+    ev = [(st, x * 1e-3, y * 1e-3, "concrete", "tension_cutoff") for st, x, y in cracks]
+    pd.DataFrame(ev, columns=["step", "x", "y", "link_class", "mode"]).to_csv(tmp_path / "events.csv", index=False)
+    return tmp_path
+
+
+def test_crack_location_counts_each_part_and_the_cracks_under_the_plates(tmp_path):
+    """Before the peak (step 500): 2 cracks above the upper slot's centre line (y > 202.5 mm), 1 in
+    the shear part, 1 below the lower one (y < 97.5 mm); 3 of them within 40 mm of a plate (load
+    plate x 59-99 mm on the top face y = 300, support x 101-141 mm on y = 0): (80, 280) is 20 mm
+    below the load plate, (150, 270) is hypot(51, 30) = 59 mm from its end, so not; (120, 30) is
+    30 mm above the support. After the peak 3 of 4 cracks are in the lower part: failure outside."""
+    from postprocess.features import case_features
+    pre = [(100, 80.0, 280.0), (200, 150.0, 270.0), (300, 100.0, 150.0), (400, 120.0, 30.0)]
+    post = [(600, 100.0, 150.0), (700, 110.0, 50.0), (800, 130.0, 20.0), (900, 140.0, 90.0)]
+    f = case_features(_case_with_cracks(tmp_path, pre + post))
+    assert (f["upper_share"], f["shear_share"], f["lower_share"]) == pytest.approx((0.5, 0.25, 0.25))
+    assert (f["upper_share_end"], f["shear_share_end"], f["lower_share_end"]) == pytest.approx((0.25, 0.25, 0.5))
+    assert f["plate_share"] == pytest.approx(0.5)   # (80, 280) and (120, 30) of 4
+    assert f["plate_cracking"] == 0.0 and f["failure_outside"] == 1.0
+
+
+def test_plate_cracking_is_seen_from_ten_cracks_and_a_slot_edge_crack_is_in_the_shear_part(tmp_path):
+    """Ten cracks 10 mm under the load plate before the peak are 'cracks under the load'; a crack at
+    y = 201 mm (inside the upper slot's half width) belongs to the shear part; post-peak cracks on
+    the shear plane: the failure is not outside."""
+    from postprocess.features import case_features
+    pre = [(100 + i, 60.0 + 3 * i, 290.0) for i in range(10)] + [(300, 100.0, 201.0)]
+    post = [(600 + i, 100.0, 120.0 + 5 * i) for i in range(5)]
+    f = case_features(_case_with_cracks(tmp_path, pre + post))
+    assert f["plate_cracking"] == 1.0 and f["plate_share"] == pytest.approx(10 / 11)
+    assert f["shear_share"] == pytest.approx(1 / 11) and f["failure_outside"] == 0.0
