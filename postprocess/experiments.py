@@ -6,7 +6,7 @@ import pandas as pd
 
 from materials import params, schema
 from materials.errors import ConfigError, require_number
-from materials.schema import SAFE_NAME, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
+from materials.schema import SAFE_NAME, anything, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.features import FEATURES, feature_of, initial_stiffness, label_of
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -62,6 +62,8 @@ RECORD_SCHEMA = {
     "curves": list_of(obj(CURVE_SCHEMA), 0, 10),
     # how many specimens the values are the mean of (their scatter is then part of the values' uncertainty)
     "specimens": optional(nullable(integer(1, 1000)), None),
+    # the real set-up's difference from the specimen config, known but kept from the diagnosis: only a scorer reads it
+    "withheld": optional(nullable(obj({"specimen": map_of(text(), anything), "source": text()})), None),
 }
 
 
@@ -108,6 +110,7 @@ def load_record(name_or_path):
     params.named_set(d["material_set"], src, "material_set")
     if not (ROOT / d["specimen"]).is_file():   # a diagnosis and a determination build their specimen from it
         raise ConfigError(src, "specimen", "a specimen config of the package (a path from its root)", d["specimen"])
+    withheld_set_up(d, src)
     values, noise, how = {}, {}, {}
     for q, m in d["measured"].items():
         field = f"measured.{q}"
@@ -149,6 +152,22 @@ def load_record(name_or_path):
             "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src,
             "specimens": d.get("specimens"),
             "specimens_of": {q: m["specimens"] for q, m in d["measured"].items() if "specimens" in m}}
+
+
+def withheld_set_up(d, src):
+    """The fields a record's real set-up differs by ({} if none): each a field of its specimen config."""
+    w = (d.get("withheld") or {}).get("specimen", {})
+    known = schema.read_json(ROOT / d["specimen"])
+    for k in w:
+        if k.startswith("_") or k not in known:
+            raise ConfigError(src, f"withheld.specimen.{k}", f"a field of {d['specimen']}", k)
+    return w
+
+
+def withheld_of(name_or_path):
+    """What a record's set-up withholds from the diagnosis: for scoring a verdict, never for making one."""
+    path = record_path(name_or_path)
+    return withheld_set_up(schema.load(path, RECORD_SCHEMA), str(path))
 
 
 def paper_records():

@@ -25,6 +25,18 @@ def test_paper_records_carry_table2_values():
     assert recs["paper-wc0.6"]["values"]["bending_first"] == 1.0
 
 
+def test_the_preliminary_records_state_only_where_they_failed_and_withhold_their_set_up():
+    """The paper's preliminary tests (Section 4): a diagnosis reads the observation only; the set-up
+    they lacked is there for a scorer (withheld_of), never in what load_record gives."""
+    from postprocess.experiments import withheld_of
+    bars, pre = load_record("paper-prelim-no-reinforcement"), load_record("paper-prelim-no-prestress")
+    assert bars["values"] == {"failure_outside": 1.0} and pre["values"] == {"plate_cracking": 1.0}
+    assert not any("withheld" in str(v) for v in (bars, pre))
+    assert withheld_of("paper-prelim-no-reinforcement") == {"bar_rows": [], "prestress": 0.0}
+    assert withheld_of("paper-prelim-no-prestress") == {"prestress": 0.0}
+    assert withheld_of("paper-wc0.6") == {}
+
+
 def _record(tmp_path, **over):
     d = {"name": "mine", "specimen": "configs/specimen.json", "material_set": "wc0.6-test", "sigma_n": 0.0,
          "measured": {"peak_tau": {"value": 5.0, "noise": 0.2}}, "curves": []}
@@ -51,6 +63,13 @@ def _record(tmp_path, **over):
     ({"measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimens": 2}}}, "measured.peak_tau.specimens"),
     ({"specimens": 3, "measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimens": 0}}}, "measured.peak_tau.specimens"),
     ({"specimens": 3, "measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "specimen": 2}}}, "measured.peak_tau.specimen"),
+    # a qualitative observation the features do not know, or a yes beyond what an indicator can be
+    ({"measured": {"cracks_under_plates": {"value": 1.0, "noise": 0.3}}}, "measured.cracks_under_plates"),
+    ({"measured": {"failure_outside": {"value": 2.0, "noise": 0.3}}}, "measured.failure_outside.value"),
+    ({"measured": {"plate_cracking": {"value": -1.0, "noise": 0.3}}}, "measured.plate_cracking.value"),
+    # a withheld set-up must name fields of the record's specimen config
+    ({"withheld": {"specimen": {"pre_stress": 0.0}, "source": "x"}}, "withheld.specimen.pre_stress"),
+    ({"withheld": {"specimen": {"prestress": 0.0}}}, "withheld.source"),
 ])
 def test_bad_records_name_the_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
