@@ -57,6 +57,10 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     assert len(np.unique(np.round(zm["kn"] / zm["kn"].min(), 9))) == 2 and len(zm["aggregates"]) > 0
     st = s["steel"]   # the bars (configs/check-law.json) against the reference's bar law
     assert st["steel_links"] > 0 and st["steel_events_agree"] and st["max_steel_force_difference_rel"] < 1e-9, st
+    b = s["bars"]     # the run whose weak bars yield and break: every steel event at the reference's step
+    agrees_with_reference(b)
+    assert {"steel_yield", "steel_rupture"} <= set(b["steel"]["steel_events_by_mode"]), b["steel"]
+    assert b["steel"]["steel_events_agree"] and b["steel"]["max_steel_force_difference_rel"] < 1e-9, b["steel"]
     z = np.load(tmp_path / "results/check-law/links.npz")
     assert len(z["event_step"]) == s["events"] and z["links"].shape == (s["links"], 2)
 

@@ -69,14 +69,14 @@ def predict(src, dst, cfg_path="configs/determine.json"):
 
 def ship(records, cfg_path="configs/determine.json"):
     """Copy the user's finished determinations of `records` and the predictions between them into
-    materials/determined/, the sets a fresh clone's study runs; each must be current (its model
-    version and config key those of now) and determined."""
+    materials/determined/, the sets a fresh clone's study runs (a record with no determination of
+    its own keeps the shipped one); each must be current (its model version and config key those
+    of now) and determined."""
     todo = []
     for rec in records:
-        p = results_root() / "determine" / rec / "summary.json"
-        if not p.exists():
+        p, s = determination_summary("determine", rec)   # the user's own, else the one shipped already (kept if current)
+        if p is None:
             raise ConfigError("make ship-determinations", "RECORDS", f"determined records (run: make determine RECORD={rec})", rec)
-        s = json.loads(p.read_text())
         want = {"model_version": MODEL_VERSION, "config_key": determination_key(rec, cfg_path)}
         have = {k: s.get("provenance", {}).get(k) for k in want}
         if have != want or s["verdict"] != "determined":
@@ -92,6 +92,9 @@ def ship(records, cfg_path="configs/determine.json"):
                                       f"(rerun: make predict FROM={rec} TO={dst})", ps.get("provenance"))
                 todo.append((q, SHIPPED / "predict" / f"{rec}-to-{dst}.json"))
     for src, dst in todo:
+        if src.resolve() == dst.resolve():
+            print(f"kept {dst} (shipped and current)")
+            continue
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dst)
         print(f"shipped {src} -> {dst}")

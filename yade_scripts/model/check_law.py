@@ -21,7 +21,7 @@ from postprocess.results_io import results_root, write_result
 from yade_scripts.model import yadeenv
 from yade_scripts.cases import DEFAULT_BASE, read_base
 from yade_scripts.model.law import real_interaction, scalar_forces
-from yade_scripts.model.shear_test import ShearTest
+from yade_scripts.model.shear_test import ShearTest, steel_values
 
 yade = yadeenv.load()
 from yade import O, Vector3  # noqa: E402
@@ -76,14 +76,14 @@ def check_steel(rec, law, st):
     if not law.steel:
         return {"steel_links": 0}
     xy = rec["xy"][1:]   # positions each step saw; the engine applies the bar after the interaction loop, same step
-    bar = params.assumed_facts()["steel"]
-    area = np.pi * (bar["bar_diameter"]["value"] * 1e-3) ** 2 / 4
-    fy, eu = bar["yield_strength"]["value"] * params.MPA * area, bar["ultimate_strain"]["value"]
-    worst, ev_ok, n_ev = 0.0, True, 0
+    bar = steel_values(st.case)
+    area = np.pi * (bar["bar_diameter"] * 1e-3) ** 2 / 4
+    fy, eu = bar["yield_strength"] * params.MPA * area, bar["ultimate_strain"]
+    worst, ev_ok, n_ev, modes = 0.0, True, 0, Counter()
     for j, sl in enumerate(law.steel):
         a, b = sl.a, sl.b
         L0 = np.hypot(*(st.geo.xy[b] - st.geo.xy[a]))
-        k = bar["E"]["value"] * params.MPA * area / L0 * st.spec.steel_stiffness_factor
+        k = bar["E"] * params.MPA * area / L0 * st.spec.steel_stiffness_factor
         L = np.hypot(*(xy[:, b] - xy[:, a]).T)
         f, ev = ref.steel_replay(L, L0, k, fy, eu)
         worst = max(worst, float(np.max(np.abs(f - rec["steel_force"][:, j])) / fy))
@@ -91,8 +91,9 @@ def check_steel(rec, law, st):
                       if e["link_class"] == "steel" and (e["id1"], e["id2"]) == (sl.a, sl.b))
         ev_ok &= y_ev == [(int(rec["iter"][e["step"]]), e["mode"]) for e in ev]
         n_ev += len(ev)
-    return {"steel_links": len(law.steel), "steel_events": n_ev, "steel_events_agree": bool(ev_ok),
-            "max_steel_force_difference_rel": worst}
+        modes.update(e["mode"] for e in ev)
+    return {"steel_links": len(law.steel), "steel_events": n_ev, "steel_events_by_mode": dict(modes),
+            "steel_events_agree": bool(ev_ok), "max_steel_force_difference_rel": worst}
 
 
 def contact_factor(radius, links, radii):
@@ -131,7 +132,10 @@ def compare(rec, r, law, steps_of):
 SCHEMA = {"specimen_overrides": map_of(text(), schema.anything), "loading_overrides": map_of(text(), schema.anything),
           "material_set": text(), "snapshot_every": integer(1, 10 ** 6),
           # each mechanism (materials/mechanisms.py) checked in a run of its own: name -> material fields it sets
-          "mechanisms": schema.optional(map_of(schema.safe_name, map_of(text(), schema.anything)), {})}
+          "mechanisms": schema.optional(map_of(schema.safe_name, map_of(text(), schema.anything)), {}),
+          # a run whose bars yield and break: the plain material with these steel values (materials/assumed.json's otherwise)
+          "bars": schema.optional(schema.nullable(schema.obj({"yield_strength": schema.number(1.0, 2000.0),
+                                                              "ultimate_strain": schema.number(1e-4, 0.5)})), None)}
 
 
 MODE_CODES = {m: j for j, m in enumerate(ALL_MODES)}
@@ -222,6 +226,9 @@ def check_case(case, cfg, out, tag):
     np.savez_compressed(out / ("links.npz" if tag == "plain" else f"links-{tag}.npz"), **links_file(rec, law, links, radii, st))
     print(f"  [{tag}] " + json.dumps({k: summary[k] for k in ("events", "mode_agreement", "step_agreement", "snapshot_violations",
                                                              "max_force_difference_rel", "switch_lag_breaks")}))
+    if summary["steel"].get("steel_events"):
+        print(f"  [{tag}] steel: " + json.dumps({k: summary["steel"][k] for k in ("steel_events_by_mode", "steel_events_agree",
+                                                                               "max_steel_force_difference_rel")}))
     print(f"  [{tag}] outside replay: " + json.dumps({k: outside[k] for k in ("mode_agreement", "step_agreement",
                                                                              "max_force_difference_rel", "parameters_equal_engine")}))
     return summary
@@ -240,6 +247,13 @@ def load_config(path):
         mechanisms.check_aggregates(params.MaterialSet.from_dict(mat, where), spec["width"] * 1e-3, spec["height"] * 1e-3,
                                     spec["seed"], where)
         cases[name] = mat
+    if cfg["bars"] and not spec["bar_rows"]:
+        raise ConfigError(path, "bars", "absent: the specimen has no bar rows (specimen_overrides.bar_rows)", cfg["bars"])
+    if cfg["bars"]:   # a bar that breaks before it yields never reaches the plastic row
+        eps_y = cfg["bars"]["yield_strength"] / steel_values({})["E"]
+        if cfg["bars"]["ultimate_strain"] <= eps_y:
+            raise ConfigError(path, "bars.ultimate_strain", f"above the yield strain {eps_y:.3g} (yield_strength / E)",
+                              cfg["bars"]["ultimate_strain"])
     return cfg, spec, loading, cases
 
 
@@ -256,10 +270,13 @@ def main(argv=None):
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    runs = {tag: ({}, mat) for tag, mat in cases.items()}
+    if cfg["bars"]:
+        runs["bars"] = ({"steel": cfg["bars"]}, cases["plain"])
     summaries = {tag: check_case({"case_id": f"check-law-{tag}", "specimen": spec, "loading": loading, "material": mat,
-                                  "numerics": numerics.load()},
-                                 cfg, out, tag) for tag, mat in cases.items()}
-    summary = {**summaries.pop("plain"), "mechanisms": summaries}
+                                  "numerics": numerics.load(), **extra},
+                                 cfg, out, tag) for tag, (extra, mat) in runs.items()}
+    summary = {**summaries.pop("plain"), "bars": summaries.pop("bars", None), "mechanisms": summaries}
     write_result(out / "summary.json", summary)
     return 0
 

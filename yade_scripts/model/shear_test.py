@@ -35,6 +35,12 @@ def spring_energy(p, nf, sf):
     return 0.5 * (nf.squaredNorm() / p.kn + (sf.squaredNorm() / p.ks if p.ks > 0 else 0))
 
 
+def steel_values(case):
+    """The bars' E, yield strength (N/mm2), ultimate strain and diameter (mm): materials/assumed.json's,
+    unless the case's `steel` replaces some (check-law's bar run does, to take its bars through both rows)."""
+    return {**{k: v["value"] for k, v in params.assumed_facts()["steel"].items()}, **case.get("steel", {})}
+
+
 class ShearTest:
     def __init__(self, case, out_dir):
         self.case, self.out = case, Path(out_dir).resolve()
@@ -55,14 +61,14 @@ class ShearTest:
         self.vtk_series, self.vtk_last = [], -10 ** 9   # ParaView files: [(time, {series: file})]
 
     def _steel_links(self, t):
-        s = params.assumed_facts()["steel"]
-        As = math.pi * (s["bar_diameter"]["value"] * MM) ** 2 / 4
-        fy = s["yield_strength"]["value"] * params.MPA * As
+        s = steel_values(self.case)
+        As = math.pi * (s["bar_diameter"] * MM) ** 2 / 4
+        fy = s["yield_strength"] * params.MPA * As
         out = []
         for a, b in self.geo.bars:
             L0 = float(np.linalg.norm(self.geo.xy[b] - self.geo.xy[a]))
-            k = s["E"]["value"] * params.MPA * As / L0 * self.spec.steel_stiffness_factor
-            out.append((a, b, L0, k, fy, s["ultimate_strain"]["value"]))
+            k = s["E"] * params.MPA * As / L0 * self.spec.steel_stiffness_factor
+            out.append((a, b, L0, k, fy, s["ultimate_strain"]))
         return out
 
     def build(self):
