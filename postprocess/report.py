@@ -35,6 +35,7 @@ from postprocess.report_tables import (
     friction_fit,
     gamma_reversals,
     location_notes,
+    setup_words,
     md_table,
     pct,
     quasi_static,
@@ -114,6 +115,7 @@ def build(study):
     out = results_root() / ("report" if study == "default" else f"report-{study}")
     figs = out / "figures"
     main = [c for c in cases if c.series == "table2"]
+    setups = [c for c in cases if c.series == "setup"]
     facts = params.paper_facts()["concrete"]
     listed = results_root() / study / "study.json"
     study_json = json.loads(listed.read_text()) if listed.exists() else {"study": {}}
@@ -159,7 +161,11 @@ def build(study):
         for r in reversals]
     sections = [("Shear stress - strain (Fig. 9)", [fig_tau_gamma(main, figs)], fig9_notes if reversals else []),
                 ("Peak strength against lateral compression", [fig_friction(cases, figs)], []),
-                ("Where the specimen cracks", [fig_crack_parts(main, figs)], location_notes(main))]
+                ("Where the specimen cracks", [fig_crack_parts(main + setups, figs)], location_notes(main + setups))]
+    if setups:   # the paper's set-up beside each change of it (its table2 case first)
+        ablation = [c for c in main if c.mat["name"] == setups[0].mat["name"]] + setups
+        sections.append(("The paper's set-up taken apart", [fig_crack_pattern(c, figs) for c in ablation],
+                         [f"* {c.id}: {setup_words(c)}" for c in ablation]))
     for c in main:
         sections.append((f"Case {c.id}", [fig_failure_mode(c, figs, mag, u_max), fig_crack_pattern(c, figs),
                                           fig_forces(c, figs, f_scale), fig_displacements(c, figs, u_scale),

@@ -274,3 +274,15 @@ def location_notes(cases):
             + md_table(rows, ["case", "prestress", "bars", *LOCATION_FEATURES],
                        {k: "{:.2f}" for k in LOCATION_FEATURES[:4]} | {"prestress": "{:g}", "plate_cracking": "{:.0f}",
                                                                      "failure_outside": "{:.0f}"}))
+
+
+def setup_words(c):
+    """A case's set-up (post-tension of the upper and lower parts, bars) and what the paper says of it."""
+    sp = c.case["specimen"]
+    prestress, bars = sp["prestress"] > 0, bool(sp["bar_rows"])
+    said = {(True, True): "the paper's set-up (Fig. 3b, d); bending cracks on both sides before the shear-plane crack (Section 6)",
+            (False, True): "the paper's preliminary tests with bars: cracks still formed under the load and the support (Section 4)",
+            (False, False): "the paper's first preliminary tests: the load did not reach the shear plane, the upper and lower parts "
+                            "failed (Section 4)",
+            (True, False): "not tested in the paper"}[(prestress, bars)]
+    return f"prestress {sp['prestress']:g} N/mm2, {'bars' if bars else 'no bars'}: {said}"

@@ -38,6 +38,12 @@ def test_default_study_cases(results_dir):   # no determination of the user's ow
     ({"loading_overrides": {"preload_ke_ratio": 0.0}}, "preload_ke_ratio"),
     ({"loading_overrides": {"vtk_interval": -5}}, "vtk_interval"),
     ({"specimen_overrides": {"packing_disorder": 0.5}}, "packing_disorder"),
+    # a set-up change must name a specimen field with a value it takes, on a set the study runs
+    ({"setup_series": {"material_set": "wc0.6-test", "set_ups": {"x": {"pre_stress": 0.0}}}}, "setup_series.set_ups.x.pre_stress"),
+    ({"setup_series": {"material_set": "wc0.6-test", "set_ups": {"x": {"prestress": -1.0}}}}, "prestress"),
+    ({"setup_series": {"material_set": "wc0.5-test", "set_ups": {}}}, "setup_series.material_set"),
+    ({"material_sets": ["wc0.9-test"], "setup_series": {"material_set": "wc0.6-test", "set_ups": {}}}, "setup_series.material_set"),
+    ({"setup_series": {"material_set": "wc0.6-test", "set_ups": {"../x": {}}}}, "setup_series.set_ups.../x"),
 ])
 def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
     d = json.loads((ROOT / "configs/study.json").read_text())
@@ -48,6 +54,23 @@ def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         resolve_study(p)
     assert e.value.field == field
+
+
+def test_the_set_up_series_changes_only_the_named_specimen_fields(results_dir):
+    """Each set-up is the set's sigma_n 0 case with its specimen changes; the paper's set-up itself
+    is the table2 case, not run twice."""
+    d = json.loads((ROOT / "configs/study.json").read_text())
+    d["setup_series"] = {"material_set": "wc0.6-test", "set_ups": {"no_prestress": {"prestress": 0.0},
+                                                                    "neither": {"prestress": 0.0, "bar_rows": []}}}
+    p = results_dir.parent / "study.json"
+    p.write_text(json.dumps(d))
+    _, cases = resolve_study(p)
+    base = next(c for c in cases if c["series"] == "table2" and c["material"]["name"] == "wc0.6-test")
+    ups = [c for c in cases if c["series"] == "setup"]
+    assert [(c["specimen"]["prestress"], c["specimen"]["bar_rows"]) for c in ups] == [(0.0, [0.5]), (0.0, [])]
+    for c in ups:
+        assert {k for k in base["specimen"] if c["specimen"][k] != base["specimen"][k]} <= {"prestress", "bar_rows"}
+        assert c["material"] == base["material"] and c["loading"] == base["loading"] and c["case_id"] != base["case_id"]
 
 
 def determination(results_dir, record, **material):

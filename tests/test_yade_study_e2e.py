@@ -57,6 +57,26 @@ def test_study_runs_reports_and_reuses(tmp_path, results_dir, capsys):
     assert "3 cases, 0 to run (3 finished before, reused)" in capsys.readouterr().out
 
 
+def test_the_set_up_series_runs_without_bars_and_prestress_and_is_reported(tmp_path, results_dir):
+    """The paper's preliminary set-up (no bars, no post-tension) beside its own: the changed case
+    has no steel links and no prestress, and the report shows both crack patterns with the paper's
+    words for each and counts their cracks by part."""
+    from yade_scripts import study
+    p = tiny_study(tmp_path, friction_series=None,
+                   setup_series={"material_set": "wc0.6-test", "set_ups": {"neither": {"prestress": 0.0, "bar_rows": []}}})
+    assert study.main([str(p)]) == 0
+    runs = {json.loads((d / "run.json").read_text())["case"]["series"]: json.loads((d / "run.json").read_text())
+            for d in (results_dir / "e2e").iterdir() if d.is_dir()}
+    assert runs["setup"]["steel_links"] == 0 and runs["table2"]["steel_links"] > 0
+    assert runs["setup"]["case"]["specimen"]["prestress"] == 0.0
+    md = (results_dir / "report-e2e" / "index.md").read_text()
+    part = md.split("## The paper's set-up taken apart")[1].split("\n## ")[0]
+    for r in runs.values():
+        assert f"crack_pattern_{r['case']['case_id']}" in part
+    assert "upper and lower parts failed" in part and "the paper's set-up" in part
+    assert (results_dir / "report-e2e" / "figures" / "crack_parts.png").exists()
+
+
 @pytest.mark.parametrize("over,field", [({"material_sets": ["wc0.7-test"]}, "material_sets[0]"),
                                         ({"specimen_overrides": {"radius": -1}}, "radius"),
                                         ({"loading_overrides": {"damping": 2}}, "damping"),

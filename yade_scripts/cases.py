@@ -28,6 +28,9 @@ STUDY_SCHEMA = {
                                                "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True)}))),
     "determined_sets": optional(list_of(schema.safe_name, 0, 20, distinct=True), []),   # records: run their determined set
     "tension": optional(nullable(TENSION_BLOCK), None),   # a direct tension test of every material set: its ft
+    # the paper's set-up taken apart: one set at sigma_n 0 with each named change of the specimen (the set-up
+    # itself is its table2 case)
+    "setup_series": optional(nullable(obj({"material_set": text(), "set_ups": map_of(schema.safe_name, map_of(text(), schema.anything))})), None),
     "workers": integer(1, 64),
     "scheduler": nullable(text()),
 }
@@ -176,6 +179,18 @@ def resolve_study(path):
         m = params.named_set(conv["material_set"], src, "rate_convergence.material_set")
         for f in conv["velocity_factors"]:
             add(m, spec["lateral_stress"], "rate_convergence", at_rate(loading, f))
+    ss = study.get("setup_series")
+    if ss:   # what the paper's prestress and bars do (Section 4: its preliminary tests lacked them)
+        m = params.named_set(ss["material_set"], src, "setup_series.material_set")
+        if m.name not in [x.name for x in mats]:
+            raise ConfigError(src, "setup_series.material_set", "one of material_sets (its table2 case is the paper's set-up)", m.name)
+        for name, over in ss["set_ups"].items():
+            bad = sorted(set(over) - set(spec))
+            if bad:
+                raise ConfigError(src, f"setup_series.set_ups.{name}.{bad[0]}", f"a field of {study['specimen']}", bad[0])
+            s_up = {**spec, **over, "lateral_stress": spec["lateral_stress"]}
+            load_specimen(s_up, f"{src} (setup_series.set_ups.{name})")
+            cases.append(make_case(study["name"], "setup", m.to_dict(), s_up, loading))
     ids = [c["case_id"] for c in cases]
     if len(set(ids)) != len(ids):
         raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)
