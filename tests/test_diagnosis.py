@@ -904,3 +904,62 @@ def test_plate_cracking_is_seen_from_ten_cracks_and_a_slot_edge_crack_is_in_the_
     f = case_features(_case_with_cracks(tmp_path, pre + post))
     assert f["plate_cracking"] == 1.0 and f["plate_share"] == pytest.approx(10 / 11)
     assert f["shear_share"] == pytest.approx(1 / 11) and f["failure_outside"] == 0.0
+
+
+def test_a_rerun_confirms_only_with_room_for_its_own_scatter():
+    """A regime 2.95 scatter off the rerun's mean whose standard error is 0.2 scatter is at the
+    limit 3.02 within that error: not brought back; at 2.5 it is; a regime the rerun lacks says nothing."""
+    lim = {"z_feature": 3.02}
+    ok, z, se = vd.rerun_confirms([10.0, 5.0], np.array([1.0, 2.0]), np.array([7.05, 5.0]), [0.2, 0.0], lim)
+    assert not ok and z == pytest.approx([2.95, 0.0]) and se == pytest.approx([0.2, 0.0])
+    assert vd.rerun_confirms([10.0, 5.0], np.array([1.0, 2.0]), np.array([7.5, np.nan]), [0.2, 0.0], lim)[0]
+    assert not vd.rerun_confirms([10.0], np.array([1.0]), np.array([13.1]), [0.0], lim)[0]   # beyond, however sure
+
+
+class _RerunLibrary:
+    """A library of two regimes (onset_tau at 5, peak_tau at 10) and two effects that both raise the
+    peak by 4 at u = 1 (e2 also the onset by 0.1): what the signatures show. The rerun runs the
+    attributed effect, whose onset lands where the test says."""
+    cfg = {"heldout_seeds": [31, 32, 33, 34]}
+    base_seeds = [1, 2, 3, 4]
+    features = []
+
+    def __init__(self, rerun_onset):
+        self.rerun_onset = rerun_onset
+
+    def known(self, feats):
+        return feats
+
+    def model(self, feats):
+        mean = np.array([5.0, 10.0])
+        sigs = {"e1": sg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]]),
+                "e2": sg.signature([0.0, 1.0], [mean, mean + [0.1, 4.0]])}
+        return mean, np.array([0.1, 0.1]), sigs
+
+    def limits(self, feats, noise, n):
+        return vd.default_limits(len(feats), 2)
+
+    def with_effect(self, effect, u, seed, series):
+        return (effect, u, seed)
+
+    def run(self, runs, label):
+        pass
+
+    def features_of(self, run):
+        return {"peak_tau": 10.0 + 4.0 * run[1] + 0.01 * (run[2] - 32.5), "onset_tau": self.rerun_onset + 0.01 * (run[2] - 32.5)}
+
+
+def test_an_attribution_its_own_rerun_does_not_reproduce_is_unexplained():
+    """The record's peak is 3 above the model (both effects explain it at u 0.75). A rerun that keeps
+    the onset at 5 confirms the attribution; one whose onset lands 3.1 scatter off the record turns
+    the verdict into 'unexplained', naming both effects as the candidates it cannot tell apart."""
+    from inverse.runs.library import diagnose_record
+    rec = {"name": "r", "values": {"peak_tau": 13.0, "onset_tau": 5.0}, "noise": {"peak_tau": 0.3, "onset_tau": 0.3}}
+    good = diagnose_record(_RerunLibrary(rerun_onset=5.0), rec)
+    assert good["features"] == ["onset_tau", "peak_tau"]
+    assert good["verdict"] == "attributed" and good["rerun_confirms"] and good["confidence"] > 0
+    s_onset = good["scatter"][0]
+    bad = diagnose_record(_RerunLibrary(rerun_onset=5.0 - 3.1 * s_onset), rec)
+    assert bad["verdict"] == "unexplained" and bad["rerun_confirms"] is False and bad["confidence"] == 0.0
+    assert bad["attributed_before_rerun"] == good["effect"] and set(bad["candidates"]) == {"e1", "e2"}
+    assert "magnitude_interval" not in bad and bad["after"][0]["z"] == pytest.approx(3.1, abs=0.02)

@@ -185,3 +185,29 @@ def calibrate(folds, noise, rng, n_noise=10, specimens=1, model_runs=None):
            "z_feature": max(lim["z_feature"], float(np.quantile(null_zmax, Q_NULL))),
            "n_null": len(null_nll), "n_true": len(true_chi), "loo_top1": hits / trials if trials else float("nan")}
     return out
+
+
+def rerun_confirms(x, s, after, after_se, limits):
+    """Whether the held-out rerun of an attributed effect at its fitted magnitude reproduces the
+    record: every regime within z_feature with room for the rerun mean's own scatter, so that a
+    regime left at the limit within that scatter is not counted as brought back. after, after_se:
+    the rerun's mean over its seeds and that mean's standard error. -> (confirmed, z, se), z and
+    se per regime in units of the scatter s (a regime the rerun lacks, NaN, carries no information)."""
+    z = (np.asarray(x, float) - after) / s
+    se = np.asarray(after_se, float) / s
+    inside = np.isnan(z) | (np.abs(z) + np.nan_to_num(se) <= limits["z_feature"])
+    return bool(inside.all()), z, se
+
+
+def after_rerun(d, confirmed):
+    """The verdict with its rerun in it: an attribution the rerun does not confirm is 'unexplained',
+    naming as candidates the effects whose signatures explained the record (which the data cannot
+    tell apart from one another or from an effect the library lacks)."""
+    if d["verdict"] != "attributed":
+        return d
+    if confirmed:
+        return {**d, "rerun_confirms": True}
+    out = {**d, "verdict": "unexplained", "effect": None, "magnitude": None, "confidence": 0.0, "rerun_confirms": False,
+           "attributed_before_rerun": d["effect"], "candidates": [r["effect"] for r in d["ranking"] if r["explains"]]}
+    out.pop("magnitude_interval", None)
+    return out

@@ -69,6 +69,11 @@ def write_paper_report(out, summary):
         if full and full["gaps"] and r["verdict"] == "unexplained":
             verdict += (f" at full size ({full['radius_mm']:g} mm disks), where the effect library is not run: a gap "
                         "named, no effect asked")
+        elif r.get("rerun_confirms") is False:
+            worst = max(r["after"], key=lambda a: abs(a["z"]) + a["se_z"])
+            verdict += (f" by its own rerun: {r['attributed_before_rerun']}, fitted on the signatures, rerun on held-out seeds "
+                        f"leaves {worst['feature']} at z = {worst['z']:+.2f} (rerun's own error {worst['se_z']:.2f}) against "
+                        f"the limit {lim['z_feature']:.2f}; candidates the data cannot tell apart: {', '.join(r['candidates'])}")
         elif r["verdict"] == "unexplained" and best:
             verdict += (f" (the closest effect, {best['effect']}, leaves a regime at |z| = {best['max_residual_z']:.1f} "
                         f"against the limit {lim['z_feature']:.2f})")

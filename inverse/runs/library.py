@@ -329,13 +329,15 @@ def diagnose_record(lib, rec, rerun=True):
         # held out: the fitted effect rerun on seeds neither the record nor the library used
         rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
         lib.run(rerun, f"rerun with {d['effect']}")
-        after, _ = gp.mean_sd([lib.features_of(r) for r in rerun], feats)
+        after, after_sd = gp.mean_sd([lib.features_of(r) for r in rerun], feats)
         z_before = (x - mean) / s
-        z_after = (x - after) / s
-        out["after"] = [{"feature": f, "simulation": float(a), "z": float(z)} for f, a, z in zip(feats, after, z_after)]
+        ok, z_after, se = vd.rerun_confirms(x, s, after, after_sd / np.sqrt(len(rerun)), limits)
+        out["after"] = [{"feature": f, "simulation": float(a), "z": float(z), "se_z": float(e)}
+                        for f, a, z, e in zip(feats, after, z_after, se)]
         out["shrink"] = at.shrink(z_before, z_after)
         out["shrink_squared"] = at.shrink_squared(z_before, z_after)
         out["shrink_raw"] = at.shrink_raw(z_before, z_after)
+        out = vd.after_rerun(out, ok)   # the rerun is part of the verdict
     return out
 
 
