@@ -963,3 +963,16 @@ def test_an_attribution_its_own_rerun_does_not_reproduce_is_unexplained():
     assert bad["verdict"] == "unexplained" and bad["rerun_confirms"] is False and bad["confidence"] == 0.0
     assert bad["attributed_before_rerun"] == good["effect"] and set(bad["candidates"]) == {"e1", "e2"}
     assert "magnitude_interval" not in bad and bad["after"][0]["z"] == pytest.approx(3.1, abs=0.02)
+
+
+def test_an_effect_on_bars_a_specimen_lacks_is_refused_before_any_run():
+    """The reinforcement effect acts through the bars: on a specimen without bar rows it would
+    change nothing and be fitted as if it did, so applying it there names the effect and the field."""
+    from yade_scripts.cases import DEFAULT_BASE, read_base
+    spec, loading = read_base(DEFAULT_BASE, "test")
+    case = {"case_id": "no-bars", "specimen": {**spec, "bar_rows": []}, "loading": loading}
+    with pytest.raises(ConfigError) as e:
+        effects.apply(case, "reinforcement", 0.5)
+    assert e.value.field == "reinforcement" and "specimen.bar_rows" in str(e.value)
+    with_bars = effects.apply({**case, "specimen": spec}, "reinforcement", 0.5)
+    assert with_bars["specimen"]["steel_stiffness_factor"] == pytest.approx(0.1)   # half way to 0.01 on a log scale

@@ -35,7 +35,7 @@ EFFECT_SCHEMA = {"target": text(), "alternative": optional(number()), "factor": 
                  "shift": optional(number()),
                  "baseline": optional(number()), "with": optional(map_of(safe_name, map_of(text(), schema.anything))),
                  "scale": optional(text(SCALES), "linear"), "realized_as": optional(text(tuple(REALIZED))),
-                 "unit": text(), "mechanism": text()}
+                 "needs": optional(text()), "unit": text(), "mechanism": text()}
 GROUPS = ("effects", "out_of_library", "model_checks")
 LIBRARY_SCHEMA = {"effects": map_of(safe_name, obj(EFFECT_SCHEMA)), "out_of_library": map_of(safe_name, obj(EFFECT_SCHEMA)),
                   "model_checks": optional(map_of(safe_name, obj(EFFECT_SCHEMA)), {})}
@@ -118,6 +118,12 @@ def apply(case, name, u, lib=None):
     require_number("effect magnitude", name, u, 0.0, 1.0)
     e = effect_spec(name, lib)
     c = copy.deepcopy(case)
+    if "needs" in e:   # an effect on something the case does not have would change nothing, and say it did
+        sec, _, field = e["needs"].partition(".")
+        if not case.get(sec, {}).get(field):
+            raise ConfigError(f"{case.get('case_id', 'case')}: {e['needs']}", name,
+                              f"a case whose {e['needs']} is present and not empty (the effect acts through it)",
+                              case.get(sec, {}).get(field))
     if u == 0:
         return c
     path = e["target"].split(".")
