@@ -57,6 +57,53 @@ def summarize(rows, cfg, sigma_n=0.0):
                     "agrees (and at every finer radius)", "radii": table}
 
 
+SET_UP_Z = 3.0   # a set-up differs from the specimen's own in a regime when their seed means are this many standard errors apart
+
+
+def set_ups_against(rows, set_up_rows, set_ups):
+    """Per set-up and radius, each regime's seed mean and sd beside the specimen's own set-up at that
+    radius, and their difference in standard errors of the difference of two seed means (z): the
+    regime tells the set-ups apart beyond seed scatter when |z| >= SET_UP_Z."""
+    out = {}
+    for name, by_r in set_up_rows.items():
+        out[name] = {"changes": set_ups[name], "radii": {}}
+        for r, srows in by_r.items():
+            feats = [f for f in FEATURES if f in srows[0]]
+            cells = {}
+            for f in feats:
+                a, b = feature_stats(rows[r], f), feature_stats(srows, f)
+                se = np.sqrt((a["sd"] or 0.0) ** 2 / max(a["n"], 1) + (b["sd"] or 0.0) ** 2 / max(b["n"], 1))
+                d = None if a["mean"] is None or b["mean"] is None else b["mean"] - a["mean"]
+                z = None if d is None else (float(d / se) if se > 0 else (0.0 if d == 0 else float(np.copysign(np.inf, d))))
+                cells[f] = {"mean": b["mean"], "sd": b["sd"], "n": b["n"], "own_mean": a["mean"], "own_sd": a["sd"], "z": z,
+                            "differs": z is not None and abs(z) >= SET_UP_Z}
+            out[name]["radii"][f"{r:g}"] = {"features": cells, "differ": [f for f in feats if cells[f]["differs"]]}
+    return out
+
+
+def set_ups_markdown(summary):
+    """The set-ups against the specimen's own, regime by regime, at each radius they ran at."""
+    s = summary.get("set_ups")
+    if not s:
+        return []
+    lines = ["", f"Set-ups against the specimen's own over the same seeds: mean ± seed sd, and in brackets the "
+             f"difference from the own set-up in standard errors of a difference of seed means (bold where "
+             f"|z| >= {SET_UP_Z:g}: the regime tells them apart beyond seed scatter).", ""]
+    for name, d in s.items():
+        for r, t in d["radii"].items():
+            lines += [f"**{name}** ({', '.join(f'{k} = {v}' for k, v in d['changes'].items())}), R = {r} mm: "
+                      f"{', '.join(t['differ']) or 'no regime'} differ{'s' if len(t['differ']) == 1 else ''}.", "",
+                      "| feature | own set-up | this set-up | z |", "|---|---|---|---|"]
+            for f, c in t["features"].items():
+                if c["mean"] is None or c["own_mean"] is None:
+                    continue
+                z = "-" if c["z"] is None else (f"**{c['z']:+.1f}**" if c["differs"] else f"{c['z']:+.1f}")
+                lines.append(f"| {f} ({FEATURES[f][0]}) | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | "
+                             f"{c['mean']:.4g} ± {c['sd'] or 0:.2g} | {z} |")
+            lines.append("")
+    return lines
+
+
 def features_of(summary):
     """The regimes a resolution summary has (every feature in one written before it named them)."""
     return summary.get("features", list(FEATURES))
@@ -88,7 +135,7 @@ def markdown(summary, figure=None):
               "the rule's pooled sd is wide there."]
     if figure:
         lines += ["", f"![resolution]({figure})"]
-    return lines
+    return lines + set_ups_markdown(summary)
 
 
 def figure(summary, path):

@@ -976,3 +976,31 @@ def test_an_effect_on_bars_a_specimen_lacks_is_refused_before_any_run():
     assert e.value.field == "reinforcement" and "specimen.bar_rows" in str(e.value)
     with_bars = effects.apply({**case, "specimen": spec}, "reinforcement", 0.5)
     assert with_bars["specimen"]["steel_stiffness_factor"] == pytest.approx(0.1)   # half way to 0.01 on a log scale
+
+
+def test_a_set_up_differs_in_a_regime_by_standard_errors_of_seed_means():
+    """Own set-up: plate_share 0.10, 0.12, 0.08, 0.10 (sd 0.0163); without prestress 0.50, 0.52,
+    0.48, 0.50: the means differ by 0.40 = 34.6 standard errors (sqrt(2 x 0.0163^2 / 4) = 0.0115);
+    peak_tau 4.0, 4.2, 3.8, 4.0 against 4.02, 4.22, 3.82, 4.02: 0.02 = 0.17 standard errors, alike."""
+    from postprocess.resolution_summary import set_ups_against, set_ups_markdown
+    own = [{"plate_share": p, "peak_tau": t} for p, t in ((0.10, 4.0), (0.12, 4.2), (0.08, 3.8), (0.10, 4.0))]
+    other = [{"plate_share": p + 0.4, "peak_tau": t + 0.02} for p, t in ((0.10, 4.0), (0.12, 4.2), (0.08, 3.8), (0.10, 4.0))]
+    s = set_ups_against({2.5: own}, {"no_prestress": {2.5: other}}, {"no_prestress": {"prestress": 0.0}})
+    cells = s["no_prestress"]["radii"]["2.5"]["features"]
+    se = np.sqrt(2 * np.std([0.10, 0.12, 0.08, 0.10], ddof=1) ** 2 / 4)
+    assert cells["plate_share"]["z"] == pytest.approx(0.4 / se) and cells["plate_share"]["differs"]
+    assert cells["peak_tau"]["z"] == pytest.approx(0.02 / np.sqrt(2 * np.std([4.0, 4.2, 3.8, 4.0], ddof=1) ** 2 / 4))
+    assert not cells["peak_tau"]["differs"] and s["no_prestress"]["radii"]["2.5"]["differ"] == ["plate_share"]
+    assert any("**+34.6**" in line for line in set_ups_markdown({"set_ups": s}))
+
+
+@pytest.mark.parametrize("bad, field", [({"set_ups": {"x": {"pre_stress": 0}}}, "set_ups.x.pre_stress"),
+                                        ({"set_up_radii": [3.0]}, "set_up_radii"),
+                                        ({"set_ups": {"x": {"prestress": -2.0}}}, "prestress")])
+def test_a_resolution_set_up_the_specimen_cannot_take_is_refused(tmp_path, bad, field):
+    from yade_scripts import resolution
+    p = tmp_path / "res.json"
+    p.write_text(json.dumps({**json.loads((ROOT / "configs/resolution.json").read_text()), **bad}))
+    with pytest.raises(ConfigError) as e:
+        resolution.load_config(p)
+    assert e.value.field == field

@@ -12,9 +12,9 @@ import sys
 
 from materials import params
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, nullable, number, optional, safe_name, text
+from materials.schema import anything, check_fields, integer, list_of, map_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
-from postprocess.resolution_summary import markdown, summarize
+from postprocess.resolution_summary import markdown, set_ups_against, summarize
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config
 from yade_scripts.specimen import load_specimen
@@ -29,6 +29,10 @@ SCHEMA = {
     "tolerance_rel": number(0.0, 0.5),   # see postprocess.resolution_summary
     # a direct tension test of this block (width, height in mm) instead of the shear test: its own regimes
     "tension": optional(TENSION_BLOCK, None),
+    # the specimen's set-up changed (name -> specimen fields), run over the same seeds at set_up_radii (the
+    # full size if absent): which regimes tell the set-ups apart beyond seed scatter, and at which radius
+    "set_ups": optional(map_of(safe_name, map_of(text(), anything)), {}),
+    "set_up_radii": optional(nullable(list_of(number(0.5, 20.0), 1, 8, distinct=True)), None),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
 
@@ -39,6 +43,14 @@ def load_config(path):
     spec, loading = read_base(cfg, src)
     for j, r in enumerate(cfg["radii"]):   # every radius must give a valid specimen, before any run
         load_specimen({**spec, "radius": r}, f"{src} (radii[{j}])")
+    for r in cfg.get("set_up_radii") or []:
+        if r not in cfg["radii"]:
+            raise ConfigError(src, "set_up_radii", f"radii of the study ({cfg['radii']})", r)
+    for name, over in cfg["set_ups"].items():
+        for k in over:
+            if k not in spec:
+                raise ConfigError(src, f"set_ups.{name}.{k}", "a field of the specimen config", k)
+        load_specimen({**spec, **over}, f"{src} (set_ups.{name})")
     try:
         mat = params.material_set(cfg["material_set"])
     except ConfigError as e:
@@ -46,10 +58,18 @@ def load_config(path):
     return cfg, spec, loading, mat
 
 
-def cases(cfg, spec, loading, mat):
-    """radius -> the cases over the seeds (shear tests, or tension tests of the config's block)."""
-    return {r: [as_test(make_case(cfg["name"], "resolution", mat.to_dict(), {**spec, "radius": r, "seed": s}, loading),
-                        cfg.get("tension")) for s in cfg["seeds"]] for r in sorted(cfg["radii"], reverse=True)}
+def cases(cfg, spec, loading, mat, over=None, radii=None):
+    """radius -> the cases over the seeds (shear tests, or tension tests of the config's block), of
+    the specimen with `over` (a set-up) at `radii` (every radius of the config if None)."""
+    return {r: [as_test(make_case(cfg["name"], "resolution", mat.to_dict(), {**spec, **(over or {}), "radius": r, "seed": s},
+                                  loading), cfg.get("tension")) for s in cfg["seeds"]]
+            for r in sorted(radii or cfg["radii"], reverse=True)}
+
+
+def set_up_cases(cfg, spec, loading, mat):
+    """set-up name -> radius -> its cases (set_up_radii, else full size only)."""
+    radii = cfg.get("set_up_radii") or [min(cfg["radii"])]
+    return {name: cases(cfg, spec, loading, mat, over, radii) for name, over in cfg["set_ups"].items()}
 
 
 def main(argv=None):
@@ -64,11 +84,12 @@ def main(argv=None):
     out = results_root() / cfg["name"]
     runs = out / "runs"
     by_radius = cases(cfg, spec, loading, mat)
+    by_set_up = set_up_cases(cfg, spec, loading, mat)
     try:
         runs.mkdir(parents=True, exist_ok=True)
-        # coarse first: their answer comes in minutes, full size last
-        results, _ = run_sweep([c for g in by_radius.values() for c in g], runs, int(cfg["workers"]),
-                               cfg.get("scheduler"), label="resolution study")
+        # coarse first: their answer comes in minutes, full size last; the set-ups after
+        todo = [c for g in by_radius.values() for c in g] + [c for s in by_set_up.values() for g in s.values() for c in g]
+        results, _ = run_sweep(todo, runs, int(cfg["workers"]), cfg.get("scheduler"), label="resolution study")
     except (FolderBusy, WorkersNotReady, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -78,6 +99,9 @@ def main(argv=None):
         return 1
     rows = {r: [case_features(runs / c["case_id"]) for c in g] for r, g in by_radius.items()}
     summary = summarize(rows, cfg, spec["lateral_stress"])
+    if by_set_up:
+        summary["set_ups"] = set_ups_against(rows, {n: {r: [case_features(runs / c["case_id"]) for c in g] for r, g in s.items()}
+                                                     for n, s in by_set_up.items()}, cfg["set_ups"])
     write_result(out / "summary.json", summary)
     write_result(out / "summary.md", "\n".join(markdown(summary)) + "\n")
     print(f"resolution study: coarsest radius with the full-size regimes: {summary['chosen_radius']} mm "
