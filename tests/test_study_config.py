@@ -21,11 +21,17 @@ def test_default_study_cases(results_dir):   # no determination of the user's ow
     assert slow["loading"]["plate_velocity"] == pytest.approx(f * fast["loading"]["plate_velocity"])
     assert slow["loading"]["max_steps"] >= fast["loading"]["max_steps"] / f - 1   # same plate travel
     assert len({c["case_id"] for c in cases}) == len(cases)
+    over = json.loads((ROOT / "configs/study.json").read_text())["friction_series"]["loading_overrides"]
+    for c in cases:   # the friction series' own loading (its peaks only); every other case the study's
+        want = over["stop_fraction"] if c["series"] == "friction" else fast["loading"]["stop_fraction"]
+        assert c["loading"]["stop_fraction"] == want, c["case_id"]
 
 
 @pytest.mark.parametrize("over, field", [
     ({"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
     ({"rate_check": {"material_set": "wc0.6-test"}}, "rate_check.velocity_factor"),
+    ({"friction_series": {"material_kind": "test", "lateral_stress": [1.0], "loading_overrides": {"stop_fraction": 2.0}}},
+     "stop_fraction"),
     ({"specimen_overides": {"radius": 5.0}}, "specimen_overides"),
     ({"specimen_overrides": {"radiuss": 5.0}}, "radiuss"),
     ({"loading_overrides": {"max_steps": 1e300}}, "max_steps"),

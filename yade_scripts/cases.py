@@ -22,7 +22,8 @@ STUDY_SCHEMA = {
     "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
     "material_sets": list_of(text(), 1, 50, distinct=True),
     "friction_series": nullable(obj({"material_kind": text(params.SET_KINDS),
-                                     "lateral_stress": list_of(number(0.0, 20.0), 1, 20, distinct=True)})),
+                                     "lateral_stress": list_of(number(0.0, 20.0), 1, 20, distinct=True),
+                                     "loading_overrides": OVERRIDES})),   # its cases' own (it needs their peaks only)
     "rate_check": optional(nullable(obj({"material_set": text(), "velocity_factor": number(0.05, 1.0)}))),
     "rate_convergence": optional(nullable(obj({"material_set": text(),
                                                "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True)}))),
@@ -167,9 +168,11 @@ def resolve_study(path):
                                                 loading), study["tension"]))
     fs = study["friction_series"]
     if fs:
+        fs_load = {**loading, **fs["loading_overrides"]}
+        validate_loading(fs_load, f"{src} (friction_series.loading_overrides)")
         for wc in params.WC_VALUES:
             for lv in fs["lateral_stress"]:
-                add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction")
+                add(params.paper_set(wc, fs["material_kind"]), float(lv), "friction", fs_load)
     rc = study.get("rate_check")
     if rc:   # quasi-static proof: the same case at a lower plate velocity
         m = params.named_set(rc["material_set"], src, "rate_check.material_set")
