@@ -46,6 +46,7 @@ FEATURES = {   # name: (unit, what it measures)
     "tension_onset": ("-", "direct tension: stress over ft when 0.25 % of the links have broken (1: the first breaks are the crack)"),
     "tension_stiffness": ("N/mm2 per mm", "direct tension: slope of stress against the plate's travel below 30 % of ft"),
 }
+INDICATORS = tuple(f for f, (unit, _) in FEATURES.items() if unit == "1 = yes")   # a yes or no of one run
 TENSION_FEATURES = ("tension_onset", "tension_stiffness")   # the features of a direct-tension run; the others are a shear test's
 ON = "@"   # a regime measured on a further specimen of a diagnosis is named feature@label (onset_tau@sn2)
 

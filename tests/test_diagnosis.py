@@ -1004,3 +1004,18 @@ def test_a_resolution_set_up_the_specimen_cannot_take_is_refused(tmp_path, bad, 
     with pytest.raises(ConfigError) as e:
         resolution.load_config(p)
     assert e.value.field == field
+
+
+def test_a_synthetic_record_states_every_yes_or_no_as_an_observation(tmp_path):
+    """Where a specimen failed or cracked is read like the crack sequence: the value seen (0 or 1,
+    misread with probability 0.3^2) and its rms misreading 0.3 as the noise, not a share of a value of 0."""
+    from inverse.runs.blind import write_blind_record
+    from postprocess.features import INDICATORS
+    assert {"bending_first", "plate_cracking", "failure_outside"} == set(INDICATORS)
+    ans = {"name": "r", "noise_seed": 5, "noise_rel": 0.02}
+    p = write_blind_record(tmp_path, {"plate_cracking": 0.0, "failure_outside": 1.0, "peak_tau": 4.0}, ans, "wc0.6-test", 0.0)
+    m = json.loads(p.read_text())["measured"]
+    assert m["plate_cracking"]["noise"] == m["failure_outside"]["noise"] == 0.3
+    assert m["plate_cracking"]["value"] in (0.0, 1.0) and m["failure_outside"]["value"] in (0.0, 1.0)
+    assert m["peak_tau"]["noise"] == pytest.approx(0.08)
+    load_record(p)   # a record the loader accepts

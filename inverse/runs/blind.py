@@ -14,17 +14,17 @@ from inverse.runs import effects
 from inverse.runs.library import VALIDATION_SCHEMA, Library, diagnose_record, load_config, runs_root
 from materials.errors import ConfigError
 from postprocess.experiments import VALUE_RANGES, load_record
-from postprocess.features import feature_of
+from postprocess.features import INDICATORS, feature_of
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, full_size_radius
 
-CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed crack sequence (0 / 1): the paper records' stated noise
+CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed yes or no (a crack sequence, where a specimen failed): the paper records' stated noise
 
 
 def stated_noise(feature, value, noise_rel):
-    """The noise a synthetic record states for a regime: the crack sequence's rms misreading, else
+    """The noise a synthetic record states for a regime: an observed yes or no's rms misreading, else
     noise_rel of the value."""
-    return CRACK_SEQUENCE_NOISE if feature_of(feature) == "bending_first" else noise_rel * max(abs(value), 1e-9)
+    return CRACK_SEQUENCE_NOISE if feature_of(feature) in INDICATORS else noise_rel * max(abs(value), 1e-9)
 
 
 def draw_experiments(cfg, lib, seed, n):
@@ -78,9 +78,10 @@ def write_blind_record(folder, features, answer, material_set, sigma_n, measured
         if np.isnan(v):   # not measured; its draw is still taken, so the others' noise does not depend on it
             rng.standard_normal()
             continue
-        if feature_of(f) == "bending_first":   # misread with probability noise^2: the stated noise is its rms error
+        if feature_of(f) in INDICATORS:   # misread with probability noise^2: the stated noise is its rms error
             seen = 1.0 - v if rng.random() < CRACK_SEQUENCE_NOISE ** 2 else v
-            measured[f] = {"value": seen, "noise": stated_noise(f, v, answer["noise_rel"]), "how": "observed crack sequence"}
+            measured[f] = {"value": seen, "noise": stated_noise(f, v, answer["noise_rel"]),
+                           "how": "observed crack sequence" if feature_of(f) == "bending_first" else f"observed {f}"}
             continue
         sd = stated_noise(f, v, answer["noise_rel"])
         lo, hi = VALUE_RANGES[feature_of(f)]   # a measurement stays a possible value (a fraction in [0, 1], ...)
