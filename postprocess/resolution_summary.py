@@ -86,9 +86,9 @@ def set_ups_markdown(summary):
     s = summary.get("set_ups")
     if not s:
         return []
-    lines = ["", f"Set-ups against the specimen's own over the same seeds: mean ± seed sd, and in brackets the "
-             f"difference from the own set-up in standard errors of a difference of seed means (bold where "
-             f"|z| >= {SET_UP_Z:g}: the regime tells them apart beyond seed scatter).", ""]
+    lines = ["", f"Set-ups against the specimen's own over the same seeds: mean ± seed sd, and z, the difference "
+             f"from the own set-up in standard errors of a difference of seed means (bold where |z| >= {SET_UP_Z:g}: "
+             "the regime tells them apart beyond seed scatter).", ""]
     for name, d in s.items():
         for r, t in d["radii"].items():
             lines += [f"**{name}** ({', '.join(f'{k} = {v}' for k, v in d['changes'].items())}), R = {r} mm: "

@@ -104,6 +104,16 @@ def read_base(cfg, src):
     return spec, loading
 
 
+def set_up_specimen(spec, over, src, where):
+    """The specimen with a set-up's changes (fields of its config only), checked before any run."""
+    bad = sorted(set(over) - set(spec))
+    if bad:
+        raise ConfigError(src, f"{where}.{bad[0]}", "a field of the specimen config", bad[0])
+    changed = {**spec, **over}
+    load_specimen(changed, f"{src} ({where})")
+    return changed
+
+
 def check_case(case, source):
     """What a case needs before YADE starts: its specimen, loading and material, the calibration
     entry of its packing and link parameters Table 1 accepts (L_ut beyond the tension cut-off)."""
@@ -188,12 +198,8 @@ def resolve_study(path):
         if m.name not in [x.name for x in mats]:
             raise ConfigError(src, "setup_series.material_set", "one of material_sets (its table2 case is the paper's set-up)", m.name)
         for name, over in ss["set_ups"].items():
-            bad = sorted(set(over) - set(spec))
-            if bad:
-                raise ConfigError(src, f"setup_series.set_ups.{name}.{bad[0]}", f"a field of {study['specimen']}", bad[0])
-            s_up = {**spec, **over, "lateral_stress": spec["lateral_stress"]}
-            load_specimen(s_up, f"{src} (setup_series.set_ups.{name})")
-            cases.append(make_case(study["name"], "setup", m.to_dict(), s_up, loading))
+            cases.append(make_case(study["name"], "setup", m.to_dict(),
+                                   set_up_specimen(spec, over, src, f"setup_series.set_ups.{name}"), loading))
     ids = [c["case_id"] for c in cases]
     if len(set(ids)) != len(ids):
         raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)

@@ -16,7 +16,7 @@ from materials.schema import anything, check_fields, integer, list_of, map_of, n
 from postprocess.features import case_features
 from postprocess.resolution_summary import markdown, set_ups_against, summarize
 from postprocess.results_io import results_root, write_result
-from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config
+from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config, set_up_specimen
 from yade_scripts.specimen import load_specimen
 from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
 
@@ -47,10 +47,7 @@ def load_config(path):
         if r not in cfg["radii"]:
             raise ConfigError(src, "set_up_radii", f"radii of the study ({cfg['radii']})", r)
     for name, over in cfg["set_ups"].items():
-        for k in over:
-            if k not in spec:
-                raise ConfigError(src, f"set_ups.{name}.{k}", "a field of the specimen config", k)
-        load_specimen({**spec, **over}, f"{src} (set_ups.{name})")
+        set_up_specimen(spec, over, src, f"set_ups.{name}")
     try:
         mat = params.material_set(cfg["material_set"])
     except ConfigError as e:
