@@ -25,7 +25,7 @@ def shipped(record):
 @pytest.mark.parametrize("record", RECORDS)
 def test_a_shipped_determination_is_of_this_model_and_config(record):
     s = shipped(record)
-    now = {"model_version": MODEL_VERSION, "config_key": determination_key(record)}
+    now = {"model_version": MODEL_VERSION, "config_key": determination_key(record, load_config("configs/determine.json"))}
     assert {k: s["provenance"][k] for k in now} == now, \
         f"the shipped determination of {record} is stale; " + REFRESH.format(r=record)
 

@@ -148,7 +148,8 @@ def positive(macros, label):
 
 def determine(record, cfg_path="configs/determine.json"):
     t0 = time.time()
-    cfg, (spec, loading) = load_config(cfg_path)
+    loaded = load_config(cfg_path)   # read once: the key of the provenance is made from it too
+    cfg, (spec, loading) = loaded
     rec = load_record(record)
     target, noise = targets_of(rec)
     base = params.material_set(rec["material_set"]).to_dict()
@@ -188,7 +189,7 @@ def determine(record, cfg_path="configs/determine.json"):
                      "tension_block_mm": cfg["tension"]},
         "runs": runs, "wall_s": time.time() - t0,
         "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
-        "provenance": provenance(rec["name"], cfg_path),
+        "provenance": provenance(rec["name"], loaded, cfg_path),
     }
     move_aside(out)   # a finished determination is kept, never overwritten
     write_json(out / "summary.json", summary)

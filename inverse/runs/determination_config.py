@@ -81,12 +81,13 @@ def final_stage(cfg, base, src):
             read_base({**cfg, **over}, f"{src} (refine)"))
 
 
-def determination_key(record, cfg_path="configs/determine.json"):
+def determination_key(record, loaded, src="configs/determine.json"):
     """A hash of what a determination's answer rests on besides the code: its config (without the
     cluster's size) with both stages' specimen and loading resolved, the law's numerics, the record
-    and the set it starts from. A shipped determination whose key differs is stale."""
-    cfg, base = load_config(cfg_path)
-    _, final = final_stage(cfg, base, cfg_path)
+    and the set it starts from. loaded: load_config's (cfg, base). A shipped determination whose
+    key differs is stale."""
+    cfg, base = loaded
+    _, final = final_stage(cfg, base, src)
     rec = load_record(record)
     body = {"config": {k: v for k, v in cfg.items() if k not in ("workers", "scheduler")}, "search": base,
             "final": final, "numerics": numerics.load(), "record": {k: v for k, v in rec.items() if k != "path"},
@@ -94,7 +95,7 @@ def determination_key(record, cfg_path="configs/determine.json"):
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def provenance(record, cfg_path):
+def provenance(record, loaded, cfg_path):
     """What a shipped determination must still match: the model version and the config's key."""
-    return {"model_version": MODEL_VERSION, "config_key": determination_key(record, cfg_path),
+    return {"model_version": MODEL_VERSION, "config_key": determination_key(record, loaded, cfg_path),
             "config": str(cfg_path), "commit": git_commit(), "date": time.strftime("%Y-%m-%d")}

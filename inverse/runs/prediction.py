@@ -25,7 +25,8 @@ def eq_mapping(summary):
 
 def predict(src, dst, cfg_path="configs/determine.json"):
     t0 = time.time()
-    cfg, (spec, loading) = load_config(cfg_path)
+    loaded = load_config(cfg_path)   # read once: the key of the provenance is made from it too
+    cfg, (spec, loading) = loaded
     try:
         rec = load_record(dst)
     except ConfigError as e:
@@ -59,7 +60,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
                "measured": measured,
                "error_rel": {q: sim[q]["mean"] / measured[q] - 1.0 for q in det.QUANTITIES},
                "radius_mm": spec["radius"], "seeds": stage_cfg["seeds"], "runs": tests.runs, "wall_s": time.time() - t0,
-               "determination": str(p), "provenance": {**provenance(rec["name"], cfg_path),
+               "determination": str(p), "provenance": {**provenance(rec["name"], loaded, cfg_path),
                                                        "from_config_key": from_summary.get("provenance", {}).get("config_key")}}
     write_json(out / "summary.json", summary)
     print(f"predict {src} -> {rec['name']}: " + ", ".join(
@@ -72,12 +73,12 @@ def ship(records, cfg_path="configs/determine.json"):
     materials/determined/, the sets a fresh clone's study runs (a record with no determination of
     its own keeps the shipped one); each must be current (its model version and config key those
     of now) and determined."""
-    todo = []
+    loaded, todo = load_config(cfg_path), []
     for rec in records:
         p, s = determination_summary("determine", rec)   # the user's own, else the one shipped already (kept if current)
         if p is None:
             raise ConfigError("make ship-determinations", "RECORDS", f"determined records (run: make determine RECORD={rec})", rec)
-        want = {"model_version": MODEL_VERSION, "config_key": determination_key(rec, cfg_path)}
+        want = {"model_version": MODEL_VERSION, "config_key": determination_key(rec, loaded, cfg_path)}
         have = {k: s.get("provenance", {}).get(k) for k in want}
         if have != want or s["verdict"] != "determined":
             raise ConfigError(str(p), "provenance", f"a determination of the current model and config ({want}) that "
