@@ -1019,3 +1019,18 @@ def test_a_synthetic_record_states_every_yes_or_no_as_an_observation(tmp_path):
     assert m["plate_cracking"]["value"] in (0.0, 1.0) and m["failure_outside"]["value"] in (0.0, 1.0)
     assert m["peak_tau"]["noise"] == pytest.approx(0.08)
     load_record(p)   # a record the loader accepts
+
+
+def test_effects_the_record_cannot_tell_apart_are_named_beside_the_attributed_one():
+    """One regime raised by 3 scatter: e1 and e2 both bring it back exactly (the same loss, weight 0.5
+    each), so one is attributed with the other beside it; e4, which moves the other regime only, does
+    not explain and is never named."""
+    mean = np.array([10.0, 5.0])
+    sigs = {"e1": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]), "e2": sg.signature([0.0, 1.0], [mean, mean + [4.0, 0.0]]),
+            "e4": sg.signature([0.0, 1.0], [mean, mean + [0.0, 4.0]])}
+    s = np.array([1.0, 1.0])
+    d = vd.decide(mean + [3.0, 0.0], s, mean, sigs, vd.default_limits(2, 3))
+    assert d["verdict"] == "attributed" and d["effect"] in ("e1", "e2")
+    assert d["alike"] == [{"e1": "e2", "e2": "e1"}[d["effect"]]] and d["confidence"] == pytest.approx(0.5)
+    lone = vd.decide(mean + [3.0, 0.0], s, mean, {k: sigs[k] for k in ("e1", "e4")}, vd.default_limits(2, 2))
+    assert lone["effect"] == "e1" and lone["alike"] == []

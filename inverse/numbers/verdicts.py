@@ -9,6 +9,8 @@ from inverse.numbers.attribution import NU_T, baseline_nll, fit_effect, magnitud
 from inverse.numbers.gaps import Z_GAP, scatter
 from inverse.numbers.signatures import of_record
 
+ALIKE_WEIGHT = 0.1     # an explaining effect within this likelihood ratio of the attributed one is named beside it: the
+                       # data cannot tell them apart (a ratio of 10, 4.6 in -2 log L, is where evidence becomes strong)
 P_NULL = 0.01          # chi-square gap limits (the floor of the calibrated ones): baseline misfit at this p, and the
 
 
@@ -89,7 +91,8 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None, 
     with |z| >= Z_GAP). An effect explains when at its fitted magnitude every feature is within
     z_feature and its chi-square within chi2_explains; the attributed one is the best
     explaining effect, its confidence its Akaike weight among the explaining ones, with the 95 %
-    interval of its magnitude (magnitude_interval).
+    interval of its magnitude (magnitude_interval); `alike` names the other explaining effects
+    within ALIKE_WEIGHT of it, which the record cannot tell from it.
 
     prior: {effect: penalty(u)}, -2 log of a prior weight on each effect's magnitude (the factors it
     needs, confounding.prior_on_magnitude). It weighs between the effects that explain: each is
@@ -131,6 +134,7 @@ def decide(x, s, base_mean, signatures, limits=None, features=None, prior=None, 
         key, at = ("loss", "prior_magnitude") if prior else ("nll", "magnitude")
         w = np.exp(-0.5 * (np.array([r[key] for r in explaining]) - explaining[0][key]))
         b = explaining[0]
+        d["alike"] = [r["effect"] for r, wr in zip(explaining[1:], w[1:]) if wr >= ALIKE_WEIGHT]
         d.update(verdict="attributed", effect=b["effect"], magnitude=b[at], confidence=float(w[0] / w.sum()),
                  magnitude_interval=magnitude_interval(x, s, signatures[b["effect"]], b[at],
                                                        penalty=prior[b["effect"]] if prior else None))

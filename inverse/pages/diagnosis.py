@@ -63,6 +63,8 @@ def write_paper_report(out, summary):
                         f"{100 * r['shrink_raw']:.0f} % in rms z with the scatter counted)")
         lim = r["limits"]
         best = r["ranking"][0] if r["ranking"] else None
+        if r.get("alike"):
+            verdict += f"; the record cannot tell it from {', '.join(r['alike'])}, which explain it as well"
         if r.get("gaps"):
             verdict += f"; regimes with a gap: <b>{', '.join(r['gaps'])}</b>"
         full = r.get("full_size")
