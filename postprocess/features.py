@@ -19,6 +19,8 @@ PLATE_MIN_CRACKS = 10       # cracks under a plate are "seen" (a record's yes) f
 TENSION_ONSET_SHARE = 0.0025  # tension onset: the stress when this share of the links has broken (a share, not a
                               # count, so that a finer lattice with more links reads the same)
 
+PARTS = {"upper": "upper part (above the upper slot's centre line)", "shear": "shear part (between the slots' centre lines)",
+         "lower": "lower part (below the lower slot's centre line)"}   # as part_of numbers them: 1, 0, -1
 FEATURES = {   # name: (unit, what it measures)
     "initial_stiffness": ("N/mm2", "slope of tau against gamma below 30 % of the peak"),
     "plate_stiffness": ("N/mm2 per mm", "slope of tau against the plate's travel below 30 % of the peak"),
@@ -34,12 +36,8 @@ FEATURES = {   # name: (unit, what it measures)
     "band_offset": ("mm", f"mean x offset of the shear-part cracks from the shear plane (none below {BAND_MIN_CRACKS} cracks)"),
     "band_angle": ("deg", f"inclination of the shear-part crack band from vertical (none below {BAND_MIN_CRACKS} cracks)"),
     "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
-    "upper_share": ("-", "share of the concrete cracks before the peak in the upper part (above the upper slot's centre line)"),
-    "shear_share": ("-", "share of the concrete cracks before the peak in the shear part (between the slots' centre lines)"),
-    "lower_share": ("-", "share of the concrete cracks before the peak in the lower part (below the lower slot's centre line)"),
-    "upper_share_end": ("-", "share of all concrete cracks by the end of the run in the upper part"),
-    "shear_share_end": ("-", "share of all concrete cracks by the end of the run in the shear part"),
-    "lower_share_end": ("-", "share of all concrete cracks by the end of the run in the lower part"),
+    **{f"{part}_share{end}": ("-", f"share of the concrete cracks {when} in the {where}")
+       for end, when in (("", "before the peak"), ("_end", "by the end of the run")) for part, where in PARTS.items()},
     "plate_share": ("-", "share of the concrete cracks before the peak within a plate's width of the load or the support plate"),
     "plate_cracking": ("1 = yes", f"at least {PLATE_MIN_CRACKS} concrete cracks within a plate's width of the load or support plate before the peak"),
     "failure_outside": ("1 = yes", "most concrete cracks after the peak lie in the upper or lower part: the specimen failed there, not in the shear part"),
@@ -167,8 +165,8 @@ def location_features(spec, cracks, peak_step):
     """Where the concrete cracks lie: by part before the peak and at the end, under the plates,
     and the part the post-peak cracking (the failure) is in."""
     pre, post = cracks[cracks.step <= peak_step], cracks[cracks.step > peak_step]
-    f = dict(zip(("upper_share", "shear_share", "lower_share"), part_shares(spec, pre)))
-    f.update(zip(("upper_share_end", "shear_share_end", "lower_share_end"), part_shares(spec, cracks)))
+    f = dict(zip((f"{p}_share" for p in PARTS), part_shares(spec, pre)))
+    f.update(zip((f"{p}_share_end" for p in PARTS), part_shares(spec, cracks)))
     near = near_plates(spec, pre) if len(pre) else np.zeros(0, bool)
     f["plate_share"] = float(near.mean()) if len(pre) else float("nan")
     f["plate_cracking"] = float(near.sum() >= PLATE_MIN_CRACKS)
