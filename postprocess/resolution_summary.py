@@ -92,7 +92,7 @@ def set_ups_markdown(summary):
     for name, d in s.items():
         for r, t in d["radii"].items():
             lines += [f"**{name}** ({', '.join(f'{k} = {v}' for k, v in d['changes'].items())}), R = {r} mm: "
-                      f"{', '.join(t['differ']) or 'no regime'} differ{'s' if len(t['differ']) == 1 else ''}.", "",
+                      f"{', '.join(t['differ']) or 'no regime'} differ{'s' if len(t['differ']) <= 1 else ''}.", "",
                       "| feature | own set-up | this set-up | z |", "|---|---|---|---|"]
             for f, c in t["features"].items():
                 if c["mean"] is None or c["own_mean"] is None:
