@@ -20,9 +20,11 @@ import time
 import numpy as np
 
 from inverse import method_version
+from inverse.numbers import blind_scores as dsc
 from inverse.numbers import gaps as gp
 from inverse.pages import confounded_tables as ctab
 from inverse.runs import confounded as conf
+from inverse.runs import effects
 from inverse.runs import pooled as pool
 from inverse.runs.blind import validate
 from inverse.runs.determination import set_file_name
@@ -38,7 +40,7 @@ from inverse.runs.library import (
     study_peak,
 )
 from materials.errors import ConfigError
-from postprocess.experiments import load_record
+from postprocess.experiments import load_record, withheld_of
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
@@ -83,6 +85,7 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     version = method_version.method_version()
     for r in results:   # every verdict names the method that made it
         r["method_version"] = version
+    score_withheld(cfg["records"], results)
     summary = {"records": results, "method_version": version, "combined": gp.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}
@@ -93,6 +96,17 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     return 0
 
 
+
+
+def score_withheld(records, results):
+    """Each real record that withholds its set-up, scored once every verdict is made (the diagnosis
+    never read it): the set-up's library effects and how the verdict names them."""
+    lib = effects.library()["effects"]
+    for given, r in zip(records, results):
+        set_up = withheld_of(given)
+        if set_up:
+            truth = dsc.withheld_effects(set_up, lib)
+            r["withheld"] = {"set_up": set_up, "effects": truth, "score": dsc.withheld_score(r, truth)}
 
 
 def determined_set(record, radius):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from inverse.numbers import attribution as at
+from inverse.numbers import blind_scores as dsc
 from inverse.numbers import emulation as em
 from inverse.numbers import gaps as gp
 from inverse.numbers import signatures as sg
@@ -1034,3 +1035,17 @@ def test_effects_the_record_cannot_tell_apart_are_named_beside_the_attributed_on
     assert d["alike"] == [{"e1": "e2", "e2": "e1"}[d["effect"]]] and d["confidence"] == pytest.approx(0.5)
     lone = vd.decide(mean + [3.0, 0.0], s, mean, {k: sigs[k] for k in ("e1", "e4")}, vd.default_limits(2, 2))
     assert lone["effect"] == "e1" and lone["alike"] == []
+
+
+def test_a_withheld_set_up_is_the_library_effects_on_its_fields_and_scores_the_verdict():
+    """No bars and no prestress is the reinforcement effect (it acts through bar_rows) and the
+    prestress effect (its target); a verdict is right when it attributes one, among alike when it
+    names one beside another effect, and a record without a gap is missed."""
+    lib = effects.library()["effects"]
+    truth = dsc.withheld_effects({"bar_rows": [], "prestress": 0.0}, lib)
+    assert truth == ["prestress", "reinforcement"] and dsc.withheld_effects({"prestress": 0.0}, lib) == ["prestress"]
+    assert dsc.withheld_score({"verdict": "attributed", "effect": "prestress"}, truth) == "right"
+    assert dsc.withheld_score({"verdict": "attributed", "effect": "confinement", "alike": ["prestress"]}, truth) == "among alike"
+    assert dsc.withheld_score({"verdict": "attributed", "effect": "confinement", "alike": []}, truth) == "wrong"
+    assert dsc.withheld_score({"verdict": "no gap"}, truth) == "missed"
+    assert dsc.withheld_score({"verdict": "unexplained"}, truth) == "unexplained"

@@ -110,3 +110,23 @@ def scores_markdown(s):
                      f"{c['verdict']} | {', '.join(c['gaps'])} | {c['found'] or ''} | {f(c['found_magnitude'])} | "
                      f"{f(c['confidence'])} | {f(c['shrink'])} |")
     return "\n".join(lines) + "\n"
+
+
+def withheld_effects(set_up, library):
+    """The library effects a withheld set-up is: those whose target or the field they act through
+    ('needs') is a field the set-up changed. set_up: {specimen field: value}; library: {name: effect}."""
+    fields = {f"specimen.{k}" for k in set_up}
+    return sorted(n for n, e in library.items() if e["target"] in fields or e.get("needs") in fields)
+
+
+def withheld_score(verdict, truth):
+    """A real record's verdict against the set-up it withheld (truth: its library effects):
+    'right' (the attributed effect is one of them), 'among alike' (it is not, but one of them is named
+    beside it), 'wrong', 'unexplained' or 'missed' (no gap)."""
+    if verdict["verdict"] == "no gap":
+        return "missed"
+    if verdict["verdict"] != "attributed":
+        return "unexplained"
+    if verdict["effect"] in truth:
+        return "right"
+    return "among alike" if set(verdict.get("alike") or []) & set(truth) else "wrong"

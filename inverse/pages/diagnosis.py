@@ -82,6 +82,10 @@ def write_paper_report(out, summary):
         if r.get("not_compared"):
             verdict += (f". Measured but not compared on this specimen (not at full size here, see the resolution "
                         f"study): {', '.join(r['not_compared'])}")
+        w = r.get("withheld")
+        if w:   # read only now: the verdict above was made without it
+            verdict += (f". Scored against the set-up the record withheld ({', '.join(f'{k} {v}' for k, v in w['set_up'].items())}: "
+                        f"{' and '.join(w['effects']) or 'no library effect'}): <b>{w['score']}</b>")
         parts.append(f"<p>Verdict: {verdict}.</p><p>Per-regime limit |z| &le; {lim['z_feature']:.2f}. "
                      f"Baseline misfit (Student-t -2 log L) {r['nll_baseline']:.1f} against "
                      f"the gap limit {lim['nll_baseline']:.1f}"
