@@ -8,8 +8,6 @@ from scipy import optimize, stats
 from inverse.numbers.gaps import Z_GAP
 
 NU_T = 3.0             # Student-t degrees of freedom of the scatter: crack-path features jump between paths
-
-
 P_MAGNITUDE = 0.05     # a fitted magnitude's interval: 1 - its coverage (profile likelihood)
 
 

@@ -3,8 +3,6 @@ combined seed scatter and measurement noise (|z| < Z_GAP is no gap); pure numpy.
 import numpy as np
 
 Z_GAP = 2.0            # |gap| / scatter below this: no gap
-
-
 SD_FLOOR_REL = 0.01    # a feature's scatter is never below 1 % of its baseline size (features with no seed scatter)
 
 

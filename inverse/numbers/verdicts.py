@@ -12,15 +12,9 @@ from inverse.numbers.signatures import of_record
 ALIKE_WEIGHT = 0.1     # an explaining effect within this likelihood ratio of the attributed one is named beside it: the
                        # data cannot tell them apart (a ratio of 10, 4.6 in -2 log L, is where evidence becomes strong)
 P_NULL = 0.01          # chi-square gap limits (the floor of the calibrated ones): baseline misfit at this p, and the
-
-
                        # likelihood ratio at this p / number of effects (Bonferroni)
 P_EXPLAINS = 0.01      # uncalibrated fallback: an effect explains the gap if its chi-square p-value is above this
-
-
 Q_NULL = 0.99          # a gap needs a statistic beyond this quantile of the library's no-effect pseudo-experiments
-
-
 Q_EXPLAINS = 0.95      # an effect explains a gap if its chi-square is within this quantile of true effects' ones
 
 

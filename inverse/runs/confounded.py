@@ -26,8 +26,6 @@ from postprocess.results_io import git_commit, results_root, write_atomic, write
 from yade_scripts.cases import ROOT, read_config
 
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
-
-
 SCHEMA = {
     "name": text(), "determine": text(), "diagnosis": text(),
     # truth: each link parameter times a factor drawn log-uniform in its range

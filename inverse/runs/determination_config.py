@@ -13,8 +13,6 @@ from postprocess.results_io import git_commit, results_root
 from yade_scripts.cases import MODEL_VERSION, OVERRIDES, TENSION_BLOCK, read_base, read_config
 
 SEED = integer(0, 2 ** 32 - 1)
-
-
 SCHEMA = {
     "name": text(), "specimen": text(), "loading": text(), "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
     "seeds": list_of(SEED, 4, 20, distinct=True),               # every target is a mean over these

@@ -48,11 +48,7 @@ from postprocess import experiments
 from postprocess.features import feature_of
 
 MAGNITUDE_GRID = 21    # magnitudes tried per effect: the band of unrevealed effects, the attributed one's interval
-
-
 EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
-
-
 REFINE_STEP = 0.02     # log factors: a smaller step of a hypothesis' factors is not checked (seed scatter of the targets ~2-4 %)
 
 
