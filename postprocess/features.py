@@ -19,8 +19,8 @@ PLATE_MIN_CRACKS = 10       # cracks under a plate are "seen" (a record's yes) f
 TENSION_ONSET_SHARE = 0.0025  # tension onset: the stress when this share of the links has broken (a share, not a
                               # count, so that a finer lattice with more links reads the same)
 
-PARTS = {"upper": "upper part (above the upper slot's centre line)", "shear": "shear part (between the slots' centre lines)",
-         "lower": "lower part (below the lower slot's centre line)"}   # as part_of numbers them: 1, 0, -1
+PARTS = {"upper": (1, "upper part (above the upper slot's centre line)"), "shear": (0, "shear part (between the slots' centre lines)"),
+         "lower": (-1, "lower part (below the lower slot's centre line)")}   # name: (part_of's number, where it is)
 FEATURES = {   # name: (unit, what it measures)
     "initial_stiffness": ("N/mm2", "slope of tau against gamma below 30 % of the peak"),
     "plate_stiffness": ("N/mm2 per mm", "slope of tau against the plate's travel below 30 % of the peak"),
@@ -37,7 +37,7 @@ FEATURES = {   # name: (unit, what it measures)
     "band_angle": ("deg", f"inclination of the shear-part crack band from vertical (none below {BAND_MIN_CRACKS} cracks)"),
     "prepeak_height": ("mm", "mean height of the concrete cracks before the peak above or below the shear part's middle"),
     **{f"{part}_share{end}": ("-", f"share of the concrete cracks {when} in the {where}")
-       for end, when in (("", "before the peak"), ("_end", "by the end of the run")) for part, where in PARTS.items()},
+       for end, when in (("", "before the peak"), ("_end", "by the end of the run")) for part, (_, where) in PARTS.items()},
     "plate_share": ("-", "share of the concrete cracks before the peak within a plate's width of the load or the support plate"),
     "plate_cracking": ("1 = yes", f"at least {PLATE_MIN_CRACKS} concrete cracks within a plate's width of the load or support plate before the peak"),
     "failure_outside": ("1 = yes", "most concrete cracks after the peak lie in the upper or lower part: the specimen failed there, not in the shear part"),
@@ -141,12 +141,17 @@ def part_of(spec, y):
     return np.where(y > spec["shear_part_top"] + g, 1, np.where(y < spec["shear_part_bottom"] - g, -1, 0))
 
 
+def part_counts(spec, cracks):
+    """The cracks in each part, {name: count} in PARTS' order."""
+    part = part_of(spec, cracks.y) if len(cracks) else np.zeros(0, int)
+    return {name: int(np.sum(part == k)) for name, (k, _) in PARTS.items()}
+
+
 def part_shares(spec, cracks):
-    """Shares of the cracks in the (upper, shear, lower) parts; NaN each without cracks."""
-    if not len(cracks):
-        return (float("nan"),) * 3
-    part = part_of(spec, cracks.y)
-    return tuple(float(np.mean(part == k)) for k in (1, 0, -1))
+    """Shares of the cracks in each part, in PARTS' order; NaN each without cracks."""
+    n = part_counts(spec, cracks)
+    total = sum(n.values())
+    return tuple(v / total if total else float("nan") for v in n.values())
 
 
 def near_plates(spec, cracks):

@@ -235,18 +235,17 @@ def fig_crack_sequence(c, out):
     return savefig(fig, out, f"crack_sequence_{c.id}")
 
 
-PART_COLORS = {1: ("upper part", "tab:blue"), 0: ("shear part", "tab:red"), -1: ("lower part", "tab:green")}
+PART_COLORS = {"upper": "tab:blue", "shear": "tab:red", "lower": "tab:green"}   # features.PARTS' names
 
 
 def crack_parts(c):
-    """Concrete cracks per part {1 upper, 0 shear, -1 lower}, before the peak and by the end."""
+    """Concrete cracks per part (features.part_counts), before the peak and by the end."""
     cr = features.concrete_cracks(c.events)
-    if not len(cr):
-        return {k: 0 for k in PART_COLORS}, {k: 0 for k in PART_COLORS}
-    peak_step = int(c.hist.step[c.hist.tau.idxmax()])
     spec = c.case["specimen"]
-    count = lambda sel: {k: int(np.sum(features.part_of(spec, sel.y) == k)) for k in PART_COLORS}  # noqa: E731
-    return count(cr[cr.step <= peak_step]), count(cr)
+    if not len(cr):
+        return features.part_counts(spec, cr), features.part_counts(spec, cr)
+    peak_step = int(c.hist.step[c.hist.tau.idxmax()])
+    return features.part_counts(spec, cr[cr.step <= peak_step]), features.part_counts(spec, cr)
 
 
 def fig_crack_parts(cases, out):
@@ -257,10 +256,10 @@ def fig_crack_parts(cases, out):
     for i, c in enumerate(cases):
         for j, (phase, counts) in enumerate(zip(("before the peak", "by the end"), crack_parts(c))):
             y, left = -(2.2 * i + j), 0
-            for k, (name, colour) in PART_COLORS.items():
-                ax.barh(y, counts[k], left=left, color=colour, alpha=1.0 if j == 0 else 0.55,
-                        label=name if i == 0 and j == 0 else None)
-                left += counts[k]
+            for name, colour in PART_COLORS.items():
+                ax.barh(y, counts[name], left=left, color=colour, alpha=1.0 if j == 0 else 0.55,
+                        label=f"{name} part" if i == 0 and j == 0 else None)
+                left += counts[name]
             ticks.append(y)
             labels.append(f"{c.id}, {phase}")
     ax.set_yticks(ticks, labels, fontsize=7)
