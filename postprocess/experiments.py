@@ -157,7 +157,7 @@ def load_record(name_or_path):
 def withheld_set_up(d, src):
     """The fields a record's real set-up differs by ({} if none): each a field of its specimen config."""
     w = (d.get("withheld") or {}).get("specimen", {})
-    known = schema.read_json(ROOT / d["specimen"])
+    known = schema.read_json(ROOT / d["specimen"]) if w else {}   # read only for a record that withholds
     for k in w:
         if k.startswith("_") or k not in known:
             raise ConfigError(src, f"withheld.specimen.{k}", f"a field of {d['specimen']}", k)
