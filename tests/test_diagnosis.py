@@ -1049,3 +1049,14 @@ def test_a_withheld_set_up_is_the_library_effects_on_its_fields_and_scores_the_v
     assert dsc.withheld_score({"verdict": "attributed", "effect": "confinement", "alike": []}, truth) == "wrong"
     assert dsc.withheld_score({"verdict": "no gap"}, truth) == "missed"
     assert dsc.withheld_score({"verdict": "unexplained"}, truth) == "unexplained"
+
+
+def test_an_effect_needing_a_field_not_named_as_section_dot_field_is_refused(tmp_path):
+    """'needs' names a case field as the target does ('specimen.bar_rows'); a bare name is refused."""
+    d = json.loads((ROOT / "materials/effects.json").read_text())
+    d["effects"]["reinforcement"]["needs"] = "bar_rows"
+    p = tmp_path / "effects.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        effects.library(p)
+    assert e.value.field == "effects.reinforcement.needs"

@@ -50,9 +50,11 @@ def _checked_library(src):
     d = schema.load(src, LIBRARY_SCHEMA)
     for group in GROUPS:
         for name, e in d[group].items():
-            sec, _, field = e["target"].partition(".")
-            if sec not in SECTIONS or not field:
-                raise ConfigError(src, f"{group}.{name}.target", f"'<{'|'.join(SECTIONS)}>.<field>'", e["target"])
+            for key in (k for k in ("target", "needs") if k in e):   # both name a field of a case
+                sec, _, field = e[key].partition(".")
+                if sec not in SECTIONS or not field:
+                    raise ConfigError(src, f"{group}.{name}.{key}", f"'<{'|'.join(SECTIONS)}>.<field>'", e[key])
+            sec = e["target"].partition(".")[0]
             if sum(k in e for k in ("alternative", "factor", "shift")) != 1:
                 raise ConfigError(src, f"{group}.{name}", "exactly one of 'alternative', 'factor' or 'shift'")
             if e.get("realized_as") and sec != "specimen":
