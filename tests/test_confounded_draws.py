@@ -578,6 +578,8 @@ def test_an_effect_the_emulation_keeps_from_explaining_is_attributed_once_its_si
     assert _verdict(_simulating_pipeline({"true": true}, with_effect, ran, 0), 12.05)["verdict"] == "unexplained"
     d = _verdict(_simulating_pipeline({"true": true, "false": false}, with_effect, ran, 2), 12.05)
     assert d["emulated_choice"] == "false" and d["verdict"] == "attributed" and d["effect"] == "true"
+    # the effects named beside it are those the simulated check found explaining, not the emulation's
+    assert set(d["alike"]) <= {h["effect"] for h in d["confirmation"] if h["explains"]} - {"true"}
     assert d["magnitude"] == pytest.approx(2.05 / 4.0, abs=0.02)
     lo, hi = d["magnitude_interval"]
     assert lo < 2.05 / 4.0 < hi < 0.7

@@ -963,7 +963,7 @@ def test_an_attribution_its_own_rerun_does_not_reproduce_is_unexplained():
     bad = diagnose_record(_RerunLibrary(rerun_onset=5.0 - 3.1 * s_onset), rec)
     assert bad["verdict"] == "unexplained" and bad["rerun_confirms"] is False and bad["confidence"] == 0.0
     assert bad["attributed_before_rerun"] == good["effect"] and set(bad["candidates"]) == {"e1", "e2"}
-    assert "magnitude_interval" not in bad and bad["after"][0]["z"] == pytest.approx(3.1, abs=0.02)
+    assert "magnitude_interval" not in bad and "alike" not in bad and bad["after"][0]["z"] == pytest.approx(3.1, abs=0.02)
 
 
 def test_an_effect_on_bars_a_specimen_lacks_is_refused_before_any_run():

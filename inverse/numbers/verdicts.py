@@ -205,7 +205,13 @@ def after_rerun(d, confirmed):
         return d
     if confirmed:
         return {**d, "rerun_confirms": True}
-    out = {**d, "verdict": "unexplained", "effect": None, "magnitude": None, "confidence": 0.0, "rerun_confirms": False,
-           "attributed_before_rerun": d["effect"], "candidates": [r["effect"] for r in d["ranking"] if r["explains"]]}
+    return as_unexplained(d, rerun_confirms=False, attributed_before_rerun=d["effect"],
+                          candidates=[r["effect"] for r in d["ranking"] if r["explains"]])
+
+
+def as_unexplained(d, **why):
+    """Verdict d turned 'unexplained': no effect, magnitude, interval or alike, confidence 0, and `why`."""
+    out = {**d, "verdict": "unexplained", "effect": None, "magnitude": None, "confidence": 0.0, **why}
     out.pop("magnitude_interval", None)
+    out.pop("alike", None)
     return out

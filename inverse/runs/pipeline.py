@@ -221,12 +221,12 @@ class Pipeline:
         explaining = sorted((c for c in rows if c["explains"]), key=lambda c: c["loss"])
         out = {**d, "emulated_choice": d["effect"], "emulated_verdict": d["verdict"]}
         if not explaining:
-            out.update(verdict="unexplained", effect=None, magnitude=None, confidence=0.0)
-            out.pop("magnitude_interval", None)
+            out = vd.as_unexplained(out)
         else:
             b = explaining[0]
             w = np.exp(-0.5 * (np.array([c["loss"] for c in explaining]) - b["loss"]))
             out.update(verdict="attributed", effect=b["effect"], magnitude=b["corrected_magnitude"], confidence=float(w[0] / w.sum()),
+                       alike=[c["effect"] for c, wc in zip(explaining[1:], w[1:]) if wc >= vd.ALIKE_WEIGHT],
                        magnitude_interval=at.magnitude_interval(x, s, corrected[b["effect"]], b["corrected_magnitude"],
                                                                   penalty=prior[b["effect"]]))
         out["confirmation"] = rows
