@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict ship-determinations resolution check-signatures worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict ship-determinations ship-runs resolution check-signatures worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -60,6 +60,9 @@ predict: setup     ## blind prediction of a record from another's determination:
 
 ship-determinations:     ## copy the current determinations of the paper's records and their predictions into materials/determined/
 	$(PY) -m inverse.determine ship $(or $(RECORDS),paper-wc0.6 paper-wc0.9)
+
+ship-runs:     ## ship the finished runs every diagnosis starts from (library, parameter steps, base-set tests) into materials/shipped-runs/
+	$(PY) -m inverse.runs.shipped_runs
 
 resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen; configs/resolution-tension.json: the direct tension test]
 	$(PY) -m yade_scripts.resolution $(or $(CONFIG),configs/resolution.json)

@@ -28,17 +28,8 @@ from inverse.runs import effects
 from inverse.runs import pooled as pool
 from inverse.runs.blind import validate
 from inverse.runs.determination import set_file_name
-from inverse.runs.library import (
-    PAPER_SCHEMA,
-    Library,
-    compared_features,
-    diagnose_record,
-    full_size_check,
-    full_size_specimen,
-    load_config,
-    runs_root,
-    study_peak,
-)
+from inverse.runs.diagnosis_config import PAPER_SCHEMA, compared_features, full_size_specimen, load_config
+from inverse.runs.library import Library, diagnose_record, full_size_check, runs_root, study_peak
 from materials.errors import ConfigError
 from postprocess.experiments import load_record, withheld_of
 from postprocess.results_io import results_root, write_result
@@ -53,9 +44,9 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     cfg, (spec, loading) = load_config(ROOT / cfg_path, PAPER_SCHEMA,
                                        ({"records": records}, "RECORDS of the command line") if records else None)
     out = results_root() / "diagnosis"
-    full_spec = full_size_specimen(cfg, cfg_path) if cfg["full_size"] else None
+    full_spec = full_size_specimen(cfg, cfg_path) if cfg.full_size else None
     results = []
-    for given in cfg["records"]:
+    for given in cfg.records:
         rec = load_record(given)
         name = rec["name"]
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
@@ -85,7 +76,7 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     version = method_version.method_version()
     for r in results:   # every verdict names the method that made it
         r["method_version"] = version
-    score_withheld(cfg["records"], results)
+    score_withheld(cfg.records, results)
     summary = {"records": results, "method_version": version, "combined": gp.combined_z(results) if len(results) > 1 else [],
                "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()}, "features": compared_features(cfg),
                "wall_time_s": time.time() - t0}

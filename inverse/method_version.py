@@ -16,6 +16,8 @@ METHOD_FILES = (
     "inverse/runs/effects.py", "inverse/runs/library.py", "inverse/runs/blind.py", "inverse/runs/pipeline.py",
     "inverse/runs/truths.py", "inverse/runs/confounded.py", "inverse/runs/determination_config.py",
     "inverse/runs/simulated_tests.py", "inverse/runs/determination.py", "inverse/runs/prediction.py",
+    "inverse/runs/confirmation.py", "inverse/runs/base_set_power.py", "inverse/runs/diagnosis_config.py",
+    "inverse/runs/shipped_runs.py",
     "inverse/diagnose.py", "inverse/determine.py",
     "postprocess/features.py", "postprocess/experiments.py", "yade_scripts/cases.py",
     "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/confounded-validation.json",

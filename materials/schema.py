@@ -3,8 +3,10 @@ records, the effect library): each file is checked against its schema on load, b
 
 A schema is a dict field -> checker; `optional(checker, default)` marks a field that may be left
 out. Keys starting with '_' are comments and are dropped. An unknown key is an error with a
-did-you-mean. Every error is a ConfigError naming the file, the field and what is allowed."""
+did-you-mean. Every error is a ConfigError naming the file, the field and what is allowed.
+`typed(name, schema)` is the schema's typed form, in which a checked config crosses modules."""
 import copy
+import dataclasses
 import difflib
 import json
 import math
@@ -141,6 +143,31 @@ def check_fields(data, fields, source, prefix=""):
         else:
             out[f] = spec(data[f], source, name(f))
     return out
+
+
+class Typed:
+    """A checked config as a frozen object: one attribute per schema field (None where an optional
+    field without default was left out; nested objects stay the checked dicts)."""
+
+    @classmethod
+    def of(cls, checked):
+        names = [f.name for f in dataclasses.fields(cls) if f.name != "absent"]
+        return cls(**{f: checked.get(f) for f in names}, absent=frozenset(f for f in names if f not in checked))
+
+    def as_dict(self):
+        """The checked dict it was made of (fields left out stay out)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.name != "absent" and f.name not in self.absent}
+
+    def replace(self, **changes):
+        return dataclasses.replace(self, **changes, absent=self.absent - set(changes))
+
+
+def typed(name, fields):
+    """The typed form of the schema `fields`: a frozen dataclass (Typed) whose `of` takes what
+    check_fields returned."""
+    return dataclasses.make_dataclass(name, [(f, object) for f in fields] + [("absent", frozenset)],
+                                      bases=(Typed,), frozen=True)
 
 
 def read_json(path):

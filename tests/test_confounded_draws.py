@@ -11,35 +11,42 @@ from inverse.numbers import signatures as sg
 from inverse.numbers import verdicts as vd
 from inverse.numbers.confounded_scores import score
 from inverse.pages.confounded_tables import power_markdown
+from inverse.runs import base_set_power
 from inverse.runs import pipeline as pipe
+from inverse.runs.confounded import ConfoundedConfig
+from inverse.runs.determination_config import DeterminationConfig
+from inverse.runs.diagnosis_config import DiagnosisConfig
 from inverse.runs.truths import draw_cases
 from yade_scripts.cases import ROOT
 
-CONF = json.loads((ROOT / "configs/confounded-validation.json").read_text())
+CONF = ConfoundedConfig.of({k: v for k, v in json.loads((ROOT / "configs/confounded-validation.json").read_text()).items()
+                            if not k.startswith("_")})
 NAMES = ["tension_softening", "meso_structure", "eccentricity"]
 
 
 def pipeline(**given):
     """A confounded-validation pipeline built through its constructor from what a test gives
     (the rest empty): no library or tests are built, no run is made."""
-    parts = {"cfg": {}, "det_cfg": {}, "diag_cfg": {}, "lib": None, "tests": None, "base": {}, "feats": [], "name": "t"}
-    return pipe.Pipeline(**{**parts, **given})
+    parts = {"cfg": {}, "det_cfg": {}, "diag_cfg": {}, "lib": None, "tests": None, "base": {}, "feats": [], "name": "t", **given}
+    for k, kind in (("cfg", ConfoundedConfig), ("det_cfg", DeterminationConfig), ("diag_cfg", DiagnosisConfig)):
+        parts[k] = kind.of(parts[k])
+    return pipe.Pipeline(**parts)
 
 
 def test_draws_cover_the_offset_range_and_keep_null_cases_at_the_base_set():
     key = draw_cases(CONF, NAMES, 5, 200)
     kinds = [a["kind"] for a in key]
-    assert kinds.count("null") == round(CONF["fractions"]["null"] * 200)
-    assert kinds.count("parameters_only") == round(CONF["fractions"]["parameters_only"] * 200)
+    assert kinds.count("null") == round(CONF.fractions["null"] * 200)
+    assert kinds.count("parameters_only") == round(CONF.fractions["parameters_only"] * 200)
     for a in key:
         if a["kind"] == "null":
             assert all(v == 1.0 for v in a["factors"].values()) and a["effect"] is None
         else:
             for p, v in a["factors"].items():
-                lo, hi = CONF["offsets"][p]
+                lo, hi = CONF.offsets[p]
                 assert lo <= v <= hi
         assert (a["effect"] is not None) == (a["kind"] == "effect")
-    for p, (lo, hi) in CONF["offsets"].items():   # the whole range is drawn, both sides of 1
+    for p, (lo, hi) in CONF.offsets.items():   # the whole range is drawn, both sides of 1
         v = np.array([a["factors"][p] for a in key if a["kind"] != "null"])
         assert v.min() < lo * 1.05 and v.max() > hi / 1.05
     assert len({a["seed"] for a in key}) == 200
@@ -250,7 +257,7 @@ def _no_gap_record(monkeypatch, J_q, sd_logq, dof, band, out_of_reach=False, **s
         "logk": np.zeros(3), "sim": sim, "sd_logq": sd_logq, "dof": dof, "unmet": ["mu"] if out_of_reach else [],
         "within": not out_of_reach, "out_of_reach": out_of_reach, "held": {}, "history": [], **search})
     pl = pipeline(J_q=J_q, det_cfg={"bounds": [0.01, 100.0]})   # wide: the interval is not cut at a bound here
-    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
+    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg.bounds)
     pl.diagnose = lambda rec, *a: ({"verdict": "no gap", "effect": None, "magnitude": None, "confidence": 0.0, "gaps": [],
                                     "limits": {}, "baseline_mean": [], "scatter": [], "features": []}, {}, model)
     called = []
@@ -308,7 +315,7 @@ def _attributed_record(monkeypatch, confirmation=()):
         "within": True, "out_of_reach": False, "held": {}, "history": []})
     pl = pipeline(J_q=J_q, det_cfg={"bounds": [1e-4, 1e4]},   # wide: no factor here is held at a bound
                   S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp(S), np.zeros(3))]})
-    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg["bounds"])
+    model = cf.bounded_model([], np.zeros((0, 3)), J_q, np.zeros(3), np.ones(3), np.zeros(3), sd_logq, pl.det_cfg.bounds)
     pl.diagnose = lambda rec, *a: ({"verdict": "attributed", "effect": "e", "magnitude": 0.5, "magnitude_interval": (0.3, 0.7),
                                     "confidence": 1.0, "gaps": ["a"], "limits": {}, "baseline_mean": [], "scatter": [],
                                     "features": ["a"], "confirmation": list(confirmation)}, {}, model)
@@ -485,7 +492,7 @@ def _simulating_pipeline(sigs, a_simulated, ran, confirm):
     mean, sd = np.array([10.0, 5.0]), np.array([0.1, 0.1])
     flat = [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]
     pl = _stub_pipeline(sigs, mean, sd, np.eye(3), {e: flat for e in sigs}, b_spread=0.0)
-    pl.cfg["confirm_hypotheses"] = confirm
+    pl.cfg = pl.cfg.replace(confirm_hypotheses=confirm)
     pl.lib.add_effect = lambda run, e, u: [(run[0], e)]
     base_features = pl.lib.features_of
     pl.lib.features_of = lambda run: {"a": a_simulated[run[0][1]], "b": 5.0} if isinstance(run[0], tuple) else base_features(run)
@@ -617,9 +624,9 @@ def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_fa
     record = {"name": "r", "values": {"a": 14.0, "b": 5.0}, "noise": {}}
     r = {"logk": np.zeros(3), "sim": {q: {"mean": 1.0} for q in ("peak_tau", "mu", "ft")}, "sd_q": [0.02] * 3, "held": {}}
     q_rec = np.array([1.2, 0.2, 1.0])
-    pl.cfg["confirm_refinements"] = 0
+    pl.cfg = pl.cfg.replace(confirm_refinements=0)
     assert pl.diagnose(record, r, q_rec)[0]["verdict"] == "unexplained"
-    pl.cfg["confirm_refinements"] = 4
+    pl.cfg = pl.cfg.replace(confirm_refinements=4)
     d = pl.diagnose(record, r, q_rec)[0]
     assert d["verdict"] == "attributed" and d["effect"] == "subtracts"
     (row,) = d["confirmation"]
@@ -631,7 +638,7 @@ def test_a_hypothesis_whose_factors_the_emulation_gets_wrong_is_judged_at_the_fa
            for q in checked[-row["target_checks"]:]]
     assert met[-1] and not any(met[:-1])
     checked.clear()
-    pl.det_cfg["tolerance"] = {"peak_tau": 0.2, "mu": 0.35, "ft": 0.05}   # the emulation's point (1.05, -0.1) meets these
+    pl.det_cfg = pl.det_cfg.replace(tolerance={"peak_tau": 0.2, "mu": 0.35, "ft": 0.05})   # the emulation's point (1.05, -0.1) meets these
     (row,) = pl.diagnose(record, r, q_rec)[0]["confirmation"]
     assert row["target_checks"] == 1 and len(checked) == 1
 
@@ -648,7 +655,7 @@ def test_an_emulated_record_weighs_each_hypothesis_by_the_factors_it_would_need(
                   cfg={"factor_prior_sd": 0.3, "offsets": {p: [1.0, 1.0] for p in ("cohesion", "friction", "ft")}},
                   S_q={"e": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.exp([0.0, -1.0, 0.0]), np.zeros(3))],
                        "other": [(0.0, np.ones(3), np.zeros(3)), (1.0, np.ones(3), np.zeros(3))]})
-    pr = pl.emulated_prior(np.random.default_rng(0))("e", 0.5)
+    pr = base_set_power.emulated_prior(pl, np.random.default_rng(0))("e", 0.5)
     assert pr["e"](0.5) == pytest.approx(0.0, abs=1e-12) and pr["e"](1.0) == pytest.approx((0.5 / 0.3) ** 2)
     assert pr["other"](0.0) == pytest.approx(pr["other"](1.0)) == pytest.approx((0.5 / 0.3) ** 2)
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from inverse.numbers import determination as det
+from inverse.runs.determination_config import DeterminationConfig
 
 A = np.array([[0.6, 0.1, 0.5], [0.05, 0.9, 0.0], [0.0, 0.0, 1.0]])   # d log q / d log k, like the shear test's
 Q0 = np.log([4.0, 0.5, 1.9])
@@ -116,8 +117,8 @@ def refine_problem():
     truth = np.log([1.3, 0.8, 1.1])
     target = dict(zip(det.QUANTITIES, np.exp(Q0 + A @ truth + 0.1 * truth ** 2)))
     noise = {q: 0.02 * v for q, v in target.items()}
-    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
-           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    cfg = DeterminationConfig.of({"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 6,
+                                  "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}})
     return base, target, noise, cfg
 
 
@@ -128,7 +129,7 @@ def test_a_records_own_scatter_is_relative_to_its_value_where_the_target_is_miss
     from inverse.runs.determination import search
     base, target, noise, cfg = refine_problem()
     target["mu"], noise["mu"] = 0.1 * target["mu"], 0.1 * noise["mu"]
-    r = search(FakeTests(base), base, target, noise, {**cfg, "bounds": [0.5, 2.0]}, "c", "coarse", specimens=3)
+    r = search(FakeTests(base), base, target, noise, cfg.replace(bounds=[0.5, 2.0]), "c", "coarse", specimens=3)
     sim = r["sim"]["mu"]
     assert "mu" in r["unmet"] and sim["mean"] > 5 * target["mu"]
     own = sim["sd"] / np.sqrt(3) / target["mu"]
@@ -149,7 +150,7 @@ def test_refine_on_a_biased_specimen_starts_from_the_coarse_answer_and_meets_the
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     assert coarse["within"]
     fine_tests = FakeTests(base, bias=[0.12, -0.08, 0.1])
-    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4}, "f", "fine",
+    fine = search(fine_tests, base, target, noise, cfg.replace(max_iterations=4), "f", "fine",
                   start=coarse_start(coarse))
     assert not any("Jacobian" in lb for lb in fine_tests.labels)
     assert fine["history"][0]["factors"] == pytest.approx(dict(zip(det.PARAMETERS, np.exp(coarse["logk"]))))
@@ -167,7 +168,7 @@ def test_a_known_resolution_ratio_aims_the_first_fine_check_at_the_target():
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     bias = np.array([0.12, -0.08, 0.1])
     ratio = dict(zip(det.QUANTITIES, np.exp(bias)))
-    fine = search(FakeTests(base, bias=bias), base, target, noise, {**cfg, "max_iterations": 4, "resolution_ratio": ratio},
+    fine = search(FakeTests(base, bias=bias), base, target, noise, cfg.replace(max_iterations=4, resolution_ratio=ratio),
                   "f", "fine", start=coarse_start(coarse))
     assert fine["within"] and len(fine["history"]) == 1
     assert np.all(np.abs(np.log(list(fine["history"][0]["factors"].values())) - coarse["logk"]) > 0.02)
@@ -175,7 +176,7 @@ def test_a_known_resolution_ratio_aims_the_first_fine_check_at_the_target():
     assert seen["assumed"] == ratio and seen["seeds"] == 4
     # the model is not linear and its seeds scatter (3 %): the surrogate's ratio is the bias to a few %
     assert np.log([seen["measured"][q] for q in det.QUANTITIES]) == pytest.approx(bias, abs=0.03)
-    plain = search(FakeTests(base, bias=bias), base, target, noise, {**cfg, "max_iterations": 4}, "f", "fine",
+    plain = search(FakeTests(base, bias=bias), base, target, noise, cfg.replace(max_iterations=4), "f", "fine",
                    start=coarse_start(coarse))
     assert not plain["history"][0]["misfit"]["peak_tau"]["within"] and plain["resolution_ratio"]["assumed"] is None
 
@@ -251,10 +252,10 @@ class SeededFakeTests(FakeTests):
 
     def __init__(self, base, bias, seeds):
         super().__init__(base, bias)
-        self.cfg, self.seeds_run = {"seeds": list(seeds)}, []
+        self.cfg, self.seeds_run = DeterminationConfig.of({"seeds": list(seeds)}), []
 
     def run(self, mats, label, effect=None, seeds=None):
-        seeds = sorted(seeds or self.cfg["seeds"])
+        seeds = sorted(seeds or self.cfg.seeds)
         self.labels.append(label)
         self.seeds_run.append(len(seeds))
         noise = np.array([np.random.default_rng(s).normal(0, 0.03, 3) for s in seeds])
@@ -273,7 +274,7 @@ def test_refine_screens_a_check_on_its_first_seeds_and_answers_with_a_full_one()
     base, target, noise, cfg = refine_problem()
     coarse = search(FakeTests(base), base, target, noise, cfg, "c", "coarse")
     fine_tests = SeededFakeTests(base, [0.12, -0.08, 0.1], range(11, 19))
-    fine = search(fine_tests, base, target, noise, {**cfg, "max_iterations": 4, "screen_seeds": 4, "screen_chance": 0.5}, "f", "fine",
+    fine = search(fine_tests, base, target, noise, cfg.replace(max_iterations=4, screen_seeds=4, screen_chance=0.5), "f", "fine",
                   start=coarse_start(coarse))
     first = fine["history"][0]
     assert first["seeds"] == 4 and "peak_tau" in first["screened_out"] and fine_tests.seeds_run[0] == 4
@@ -308,18 +309,18 @@ def test_final_stage_is_the_refine_stage_or_the_search(tmp_path):
     from yade_scripts.cases import ROOT
     cfg, (spec, loading) = load_config(ROOT / "configs/determine.json")
     stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
-    assert fine["radius"] == cfg["refine"]["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
-    assert fine_loading == {**loading, **cfg["refine"].get("loading_overrides", {})}
+    assert fine["radius"] == cfg.refine["specimen_overrides"]["radius"] and fine["gauge_length"] == spec["gauge_length"]
+    assert fine_loading == {**loading, **cfg.refine.get("loading_overrides", {})}
     assert fine_loading["fast_factor"] == loading["fast_factor"]   # the search's overrides hold unless refine's replace them
-    assert stage["seeds"] == cfg["refine"]["seeds"] and stage["max_iterations"] == cfg["refine"]["max_iterations"]
-    assert stage["screen_seeds"] == cfg["refine"]["screen_seeds"]
+    assert stage.seeds == cfg.refine["seeds"] and stage.max_iterations == cfg.refine["max_iterations"]
+    assert stage.screen_seeds == cfg.refine["screen_seeds"]
     raw = json.loads((ROOT / "configs/determine.json").read_text())
     raw["refine"].pop("seeds")
     raw["refine"].pop("screen_seeds")   # 4 of the search's 4 seeds would screen nothing
     p = tmp_path / "det.json"
     p.write_text(json.dumps(raw))
     cfg2, base2 = load_config(p)
-    assert final_stage(cfg2, base2, "det.json")[0]["seeds"] == cfg2["seeds"]
+    assert final_stage(cfg2, base2, "det.json")[0].seeds == cfg2.seeds
     raw["refine"] = None
     p.write_text(json.dumps(raw))
     cfg3, base3 = load_config(p)
@@ -335,13 +336,13 @@ def test_search_names_a_target_no_factor_in_the_bounds_reaches(ft_factor, out_of
     from inverse.runs.determination import search, verdict_of
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     target = dict(zip(det.QUANTITIES, np.exp(Q0) * [1.0, 1.0, ft_factor]))
-    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.5, "max_iterations": 6,
-           "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}}
+    cfg = DeterminationConfig.of({"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.5, "max_iterations": 6,
+                                  "tolerance": {"peak_tau": 0.03, "mu": 0.03, "ft": 0.03}})
     r = search(FakeTests(base), base, target, {q: 0.02 * v for q, v in target.items()}, cfg, "s", "search")
     assert r["out_of_reach"] is out_of_reach
     assert r["unmet"] == (["ft"] if out_of_reach else [])
     assert r["held"] == ({"ft": "ft"} if out_of_reach else {})
-    v = verdict_of(r, "rec.json", cfg["bounds"])
+    v = verdict_of(r, "rec.json", cfg.bounds)
     assert v == "determined" if not out_of_reach else v.startswith("unreachable") and "ft (ft held" in v and \
         "rec.json" in v and v.endswith("met: peak_tau, mu")
     if out_of_reach:
@@ -373,7 +374,7 @@ def test_a_slope_out_of_reach_no_longer_takes_the_shear_strength_with_it():
     from inverse.runs.determination import search
     base = {"cohesion": 5.0, "friction": 0.5, "ft": 2.0, "name": "b"}
     target, tol = {"peak_tau": 5.402, "mu": 0.018, "ft": 2.564}, {"peak_tau": 0.05, "mu": 0.05, "ft": 0.05}
-    cfg = {"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 3, "tolerance": tol}
+    cfg = DeterminationConfig.of({"log_step": 0.2, "bounds": [0.05, 5.0], "max_log_step": 0.3, "max_iterations": 3, "tolerance": tol})
     q0 = np.log(list(AT_BASE.values()))
 
     class Shear(FakeTests):   # the 5 mm tests' response about the base set, with seed scatter
@@ -409,10 +410,10 @@ def test_a_screening_runs_the_same_cases_its_full_check_reuses(tmp_path):
     stage, (fine, fine_loading) = final_stage(cfg, (spec, loading), "determine.json")
     tests = Tests(stage, fine, fine_loading, tmp_path)
     mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
-    screen = sorted(stage["seeds"])[:stage["screen_seeds"]]
+    screen = sorted(stage.seeds)[:stage.screen_seeds]
     ids = [c["case_id"] for c in tests.cases(mat, seeds=screen)]
     every = [c["case_id"] for c in tests.cases(mat)]
-    assert len(ids) == 3 * len(screen) and set(ids) < set(every) and len(every) == 3 * len(stage["seeds"])
+    assert len(ids) == 3 * len(screen) and set(ids) < set(every) and len(every) == 3 * len(stage.seeds)
 
 
 def test_report_gives_each_screened_check_its_chance_to_meet(tmp_path):
@@ -471,9 +472,9 @@ def test_a_tension_case_is_named_by_its_block_and_stays_one_under_an_effect(tmp_
     mat = {**params.paper_set("0.6", "test").to_dict(), "name": "det-x"}
     tension = lambda c: [x for x in Tests(c, spec, loading, tmp_path).cases(mat) if x.get("test") == "tension"]  # noqa: E731
     a = tension(cfg)
-    b = tension({**cfg, "tension": {**cfg["tension"], "height": cfg["tension"]["height"] / 2}})
-    assert len(a) == len(cfg["seeds"]) and all("-tension-" in c["case_id"] for c in a + b)
+    b = tension(cfg.replace(tension={**cfg.tension, "height": cfg.tension["height"] / 2}))
+    assert len(a) == len(cfg.seeds) and all("-tension-" in c["case_id"] for c in a + b)
     assert not {c["case_id"] for c in a} & {c["case_id"] for c in b}
     e = with_effect(a[0], "heterogeneity", 1.0)
-    assert e["test"] == "tension" and e["tension"] == cfg["tension"] and "-tension-" in e["case_id"]
+    assert e["test"] == "tension" and e["tension"] == cfg.tension and "-tension-" in e["case_id"]
     assert e["case_id"] != a[0]["case_id"] and e["effect"] == {"name": "heterogeneity", "magnitude": 1.0}

@@ -12,6 +12,8 @@ from inverse.numbers import gaps as gp
 from inverse.numbers import signatures as sg
 from inverse.numbers import verdicts as vd
 from inverse.runs import effects
+from inverse.runs import diagnosis_config as dcf
+from inverse.runs import library as dl
 from materials.errors import ConfigError
 from postprocess.experiments import load_record, paper_records
 from postprocess.features import FEATURES
@@ -368,7 +370,7 @@ def test_library_folds_hold_each_seed_out_of_its_own_model():
     from inverse.runs.library import Library
     rng = np.random.default_rng(3)
     lib = Library.__new__(Library)
-    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.cfg = dcf.DiagnosisConfig.of({"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}})
     lib.names = ["e1"]
     lib.base_rows = [{"a": float(v)} for v in rng.normal(10, 1, 5)]
     lib.sens_rows = {("e1", 1.0): [{"a": r["a"] + 5.0} for r in lib.base_rows[:3]]}   # exact paired shift
@@ -388,7 +390,7 @@ def test_a_held_out_run_that_lacks_a_regime_reads_as_the_mean_it_is_compared_wit
     a residual; its no-effect run lacking a: the baseline's mean."""
     from inverse.runs.library import Library
     lib = Library.__new__(Library)
-    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.cfg = dcf.DiagnosisConfig.of({"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}})
     lib.names = ["e1"]
     lib.base_rows = [{"a": 1.0 + k, "b": 0.1 * k} for k in range(5)]
     lib.base_rows[1] = {"a": float("nan"), "b": 0.1}
@@ -406,7 +408,7 @@ def test_limits_for_a_record_of_several_specimens_come_from_real_means_of_held_o
     (means 1/3, 2/3, 1), which a scaled single run would not. One specimen: leave-one-seed-out as before."""
     from inverse.runs.library import Library
     lib = Library.__new__(Library)
-    lib.cfg = {"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}}
+    lib.cfg = dcf.DiagnosisConfig.of({"seeds": [1, 2, 3], "baseline_seeds": [4, 5], "sensitivity": {"magnitudes": [1.0]}})
     lib.names = ["e1"]
     lib.base_rows = [{"a": v} for v in (1.0, 1.0, 0.0, 1.0, 1.0)]
     lib.sens_rows = {("e1", 1.0): [{"a": 0.0} for _ in range(3)]}
@@ -427,7 +429,7 @@ def test_blind_draws_cover_every_effect_over_its_whole_range():
     from inverse.runs.blind import draw_experiments
     lib = SimpleNamespace(names=["e1", "e2", "e3"], lib={"out_of_library": {"x": {}, "y": {}}},
                           with_effect=lambda e, u, seed, series: {"effect": e, "u": u, "seed": seed})
-    cfg = {"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]}
+    cfg = dcf.DiagnosisConfig.of({"fractions": {"out_of_library": 0.17, "null": 0.17}, "noise_rel": [0.01, 0.03]})
     mags = []
     for n in (1, 2, 12, 13, 200):
         drawn = draw_experiments(cfg, lib, seed=n, n=n)
@@ -457,11 +459,10 @@ def test_blind_crack_sequence_is_misread_at_its_stated_noise(tmp_path):
 def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
     (a range beyond a field's limits once failed 8 runs after the library had started)."""
-    from inverse.runs import library as diagnose
     from yade_scripts.cases import check_case
-    fields = diagnose.PAPER_SCHEMA if cfg_name == "diagnosis.json" else diagnose.VALIDATION_SCHEMA
-    cfg, (spec, loading) = diagnose.load_config(ROOT / "configs" / cfg_name, fields)
-    lib = diagnose.Library(cfg, spec, loading, "wc0.6-test", None)
+    fields = dcf.PAPER_SCHEMA if cfg_name == "diagnosis.json" else dcf.VALIDATION_SCHEMA
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs" / cfg_name, fields)
+    lib = dl.Library(cfg, spec, loading, "wc0.6-test", None)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
         for u in (0.0, 0.01, 0.5, 1.0):
             for c in lib.with_effect(name, u, 11, "check"):   # a case per specimen of the run
@@ -481,18 +482,17 @@ def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, 
     """The paper record's crack sequence (bending first, noise 0.3) is not a feature of the reduced
     diagnosis; at full size 4 runs that all bend first leave no gap, 4 that never do leave one
     (|z| 3.3 over the Sidak limit for one regime), named and unexplained: no library runs there."""
-    from inverse.runs import library as dl
-    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis.json", dl.PAPER_SCHEMA)
-    assert "bending_first" not in cfg["features"]
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis.json", dcf.PAPER_SCHEMA)
+    assert "bending_first" not in cfg.features
     ran = []
     monkeypatch.setattr(dl, "run_all", lambda cfg, cases, runs, label: ran.extend(cases))
     monkeypatch.setattr(dl, "features_of", lambda runs, case: {"bending_first": full_size_runs})
-    full_spec = dl.full_size_specimen(cfg, "diagnosis.json")
+    full_spec = dcf.full_size_specimen(cfg, "diagnosis.json")
     out = dl.full_size_check(cfg, full_spec, loading, load_record("paper-wc0.6"), "wc0.6-test", ROOT / "nowhere")
     assert out["features"] == ["bending_first"] and out["verdict"] == verdict
     assert out["gaps"] == ([] if verdict == "no gap" else ["bending_first"])
     assert [c["specimen"]["radius"] for c in ran] == [2.5] * 4
-    assert [c["specimen"]["seed"] for c in ran] == cfg["full_size"]["seeds"]
+    assert [c["specimen"]["seed"] for c in ran] == cfg.full_size["seeds"]
 
 
 def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_cannot():
@@ -568,11 +568,10 @@ def test_a_run_on_several_specimens_takes_each_regime_from_the_specimen_that_com
     """further_specimens: one run is a case per specimen (the main one's fields, then the further
     overrides on top), an effect moves each, and its regimes merge: the further specimen's for the
     regimes it compares, the main one's for the rest."""
-    from inverse.runs import library as dl
-    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA)
-    cfg = {**cfg, "further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["residual", "band_angle"]}]}
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis-validation.json", dcf.VALIDATION_SCHEMA)
+    cfg = cfg.replace(further_specimens=[{"specimen_overrides": {"radius": 4.0}, "features": ["residual", "band_angle"]}])
     lib = dl.Library(cfg, {**spec, "lateral_stress": 2.0}, loading, "wc0.6-test", ROOT / "nowhere")
-    assert lib.features == cfg["features"] + ["residual", "band_angle"]
+    assert lib.features == cfg.features + ["residual", "band_angle"]
     run = lib.with_effect("eccentricity", 0.5, 11, "check")
     assert [c["specimen"]["radius"] for c in run] == [spec["radius"], 4.0]
     assert all(c["specimen"]["lateral_stress"] == 2.0 and c["specimen"]["seed"] == 11 for c in run)
@@ -589,12 +588,11 @@ def test_a_labelled_specimen_compares_its_own_regimes_under_its_own_load(monkeyp
     """A further specimen with a label (the friction series' lateral-stress specimen) names its regimes
     feature@label, so it compares a feature the main specimen compares too, each from its own case;
     an effect on the lateral stress (confinement) shifts both loads."""
-    from inverse.runs import library as dl
-    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA,
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis-validation.json", dcf.VALIDATION_SCHEMA,
                                           ({"further_specimens": [{"label": "sn2", "specimen_overrides": {"lateral_stress": 2.0},
                                                                    "features": ["onset_tau", "outside_fraction"]}]}, "test"))
     lib = dl.Library(cfg, spec, loading, "wc0.6-test", ROOT / "nowhere")
-    assert lib.features == cfg["features"] + ["onset_tau@sn2", "outside_fraction@sn2"] and "onset_tau" in cfg["features"]
+    assert lib.features == cfg.features + ["onset_tau@sn2", "outside_fraction@sn2"] and "onset_tau" in cfg.features
     run = lib.with_effect("confinement", 1.0, 11, "check")
     shift = effects.library()["effects"]["confinement"]["shift"]
     assert [c["specimen"]["lateral_stress"] for c in run] == [spec["lateral_stress"] + shift, 2.0 + shift]
@@ -798,13 +796,12 @@ def test_a_tension_specimen_of_the_library_is_a_tension_test_under_every_effect(
     """A further specimen with a 'tension' block: its case of each run is a direct tension test of that
     block (named by a hash with the block in it), an effect keeps it one, and it gives only its own
     regimes. Tension features on a shear specimen, or shear features on the block, are refused."""
-    from inverse.runs import library as dl
     from yade_scripts.cases import tension_case
     block = {"width": 200.0, "height": 300.0}
     over = {"further_specimens": [{"specimen_overrides": {}, "tension": block, "features": ["tension_onset", "tension_stiffness"]}]}
-    cfg, (spec, loading) = dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA, (over, "test"))
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis-validation.json", dcf.VALIDATION_SCHEMA, (over, "test"))
     lib = dl.Library(cfg, spec, loading, "wc0.6-test", ROOT / "nowhere")
-    assert lib.features == cfg["features"] + ["tension_onset", "tension_stiffness"]
+    assert lib.features == cfg.features + ["tension_onset", "tension_stiffness"]
     for run in (lib.base_case(11), lib.with_effect("heterogeneity", 1.0, 11, "check")):
         shear, tension = run
         assert "test" not in shear and tension["test"] == "tension" and tension["tension"] == block
@@ -812,13 +809,13 @@ def test_a_tension_specimen_of_the_library_is_a_tension_test_under_every_effect(
     assert lib.with_effect("heterogeneity", 1.0, 11, "check")[1]["specimen"]["strength_cov"] > spec["strength_cov"]
     other = tension_case(lib.base_case(11)[0], {"width": 100.0, "height": 300.0})
     assert other["case_id"] != lib.base_case(11)[1]["case_id"]   # another block is another run
-    for bad, field in (({"features": cfg["features"] + ["tension_onset"]}, "features"),
+    for bad, field in (({"features": cfg.features + ["tension_onset"]}, "features"),
                        ({"further_specimens": [{"specimen_overrides": {}, "tension": block, "features": ["peak_tau"]}]},
                         "further_specimens[0].features"),
                        ({"further_specimens": [{"specimen_overrides": {"radius": 4.0}, "features": ["tension_onset"]}]},
                         "further_specimens[0].features")):
         with pytest.raises(ConfigError) as e:
-            dl.load_config(ROOT / "configs/diagnosis-validation.json", dl.VALIDATION_SCHEMA, (bad, "test"))
+            dcf.load_config(ROOT / "configs/diagnosis-validation.json", dcf.VALIDATION_SCHEMA, (bad, "test"))
         assert e.value.field == field, str(e.value)
 
 
@@ -921,7 +918,7 @@ class _RerunLibrary:
     """A library of two regimes (onset_tau at 5, peak_tau at 10) and two effects that both raise the
     peak by 4 at u = 1 (e2 also the onset by 0.1): what the signatures show. The rerun runs the
     attributed effect, whose onset lands where the test says."""
-    cfg = {"heldout_seeds": [31, 32, 33, 34]}
+    cfg = dcf.DiagnosisConfig.of({"heldout_seeds": [31, 32, 33, 34]})
     base_seeds = [1, 2, 3, 4]
     features = []
 

@@ -70,3 +70,11 @@ def test_no_validation_record_or_run_log_in_product_code_configs_or_the_model():
              if p.suffix in (".py", ".json", ".md") and "determined" not in p.parts and "experiments" not in p.parts]
     found = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files for m in pattern.finditer(p.read_text())]
     assert found == []
+
+
+def test_the_inverse_tools_read_configs_as_typed_objects():
+    """A config crosses the inverse tools' modules as the typed object its loader made
+    (materials.schema.typed): no module looks a field up in a raw config dict."""
+    raw = [f"{p.relative_to(ROOT)}:{text.count(chr(10), 0, m.start()) + 1}" for p in modules("inverse")
+           for text in [p.read_text()] for m in re.finditer(r"\b\w*cfg\[\"|\b\w*cfg\.get\(", text)]
+    assert raw == []

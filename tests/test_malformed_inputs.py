@@ -6,7 +6,7 @@ import json
 import pytest
 
 from inverse.runs import effects
-from inverse.runs import library as diagnose
+from inverse.runs import diagnosis_config as diagnose
 from materials import params, schema
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
@@ -590,11 +590,11 @@ def test_strength_cli_refuses_an_fc_past_its_range(fc):
 
 def test_a_users_record_is_diagnosed_by_path_and_a_bad_one_named(tmp_path):
     """make diagnose RECORDS=path/to/own.json: the record is read from its path before any run."""
-    from inverse.runs.library import PAPER_SCHEMA, load_config
+    from inverse.runs.diagnosis_config import PAPER_SCHEMA, load_config
     own = tmp_path / "own.json"
     own.write_text(json.dumps({**RECORD, "name": "own"}))
     cfg, _ = load_config(ROOT / "configs/diagnosis.json", PAPER_SCHEMA, ({"records": [str(own)]}, "RECORDS"))
-    assert cfg["records"] == [str(own)] and load_record(cfg["records"][0])["name"] == "own"
+    assert cfg.records == [str(own)] and load_record(cfg.records[0])["name"] == "own"
     with pytest.raises(ConfigError) as e:
         load_config(ROOT / "configs/diagnosis.json", PAPER_SCHEMA, ({"records": [str(tmp_path / "none.json")]}, "RECORDS"))
     assert e.value.field == "records[0]" and "RECORDS" in e.value.source

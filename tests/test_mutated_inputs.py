@@ -11,7 +11,7 @@ import pytest
 from inverse.runs import confounded as conf
 from inverse.runs import determination_config as dcfg
 from inverse.runs import effects, signature_check
-from inverse.runs import library as dl
+from inverse.runs import diagnosis_config as dcf
 from materials import numerics, params
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
@@ -42,8 +42,8 @@ LOADERS = {
     "configs/study.json": _plain(resolve_study), "configs/study-quick.json": _plain(resolve_study),
     "configs/determine.json": _plain(dcfg.load_config),
     "configs/confounded-validation.json": _plain(conf.load_config),
-    "configs/diagnosis.json": _plain(lambda p: dl.load_config(p, dl.PAPER_SCHEMA)),
-    "configs/diagnosis-validation.json": _plain(lambda p: dl.load_config(p, dl.VALIDATION_SCHEMA)),
+    "configs/diagnosis.json": _plain(lambda p: dcf.load_config(p, dcf.PAPER_SCHEMA)),
+    "configs/diagnosis-validation.json": _plain(lambda p: dcf.load_config(p, dcf.VALIDATION_SCHEMA)),
     "configs/resolution.json": _plain(resolution.load_config), "configs/resolution-sn2.json": _plain(resolution.load_config),
     "configs/resolution-tension.json": _plain(resolution.load_config),
     "configs/signature-check.json": _plain(signature_check.load_config),

@@ -35,7 +35,7 @@ def test_a_shipped_determination_meets_its_record_at_full_size(record):
     """The determination's own tolerances: peak tau and ft relative, mu absolute."""
     s, rec = shipped(record), load_record(record)
     cfg, _ = load_config("configs/determine.json")
-    tol = cfg["tolerance"]
+    tol = cfg.tolerance
     assert s["verdict"] == "determined" and s["specimen"]["radius_mm"] == full_size_radius()
     assert len(s["specimen"]["seeds"]) >= 8
     sim, v = s["simulated"], rec["values"]

@@ -11,7 +11,8 @@ from inverse.numbers import gaps as gp
 from inverse.numbers import verdicts as vd
 from inverse.numbers.blind_scores import score, scores_markdown
 from inverse.runs import effects
-from inverse.runs.library import VALIDATION_SCHEMA, Library, diagnose_record, load_config, runs_root
+from inverse.runs.diagnosis_config import VALIDATION_SCHEMA, load_config
+from inverse.runs.library import Library, diagnose_record, runs_root
 from materials.errors import ConfigError
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import INDICATORS, feature_of
@@ -34,11 +35,11 @@ def draw_experiments(cfg, lib, seed, n):
     rng = np.random.default_rng(seed)
     ool = effects.names(lib.lib, "out_of_library")
     least = 1 if n >= 3 else 0   # from N = 3 on, at least one null and one out-of-library case
-    n_ool = max(least, int(round(cfg["fractions"]["out_of_library"] * n)))
-    n_null = max(least, int(round(cfg["fractions"]["null"] * n)))
+    n_ool = max(least, int(round(cfg.fractions["out_of_library"] * n)))
+    n_null = max(least, int(round(cfg.fractions["null"] * n)))
     kinds = (["null"] * n_null + ["out_of_library"] * n_ool + ["library"] * max(n - n_null - n_ool, 0))[:n]
     rng.shuffle(kinds)
-    lo_noise, hi_noise = cfg["noise_rel"]
+    lo_noise, hi_noise = cfg.noise_rel
     drawn = []
     for i, kind in enumerate(kinds):
         effect = None if kind == "null" else str(rng.choice(lib.names if kind == "library" else ool))
@@ -112,7 +113,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
                          f"(move it aside to redo it)")
     runs = runs_root()
-    lib = Library(cfg, spec, loading, cfg["material_set"], runs).build()
+    lib = Library(cfg, spec, loading, cfg.material_set, runs).build()
     out.mkdir(parents=True, exist_ok=True)
     drawn = draw_experiments(cfg, lib, seed, n)
     lib.run([c for c, _ in drawn], "synthetic experiments")

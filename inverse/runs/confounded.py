@@ -13,14 +13,16 @@ from inverse.numbers import determination as det
 from inverse.numbers import verdicts as vd
 from inverse.numbers.confounded_scores import NOT_DETERMINED, counts_of, score, share
 from inverse.pages.confounded_tables import scores_markdown
+from inverse.runs import base_set_power
 from inverse.runs import determination_config as dcfg
-from inverse.runs.library import VALIDATION_SCHEMA, diagnose_record
-from inverse.runs.library import load_config as load_diagnosis_config
-from inverse.runs.pipeline import Pipeline, compared_features
+from inverse.runs.diagnosis_config import VALIDATION_SCHEMA
+from inverse.runs.diagnosis_config import load_config as load_diagnosis_config
+from inverse.runs.library import diagnose_record
+from inverse.runs.pipeline import Pipeline, compared_after_determination
 from inverse.runs.pooled import pooled
 from inverse.runs.truths import draw_cases, truth_record
 from materials.errors import ConfigError
-from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text
+from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text, typed
 from postprocess.experiments import load_record
 from postprocess.results_io import git_commit, results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, read_config
@@ -44,27 +46,32 @@ SCHEMA = {
 }
 
 
+ConfoundedConfig = typed("ConfoundedConfig", SCHEMA)
+
+
 def load_config(path):
+    """The validation's config, its determination's and its diagnosis' (each typed, with its
+    specimen and loading), checked before any run."""
     src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
-    for p, (lo, hi) in cfg["offsets"].items():
+    cfg = ConfoundedConfig.of(check_fields(read_config(path, src), SCHEMA, src))
+    for p, (lo, hi) in cfg.offsets.items():
         if not lo <= 1.0 <= hi:
             raise ConfigError(src, f"offsets.{p}", "[low, high] with low <= 1 <= high", [lo, hi])
-    if sum(cfg["fractions"].values()) > 1.0:
-        raise ConfigError(src, "fractions", "null + parameters_only <= 1", cfg["fractions"])
-    if cfg["noise_rel"][0] > cfg["noise_rel"][1]:
-        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
+    if sum(cfg.fractions.values()) > 1.0:
+        raise ConfigError(src, "fractions", "null + parameters_only <= 1", cfg.fractions)
+    if cfg.noise_rel[0] > cfg.noise_rel[1]:
+        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg.noise_rel)
     for field, what in (("determine", "a determine config"), ("diagnosis", "a diagnosis validation config")):
-        if not (ROOT / cfg[field]).is_file():   # a nested config's own bad fields are named in that file
-            raise ConfigError(src, field, f"the path of {what} (JSON, from the package root)", cfg[field])
-    det_cfg, det_base = dcfg.load_config(cfg["determine"])
-    det_cfg = {**det_cfg, "max_iterations": cfg["max_checks"]}
-    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg["diagnosis"], VALIDATION_SCHEMA,
-                                                (cfg["diagnosis_overrides"], f"{src} diagnosis_overrides"))
-    feats = compared_features(diag_cfg)
+        if not (ROOT / getattr(cfg, field)).is_file():   # a nested config's own bad fields are named in that file
+            raise ConfigError(src, field, f"the path of {what} (JSON, from the package root)", getattr(cfg, field))
+    det_cfg, det_base = dcfg.load_config(cfg.determine)
+    det_cfg = det_cfg.replace(max_iterations=cfg.max_checks)
+    diag_cfg, diag_base = load_diagnosis_config(ROOT / cfg.diagnosis, VALIDATION_SCHEMA,
+                                                (cfg.diagnosis_overrides, f"{src} diagnosis_overrides"))
+    feats = compared_after_determination(diag_cfg)
     if not feats:
         raise ConfigError(src, "diagnosis", "a diagnosis config that compares a regime besides the determination's targets",
-                          cfg["diagnosis"])
+                          cfg.diagnosis)
     return cfg, (det_cfg, det_base), (diag_cfg, diag_base)
 
 
@@ -92,12 +99,12 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     out = results_root() / "confounded-validation" / str(seed)
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
-    claim_folder(out, cfg_path, {"confounded": cfg, "determine": det_cfg, "diagnosis": diag_cfg})
+    claim_folder(out, cfg_path, {k: c.as_dict() for k, c in (("confounded", cfg), ("determine", det_cfg), ("diagnosis", diag_cfg))})
     pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
-    noise_mid = float(np.mean(cfg["noise_rel"]))
-    power_base = {"noise_rel": noise_mid, "specimens": {str(k): pl.at_base_set(noise_mid, k)
-                                                        for k in sorted({1, cfg["specimens"]})}}
+    noise_mid = float(np.mean(cfg.noise_rel))
+    power_base = {"noise_rel": noise_mid, "specimens": {str(k): base_set_power.at_base_set(pl, noise_mid, k)
+                                                        for k in sorted({1, cfg.specimens})}}
     write_json(out / "power_at_base_set.json", power_base)
     for k, v in power_base["specimens"].items():
         print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
@@ -109,7 +116,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
               f"true magnitude inside its interval {share(v['emulated']['magnitude_coverage'])}", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
     for a in key:
-        truth_record(pl, a, out / "experiments", cfg["specimens"])
+        truth_record(pl, a, out / "experiments", cfg.specimens)
     write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
     results, sigs_of = {}, {}
     for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
@@ -140,8 +147,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     write_json(out / "answers" / "key.json", key)
     s = {**score(key, results), "seed": seed, "code": git_commit(), "method_version": version, "method_committed": committed,
          "wall_time_s": time.time() - t0, "features": pl.feats,
-         "specimens": cfg["specimens"], "power_at_base_set": power_base,
-         "without_determination_false": without, "offsets": cfg["offsets"],
+         "specimens": cfg.specimens, "power_at_base_set": power_base,
+         "without_determination_false": without, "offsets": cfg.offsets,
          "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
          "per_case": [{**a, "verdict": results[a["name"]]["verdict"], "found": results[a["name"]]["effect"],
                        "method_version": version,

@@ -16,15 +16,15 @@ from postprocess.results_io import move_aside, results_root, write_json
 def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=None, start=None, origin=None):
     """The factors on `base` for which the simulated tests (with `effect`, (name, u), if given)
     meet `target`: Gauss-Newton on a Jacobian from one-at-a-time steps at the start point (log
-    factors `origin`, 0 if None), a trust region, Broyden updates beyond seed noise, at most cfg['max_iterations']
+    factors `origin`, 0 if None), a trust region, Broyden updates beyond seed noise, at most cfg.max_iterations
     checks. Every run is reused by hash, so the Jacobian at one base set and effect is made once
     for all records. `start` = (log k, J, log q), from a search on a cheaper specimen: its answer,
-    Jacobian and log means there. The first check is that point; with cfg['resolution_ratio'] (this
+    Jacobian and log means there. The first check is that point; with cfg.resolution_ratio (this
     specimen's value over the cheaper one's), one step from it, on its Jacobian and means, to the
     target over that ratio: the cheaper answer only met the target within the tolerance, and the
     finer specimen differs by about that ratio.
-    With cfg['screen_seeds'] = n, a check (but the last) runs its first n seeds first and stops
-    there when they give the mean over all seeds less than cfg['screen_chance'] of meeting every
+    With cfg.screen_seeds = n, a check (but the last) runs its first n seeds first and stops
+    there when they give the mean over all seeds less than cfg.screen_chance of meeting every
     target (det.chances_to_meet): such a point only steers the next step, it is never the answer.
 
     Returns the checked point nearest the record, its simulated values and misfit, and 95 %
@@ -38,20 +38,20 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     ratio, resolution = None, None   # the configured ratio; what the first check measured of it
     if start is None:
         lk = np.zeros(len(det.PARAMETERS)) if origin is None else np.asarray(origin, float)
-        J, prev = jacobian_at(tests, base, lk, cfg["log_step"], name, label, effect)
+        J, prev = jacobian_at(tests, base, lk, cfg.log_step, name, label, effect)
     else:
         (lk, J, logq_c), prev = (np.asarray(v, float) for v in start), None
-        ratio = cfg.get("resolution_ratio")
-    held = det.out_of_reach(J, mean_log(prev) if prev is not None else logq_c, lk, target, cfg["tolerance"], cfg["bounds"])
+        ratio = cfg.resolution_ratio
+    held = det.out_of_reach(J, mean_log(prev) if prev is not None else logq_c, lk, target, cfg.tolerance, cfg.bounds)
     if held:
         print(f"{label}: out of reach on the Jacobian, left out: " + ", ".join(
             f"{q} {target[q]:.3f} ({p} held at its start factor {np.exp(lk[det.PARAMETERS.index(p)]):.3f})"
             for q, p in held.items()), flush=True)
-    screen = sorted(tests.cfg["seeds"])[:cfg["screen_seeds"]] if cfg.get("screen_seeds") else []
+    screen = sorted(tests.cfg.seeds)[:cfg.screen_seeds] if cfg.screen_seeds else []
     history, checked = [], []   # every check; (misfit, its place in history, ...) of those over all seeds
 
     def keep(check, point, sim, at_bound, missed=(), chances=None):
-        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg["tolerance"])
+        fit = det.misfit({q: sim[q]["mean"] for q in det.QUANTITIES}, target, cfg.tolerance)
         history.append({"iteration": check, "factors": dict(zip(det.PARAMETERS, np.exp(point).tolist())),
                         "simulated": {q: sim[q]["mean"] for q in det.QUANTITIES}, "misfit": fit, "at_bound": at_bound,
                         "seeds": sim["peak_tau"]["n"], "screened_out": list(missed), "chances_to_meet": chances})
@@ -61,26 +61,26 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
                if missed else ""),
             flush=True)
         if not missed:
-            checked.append((max(abs(f["error"]) / cfg["tolerance"][q] for q, f in fit.items() if q not in held),
+            checked.append((max(abs(f["error"]) / cfg.tolerance[q] for q, f in fit.items() if q not in held),
                             len(history) - 1, point, sim, fit, at_bound))
         return not missed and all(f["within"] for q, f in fit.items() if q not in held)
 
     # the Jacobian's centre ran every seed, as a check does: check 0, and the answer when it meets the target
     met = start is None and keep(0, lk, det.summary(prev), [])
-    for it in range(0 if met else cfg["max_iterations"]):
+    for it in range(0 if met else cfg.max_iterations):
         if prev is None and ratio is None:
             new_lk, at_bound = lk, []   # the cheaper specimen's answer, checked as it is
         else:   # from the last check; or from the cheaper answer, aimed at the target over the expected ratio
             logq, aim = (mean_log(prev), logq_t) if prev is not None else \
                 (logq_c, logq_t - np.log([ratio[q] for q in det.QUANTITIES]))
-            new_lk, at_bound, _ = det.solve(J, logq, lk, aim, cfg["bounds"], held)
-            new_lk = lk + det.capped(new_lk - lk, cfg["max_log_step"])   # a trust region: the response is not linear
+            new_lk, at_bound, _ = det.solve(J, logq, lk, aim, cfg.bounds, held)
+            new_lk = lk + det.capped(new_lk - lk, cfg.max_log_step)   # a trust region: the response is not linear
         mat, missed, chances = scaled(base, new_lk, name), [], None
-        if screen and it < cfg["max_iterations"] - 1:
+        if screen and it < cfg.max_iterations - 1:
             (m,) = positive(tests.run([mat], f"{label}: check {it + 1}, first {len(screen)} seeds", effect, screen), label)
-            chances = {q: c for q, c in det.chances_to_meet(m, target, cfg["tolerance"], len(tests.cfg["seeds"])).items()
+            chances = {q: c for q, c in det.chances_to_meet(m, target, cfg.tolerance, len(tests.cfg.seeds)).items()
                        if q not in held}
-            missed = det.screened_out(chances, cfg["screen_chance"])
+            missed = det.screened_out(chances, cfg.screen_chance)
             print(f"{label}: check {it + 1}, first {len(screen)} seeds: " + ", ".join(
                 f"{q} {np.mean(m[q]):.3f} (chance to meet {chances[q]:.2f})" for q in chances)
                 + ("" if missed else ", so the rest run"), flush=True)
@@ -109,9 +109,9 @@ def search(tests, base, target, noise, cfg, name, label, effect=None, specimens=
     # the same in log: a target <= 0 has none (it is held, and informs no interval)
     sd_logq = [np.linalg.norm([sim[q]["sd_of_mean"] / sim[q]["mean"], noise[q] / target[q], own(q) / target[q]])
                if target[q] > 0 else np.inf for q in det.QUANTITIES]
-    solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg["bounds"], held)
+    solved, _, _ = det.solve(J, np.log([sim[q]["mean"] for q in det.QUANTITIES]), lk, logq_t, cfg.bounds, held)
     dof = min(sim[q]["n"] for q in det.QUANTITIES) - 1   # scatter from these seeds
-    lo, hi, _ = det.intervals(J, solved, sd_logq, dof=dof, held=held, bounds=cfg["bounds"])
+    lo, hi, _ = det.intervals(J, solved, sd_logq, dof=dof, held=held, bounds=cfg.bounds)
     unmet = [q for q, f in fit.items() if not f["within"]]
     return {"logk": lk, "sim": sim, "fit": fit, "at_bound": at_bound, "J": J, "lo": lo, "hi": hi,
             "sd_logq": sd_logq, "dof": dof,   # the targets' scatter, for an interval through another Jacobian
@@ -157,12 +157,12 @@ def determine(record, cfg_path="configs/determine.json"):
     folder = runs_root() / rec["name"]   # one folder per record: records may run at once
     name = f"det-{rec['name']}"
     tests = Tests(cfg, spec, loading, folder)
-    origin = np.log([cfg["start_factors"][p] for p in det.PARAMETERS]) if cfg.get("start_factors") else None
+    origin = np.log([cfg.start_factors[p] for p in det.PARAMETERS]) if cfg.start_factors else None
     r = search(tests, base, target, noise, cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
                specimens=rec.get("specimens"), origin=origin)
     stages = [stage_record(spec, r, tests)]
     per_radius = {spec["radius"]: scaled(base, r["logk"], name)}
-    if cfg["refine"]:   # the coarse answer and its Jacobian start the checks on the finer specimen
+    if cfg.refine:   # the coarse answer and its Jacobian start the checks on the finer specimen
         fine_cfg, (spec, fine_loading) = final_stage(cfg, (spec, loading), cfg_path)
         fine = Tests(fine_cfg, spec, fine_loading, folder)
         r = search(fine, base, target, noise, fine_cfg, name, f"determine {rec['name']} ({spec['radius']:g} mm)",
@@ -172,7 +172,7 @@ def determine(record, cfg_path="configs/determine.json"):
     runs = sum(st["runs"] for st in stages)
     lk, sim, J, lo, hi = (r[k] for k in ("logk", "sim", "J", "lo", "hi"))
     fin = scaled(base, lk, name)
-    verdict = verdict_of(r, rec["path"], cfg["bounds"])
+    verdict = verdict_of(r, rec["path"], cfg.bounds)
     summary = {
         "record": rec["name"], "verdict": verdict,
         "targets": target, "noise": noise,
@@ -185,8 +185,8 @@ def determine(record, cfg_path="configs/determine.json"):
                          "why": "three means cannot tell the scatter of link strengths from their level"},
         "jacobian": {"rows": list(det.QUANTITIES), "columns": list(det.PARAMETERS), "d_log_q_d_log_k": J.tolist()},
         "iterations": r["history"], "chosen_iteration": r["history"][r["best"]]["iteration"], "stages": stages, "material_set": fin, "base_set": base,
-        "specimen": {"radius_mm": spec["radius"], "seeds": stages[-1]["seeds"], "lateral_stress": cfg["lateral_stress"],
-                     "tension_block_mm": cfg["tension"]},
+        "specimen": {"radius_mm": spec["radius"], "seeds": stages[-1]["seeds"], "lateral_stress": cfg.lateral_stress,
+                     "tension_block_mm": cfg.tension},
         "runs": runs, "wall_s": time.time() - t0,
         "runs_used": sum(st["runs_used"] for st in stages), "cpu_s": sum(st["cpu_s"] for st in stages),
         "provenance": provenance(rec["name"], loaded, cfg_path),
@@ -232,5 +232,5 @@ def stage_record(spec, r, tests):
     """One specimen's part of a determination: its checks, the one chosen, the simulations run now,
     those it used (reused ones too) and their summed run time (one core each)."""
     return {"radius_mm": spec["radius"], "iterations": r["history"], "chosen_iteration": r["history"][r["best"]]["iteration"],
-            "seeds": tests.cfg["seeds"], "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
+            "seeds": tests.cfg.seeds, "within": r["within"], "runs": tests.runs, "runs_used": len(tests.used),
             "cpu_s": tests.cpu_s, "resolution_ratio": r["resolution_ratio"], "held": r["held"]}

@@ -7,7 +7,7 @@ import time
 from inverse.numbers import determination as det
 from materials import numerics, params
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text
+from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, text, typed
 from postprocess.experiments import load_record
 from postprocess.results_io import git_commit, results_root
 from yade_scripts.cases import MODEL_VERSION, OVERRIDES, TENSION_BLOCK, read_base, read_config
@@ -40,26 +40,33 @@ SCHEMA = {
 }
 
 
+# A stage of the search (the coarse one or refine's) also carries refine's screening and aim; a
+# config file sets them only inside refine
+STAGE_FIELDS = ("screen_seeds", "screen_chance", "resolution_ratio")
+DeterminationConfig = typed("DeterminationConfig", {**SCHEMA, **{f: None for f in STAGE_FIELDS}})
+
+
 def runs_root():
     """<record>/ and predict-<record>/: the simulations, reused by config hash."""
     return results_root() / "determine-runs"
 
 
 def load_config(path):
+    """The config as a DeterminationConfig, and its (specimen, loading), checked before any run."""
     src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
-    if not cfg["bounds"][0] < 1.0 < cfg["bounds"][1]:
-        raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg["bounds"])
-    lo, hi = cfg["bounds"]
-    for p, k in (cfg.get("start_factors") or {}).items():
+    cfg = DeterminationConfig.of(check_fields(read_config(path, src), SCHEMA, src))
+    if not cfg.bounds[0] < 1.0 < cfg.bounds[1]:
+        raise ConfigError(src, "bounds", "[low, high] with low < 1 < high (factors on the record's set)", cfg.bounds)
+    lo, hi = cfg.bounds
+    for p, k in (cfg.start_factors or {}).items():
         if not lo <= k <= hi:
             raise ConfigError(src, f"start_factors.{p}", f"within the bounds [{lo}, {hi}]", k)
-    base = read_base(cfg, src)
+    base = read_base(cfg.as_dict(), src)
     stage, _ = final_stage(cfg, base, src)   # a bad refine specimen or loading is named before any run
-    if stage.get("screen_seeds") and stage["screen_seeds"] >= len(stage["seeds"]):
-        raise ConfigError(src, "refine.screen_seeds", f"fewer than the refine stage's {len(stage['seeds'])} seeds",
-                          stage["screen_seeds"])
-    if stage.get("screen_seeds") and stage["screen_chance"] is None:
+    if stage.screen_seeds and stage.screen_seeds >= len(stage.seeds):
+        raise ConfigError(src, "refine.screen_seeds", f"fewer than the refine stage's {len(stage.seeds)} seeds",
+                          stage.screen_seeds)
+    if stage.screen_seeds and stage.screen_chance is None:
         raise ConfigError(src, "refine.screen_chance", "present with screen_seeds: a number in (0, 1), the least chance "
                           "of meeting every target for which a screened check runs its other seeds")
     return cfg, base
@@ -68,15 +75,14 @@ def load_config(path):
 def final_stage(cfg, base, src):
     """The config and (specimen, loading) of the determination's last stage, the one the determined
     set is meant for: the refine stage's (its seeds, checks, specimen and loading), or the search's own."""
-    ref = cfg.get("refine")
+    ref = cfg.refine
     if not ref:
         return cfg, base
-    over = {"specimen_overrides": {**cfg["specimen_overrides"], **ref["specimen_overrides"]},
-            "loading_overrides": {**cfg["loading_overrides"], **ref["loading_overrides"]}}
-    return ({**cfg, "seeds": ref.get("seeds") or cfg["seeds"], "max_iterations": ref["max_iterations"],
-             "screen_seeds": ref.get("screen_seeds"), "screen_chance": ref.get("screen_chance"),
-             "resolution_ratio": ref.get("resolution_ratio")},
-            read_base({**cfg, **over}, f"{src} (refine)"))
+    over = {"specimen_overrides": {**cfg.specimen_overrides, **ref["specimen_overrides"]},
+            "loading_overrides": {**cfg.loading_overrides, **ref["loading_overrides"]}}
+    return (cfg.replace(seeds=ref.get("seeds") or cfg.seeds, max_iterations=ref["max_iterations"],
+                        **{f: ref.get(f) for f in STAGE_FIELDS}),
+            read_base({**cfg.as_dict(), **over}, f"{src} (refine)"))
 
 
 def determination_key(record, loaded, src="configs/determine.json"):
@@ -87,7 +93,7 @@ def determination_key(record, loaded, src="configs/determine.json"):
     cfg, base = loaded
     _, final = final_stage(cfg, base, src)
     rec = load_record(record)
-    body = {"config": {k: v for k, v in cfg.items() if k not in ("workers", "scheduler")}, "search": base,
+    body = {"config": {k: v for k, v in cfg.as_dict().items() if k not in ("workers", "scheduler")}, "search": base,
             "final": final, "numerics": numerics.load(), "record": {k: v for k, v in rec.items() if k != "path"},
             "base_set": params.material_set(rec["material_set"]).to_dict()}
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:12]

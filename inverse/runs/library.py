@@ -11,114 +11,22 @@ from inverse.numbers import attribution as at
 from inverse.numbers import gaps as gp
 from inverse.numbers import signatures as sg
 from inverse.numbers import verdicts as vd
-from inverse.runs import effects
+from inverse.runs import effects, shipped_runs
+from inverse.runs.diagnosis_config import compared_features, regimes_of
 from materials import params
-from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text
-from postprocess.experiments import load_record
-from postprocess.features import FEATURES, TENSION_FEATURES, case_features, feature_of, regime
+from postprocess.features import FEATURES, feature_of
 from postprocess.results_io import results_root
-from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, check_case, make_case, read_base, read_config
+from yade_scripts.cases import as_test, check_case, make_case
 from yade_scripts.study import run_sweep
 
 
 def runs_root():
     """Every library, synthetic and rerun case, reused by config hash."""
     return results_root() / "diagnosis-runs"
+
+
 CALIBRATION_SEED = 0   # the noise draws of the limits' calibration: fixed, so a diagnosis repeats exactly
 MEAN_FOLDS = 60        # sets of held-out seeds whose means calibrate the limits for a record of several specimens
-SEED = integer(0, 2 ** 32 - 1)
-COMMON_SCHEMA = {   # both diagnosis configs
-    "name": safe_name, "specimen": text(), "loading": text(),
-    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
-    "seeds": list_of(SEED, 2, 50, distinct=True),
-    "baseline_seeds": optional(list_of(SEED, 0, 50, distinct=True), []),
-    "heldout_seeds": list_of(SEED, 1, 50, distinct=True),   # the reruns of a fitted effect: used by nothing else
-    # the regime features compared: those the resolution study finds at full size on this specimen
-    "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True),
-    # regimes compared on further specimens (the specimen above with these overrides on top), each
-    # where the resolution study finds it at full size: one run of the diagnosis is a case on each.
-    # A labelled one (another load, as the friction series' lateral stress) names its regimes
-    # feature@label, so it may compare a feature the main specimen compares too. One with a
-    # 'tension' block (width, height in mm) is a direct tension test of that block, with its own regimes
-    "further_specimens": optional(list_of(obj({"specimen_overrides": OVERRIDES, "label": optional(safe_name, None),
-                                               "tension": optional(TENSION_BLOCK, None),
-                                               "features": list_of(text(tuple(FEATURES)), 1, len(FEATURES), distinct=True)}),
-                                          0, 5), []),
-    "sensitivity": obj({"magnitudes": list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True)}),
-    "workers": integer(1, 64), "scheduler": optional(nullable(text())),
-}
-PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(text(), 1, 20, distinct=True),   # names or .json paths
-                # a record's regimes that the reduced specimen does not reproduce, compared on this one
-                "full_size": optional(nullable(obj({"specimen_overrides": OVERRIDES,
-                                                    "seeds": list_of(SEED, 2, 50, distinct=True)})), None)}
-VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
-                     "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
-                     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
-
-
-def load_config(path, fields, overrides=None):
-    """A diagnosis config checked whole (its records and material set too) before any run;
-    `overrides` = (fields replacing the file's, where they come from)."""
-    over, where = overrides or ({}, None)
-    src = f"{path} with {where}" if over else str(path)
-    cfg = check_fields({**read_config(path, src), **over}, fields, src)
-    if set(cfg["baseline_seeds"]) & set(cfg["seeds"]):
-        raise ConfigError(src, "baseline_seeds", "further seeds for the baseline only, none of 'seeds'", cfg["baseline_seeds"])
-    if set(cfg["heldout_seeds"]) & set(cfg["seeds"] + cfg["baseline_seeds"]):
-        raise ConfigError(src, "heldout_seeds", "seeds neither 'seeds' nor 'baseline_seeds' use", cfg["heldout_seeds"])
-    if "records" in cfg:
-        for j, name in enumerate(cfg["records"]):
-            try:
-                load_record(name)
-            except ConfigError as e:
-                raise ConfigError(src, f"records[{j}]", f"a readable experiment record ({e})", name) from None
-    if "material_set" in cfg:
-        params.named_set(cfg["material_set"], src, "material_set")
-    if "fractions" in cfg and sum(cfg["fractions"].values()) > 1.0:
-        raise ConfigError(src, "fractions", "out_of_library + null <= 1", cfg["fractions"])
-    if "noise_rel" in cfg and cfg["noise_rel"][0] > cfg["noise_rel"][1]:
-        raise ConfigError(src, "noise_rel", "[low, high] with low <= high", cfg["noise_rel"])
-    base = read_base(cfg, src)
-    seen = list(cfg["features"])
-    measured_by_its_test(cfg["features"], None, src, "features")
-    for j, more in enumerate(cfg["further_specimens"]):   # each named before any run
-        field = f"further_specimens[{j}]"
-        measured_by_its_test(more["features"], more.get("tension"), src, f"{field}.features")
-        read_base({**cfg, "specimen_overrides": {**cfg["specimen_overrides"], **more["specimen_overrides"]}}, f"{src} ({field})")
-        named = regimes_of(more)
-        if set(named) & set(seen):
-            raise ConfigError(src, f"{field}.features", f"regimes no other specimen compares (already: {seen}; "
-                              "a 'label' names a specimen's own)", more["features"])
-        seen += named
-    if cfg.get("full_size"):
-        full_size_specimen(cfg, src)   # named before any run
-    return cfg, base
-
-
-def measured_by_its_test(features, tension_block, src, field):
-    """A specimen compares only features its test measures: a tension test's on a block, a shear test's otherwise."""
-    own = set(TENSION_FEATURES) if tension_block else set(FEATURES) - set(TENSION_FEATURES)
-    if set(features) - own:
-        raise ConfigError(src, field, f"features of a {'tension' if tension_block else 'shear'} test ({sorted(own)})",
-                          sorted(set(features) - own))
-
-
-def regimes_of(more):
-    """A further specimen's regime names: its features, as feature@label when it has a label."""
-    return [regime(f, more.get("label")) for f in more["features"]]
-
-
-def compared_features(cfg):
-    """Every regime a diagnosis config compares: its specimen's, then each further specimen's."""
-    return list(cfg["features"]) + [f for more in cfg.get("further_specimens", []) for f in regimes_of(more)]
-
-
-def full_size_specimen(cfg, src):
-    """The specimen of the full-size check: the config's specimen with full_size's overrides."""
-    return read_base({**cfg, "specimen_overrides": cfg["full_size"]["specimen_overrides"]}, f"{src} (full_size)")[0]
-
-
 class Library:
     """Baseline and sensitivity runs of one material set, and the signatures they give."""
     specimens = ()   # (specimen, its regimes, its tension block or None) per specimen, set up in __init__
@@ -131,9 +39,9 @@ class Library:
         self.loading = loading
         # (specimen, its regimes, its tension block or None): the main one as the caller set it up, then
         # each further one on top of it
-        self.specimens = [(spec, list(cfg["features"]), None)] + [
+        self.specimens = [(spec, list(cfg.features), None)] + [
             ({**spec, **more["specimen_overrides"]}, regimes_of(more), more.get("tension"))
-            for more in cfg.get("further_specimens", [])]
+            for more in cfg.further_specimens]
         self.features = compared_features(cfg)
 
     def base_case(self, seed, series="baseline"):
@@ -142,7 +50,7 @@ class Library:
     def case_of(self, material, seed, series):
         """One run of the diagnosis with this material set: a case per specimen (the main one first)
         with this library's loading; features_of merges their regimes."""
-        return [as_test(make_case(self.cfg["name"], series, material, {**spec, "seed": int(seed)}, self.loading), block)
+        return [as_test(make_case(self.cfg.name, series, material, {**spec, "seed": int(seed)}, self.loading), block)
                 for spec, _, block in self.specimens]
 
     def with_effect(self, name, u, seed, series):
@@ -174,7 +82,7 @@ class Library:
 
     @property
     def base_seeds(self):
-        return self.cfg["seeds"] + self.cfg["baseline_seeds"]
+        return self.cfg.seeds + self.cfg.baseline_seeds
 
     def known(self, features):
         """Those of the features that the config compares and some baseline run has."""
@@ -185,8 +93,8 @@ class Library:
         """Baseline over the seeds (and the baseline-only seeds), every effect at each magnitude over
         the same seeds (paired): the first len(seeds) baseline cases pair with the sensitivity runs."""
         base = [self.base_case(s) for s in self.base_seeds]
-        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg["seeds"]]
-                for e in self.names for u in self.cfg["sensitivity"]["magnitudes"]}
+        sens = {(e, u): [self.with_effect(e, u, s, "sensitivity") for s in self.cfg.seeds]
+                for e in self.names for u in self.cfg.sensitivity["magnitudes"]}
         return base, sens
 
     def build(self):
@@ -203,7 +111,7 @@ class Library:
         A signature is the baseline mean plus the seed-by-seed (paired) change the effect makes,
         so the seeds' own scatter cancels out of it."""
         keep = [i for i, seed in enumerate(self.base_seeds) if seed not in exclude]
-        paired = [i for i, seed in enumerate(self.cfg["seeds"]) if seed not in exclude]
+        paired = [i for i, seed in enumerate(self.cfg.seeds) if seed not in exclude]
         base = [self.base_rows[i] for i in keep]
         sens = {k: [g[i] for i in paired] for k, g in self.sens_rows.items()}
         mean, _ = gp.mean_sd(base, features)
@@ -211,7 +119,7 @@ class Library:
         b = gp.feature_matrix([self.base_rows[i] for i in paired], features)
         sigs = {}
         for e in self.names:
-            us = [0.0] + list(self.cfg["sensitivity"]["magnitudes"])
+            us = [0.0] + list(self.cfg.sensitivity["magnitudes"])
             means, sds = [mean], [np.zeros(len(features))]
             for u in us[1:]:
                 a = gp.feature_matrix(sens[(e, u)], features)
@@ -247,7 +155,7 @@ class Library:
         """No-effect pseudo-records of n specimens: per set of n baseline seeds that leaves a paired
         seed for the signatures (every such set, or MEAN_FOLDS of them), the model without them and
         the mean of their runs."""
-        sets = [h for h in itertools.combinations(self.base_seeds, n) if set(self.cfg["seeds"]) - set(h)]
+        sets = [h for h in itertools.combinations(self.base_seeds, n) if set(self.cfg.seeds) - set(h)]
         if len(sets) > MEAN_FOLDS:
             pick = np.random.default_rng(CALIBRATION_SEED).choice(len(sets), MEAN_FOLDS, replace=False)
             sets = [sets[i] for i in sorted(pick)]
@@ -274,8 +182,8 @@ class Library:
             # where its runs have a band)
             null = [gp.missing_as(gp.feature_matrix([self.base_rows[i]], features)[0], mean)]
             true = []
-            if seed in self.cfg["seeds"]:
-                j = self.cfg["seeds"].index(seed)
+            if seed in self.cfg.seeds:
+                j = self.cfg.seeds.index(seed)
                 true = [(gp.missing_as(gp.feature_matrix([g[j]], features)[0], sigs[e](u)[0]), e, u)
                         for (e, u), g in self.sens_rows.items()]
             out.append((mean, sd, sigs, null, true))
@@ -292,7 +200,7 @@ def specimens_of(rec, features=None):
 
 
 def features_of(runs, case):
-    return case_features(runs / case["case_id"])
+    return shipped_runs.features(runs, case)
 
 
 def run_all(cfg, cases, runs, label):
@@ -301,7 +209,10 @@ def run_all(cfg, cases, runs, label):
                                                   f"materials/effects.json)" if c.get("effect") else "")
         check_case(c, where)   # specimen, loading, material (mechanisms too) and calibration
     runs.mkdir(parents=True, exist_ok=True)
-    results, _ = run_sweep(cases, runs, int(cfg["workers"]), cfg.get("scheduler"), label=label)
+    todo = shipped_runs.to_run(runs, cases)
+    if len(todo) < len(cases):
+        print(f"{label}: {len(cases) - len(todo)} of {len(cases)} cases shipped (materials/shipped-runs/)", flush=True)
+    results, _ = run_sweep(todo, runs, int(cfg.workers), cfg.scheduler, label=label)
     failed = [r["case_id"] for r in results if r["status"] == "failed"]
     if failed:
         raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
@@ -327,7 +238,7 @@ def diagnose_record(lib, rec, rerun=True):
            "not_compared": [f for f in rec["values"] if feature_of(f) in FEATURES and f not in feats]}
     if d["verdict"] == "attributed" and rerun:
         # held out: the fitted effect rerun on seeds neither the record nor the library used
-        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg["heldout_seeds"]]
+        rerun = [lib.with_effect(d["effect"], d["magnitude"], seed, "rerun") for seed in lib.cfg.heldout_seeds]
         lib.run(rerun, f"rerun with {d['effect']}")
         after, after_sd = gp.mean_sd([lib.features_of(r) for r in rerun], feats)
         z_before = (x - mean) / s
@@ -343,15 +254,15 @@ def diagnose_record(lib, rec, rerun=True):
 
 def full_size_check(cfg, spec, loading, rec, material_set, runs):
     """The record's regimes that the reduced specimen does not reproduce (the resolution study), on
-    the full-size specimen `spec` with `material_set` over cfg['full_size']['seeds']: a gap table
+    the full-size specimen `spec` with `material_set` over cfg.full_size['seeds']: a gap table
     with the family-wise normal limit for that many regimes. The effect library is not run at full
     size, so a gap there is named and left unexplained, never attributed. None when nothing is left."""
     feats = [f for f in FEATURES if f in rec["values"] and f not in compared_features(cfg)]
     if not feats:
         return None
     mat = params.material_set(material_set).to_dict()
-    cases = [make_case(cfg["name"], "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
-             for seed in cfg["full_size"]["seeds"]]
+    cases = [make_case(cfg.name, "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
+             for seed in cfg.full_size["seeds"]]
     run_all(cfg, cases, runs, f"{rec['name']}: full size")
     mean, sd = gp.mean_sd([features_of(runs, c) for c in cases], feats)
     z_limit = vd.sidak_z(len(feats))
@@ -359,7 +270,7 @@ def full_size_check(cfg, spec, loading, rec, material_set, runs):
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
-    return {"radius_mm": spec["radius"], "seeds": cfg["full_size"]["seeds"], "material_set": mat["name"],
+    return {"radius_mm": spec["radius"], "seeds": cfg.full_size["seeds"], "material_set": mat["name"],
             "features": feats, "gap_table": table, "z_limit": z_limit, "gaps": gaps,
             "verdict": "unexplained" if gaps else "no gap"}
 

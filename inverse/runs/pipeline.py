@@ -11,50 +11,42 @@ same way for what the determination left of its targets. That holds inside the f
 the model compared (inverse.numbers.confounding.bounded_model) also passes through the base set's runs,
 fits the factors within the bounds under each hypothesis, and compares the targets where a bound
 leaves them a residual (an effect that flattens the friction series beyond any friction factor).
-The verdict rule is inverse.numbers.verdicts' with these projected signatures; where a gap shows, the
-best effects are simulated at their fitted magnitude, with factors found on simulations of the
-targets under each (Pipeline.determined_with), and the rule is applied again to their signatures
-corrected through those simulations (Pipeline.confirmed), where the emulation's additive changes
-can be wrong. An attributed effect is
-then taken out of the targets and the parameters solved again: inside the bounds
-k = k_d + J_q^-1 (log q_record - log q_d - S_q(u)).
+The verdict rule is inverse.numbers.verdicts' with these projected signatures, checked by
+simulation where a gap shows (inverse.runs.confirmation). An attributed effect is then taken out of
+the targets and the parameters solved again: inside the bounds k = k_d + J_q^-1 (log q_record -
+log q_d - S_q(u)).
 
 Sensitivities, each measured once and reused by config hash: J_q and J_f from the same one-at-a-time
 parameter steps at the base set (paired seeds; J_q on the determination's tests, J_f on the diagnosis
 specimen), so that A = J_f J_q^-1 pairs two slopes taken alike (a record's Broyden-updated J_q, from
-checks whose seed means are noisy, inflated A: effects showed from u 0.06 on a record that showed
-from 0.5 or never at the base set), S_f from the effect library, and each effect's ratio of the
+checks whose seed means are noisy, inflates A), S_f from the effect library, and each effect's ratio of the
 targets' means (S_q its log) from its determination tests at the config's magnitudes (piecewise
 linear in u through 1 at u = 0)."""
 import numpy as np
 
-from inverse.numbers import attribution as at
 from inverse.numbers import confounding as cf
 from inverse.numbers import determination as det
-from inverse.numbers import emulation as em
 from inverse.numbers import gaps as gp
 from inverse.numbers import signatures as sg
 from inverse.numbers import verdicts as vd
 from inverse.runs import determination as detr
+from inverse.runs import confirmation
 from inverse.runs import determination_config as dcfg
 from inverse.runs import effects
 from inverse.runs import simulated_tests as simt
-from inverse.runs.blind import stated_noise
-from inverse.runs.library import CALIBRATION_SEED, Library, specimens_of
-from inverse.runs.library import compared_features as diagnosis_features
+from inverse.runs.library import Library, specimens_of
 from inverse.runs.library import runs_root as diagnosis_runs
+from inverse.runs.diagnosis_config import compared_features
 from materials import params
 from postprocess import experiments
 from postprocess.features import feature_of
 
 MAGNITUDE_GRID = 21    # magnitudes tried per effect: the band of unrevealed effects, the attributed one's interval
-EMULATED_DRAWS = 100   # emulated records per effect (and without effect) at the base set: no simulation
-REFINE_STEP = 0.02     # log factors: a smaller step of a hypothesis' factors is not checked (seed scatter of the targets ~2-4 %)
 
 
-def compared_features(diag_cfg):
+def compared_after_determination(diag_cfg):
     """The regimes the diagnosis compares after determination: its features but the targets."""
-    return [f for f in diagnosis_features(diag_cfg) if feature_of(f) not in det.QUANTITIES]
+    return [f for f in compared_features(diag_cfg) if feature_of(f) not in det.QUANTITIES]
 
 
 class Pipeline:
@@ -75,10 +67,10 @@ class Pipeline:
         """The pipeline of a validation's configs: the diagnosis library built on its specimen, the
         determination's tests, and how their specimens realize each effect's magnitude."""
         spec, loading = diag_base
-        base = params.material_set(diag_cfg["material_set"]).to_dict()
-        feats = compared_features(diag_cfg)
-        lib = Library(diag_cfg, spec, loading, diag_cfg["material_set"], diagnosis_runs()).build()
-        tests = simt.Tests(det_cfg, *det_base, dcfg.runs_root() / cfg["name"])
+        base = params.material_set(diag_cfg.material_set).to_dict()
+        feats = compared_after_determination(diag_cfg)
+        lib = Library(diag_cfg, spec, loading, diag_cfg.material_set, diagnosis_runs()).build()
+        tests = simt.Tests(det_cfg, *det_base, dcfg.runs_root() / cfg.name)
         realized = {e: (lib.realized(e, feats), effects.realized_magnitude(e, tests.spec, lib.lib)) for e in lib.names}
         return cls(cfg, det_cfg, diag_cfg, lib, tests, base, feats, f"conf-{base['name']}", realized)
 
@@ -91,11 +83,11 @@ class Pipeline:
         """J_f (regimes per log factor) and J_q (log targets per log factor), both from the same steps
         at the base set on paired seeds, and per effect and magnitude its ratio of the targets' means
         with the seed spread of its paired change (effect_on_targets)."""
-        d = self.det_cfg["log_step"]
-        seeds = self.diag_cfg["seeds"]
+        d = self.det_cfg.log_step
+        seeds = self.diag_cfg.seeds
         steps = {p: [self.lib.case_of(simt.scaled(self.base, d * np.eye(3)[j], self.name), s, "parameter-step")
                      for s in seeds] for j, p in enumerate(det.PARAMETERS)}
-        effect_runs = [(e, u) for e in self.lib.names for u in self.cfg["effect_magnitudes"]]
+        effect_runs = [(e, u) for e in self.lib.names for u in self.cfg.effect_magnitudes]
         self.lib.run([r for g in steps.values() for r in g], "parameter steps")
         base_rows = self.lib.base_rows[:len(seeds)]   # the library's paired baseline runs
         b = gp.feature_matrix(base_rows, self.feats)
@@ -161,7 +153,7 @@ class Pipeline:
         f_d, _ = gp.mean_sd([self.lib.features_of(run) for run in runs], self.feats)
         library = self.lib.model(self.feats)
         at_base = (library[0], np.log([np.mean(self.base_macro[q]) for q in det.QUANTITIES]))
-        model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg["bounds"],
+        model = cf.bounded_model(f_d, self.J_f, self.J_q, logk_d, q_rec, logq_d, r["sd_q"], self.det_cfg.bounds,
                                  at_base,   # the base set's runs and the determined set's are paired (same seeds)
                                  [det.QUANTITIES.index(q) for q in r["held"]], [det.PARAMETERS.index(p) for p in r["held"].values()])
         sd, sigs = self.projected(library, lambda R, S_f: np.concatenate(model(R, S_f)[:2]), with_targets=True)
@@ -175,121 +167,15 @@ class Pipeline:
         limits = self.lib.limits(self.feats, noise, n)   # a target inside the bounds adds nothing to the null statistics
         feats = self.feats + list(det.QUANTITIES)
         nothing = np.zeros(nf)
-        prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg["factor_prior_sd"],
+        prior = {e: cf.prior_on_magnitude(lambda u, e=e: model(self.s_q(e, u)[0], nothing)[2], self.cfg.factor_prior_sd,
                                           MAGNITUDE_GRID, self.q_nodes(e)) for e in sigs}
         sigs_n = sg.of_record(sigs, np.concatenate([n_f, [n] * len(det.QUANTITIES)]))
         # a target below every simulated value (det.out_of_reach leaves it out): a gap whatever its z on
         # the model's seed scatter, for an effect to explain
         known = det.below_every_simulation(dict(zip(det.QUANTITIES, q_rec)))
-        d = self.confirmed(vd.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
+        d = confirmation.confirmed(self, vd.decide(x, s, base_mean, sigs_n, limits, feats, prior, known), rec["name"], x, s, sigs_n, prior, model)
         return {**d, "features": feats, "baseline_mean": base_mean.tolist(), "scatter": s.tolist(),
                 "determined_regimes": f_d.tolist()}, sigs, model
-
-    def confirmed(self, d, name, x, s, sigs, prior, model):
-        """The verdict d checked on simulations where a gap shows. The emulation adds an effect's
-        change measured at the base set to the determined model; with factors far from the base set
-        that change can be another (a softening emulated 7 sd off, simulated on it), which can swap
-        two effects that mimic each other or keep the true effect from explaining at all. So
-        `confirm_hypotheses` effects, the explaining ones by the emulated loss and then the others by
-        it (one that does not explain emulated may in simulation), are each simulated at
-        their fitted magnitude with the factors the record needs there (determined_with: found on
-        simulations of the targets); each signature is corrected
-        to pass through its simulation (confounding.corrected_signature) and fitted again. The rule
-        is the emulation's on the corrected signatures: the best explaining one by loss is
-        attributed, with its Akaike weight among them and its magnitude's interval; none
-        explaining: 'unexplained'. Whether there is a gap stays the emulation's (no simulation on a
-        record without one)."""
-        n = self.cfg["confirm_hypotheses"]
-        if d["verdict"] == "no gap" or n == 0:
-            return d
-        rows, corrected = [], {}
-        known = np.isin(self.feats + list(det.QUANTITIES), d.get("known_gaps", []))   # as decide read them
-        # the explaining ones first (each fitted with its prior by decide), then the rest by loss: a true
-        # effect that explains can have a larger loss than one that does not
-        for h in sorted(d["ranking"], key=lambda h: (not h["explains"], h["loss"]))[:n]:
-            e, u = h["effect"], h["prior_magnitude"]
-            k, xs, runs = self.determined_with(name, e, u, model, x, s)
-            g = corrected[e] = cf.corrected_signature(sigs[e], u, xs)
-            pen = cf.corrected_penalty(prior[e], u, cf.factor_penalty(k, self.cfg["factor_prior_sd"]))
-            v, _, nll = at.fit_effect(x, s, g, penalty=pen)
-            ok, z = vd.explains(x, s, g, v, d["limits"], known)
-            rows.append({"effect": e, "magnitude": u, "emulated_loss": h["loss"], "target_checks": runs,
-                         "factors": dict(zip(det.PARAMETERS, np.exp(k).tolist())),   # those simulated
-                         "simulated_loss": at.misfit(x, s, g, u)[1] + pen(u),   # at the simulated point itself
-                         "corrected_magnitude": v, "loss": nll + pen(v), "explains": ok, "max_residual_z": z})
-            prior = {**prior, e: pen}
-        explaining = sorted((c for c in rows if c["explains"]), key=lambda c: c["loss"])
-        out = {**d, "emulated_choice": d["effect"], "emulated_verdict": d["verdict"]}
-        if not explaining:
-            out = vd.as_unexplained(out)
-        else:
-            b = explaining[0]
-            w = np.exp(-0.5 * (np.array([c["loss"] for c in explaining]) - b["loss"]))
-            out.update(verdict="attributed", effect=b["effect"], magnitude=b["corrected_magnitude"], confidence=float(w[0] / w.sum()),
-                       alike=[c["effect"] for c, wc in zip(explaining[1:], w[1:]) if wc >= vd.ALIKE_WEIGHT],
-                       magnitude_interval=at.magnitude_interval(x, s, corrected[b["effect"]], b["corrected_magnitude"],
-                                                                  penalty=prior[b["effect"]]))
-        out["confirmation"] = rows
-        return out
-
-    def determined_with(self, name, effect, u, model, x, s):
-        """The factors that meet record `name`'s targets (x, s: the record's values and scatter,
-        the targets last) with `effect` at u in the model, found on simulations of the targets: first
-        at the emulation's factors (the effect's ratio of the targets at the base set), then up to
-        `confirm_refinements` steps, until a check meets the targets within the determination's
-        tolerances. The effect's change of the targets is taken as a shift D(k),
-        not a ratio: confinement at 0.75 takes the friction slope from 0.75 to 0.14 at the base set
-        and from 1.00 to 0.39 at friction factor 1.84, about the same subtraction, where the ratio
-        (0.18 against 0.39) sends the friction factor to its bound. D is linear in k, through its
-        value at the base set (the library's S_q) and each simulated point (Broyden's update, as
-        the determination's search): its confinement boost of the peak shrinks with the friction
-        factor. The regimes are then simulated at the checked point nearest the targets.
-        -> (log factors, their simulated regimes and targets, target checks)."""
-        nothing, nf = np.zeros(len(self.feats)), len(self.feats)
-        R = self.s_q(effect, u)[0]
-        k_prev = np.zeros(3)
-        D_prev = model(R, nothing, k=k_prev)[1] - model(np.ones(3), nothing, k=k_prev)[1]   # at the base set
-        G = np.zeros((3, 3))
-        k = model(R, nothing)[2]
-        checks = [(k, self.targets_with(name, effect, u, k))]
-        for _ in range(self.cfg["confirm_refinements"]):
-            if self.meets_targets(checks[-1][1], x[nf:]):   # as the determination stops: a further step can overshoot
-                break
-            D = checks[-1][1] - model(np.ones(3), nothing, k=k)[1]   # the effect's change of the targets at k
-            dk = k - k_prev
-            if dk @ dk > 1e-12:
-                G = G + np.outer(D - D_prev - G @ dk, dk) / (dk @ dk)
-            k_prev, D_prev = k, D
-            k_next = model(np.ones(3), nothing, shift=lambda kk, D=D, k0=k, G=G: D + G @ (kk - k0))[2]
-            if np.max(np.abs(k_next - k)) < REFINE_STEP:
-                break
-            k = k_next
-            checks.append((k, self.targets_with(name, effect, u, k)))
-        best, q = min(checks, key=lambda c: float(np.sum(((x[nf:] - c[1]) / s[nf:]) ** 2)))
-        return best, np.concatenate([self.regimes_with(name, effect, u, best), q]), len(checks)
-
-    def meets_targets(self, simulated, target):
-        """Whether simulated target means meet the record's targets within the determination's tolerances."""
-        fit = det.misfit(dict(zip(det.QUANTITIES, simulated)), dict(zip(det.QUANTITIES, target)), self.det_cfg["tolerance"])
-        return all(f["within"] for f in fit.values())
-
-    def targets_with(self, name, effect, u, logk):
-        """The determination's targets (means over its seeds) of record `name`'s model with log
-        factors logk and `effect` at u in it."""
-        mat = simt.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
-        (m,) = self.tests.run([mat], f"{name}: {effect} at {u:.2f}, its targets at factors "
-                              + " / ".join(f"{v:.3f}" for v in np.exp(logk)), (effect, u))
-        means = np.array([np.mean(m[q]) for q in det.QUANTITIES])
-        print(f"{name}: {effect} at {u:.2f}: " + ", ".join(f"{q} {v:.3f}" for q, v in zip(det.QUANTITIES, means)), flush=True)
-        return means
-
-    def regimes_with(self, name, effect, u, logk):
-        """The regimes (means over the library's seeds, those of the determined set's runs) of record
-        `name`'s model with log factors logk and `effect` at u in it."""
-        mat = simt.scaled(self.base, logk, f"{self.name}-{name}-{effect}")
-        runs = [self.lib.add_effect(self.lib.case_of(mat, seed, "confirmed"), effect, u) for seed in self.lib.base_seeds]
-        self.lib.run(runs, f"{name}: {effect} at {u:.2f}, simulated")
-        return gp.mean_sd([self.lib.features_of(r) for r in runs], self.feats)[0]
 
     def projected(self, library, model, with_targets=False):
         """The library's seed sd and each effect's signature after determination (library: its
@@ -298,7 +184,7 @@ class Pipeline:
         the regimes S_f (the library's) in it, at the magnitudes where either is measured; the
         targets' seed spread is the effect's own on the determination's tests."""
         mean0, sd, sigs0 = library
-        nodes = {0.0, *self.diag_cfg["sensitivity"]["magnitudes"], *(self.cfg["effect_magnitudes"] if with_targets else [])}
+        nodes = {0.0, *self.diag_cfg.sensitivity["magnitudes"], *(self.cfg.effect_magnitudes if with_targets else [])}
         sigs = {}
         for e, g in sigs0.items():
             us = sorted(nodes | set(self.knots(e)))   # each regime and the targets are linear between
@@ -307,37 +193,6 @@ class Pipeline:
             spread = [np.concatenate([v, self.s_q(e, u)[1]]) if with_targets else v for u, v in zip(us, sds)]
             sigs[e] = sg.signature(us, feats, spread)
         return sd, sigs
-
-    def at_base_set(self, noise_rel, specimens):
-        """What the verdict rule can see after determination at the base set, on a record of
-        `specimens` with relative noise noise_rel: per effect the smallest magnitude from which its
-        signature shows a gap (None: at no u <= 1), and the rule's verdicts on emulated records."""
-        library = self.lib.model(self.feats)
-        mean0 = library[0]
-        # the regimes only, the targets met: every factor of the base set is far from the bounds
-        sd, sigs = self.projected(library, lambda R, S_f: mean0 + cf.after_determination(S_f, cf.log_ratio(R), self.A))
-        noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(self.feats, mean0)])   # as truth_record's records state it
-        s = gp.scatter(mean0, sd, noise, specimens, len(self.lib.base_seeds))
-        limits = self.lib.limits(self.feats, noise.tolist(), specimens)
-        return {"from_magnitude": {e: vd.revealable_from(g, mean0, s, limits) for e, g in sigs.items()},
-                "emulated": em.emulated_verdicts(sigs, mean0, s, noise, limits, self.feats,
-                                                 np.random.default_rng(CALIBRATION_SEED), EMULATED_DRAWS, specimens,
-                                                 self.emulated_prior(np.random.default_rng(CALIBRATION_SEED + 1)))}
-
-    def emulated_prior(self, rng):
-        """The prior an emulated record at the base set is judged with: its truth's factors drawn as
-        draw_cases draws them (log-uniform over the offsets), the determined ones k_d = k_t + J_q^-1
-        log R_e(u) (the targets met, the effect's change absorbed), and each hypothesis e' at u'
-        needing k_d - J_q^-1 log R_e'(u') (closed forms: every factor far from the bounds here)."""
-        J_inv = np.linalg.pinv(self.J_q)
-        lo, hi = (np.log([self.cfg["offsets"][p][j] for p in det.PARAMETERS]) for j in (0, 1))
-
-        def prior(e, u):
-            k_d = rng.uniform(lo, hi) + J_inv @ cf.log_ratio(self.s_q(e, u)[0])
-            return {h: cf.prior_on_magnitude(lambda v, h=h: k_d - J_inv @ cf.log_ratio(self.s_q(h, v)[0]),
-                                             self.cfg["factor_prior_sd"], MAGNITUDE_GRID, self.q_nodes(h))
-                    for h in self.lib.names}
-        return prior
 
     def unrevealed_band(self, verdict, sigs, model, unexplained=False):
         """Per log factor, the range of shifts that an effect other than the attributed one could have
@@ -381,7 +236,7 @@ class Pipeline:
             k_0, k_s, u_s = emulated(0.0), np.log([sim["factors"][p] for p in det.PARAMETERS]), sim["magnitude"]
 
             def solved(u):   # within the bounds, as the emulation's
-                return np.clip(k_0 + (k_s - k_0) * (u / u_s), *np.log(self.det_cfg["bounds"]))
+                return np.clip(k_0 + (k_s - k_0) * (u / u_s), *np.log(self.det_cfg.bounds))
         else:
             solved = emulated
         logk = solved(verdict["magnitude"])
@@ -392,12 +247,12 @@ class Pipeline:
         # the interval half-widths (log): the determination's scatter of the targets through the Jacobian
         # that made the step, J_q (the search's own, Broyden-updated one only steered it)
         # (a target left out as out of reach informs none, and its held parameter is not determined: its interval the bounds)
-        lo, hi, sd = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"], r["held"], self.det_cfg["bounds"])
+        lo, hi, sd = det.intervals(self.J_q, logk, r["sd_logq"], r["dof"], r["held"], self.det_cfg.bounds)
         half = np.where(np.isfinite(sd), 0.5 * np.log(hi / lo), np.inf)
         # a target out of reach (above 0: no known gap) that leaves no gap elsewhere is still a gap in the targets: not "no gap"
         name = "unexplained" if r["out_of_reach"] and verdict["verdict"] == "no gap" else verdict["verdict"]
         lo_mf, hi_mf = self.unrevealed_band(verdict, sigs, model, unexplained=name == "unexplained")
-        widened = cf.within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg["bounds"])
+        widened = cf.within_bounds(k_lo + lo_mf - half, k_hi + hi_mf + half, self.det_cfg.bounds)
         return {"record": rec["name"], "verdict": name, "effect": verdict["effect"],
                 "targets_not_met": r["unmet"],   # missed by the determination (out of reach if r["out_of_reach"])
                 "targets_held": r["held"],   # left out of it as out of reach: {target: the parameter held, not determined}
@@ -409,7 +264,7 @@ class Pipeline:
                 "confirmation": verdict.get("confirmation", []), "emulated_choice": verdict.get("emulated_choice", verdict["effect"]),
                 # an unexplained record has a gap that some effect made: the interval without one is
                 # conditional on what the verdict rejects, so it is the one over every effect's shift
-                "interval": widened if name == "unexplained" else cf.within_bounds(k_lo - half, k_hi + half, self.det_cfg["bounds"]),
+                "interval": widened if name == "unexplained" else cf.within_bounds(k_lo - half, k_hi + half, self.det_cfg.bounds),
                 # ... widened by what an effect the regimes cannot reveal could have moved the parameters by
                 "interval_with_unrevealed": widened,
                 "limits": verdict["limits"], "features": verdict["features"], "baseline_mean": verdict["baseline_mean"],

@@ -59,7 +59,7 @@ def predict(src, dst, cfg_path="configs/determine.json"):
                "predicted": {q: {"mean": sim[q]["mean"], "sd": sim[q]["sd"]} for q in det.QUANTITIES},
                "measured": measured,
                "error_rel": {q: sim[q]["mean"] / measured[q] - 1.0 for q in det.QUANTITIES},
-               "radius_mm": spec["radius"], "seeds": stage_cfg["seeds"], "runs": tests.runs, "wall_s": time.time() - t0,
+               "radius_mm": spec["radius"], "seeds": stage_cfg.seeds, "runs": tests.runs, "wall_s": time.time() - t0,
                "determination": str(p), "provenance": {**provenance(rec["name"], loaded, cfg_path),
                                                        "from_config_key": from_summary.get("provenance", {}).get("config_key")}}
     write_json(out / "summary.json", summary)

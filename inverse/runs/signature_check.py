@@ -19,7 +19,7 @@ from inverse.runs import confounded as conf
 from inverse.runs import effects
 from inverse.runs.library import Library, runs_root
 from materials.errors import ConfigError
-from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text
+from materials.schema import check_fields, integer, list_of, number, obj, safe_name, text, typed
 from postprocess.features import FEATURES, feature_of
 from postprocess.resolution_summary import agrees, feature_stats
 from postprocess.results_io import results_root, write_result
@@ -38,17 +38,21 @@ SCHEMA = {
 }
 
 
+SignatureCheckConfig = typed("SignatureCheckConfig", SCHEMA)
+
+
 def load_config(path):
+    """The check's config (typed), the diagnosis config of its validation, and the specimens."""
     src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
-    if not (ROOT / cfg["confounded"]).is_file():
-        raise ConfigError(src, "confounded", "the path of a confounded-validation config", cfg["confounded"])
-    _, _, (diag, (spec, loading)) = conf.load_config(ROOT / cfg["confounded"])
+    cfg = SignatureCheckConfig.of(check_fields(read_config(path, src), SCHEMA, src))
+    if not (ROOT / cfg.confounded).is_file():
+        raise ConfigError(src, "confounded", "the path of a confounded-validation config", cfg.confounded)
+    _, _, (diag, (spec, loading)) = conf.load_config(ROOT / cfg.confounded)
     names = effects.names(effects.library(), "effects")
-    for j, e in enumerate(cfg["effects"]):
+    for j, e in enumerate(cfg.effects):
         if e["effect"] not in names:
             raise ConfigError(src, f"effects[{j}].effect", f"one of the library's effects {names}", e["effect"])
-    full_spec = {**spec, **cfg["full_size"]["specimen_overrides"]}
+    full_spec = {**spec, **cfg.full_size["specimen_overrides"]}
     load_specimen(full_spec, f"{src} (full_size.specimen_overrides)")
     return cfg, diag, spec, loading, full_spec
 
@@ -57,8 +61,8 @@ def full_size_specimens(diag):
     """At full size one specimen compares every regime the diagnosis compares on its reduced ones, but
     a labelled specimen's (another load): that stays a specimen of its own, its load without its radius."""
     labelled = [{**more, "specimen_overrides": {k: v for k, v in more["specimen_overrides"].items() if k != "radius"}}
-                for more in diag["further_specimens"] if more.get("label")]
-    plain = list(diag["features"]) + [f for more in diag["further_specimens"] if not more.get("label") for f in more["features"]]
+                for more in diag.further_specimens if more.get("label")]
+    plain = list(diag.features) + [f for more in diag.further_specimens if not more.get("label") for f in more["features"]]
     return {"features": plain, "further_specimens": labelled}
 
 
@@ -106,25 +110,25 @@ def main(argv=None):
     a = ap.parse_args(argv)
     try:
         cfg, diag, spec, loading, full_spec = load_config(a.config)
-        out = results_root() / cfg["name"]
-        diag_cfg = {**diag, "seeds": cfg["seeds"], "baseline_seeds": [], "workers": cfg["workers"]}
-        full = Library({**diag_cfg, **full_size_specimens(diag)}, full_spec, loading, diag["material_set"], out / "runs")
-        reduced = Library(diag_cfg, spec, loading, diag["material_set"], runs_root())
+        out = results_root() / cfg.name
+        diag_cfg = diag.replace(seeds=cfg.seeds, baseline_seeds=[], workers=cfg.workers)
+        full = Library(diag_cfg.replace(**full_size_specimens(diag)), full_spec, loading, diag.material_set, out / "runs")
+        reduced = Library(diag_cfg, spec, loading, diag.material_set, runs_root())
         for lib, where in ((full, "full size"), (reduced, "reduced")):   # full size first: the library may be busy
-            lib.run([lib.base_case(s) for s in cfg["seeds"]] +
-                    [lib.with_effect(e["effect"], e["magnitude"], s, "sensitivity") for e in cfg["effects"] for s in cfg["seeds"]],
+            lib.run([lib.base_case(s) for s in cfg.seeds] +
+                    [lib.with_effect(e["effect"], e["magnitude"], s, "sensitivity") for e in cfg.effects for s in cfg.seeds],
                     f"signature check, {where}")
     except (ConfigError, FolderBusy, WorkersNotReady, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    base = {lib: base_rows(lib, cfg["seeds"]) for lib in (reduced, full)}
+    base = {lib: base_rows(lib, cfg.seeds) for lib in (reduced, full)}
     level = {f: feature_stats(base[full], f)["mean"] for f in full.features}
-    summary = {"confounded": cfg["confounded"], "seeds": cfg["seeds"], "full_radius_mm": full_spec["radius"],
-               "tolerance_rel": cfg["tolerance_rel"], "full_level": level,
+    summary = {"confounded": cfg.confounded, "seeds": cfg.seeds, "full_radius_mm": full_spec["radius"],
+               "tolerance_rel": cfg.tolerance_rel, "full_level": level,
                "compared_on_mm": {f: sp["radius"] for sp, feats, _ in reduced.specimens for f in feats},
-               "effects": [{**e, "regimes": compare(*[change_rows(lib, e["effect"], e["magnitude"], cfg["seeds"], base[lib])
-                                                      for lib in (reduced, full)], level, cfg["tolerance_rel"])}
-                           for e in cfg["effects"]]}
+               "effects": [{**e, "regimes": compare(*[change_rows(lib, e["effect"], e["magnitude"], cfg.seeds, base[lib])
+                                                      for lib in (reduced, full)], level, cfg.tolerance_rel)}
+                           for e in cfg.effects]}
     write_result(out / "summary.json", summary)
     write_result(out / "summary.md", markdown(summary))
     bad = [f"{e['effect']}: {f}" for e in summary["effects"] for f, c in e["regimes"].items() if not c["agrees"]]

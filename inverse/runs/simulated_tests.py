@@ -1,11 +1,9 @@
 """The simulated tests of a material set over seeds (one-plane shear at sigma_n = 0 and at the
 friction series' stresses, direct tension), run on the study's sweep runner and reused by hash."""
-import json
-
 import numpy as np
 
 from inverse.numbers import determination as det
-from inverse.runs import effects
+from inverse.runs import effects, shipped_runs
 from materials import params
 from yade_scripts.cases import as_test, make_case, tension_case
 from yade_scripts.study import run_sweep
@@ -24,14 +22,14 @@ class Tests:
         """The cases of one material set over `seeds` (the config's if None); effect (name, u):
         every case with it (materials/effects.json)."""
         out = []
-        for seed in seeds or self.cfg["seeds"]:
+        for seed in seeds or self.cfg.seeds:
             sp = {**self.spec, "seed": seed}
-            for sn in [0.0] + list(self.cfg["lateral_stress"]):
-                c = make_case(self.cfg["name"], "determine", mat, {**sp, "lateral_stress": sn}, self.loading)
+            for sn in [0.0] + list(self.cfg.lateral_stress):
+                c = make_case(self.cfg.name, "determine", mat, {**sp, "lateral_stress": sn}, self.loading)
                 c["series_sigma_n"] = sn   # its place in the friction series, whatever an effect does to the specimen
                 out.append(c)
-            out.append(tension_case(make_case(self.cfg["name"], "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading),
-                                    self.cfg["tension"]))
+            out.append(tension_case(make_case(self.cfg.name, "tension", mat, {**sp, "lateral_stress": 0.0}, self.loading),
+                                    self.cfg.tension))
         if effect:
             out = [with_effect(c, *effect) for c in out]
         return out
@@ -40,7 +38,7 @@ class Tests:
         """Per-seed macro values of each material set (dicts, in seed order), running what is not
         finished; over `seeds` (the config's if None)."""
         groups = [self.cases(m, effect, seeds) for m in mats]
-        results, todo = run_sweep([c for g in groups for c in g], self.dir, self.cfg["workers"], self.cfg.get("scheduler"),
+        results, todo = run_sweep(shipped_runs.to_run(self.dir, [c for g in groups for c in g]), self.dir, self.cfg.workers, self.cfg.scheduler,
                                   label=label)
         self.runs += len(todo)
         bad = [r["case_id"] for r in results if r["status"] == "failed"]
@@ -51,7 +49,7 @@ class Tests:
     def macro(self, group):
         shear, tension = {}, {}
         for c in group:
-            r = json.loads((self.dir / c["case_id"] / "run.json").read_text())
+            r = shipped_runs.run_values(self.dir, c)
             if c["case_id"] not in self.used:
                 self.used.add(c["case_id"])
                 self.cpu_s += r["wall_time_s"]

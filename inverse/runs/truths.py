@@ -16,19 +16,19 @@ def draw_cases(cfg, names, seed, n):
     """N truths: (kind, factors, effect, u, seed, noise). Parameter offsets log-uniform over the
     whole configured range; effects drawn over their whole magnitude range."""
     rng = np.random.default_rng(seed)
-    n_null = int(round(cfg["fractions"]["null"] * n))
-    n_par = int(round(cfg["fractions"]["parameters_only"] * n))
+    n_null = int(round(cfg.fractions["null"] * n))
+    n_par = int(round(cfg.fractions["parameters_only"] * n))
     kinds = (["null"] * n_null + ["parameters_only"] * n_par + ["effect"] * max(n - n_null - n_par, 0))[:n]
     rng.shuffle(kinds)
     out = []
     for i, kind in enumerate(kinds):
-        factors = {p: 1.0 if kind == "null" else float(np.exp(rng.uniform(*np.log(cfg["offsets"][p]))))
+        factors = {p: 1.0 if kind == "null" else float(np.exp(rng.uniform(*np.log(cfg.offsets[p]))))
                    for p in det.PARAMETERS}
         effect = str(rng.choice(names)) if kind == "effect" else None
         out.append({"name": f"confounded-{seed}-{i:02d}", "kind": kind, "factors": factors, "effect": effect,
                     "magnitude": float(rng.uniform(0.0, 1.0)) if effect else 0.0,
                     "seed": int(rng.integers(10 ** 5, 10 ** 6)),
-                    "noise_rel": float(rng.uniform(*cfg["noise_rel"])), "noise_seed": int(rng.integers(2 ** 31))})
+                    "noise_rel": float(rng.uniform(*cfg.noise_rel)), "noise_seed": int(rng.integers(2 ** 31))})
     return out
 
 
@@ -59,7 +59,7 @@ def truth_record(pl, ans, folder, specimens):
                 seeds[i] = int(rng.integers(10 ** 5, 10 ** 6))
         cases.append(run)
     ans["seed"], ans["seeds"] = seeds[0], seeds
-    tests = simt.Tests({**pl.det_cfg, "seeds": seeds}, pl.tests.spec, pl.tests.loading, pl.tests.dir)
+    tests = simt.Tests(pl.det_cfg.replace(seeds=seeds), pl.tests.spec, pl.tests.loading, pl.tests.dir)
     (m,) = tests.run([mat], f"{ans['name']}: truth", effect)
     pl.lib.run(cases, f"{ans['name']}: truth regimes")
     rows = gp.feature_matrix([pl.lib.features_of(r) for r in cases], pl.feats)
