@@ -72,6 +72,7 @@ class MaterialSet:
     fracture_energy: float = 0.0        # N/mm; 0 = Table 1's brittle cut-off (materials/mechanisms.py)
     precracked_fraction: float = 0.0    # shrinkage pre-cracks; 0 = none
     aggregates: dict = None             # meso-structure; None = a homogeneous concrete
+    dashpot_ratio: float = 0.0          # the links' Voigt-Kelvin dashpots, a damping ratio; 0 = none
 
     # the material file's schema (units as above); a name becomes a folder name, so it is restricted
     SCHEMA = {
@@ -94,8 +95,10 @@ class MaterialSet:
             "stiffness_ratio": schema.number(1.0, 10.0),                       # aggregate kn, ks / mortar's
             "strength_ratio": schema.number(0.2, 10.0),                        # aggregate T, C / mortar's
             "itz_factor": schema.number(0.05, 1.0)}))),                        # ITZ T, C / mortar's
+        # of each link's two-disk mode (yade_scripts/model/dashpots.py); 1 = critical
+        "dashpot_ratio": schema.optional(schema.number(0.0, 1.0)),
     }
-    DEFAULTS = {"fracture_energy": 0.0, "precracked_fraction": 0.0, "aggregates": None}   # mechanisms off
+    DEFAULTS = {"fracture_energy": 0.0, "precracked_fraction": 0.0, "aggregates": None, "dashpot_ratio": 0.0}   # mechanisms off
 
     @classmethod
     def from_dict(cls, data, source):

@@ -9,6 +9,7 @@ from materials import lattice
 from materials import numerics as numerics_file
 from yade_scripts.geometry import near_pairs
 from yade_scripts.model import law as table1
+from yade_scripts.model.dashpots import Dashpots
 
 yade = yadeenv.load()
 from yade import O, Vector3, utils  # noqa: E402
@@ -40,11 +41,12 @@ class Assembly:
     """A built scene: body ids, pore links and the Table 1 law object.
 
     link_setup: a function of the links ([n, 2] indices into xy) giving their per-link arrays
-    (Table1Law's `setup`: strength and stiffness factors, pre-cracks); fracture_energy J/m2."""
+    (Table1Law's `setup`: strength and stiffness factors, pre-cracks); fracture_energy J/m2;
+    dashpot_ratio: the links' Voigt-Kelvin dashpots as a damping ratio (0: none; dashpots.py)."""
 
     def __init__(self, xy, radius, lp, interaction_range=1.2, link_setup=None, sweep_interval=1,
                  damping=0.0, dt_safety=DT_SAFETY_DEFAULT, steel=None, radii=None, fracture_energy=0.0,
-                 numerics=None):
+                 numerics=None, dashpot_ratio=0.0):
         if interaction_range < 1.0:
             raise ValueError(f"interaction_range must be >= 1 (got {interaction_range})")
         O.reset()
@@ -91,6 +93,10 @@ class Assembly:
         self.ig2.interactionDetectionFactor = 1.0
         self.law = table1.Table1Law(lp, self.links, law, crack_file, setup, sweep_interval, steel, fracture_energy,
                                     numerics=numerics if numerics is not None else numerics_file.load())
+        self.dashpots = None
+        if dashpot_ratio > 0.0:   # run by the law each step, after its own work, before the integrator
+            self.dashpots = Dashpots.of(self.law, self.ids, dashpot_ratio)
+            self.law.boundary.append(self.dashpots.step)
         table1.RUNNERS.clear()   # O.reset() above ended the previous assembly
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the

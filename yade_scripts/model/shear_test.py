@@ -79,7 +79,7 @@ class ShearTest:
         self.a = Assembly(g.xy, g.radius, self.lp, self.spec.interaction_range, setup,
                           self.numerics["sweep_interval"], L["damping"], L["dt_safety"], steel, radii=g.radii,
                           fracture_energy=self.mat.fracture_energy * 1e3,   # N/mm -> J/m2
-                          numerics=self.numerics)
+                          numerics=self.numerics, dashpot_ratio=self.mat.dashpot_ratio)
         ids = self.a.ids
         if self.spec.rotation_locked_fraction > 0:   # rotational resistance, seeded
             rng = stream(self.spec.seed, "rotation_locks")

@@ -42,7 +42,7 @@ def run(case, out):
     num = numerics.check(case["numerics"], "case numerics")
     a = Assembly(xy, R, lp, spec.interaction_range, setup, num["sweep_interval"], loading["damping"],
                  loading["dt_safety"], radii=radii, fracture_energy=mat.fracture_energy * 1e3,   # N/mm -> J/m2
-                 numerics=num)
+                 numerics=num, dashpot_ratio=mat.dashpot_ratio)
     y = a.xy[:, 1]
     bottom, top = np.flatnonzero(y < y.min() + 0.5 * R), np.flatnonzero(y > y.max() - 0.5 * R)
     v = loading["plate_velocity"] * MM
