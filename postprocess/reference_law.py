@@ -208,3 +208,21 @@ def steel_replay(L, L0, k, f_yield, strain_ult):
                 events.append({"step": step, "mode": STEEL_YIELD})
         forces.append(f)
     return np.asarray(forces), events
+
+
+def dashpot_forces(xy, theta, links, radii, cn, cs, on, dt):
+    """The links' Voigt-Kelvin dashpot forces (normal, shear; [steps, links]) from disk positions
+    xy [steps + 1, bodies, 2] and rotations theta [steps + 1, bodies], each frame the one a step
+    saw after the one before it (their difference over dt: the velocities that step saw), the
+    coefficients cn, cs per link and where each dashpot acts (`on`, [steps, links]). A force is c
+    times the opening (normal) or sliding (shear) rate of the two disks at their contact point,
+    the rolling of both disks included in the sliding."""
+    v, w = np.diff(xy, axis=0) / dt, np.diff(theta, axis=0) / dt
+    a, b = links[:, 0], links[:, 1]
+    d = xy[1:, b] - xy[1:, a]
+    n = d / np.hypot(d[..., 0], d[..., 1])[..., None]
+    t = np.stack([-n[..., 1], n[..., 0]], axis=-1)
+    dv = v[:, b] - v[:, a]
+    vn = np.sum(dv * n, axis=-1)
+    vt = np.sum(dv * t, axis=-1) - w[:, a] * radii[a] - w[:, b] * radii[b]
+    return np.where(on, cn * vn, 0.0), np.where(on, cs * vt, 0.0)

@@ -48,9 +48,12 @@ def test_assembly_events_agree_with_reference(tmp_path, disorder):
     # the outside replay: kinematics from positions and rotations, strengths from the material set and the seed
     agrees_with_reference(s)
     m = s["mechanisms"]   # each mechanism on, in its own run: the same agreement, and the mechanism at work
-    assert set(m) == {"tension_softening", "precracks", "meso_structure"}
+    assert set(m) == {"tension_softening", "precracks", "meso_structure", "dashpots"}
     for name, sm in m.items():
         agrees_with_reference(sm)
+    d = m["dashpots"]["dashpots"]   # the engine's dashpot forces against the reference's from the positions
+    assert d["dashpots"] and d["max_dashpot_force_rel"] > 1e-3 and d["max_dashpot_force_difference_rel"] < 1e-6, d
+    assert not s["dashpots"]["dashpots"]
     assert m["tension_softening"]["bridges_open"] + m["tension_softening"]["bridges_ended"] > 0
     assert m["precracks"]["precracked_links"] > 0
     zm = np.load(tmp_path / "results/check-law/links-meso_structure.npz")

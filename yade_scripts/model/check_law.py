@@ -45,6 +45,8 @@ def record(st, steps):
     xy0, th0, v0, w0 = body_state()
     xy, th = [xy0 - v0 * O.dt], [th0 - w0 * O.dt]   # one step back: what the first step's velocities imply
     steel_f = np.zeros((steps, len(law.steel)))
+    dash = st.a.dashpots
+    dash_fn, dash_fs = (np.zeros((steps, n if dash else 0)) for _ in range(2))
     for k in range(steps):
         p, r, _, _ = body_state()
         xy.append(p)
@@ -66,8 +68,11 @@ def record(st, steps):
                 D[k, j] = radii[j] - pre[j]
         S[k] = law.state
         steel_f[k] = [0.0 if sl.broken else sl.last_force for sl in law.steel]
+        if dash:
+            dash_fn[k], dash_fs[k] = dash.last_fn, dash.last_fs
     return {"iter": it, "D": D, "ds": ds, "L": L, "Fn": Fn, "Fs": Fs, "state": S,
-            "xy": np.array(xy), "theta": np.array(th), "steel_force": steel_f}
+            "xy": np.array(xy), "theta": np.array(th), "steel_force": steel_f,
+            "dashpot_Fn": dash_fn, "dashpot_Fs": dash_fs}
 
 
 def check_steel(rec, law, st):
@@ -94,6 +99,21 @@ def check_steel(rec, law, st):
         modes.update(e["mode"] for e in ev)
     return {"steel_links": len(law.steel), "steel_events": n_ev, "steel_events_by_mode": dict(modes),
             "steel_events_agree": bool(ev_ok), "max_steel_force_difference_rel": worst}
+
+
+def check_dashpots(rec, r, law, dash, links, radii):
+    """The engine's dashpot forces against the reference's, from the recorded positions and
+    rotations (their differences are the velocities each step saw) and the reference's own states."""
+    if dash is None:
+        return {"dashpots": False}
+    L = np.hypot(*(rec["xy"][1:, links[:, 1]] - rec["xy"][1:, links[:, 0]]).transpose(2, 0, 1))
+    on = (r["state"] == INTACT) | ((r["state"] == CRACKED) & (L <= np.asarray(law.L0)))
+    fn, fs = ref.dashpot_forces(rec["xy"], rec["theta"], links, radii, dash.cn, dash.cs, on, O.dt)
+    scale = max(float(np.max(np.abs(rec["dashpot_Fn"]))), float(np.max(np.abs(rec["dashpot_Fs"]))), 1e-300)
+    diff = np.maximum(np.abs(fn - rec["dashpot_Fn"]), np.abs(fs - rec["dashpot_Fs"]))
+    return {"dashpots": True, "max_dashpot_force_rel": scale / max(law.lp.T, law.lp.C),
+            "max_dashpot_force_difference_rel": float(diff.max() / scale),
+            "dashpot_link_steps_on": int(on.sum()), "dashpot_link_steps": int(on.size)}
 
 
 def contact_factor(radius, links, radii):
@@ -191,9 +211,10 @@ def check_case(case, cfg, out, tag):
     state0[law.precracked] = CRACKED
     # 1. the reference on YADE's own link kinematics and parameters
     # a re-contact has Ip2's stiffness, the material's (the mortar's), whatever the link's own was
-    engine = compare(rec, ref.replay(rec["D"], rec["ds"], rec["L"], law.kn, law.ks, law.T, law.C, law.lp.mu,
-                                     [l0 + law.lp.L_ut - law.lp.L0 for l0 in law.L0], state0=state0, steps=rec["iter"],
-                                     contact_factor=cf * law.lp.kn / np.array(law.kn), w_c=w_c_engine), law, rec["iter"])
+    replay = ref.replay(rec["D"], rec["ds"], rec["L"], law.kn, law.ks, law.T, law.C, law.lp.mu,
+                        [l0 + law.lp.L_ut - law.lp.L0 for l0 in law.L0], state0=state0, steps=rec["iter"],
+                        contact_factor=cf * law.lp.kn / np.array(law.kn), w_c=w_c_engine)
+    engine = compare(rec, replay, law, rec["iter"])
     # 2. the outside replay: kinematics from positions and rotations, parameters from the material set and the seed
     kin = ref.link_kinematics(rec["xy"], rec["theta"], links, radii, st.geo.xy)
     p = outside_parameters(st, links)
@@ -217,7 +238,8 @@ def check_case(case, cfg, out, tag):
     lag = sum(1 for e in y_ev if e["mode"] in ("crack_slide", "crack_separation")
               and (rec["D"][row[e["step"]], law.index[(e["id1"], e["id2"])]] >= 0) != (e["mode"] == "crack_slide"))
     summary = {"events": len(y_ev), "events_by_mode": dict(Counter(e["mode"] for e in y_ev)), **engine,
-               "outside_replay": outside, "steel": check_steel(rec, law, st), "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
+               "outside_replay": outside, "steel": check_steel(rec, law, st),
+               "dashpots": check_dashpots(rec, replay, law, st.a.dashpots, links, radii), "snapshot_violations": viol, "switch_lag_breaks": lag, **law.diagnostics(),
                "sweep_interval": case["numerics"]["sweep_interval"], "material": case["material"],
                "disks": len(st.geo.xy), "links": len(law.links), "steps": steps,
                "note": "once one link breaks at another step than in the reference, the neighbours' kinematics "
@@ -229,6 +251,9 @@ def check_case(case, cfg, out, tag):
     if summary["steel"].get("steel_events"):
         print(f"  [{tag}] steel: " + json.dumps({k: summary["steel"][k] for k in ("steel_events_by_mode", "steel_events_agree",
                                                                                "max_steel_force_difference_rel")}))
+    if summary["dashpots"]["dashpots"]:
+        print(f"  [{tag}] dashpots: " + json.dumps({k: summary["dashpots"][k] for k in ("max_dashpot_force_rel",
+                                                                                   "max_dashpot_force_difference_rel")}))
     print(f"  [{tag}] outside replay: " + json.dumps({k: outside[k] for k in ("mode_agreement", "step_agreement",
                                                                              "max_force_difference_rel", "parameters_equal_engine")}))
     return summary

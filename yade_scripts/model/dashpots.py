@@ -29,6 +29,7 @@ class Dashpots:
         self.cn, self.cs, self.L0 = cn, cs, L0
         self.states = None
         self.dissipated = 0.0
+        self.last_fn = self.last_fs = None   # this step's forces per link (make check-law records them)
         self.events_seen, self.intact, self.cracked = -1, None, None
 
     @classmethod
@@ -62,6 +63,7 @@ class Dashpots:
         vt = np.einsum("ij,ij->i", dv, t) - x[a, 4] * self.radius_a - x[b, 4] * self.radius_b
         on = self.intact | (self.cracked & (L <= self.L0))
         fn, fs = np.where(on, self.cn * vn, 0.0), np.where(on, self.cs * vt, 0.0)
+        self.last_fn, self.last_fs = fn, fs
         self.dissipated += float(np.sum(fn * vn + fs * vt)) * O.dt
         f = fn[:, None] * n + fs[:, None] * t   # on disk a; its opposite on disk b
         nb = len(self.ids)
