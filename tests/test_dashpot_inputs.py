@@ -1,0 +1,35 @@
+"""The dashpots' inputs: a damping ratio outside [0, 1] or not a number, in a material set or in
+the dashpot-effect config, is named with its file and field before any run."""
+import json
+
+import pytest
+
+from materials import params
+from materials.errors import ConfigError
+from yade_scripts import material_effect
+from yade_scripts.cases import ROOT
+
+BASE = params.paper_set("0.6", "test").to_dict()
+
+
+@pytest.mark.parametrize("bad", [-0.05, 1.5, "abc", None, float("nan")])
+def test_a_bad_damping_ratio_in_a_material_set_is_named(bad):
+    with pytest.raises(ConfigError) as e:
+        params.MaterialSet.from_dict({**BASE, "dashpot_ratio": bad}, "mat.json")
+    assert "mat.json" in str(e.value) and "dashpot_ratio" in str(e.value)
+
+
+def test_dashpots_off_leave_a_sets_name_and_hash_as_before():
+    assert "dashpot_ratio" not in params.MaterialSet.from_dict({**BASE, "dashpot_ratio": 0.0}, "m").to_dict()
+    assert params.MaterialSet.from_dict({**BASE, "dashpot_ratio": 0.05}, "m").mechanisms == ["dashpot_ratio"]
+
+
+@pytest.mark.parametrize("change, field", [({"dashpot_ratio": 0.0}, "change"), ({"dashpot_ratio": -1.0}, "dashpot_ratio"),
+                                           ({"dashpot": 0.05}, "dashpot"), ({"dashpot_ratio": "x"}, "dashpot_ratio")])
+def test_a_bad_change_in_the_dashpot_effect_config_is_named(tmp_path, change, field):
+    cfg = json.loads((ROOT / "configs/dashpot-effect.json").read_text())
+    p = tmp_path / "effect.json"
+    p.write_text(json.dumps({**cfg, "change": change}))
+    with pytest.raises(ConfigError) as e:
+        material_effect.load_config(p)
+    assert str(p) in str(e.value) and field in str(e.value)

@@ -1,0 +1,111 @@
+"""One change of the material set (a mechanism switched on, such as the links' dashpots) measured
+on every regime: the same specimen over the same seeds with and without it, at each plate speed
+factor, each regime's change in standard errors of a difference of seed means.
+
+  /usr/bin/python3 -m yade_scripts.material_effect [configs/dashpot-effect.json]
+
+Writes results/<name>/summary.json and summary.md; the cases run on the study's sweep runner
+(results/<name>/runs/, reused by config hash: a stopped run resumes)."""
+import argparse
+import sys
+
+from materials import params
+from materials.errors import ConfigError
+from materials.schema import anything, check_fields, integer, list_of, map_of, nullable, number, optional, safe_name, text
+from postprocess.features import case_features
+from postprocess.resolution_summary import SET_UP_Z, set_ups_against
+from postprocess.results_io import results_root, write_result
+from yade_scripts.cases import OVERRIDES, at_rate, make_case, read_base, read_config
+from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
+
+SCHEMA = {
+    "name": safe_name, "specimen": text(), "loading": text(),
+    "specimen_overrides": OVERRIDES, "loading_overrides": OVERRIDES,
+    "material_set": text(),
+    "change": map_of(text(), anything),   # material fields set on top of the set (params.MaterialSet.SCHEMA)
+    "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
+    "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True),   # on the loading's plate velocity
+    "workers": integer(1, 64), "scheduler": optional(nullable(text())),
+}
+
+
+def load_config(path):
+    """The config, its specimen and loading, and both material sets (without and with the change):
+    every field checked before any run."""
+    src = str(path)
+    cfg = check_fields(read_config(path, src), SCHEMA, src)
+    spec, loading = read_base(cfg, src)
+    try:
+        base = params.material_set(cfg["material_set"]).to_dict()
+    except ConfigError as e:
+        raise ConfigError(src, "material_set", f"a usable material set ({e})", cfg["material_set"]) from None
+    changed = {**base, **cfg["change"], "name": f"{base['name']}-{cfg['name']}"}
+    mat = params.MaterialSet.from_dict(changed, f"{src} (change)")
+    if not mat.mechanisms:
+        raise ConfigError(src, "change", "material fields that change the set (a mechanism's, e.g. dashpot_ratio > 0)",
+                          cfg["change"])
+    return cfg, spec, loading, base, mat.to_dict()
+
+
+def cases(cfg, spec, loading, material):
+    """speed factor -> the cases over the seeds."""
+    return {f: [make_case(cfg["name"], "material-effect", material, {**spec, "seed": s}, at_rate(loading, f))
+                for s in cfg["seeds"]] for f in cfg["velocity_factors"]}
+
+
+def markdown(summary):
+    """Each regime with and without the change, per speed factor."""
+    lines = [f"# {summary['name']}: {summary['change']} on {summary['material_set']}", "",
+             f"{len(summary['seeds'])} seeds; mean ± seed sd without and with the change, and z, the change in standard "
+             f"errors of a difference of seed means (bold where |z| >= {SET_UP_Z:g}).", ""]
+    for f, t in summary["by_speed"].items():
+        lines += [f"## {f} x the plate speed: differs in {', '.join(t['differ']) or 'no regime'}", "",
+                  "| regime | without | with | z |", "|---|---|---|---|"]
+        for feat, c in t["features"].items():
+            if c["mean"] is None or c["own_mean"] is None:
+                continue
+            z = "-" if c["z"] is None else (f"**{c['z']:+.2f}**" if c["differs"] else f"{c['z']:+.2f}")
+            lines.append(f"| {feat} | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | {c['mean']:.4g} ± {c['sd'] or 0:.2g} | {z} |")
+        lines.append("")
+    first = summary["first_speed_that_differs"]
+    lines.append(f"Slowest speed at which some regime differs: {'none of those run' if first is None else f'{first:g} x'}.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.material_effect", description=__doc__.splitlines()[0])
+    ap.add_argument("config", nargs="?", default="configs/dashpot-effect.json")
+    a = ap.parse_args(argv)
+    try:
+        cfg, spec, loading, base, changed = load_config(a.config)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = results_root() / cfg["name"]
+    runs = out / "runs"
+    without, with_it = cases(cfg, spec, loading, base), cases(cfg, spec, loading, changed)
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+        todo = [c for g in (*without.values(), *with_it.values()) for c in g]
+        results, _ = run_sweep(todo, runs, int(cfg["workers"]), cfg.get("scheduler"), label=cfg["name"])
+    except (FolderBusy, WorkersNotReady, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    failed = [r["case_id"] for r in results if r["status"] == "failed"]
+    if failed:
+        print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
+        return 1
+    rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in without.items()}
+    changed_rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in with_it.items()}
+    by_speed = set_ups_against(rows, {"change": changed_rows}, {"change": cfg["change"]})["change"]["radii"]
+    differs = sorted(f for f in cfg["velocity_factors"] if by_speed[f"{f:g}"]["differ"])
+    summary = {"name": cfg["name"], "material_set": cfg["material_set"], "change": cfg["change"], "seeds": cfg["seeds"],
+               "radius_mm": spec["radius"], "by_speed": by_speed, "first_speed_that_differs": differs[0] if differs else None}
+    write_result(out / "summary.json", summary)
+    write_result(out / "summary.md", markdown(summary))
+    print(markdown(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
