@@ -648,7 +648,7 @@ def test_a_record_of_n_specimens_reads_the_effects_own_spread_over_root_n():
     with one specimen's spread, the residuals are far inside it, so the rule would also take records
     5 seed sd off the effect's mean in a regime it does not change (of an effect the library lacks)
     for the effect."""
-    feats, n = ["a", "b", "c", "d"], 9
+    n = 9
     base, seed_sd = np.array([10.0, 5.0, 1.0, 2.0]), np.array([0.1, 0.05, 0.02, 0.05])
     slope, spread = np.array([-3.0, 2.0, 0.0, 0.5]), 3.0 * seed_sd
     sigs = {"wide": sg.signature([0.0, 1.0], [base, base + slope], [np.zeros(4), spread]),
