@@ -16,7 +16,7 @@ from postprocess.features import case_features
 from postprocess.resolution_summary import SET_UP_Z, set_ups_against
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, at_rate, make_case, read_base, read_config
-from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
+from yade_scripts.study import sweep_command
 
 SCHEMA = {
     "name": safe_name, "specimen": text(), "loading": text(),
@@ -84,17 +84,10 @@ def main(argv=None):
     out = results_root() / cfg["name"]
     runs = out / "runs"
     without, with_it = cases(cfg, spec, loading, base), cases(cfg, spec, loading, changed)
-    try:
-        runs.mkdir(parents=True, exist_ok=True)
-        todo = [c for g in (*without.values(), *with_it.values()) for c in g]
-        results, _ = run_sweep(todo, runs, int(cfg["workers"]), cfg.get("scheduler"), label=cfg["name"])
-    except (FolderBusy, WorkersNotReady, OSError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    failed = [r["case_id"] for r in results if r["status"] == "failed"]
-    if failed:
-        print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
-        return 1
+    rc = sweep_command([c for g in (*without.values(), *with_it.values()) for c in g], runs, cfg["workers"],
+                       cfg.get("scheduler"), cfg["name"])
+    if rc:
+        return rc
     rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in without.items()}
     changed_rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in with_it.items()}
     by_speed = set_ups_against(rows, {"change": changed_rows}, {"change": cfg["change"]})["change"]["radii"]

@@ -18,7 +18,7 @@ from postprocess.resolution_summary import markdown, set_ups_against, summarize
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, TENSION_BLOCK, as_test, make_case, read_base, read_config, set_up_specimen
 from yade_scripts.specimen import load_specimen
-from yade_scripts.study import FolderBusy, WorkersNotReady, run_sweep
+from yade_scripts.study import sweep_command
 
 SCHEMA = {
     "name": safe_name, "specimen": text(), "loading": text(),
@@ -82,18 +82,11 @@ def main(argv=None):
     runs = out / "runs"
     by_radius = cases(cfg, spec, loading, mat)
     by_set_up = set_up_cases(cfg, spec, loading, mat)
-    try:
-        runs.mkdir(parents=True, exist_ok=True)
-        # coarse first: their answer comes in minutes, full size last; the set-ups after
-        todo = [c for g in by_radius.values() for c in g] + [c for s in by_set_up.values() for g in s.values() for c in g]
-        results, _ = run_sweep(todo, runs, int(cfg["workers"]), cfg.get("scheduler"), label="resolution study")
-    except (FolderBusy, WorkersNotReady, OSError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    failed = [r["case_id"] for r in results if r["status"] == "failed"]
-    if failed:
-        print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
-        return 1
+    # coarse first: their answer comes in minutes, full size last; the set-ups after
+    todo = [c for g in by_radius.values() for c in g] + [c for s in by_set_up.values() for g in s.values() for c in g]
+    rc = sweep_command(todo, runs, cfg["workers"], cfg.get("scheduler"), "resolution study")
+    if rc:
+        return rc
     rows = {r: [case_features(runs / c["case_id"]) for c in g] for r, g in by_radius.items()}
     summary = summarize(rows, cfg, spec["lateral_stress"])
     if by_set_up:

@@ -176,6 +176,22 @@ def longest_first(cases):
     return sorted(cases, key=cost, reverse=True)
 
 
+def sweep_command(cases, runs, workers, scheduler, label):
+    """A command's sweep of `cases` in folder `runs`: 0 when every case finished, else the exit code
+    once the error is printed (2: the folder is busy or unwritable, or no workers; 1: cases failed)."""
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+        results, _ = run_sweep(cases, runs, int(workers), scheduler, label=label)
+    except (FolderBusy, WorkersNotReady, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    failed = [r["case_id"] for r in results if r["status"] == "failed"]
+    if failed:
+        print(f"{len(failed)} case(s) failed, see their log.txt under {runs}: {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", runner=run_case):
     """Run every case not finished yet on a Dask cluster; print progress; return (results, todo).
 
