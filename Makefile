@@ -61,8 +61,8 @@ predict: setup     ## blind prediction of a record from another's determination:
 ship-determinations:     ## copy the current determinations of the paper's records and their predictions into materials/determined/
 	$(PY) -m inverse.determine ship $(or $(RECORDS),paper-wc0.6 paper-wc0.9)
 
-ship-runs:     ## ship the finished runs every diagnosis starts from (library, parameter steps, base-set tests) into materials/shipped-runs/
-	$(PY) -m inverse.runs.shipped_runs
+ship-runs: setup     ## build and ship the runs every confounded-validation record starts from (library, parameter steps, base-set tests) into materials/shipped-runs/ [CONFIG=...]
+	$(PY) -m inverse.ship_runs $(or $(CONFIG),configs/confounded-validation.json)
 
 dashpot-effect: setup     ## the links' dashpots against global damping alone: every regime over 8 seeds at 1, 2 and 4 x the plate speed
 	$(PY) -m yade_scripts.material_effect $(or $(CONFIG),configs/dashpot-effect.json)

@@ -54,9 +54,16 @@ def read(path=LOG, check_history=True):
     return rows
 
 
+# The confounded validation's seeds below this were drawn and read while its rules were written,
+# before this log kept them: development seeds under every version
+SEEDS_READ_BEFORE_THE_LOG = 20
+
+
 def split_for(seed, version, committed, rows):
-    """'test' where `version` is committed and the seed appears under no other version, else 'development'."""
-    seen_elsewhere = any(int(r["seed"]) == int(seed) and r["method_version"] != version for r in rows)
+    """'test' where `version` is committed and the seed appears under no other version (nor before
+    the log), else 'development'."""
+    seen_elsewhere = int(seed) < SEEDS_READ_BEFORE_THE_LOG or \
+        any(int(r["seed"]) == int(seed) and r["method_version"] != version for r in rows)
     return "test" if committed and not seen_elsewhere else "development"
 
 

@@ -740,3 +740,13 @@ def test_the_method_version_ignores_docstrings_and_notes_but_not_code():
     conf = {**src, "configs/determine.json": json.dumps({**note, "log_step": 0.3})}
     assert mv.version_of(doc.__getitem__) == mv.version_of(notes.__getitem__) == v
     assert len({v, mv.version_of(code.__getitem__), mv.version_of(conf.__getitem__)}) == 3
+
+
+def test_a_seed_read_before_the_log_or_under_another_version_is_never_a_test_seed():
+    from inverse import validation_log as vl
+    rows = [{"seed": "120", "method_version": "old"}]
+    assert vl.split_for(121, "new", True, rows) == "test"
+    assert vl.split_for(120, "new", True, rows) == "development"    # its records shaped the version after "old"
+    assert vl.split_for(120, "old", True, rows) == "test"           # more records of the same version
+    assert vl.split_for(vl.SEEDS_READ_BEFORE_THE_LOG - 1, "new", True, []) == "development"
+    assert vl.split_for(121, "new", False, rows) == "development"   # a working tree that is not HEAD's

@@ -97,6 +97,8 @@ class Pipeline:
         macros = self.tests.run([simt.scaled(self.base, np.zeros(3), self.name)], "targets without effect")
         self.base_macro = macros[0]
         self.S_q = {e: [(0.0, np.ones(3), np.zeros(3))] for e in self.lib.names}
+        at_base = simt.scaled(self.base, np.zeros(3), self.name)
+        self.tests.run_groups([(at_base, eu) for eu in effect_runs], "targets with each effect")   # one sweep: no core idles between
         for e, u in effect_runs:
             (m,) = self.tests.run([simt.scaled(self.base, np.zeros(3), self.name)], f"targets with {e} at {u:g}", (e, u))
             self.S_q[e].append((u, *cf.effect_on_targets(m, self.base_macro)))

@@ -3,9 +3,8 @@ every record starts from (the library's baseline and sensitivity runs, the param
 targets at the base set with and without each effect), so that a clean clone does not simulate them
 again. A run's own folder, where it has finished, always wins. The shipped file is used only while
 the model version and postprocess/features.py are the ones it was made with.
-
-  /usr/bin/python3 -m inverse.runs.shipped_runs   (make ship-runs)
-writes materials/shipped-runs/<folder>.json.gz from the finished runs under results/."""
+make ship-runs (inverse.ship_runs) builds them and writes materials/shipped-runs/<folder>.json.gz
+from the finished runs under results/."""
 import gzip
 import hashlib
 import json
@@ -107,8 +106,3 @@ def ship(folder):
     tmp.write_bytes(gzip.compress(body, mtime=0))
     tmp.replace(file_of(folder))
     return len(cases)
-
-
-if __name__ == "__main__":
-    for f in FOLDERS:
-        print(f"{file_of(f).relative_to(ROOT)}: {ship(f)} runs")

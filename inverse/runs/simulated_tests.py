@@ -38,13 +38,22 @@ class Tests:
         """Per-seed macro values of each material set (dicts, in seed order), running what is not
         finished; over `seeds` (the config's if None)."""
         groups = [self.cases(m, effect, seeds) for m in mats]
-        results, todo = run_sweep(shipped_runs.to_run(self.dir, [c for g in groups for c in g]), self.dir, self.cfg.workers, self.cfg.scheduler,
+        self.sweep([c for g in groups for c in g], label)
+        return [self.macro(g) for g in groups]
+
+    def run_groups(self, groups, label):
+        """Every case of several (material set, effect or None) in one sweep, so that no core idles
+        between them; each group's values are then read by `run` without a run."""
+        self.sweep([c for mat, effect in groups for c in self.cases(mat, effect)], label)
+
+    def sweep(self, cases, label):
+        """Run the cases neither finished nor shipped; a failed one stops here."""
+        results, todo = run_sweep(shipped_runs.to_run(self.dir, cases), self.dir, self.cfg.workers, self.cfg.scheduler,
                                   label=label)
         self.runs += len(todo)
         bad = [r["case_id"] for r in results if r["status"] == "failed"]
         if bad:
             raise RuntimeError(f"{len(bad)} simulation(s) failed: {bad[:3]} (see {self.dir}/<case>/log.txt)")
-        return [self.macro(g) for g in groups]
 
     def macro(self, group):
         shear, tension = {}, {}
