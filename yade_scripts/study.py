@@ -209,7 +209,8 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
         if not case_done(f):
             todo.append(c)
     t0 = time.time()
-    print(f"{label}: {len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} finished before, reused)", flush=True)
+    if cases:   # a sweep whose cases were all shipped says nothing
+        print(f"{label}: {len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} finished before, reused)", flush=True)
     results = []
     if todo:
         from distributed import Client, LocalCluster, wait
