@@ -265,6 +265,12 @@ def build(study):
         summary_res = json.loads(res.read_text())
         fig = resolution.figure(summary_res, figs / f"{res.parent.name}.png")
         md += ["", f"## Resolution study ({res.parent.name})", ""] + resolution.markdown(summary_res, fig.relative_to(out))
+    # make dashpot-effect: the paper's link dashpots against global damping alone, at the study's speeds
+    dash = results_root() / "dashpot-effect" / "summary.json"
+    if dash.exists():
+        from postprocess.resolution_summary import effect_markdown
+        md += ["", "## The links' dashpots against global damping alone", ""] + \
+            effect_markdown(json.loads(dash.read_text()), heading=False).splitlines()
     for title, imgs, notes in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)] + ([""] + notes if notes else [])
     write_atomic(out / "index.md", "\n".join(md) + "\n")

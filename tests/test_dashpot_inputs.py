@@ -33,3 +33,16 @@ def test_a_bad_change_in_the_dashpot_effect_config_is_named(tmp_path, change, fi
     with pytest.raises(ConfigError) as e:
         material_effect.load_config(p)
     assert str(p) in str(e.value) and field in str(e.value)
+
+
+def test_the_effect_page_names_the_slowest_speed_at_which_a_regime_differs():
+    from postprocess.resolution_summary import effect_markdown, set_ups_against
+    rows = lambda m: [{"peak_tau": m + 0.01 * k} for k in range(8)]   # noqa: E731
+    # without the change 5.0 at both speeds; with it 5.0 at 1 x (no change) and 5.5 at 4 x (many se away)
+    by = set_ups_against({1.0: rows(5.0), 4.0: rows(5.0)}, {"c": {1.0: rows(5.0), 4.0: rows(5.5)}}, {"c": {}})["c"]["radii"]
+    s = {"name": "e", "change": {}, "material_set": "m", "seeds": list(range(8)), "radius_mm": 2.5, "by_speed": by,
+         "first_speed_that_differs": 4.0}
+    assert by["4"]["differ"] == ["peak_tau"] and by["1"]["differ"] == []
+    assert "slowest speed at which some regime differs: 4 x" in effect_markdown(s)
+    assert "no regime differs beyond seed scatter at any speed run, up to 4 x" in \
+        effect_markdown({**s, "first_speed_that_differs": None})

@@ -13,7 +13,7 @@ from materials import params
 from materials.errors import ConfigError
 from materials.schema import anything, check_fields, integer, list_of, map_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
-from postprocess.resolution_summary import SET_UP_Z, set_ups_against
+from postprocess.resolution_summary import effect_markdown, set_ups_against
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import OVERRIDES, at_rate, make_case, read_base, read_config
 from yade_scripts.study import sweep_command
@@ -53,25 +53,6 @@ def cases(cfg, spec, loading, material):
                 for s in cfg["seeds"]] for f in cfg["velocity_factors"]}
 
 
-def markdown(summary):
-    """Each regime with and without the change, per speed factor."""
-    lines = [f"# {summary['name']}: {summary['change']} on {summary['material_set']}", "",
-             f"{len(summary['seeds'])} seeds; mean ± seed sd without and with the change, and z, the change in standard "
-             f"errors of a difference of seed means (bold where |z| >= {SET_UP_Z:g}).", ""]
-    for f, t in summary["by_speed"].items():
-        lines += [f"## {f} x the plate speed: differs in {', '.join(t['differ']) or 'no regime'}", "",
-                  "| regime | without | with | z |", "|---|---|---|---|"]
-        for feat, c in t["features"].items():
-            if c["mean"] is None or c["own_mean"] is None:
-                continue
-            z = "-" if c["z"] is None else (f"**{c['z']:+.2f}**" if c["differs"] else f"{c['z']:+.2f}")
-            lines.append(f"| {feat} | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | {c['mean']:.4g} ± {c['sd'] or 0:.2g} | {z} |")
-        lines.append("")
-    first = summary["first_speed_that_differs"]
-    lines.append(f"Slowest speed at which some regime differs: {'none of those run' if first is None else f'{first:g} x'}.")
-    return "\n".join(lines) + "\n"
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.material_effect", description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default="configs/dashpot-effect.json")
@@ -95,8 +76,8 @@ def main(argv=None):
     summary = {"name": cfg["name"], "material_set": cfg["material_set"], "change": cfg["change"], "seeds": cfg["seeds"],
                "radius_mm": spec["radius"], "by_speed": by_speed, "first_speed_that_differs": differs[0] if differs else None}
     write_result(out / "summary.json", summary)
-    write_result(out / "summary.md", markdown(summary))
-    print(markdown(summary))
+    write_result(out / "summary.md", effect_markdown(summary))
+    print(effect_markdown(summary))
     return 0
 
 
