@@ -174,18 +174,27 @@ def effect_markdown(summary, heading=True):
     """A material change's effect (yade_scripts.material_effect): each regime with and without it
     per speed factor, and the slowest speed at which some regime differs."""
     lines = ([f"# {summary['name']}: {summary['change']} on {summary['material_set']}", ""] if heading else []) + [
-             f"{summary['radius_mm']:g} mm disks, {len(summary['seeds'])} seeds; mean ± seed sd without and with the change, and z, the change in standard "
-             f"errors of a difference of seed means (bold where |z| >= {SET_UP_Z:g}).", ""]
+             f"{summary['radius_mm']:g} mm disks, {len(summary['seeds'])} seeds; mean ± seed sd without and with the change, the "
+             f"change relative to the level without it, and z, the change in standard errors of a difference of seed means "
+             f"(bold where |z| >= {SET_UP_Z:g}; the change marked ! where it is also at least {summary['tolerance_rel']:.0%} "
+             "of the level, the smallest noise a record states).", ""]
     for f, t in summary["by_speed"].items():
-        lines += [f"## {f} x the plate speed: differs in {', '.join(t['differ']) or 'no regime'}", "",
-                  "| regime | without | with | z |", "|---|---|---|---|"]
+        lines += [f"## {f} x the plate speed: differs in {', '.join(t['differ']) or 'no regime'}"
+                  f"{'; by at least the tolerance in ' + ', '.join(t['matter']) if t['matter'] else ''}", "",
+                  "| regime | without | with | change | z |", "|---|---|---|---|---|"]
         for feat, c in t["features"].items():
             if c["mean"] is None or c["own_mean"] is None:
                 continue
             z = "-" if c["z"] is None else (f"**{c['z']:+.2f}**" if c["differs"] else f"{c['z']:+.2f}")
-            lines.append(f"| {feat} | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | {c['mean']:.4g} ± {c['sd'] or 0:.2g} | {z} |")
+            ch = "-" if c["change_rel"] is None else f"{c['change_rel']:+.1%}" + (" !" if c["matters"] else "")
+            lines.append(f"| {feat} | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | {c['mean']:.4g} ± {c['sd'] or 0:.2g} | {ch} | {z} |")
         lines.append("")
     first, top = summary["first_speed_that_differs"], max(float(f) for f in summary["by_speed"])
     lines.append(f"Without the change no regime differs beyond seed scatter at any speed run, up to {top:g} x the plate speed."
                  if first is None else f"The slowest speed at which some regime differs: {first:g} x the plate speed.")
+    big = summary["first_speed_that_matters"]
+    lines.append(f"No regime changes by {summary['tolerance_rel']:.0%} or more beyond seed scatter at any speed run: "
+                 "leaving the change out is justified there." if big is None else
+                 f"From {big:g} x the plate speed on, some regime changes by {summary['tolerance_rel']:.0%} or more beyond "
+                 "seed scatter: leaving the change out is not justified there.")
     return "\n".join(lines) + "\n"

@@ -40,9 +40,14 @@ def test_the_effect_page_names_the_slowest_speed_at_which_a_regime_differs():
     rows = lambda m: [{"peak_tau": m + 0.01 * k} for k in range(8)]   # noqa: E731
     # without the change 5.0 at both speeds; with it 5.0 at 1 x (no change) and 5.5 at 4 x (many se away)
     by = set_ups_against({1.0: rows(5.0), 4.0: rows(5.0)}, {"c": {1.0: rows(5.0), 4.0: rows(5.5)}}, {"c": {}})["c"]["radii"]
+    for t in by.values():
+        for c in t["features"].values():
+            c["change_rel"], c["matters"] = (c["mean"] - c["own_mean"]) / c["own_mean"], c["differs"]
+        t["matter"] = t["differ"]
     s = {"name": "e", "change": {}, "material_set": "m", "seeds": list(range(8)), "radius_mm": 2.5, "by_speed": by,
-         "first_speed_that_differs": 4.0}
+         "first_speed_that_differs": 4.0, "first_speed_that_matters": 4.0, "tolerance_rel": 0.05}
     assert by["4"]["differ"] == ["peak_tau"] and by["1"]["differ"] == []
     assert "slowest speed at which some regime differs: 4 x" in effect_markdown(s)
+    assert "From 4 x the plate speed on, some regime changes by 5% or more" in effect_markdown(s)
     assert "no regime differs beyond seed scatter at any speed run, up to 4 x" in \
-        effect_markdown({**s, "first_speed_that_differs": None})
+        effect_markdown({**s, "first_speed_that_differs": None, "first_speed_that_matters": None})

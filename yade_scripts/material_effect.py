@@ -25,6 +25,8 @@ SCHEMA = {
     "change": map_of(text(), anything),   # material fields set on top of the set (params.MaterialSet.SCHEMA)
     "seeds": list_of(integer(0, 2 ** 32 - 1), 2, 50, distinct=True),
     "velocity_factors": list_of(number(0.1, 10.0), 1, 6, distinct=True),   # on the loading's plate velocity
+    # a change beyond seed scatter matters when it is also at least this share of the regime's level
+    "tolerance_rel": number(0.0, 0.5),
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
 
@@ -72,9 +74,17 @@ def main(argv=None):
     rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in without.items()}
     changed_rows = {f: [case_features(runs / c["case_id"]) for c in g] for f, g in with_it.items()}
     by_speed = set_ups_against(rows, {"change": changed_rows}, {"change": cfg["change"]})["change"]["radii"]
+    for t in by_speed.values():
+        for c in t["features"].values():
+            c["change_rel"] = None if not c["own_mean"] or c["mean"] is None else (c["mean"] - c["own_mean"]) / abs(c["own_mean"])
+            c["matters"] = bool(c["differs"] and c["change_rel"] is not None and abs(c["change_rel"]) >= cfg["tolerance_rel"])
+        t["matter"] = [f for f, c in t["features"].items() if c["matters"]]
     differs = sorted(f for f in cfg["velocity_factors"] if by_speed[f"{f:g}"]["differ"])
+    matters = sorted(f for f in cfg["velocity_factors"] if by_speed[f"{f:g}"]["matter"])
     summary = {"name": cfg["name"], "material_set": cfg["material_set"], "change": cfg["change"], "seeds": cfg["seeds"],
-               "radius_mm": spec["radius"], "by_speed": by_speed, "first_speed_that_differs": differs[0] if differs else None}
+               "radius_mm": spec["radius"], "tolerance_rel": cfg["tolerance_rel"], "by_speed": by_speed,
+               "first_speed_that_differs": differs[0] if differs else None,
+               "first_speed_that_matters": matters[0] if matters else None}
     write_result(out / "summary.json", summary)
     write_result(out / "summary.md", effect_markdown(summary))
     print(effect_markdown(summary))
