@@ -231,7 +231,7 @@ class Table1Law:
         if it - self.last_cracked >= self.sweep_interval:
             self._cracked_pass(it)
         elif self.near_ut:
-            self.near_ut = [k for k in self.near_ut if self.state[k] == CRACKED and not self._separate_if_beyond(k, it)]
+            self.near_ut = [k for k in self.near_ut if self.state[k] == CRACKED and not self.separate_if_beyond(k, it)]
         if self.steel:
             self.steel_step()
         for hook in self.boundary:   # e.g. plate friction (yade_scripts/model/plates.py)
@@ -362,7 +362,7 @@ class Table1Law:
             p.kn, p.ks, p.tanFrictionAngle = self.kn[k], self.ks[k], self.mu
             del self.bridging[k]
             self.bridges_ended += 1
-            self._separate_if_beyond(k, O.iter)   # its L_ut is where the bridging ends: this step, as a rule
+            self.separate_if_beyond(k, O.iter)   # its L_ut is where the bridging ends: this step, as a rule
             return
         pull = g.normal * (-f)           # Fn < 0: tension pulls the disks together
         O.forces.addF(i.id1, -pull)      # a force along the normal: no torque
@@ -461,7 +461,8 @@ class Table1Law:
             d = (c[0] - x) ** 2 + (c[1] - y) ** 2
             if d < best_d:
                 best, best_d = (k, i), d
-        self.inexact_matches += 1
+        if best_d > exact:   # an exact point found only here: its link moved beyond the half-link cells around it
+            self.inexact_matches += 1
         return best
 
     def _length(self, k):
@@ -469,7 +470,7 @@ class Table1Law:
         g = O.interactions[self.links[k]].geom
         return g.refR1 + g.refR2 - g.penetrationDepth
 
-    def _separate_if_beyond(self, k, it):
+    def separate_if_beyond(self, k, it):
         """Table 1: a cracked link longer than L_ut is gone (Fn = Fs = 0 for good)."""
         L = self._length(k)
         if L <= self.L_ut[k]:
@@ -486,7 +487,7 @@ class Table1Law:
         for k in self.cracked:
             if self.state[k] != CRACKED:
                 continue   # separated from the near_ut list
-            if self._separate_if_beyond(k, it):
+            if self.separate_if_beyond(k, it):
                 self.separations_off_near_list += 1   # exact step only if it crossed at this pass
                 continue
             L = self._length(k)
