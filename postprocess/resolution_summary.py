@@ -81,6 +81,12 @@ def set_ups_against(rows, set_up_rows, set_ups):
     return out
 
 
+def compared_cells(c, z_digits):
+    """A regime's own and changed seed mean ± sd and its z (bold where it differs), as table cells."""
+    z = "-" if c["z"] is None else (f"**{c['z']:+.{z_digits}f}**" if c["differs"] else f"{c['z']:+.{z_digits}f}")
+    return f"{c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g}", f"{c['mean']:.4g} ± {c['sd'] or 0:.2g}", z
+
+
 def set_ups_markdown(summary):
     """The set-ups against the specimen's own, regime by regime, at each radius they ran at."""
     s = summary.get("set_ups")
@@ -97,9 +103,8 @@ def set_ups_markdown(summary):
             for f, c in t["features"].items():
                 if c["mean"] is None or c["own_mean"] is None:
                     continue
-                z = "-" if c["z"] is None else (f"**{c['z']:+.1f}**" if c["differs"] else f"{c['z']:+.1f}")
-                lines.append(f"| {f} ({FEATURES[f][0]}) | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | "
-                             f"{c['mean']:.4g} ± {c['sd'] or 0:.2g} | {z} |")
+                own, this, z = compared_cells(c, 1)
+                lines.append(f"| {f} ({FEATURES[f][0]}) | {own} | {this} | {z} |")
             lines.append("")
     return lines
 
@@ -185,9 +190,9 @@ def effect_markdown(summary, heading=True):
         for feat, c in t["features"].items():
             if c["mean"] is None or c["own_mean"] is None:
                 continue
-            z = "-" if c["z"] is None else (f"**{c['z']:+.2f}**" if c["differs"] else f"{c['z']:+.2f}")
+            own, this, z = compared_cells(c, 2)
             ch = "-" if c["change_rel"] is None else f"{c['change_rel']:+.1%}" + (" !" if c["matters"] else "")
-            lines.append(f"| {feat} | {c['own_mean']:.4g} ± {c['own_sd'] or 0:.2g} | {c['mean']:.4g} ± {c['sd'] or 0:.2g} | {ch} | {z} |")
+            lines.append(f"| {feat} | {own} | {this} | {ch} | {z} |")
         lines.append("")
     first, top = summary["first_speed_that_differs"], max(float(f) for f in summary["by_speed"])
     lines.append(f"Without the change no regime differs beyond seed scatter at any speed run, up to {top:g} x the plate speed."
