@@ -3,7 +3,7 @@ PY := /usr/bin/python3
 export PYTHONPATH := $(CURDIR)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict ship-determinations ship-runs dashpot-effect resolution check-signatures worker scheduler clean
+.PHONY: setup test test-fast study study-quick materials calibrate check-law bench bench-law diagnose validate-diagnosis validate-confounded validate-confounded-pooled determine predict ship-determinations ship-runs dashpot-effect energy-balance resolution check-signatures worker scheduler clean
 
 setup:
 	@./setup.sh
@@ -66,6 +66,9 @@ ship-runs: setup     ## build and ship the runs every confounded-validation reco
 
 dashpot-effect: setup     ## the links' dashpots against global damping alone: every regime over 8 seeds at 1, 2 and 4 x the plate speed
 	$(PY) -m yade_scripts.material_effect $(or $(CONFIG),configs/dashpot-effect.json)
+
+energy-balance: setup     ## where the work on a full-size case goes: work in against held and lost (damping, dashpots, friction, cracks, bars) [CONFIG=...]
+	$(PY) -m yade_scripts.energy_balance $(or $(CONFIG),configs/energy-balance.json)
 
 resolution: setup materials     ## which disk radius has the full-size regimes (seeds per radius) [CONFIG=configs/resolution-sn2.json: the lateral-stress specimen; configs/resolution-tension.json: the direct tension test]
 	$(PY) -m yade_scripts.resolution $(or $(CONFIG),configs/resolution.json)

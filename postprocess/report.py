@@ -5,6 +5,7 @@ Usage: /usr/bin/python3 -m postprocess.report STUDY_NAME  -> results/report/inde
 (the default study writes to results/report/, others to results/report-<name>/)."""
 import html
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -271,6 +272,15 @@ def build(study):
         from postprocess.resolution_summary import effect_markdown
         md += ["", "## The links' dashpots against global damping alone", ""] + \
             effect_markdown(json.loads(dash.read_text()), heading=False).splitlines()
+    # make energy-balance: where the work on a full-size case went, each term read on its own
+    energy = results_root() / "energy-balance"
+    if (energy / "summary.json").exists():
+        from postprocess.energy_balance import markdown as energy_markdown
+        figs.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(energy / "energy.png", figs / "energy-balance.png")
+        md += ["", "## Where the work went: the energy balance", "",
+               "![energy-balance](figures/energy-balance.png)", ""] + \
+            energy_markdown(json.loads((energy / "summary.json").read_text())).splitlines()
     for title, imgs, notes in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)] + ([""] + notes if notes else [])
     write_atomic(out / "index.md", "\n".join(md) + "\n")

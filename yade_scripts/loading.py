@@ -14,6 +14,7 @@ SCHEMA = {
     "preload_steps": integer(0, 10 ** 7),
     "preload_ke_ratio": number(0.0, 1.0, lo_open=True),
     "vtk_interval": optional(integer(0, 10 ** 7)),   # 0 or absent: no VTK output
+    "energy_interval": optional(integer(0, 10 ** 7)),   # 0 or absent: no energy balance (yade_scripts/model/energy.py)
     "fast_factor": optional(number(1.0, 10.0), 1.0),   # plate speed multiple until the first concrete crack
     "post_peak_travel": optional(number(0.0, 10.0), 0.0),   # mm past the peak to stop at (0: off)
     "history_interval_cracking": optional(integer(1, 10 ** 7)),   # history rows once cracking has begun

@@ -18,6 +18,7 @@ from materials.table1 import ALL_MODES, CONCRETE_MODES
 from postprocess.results_io import git_commit
 from yade_scripts.model import yadeenv
 from yade_scripts.loading import validate_loading
+from yade_scripts.model.energy import EnergyLedger
 from yade_scripts.model.law import EVENT_FIELDS, SteelLink, in_plane_forces
 from yade_scripts.model.plates import PlateFriction
 from yade_scripts.model.scene import Assembly
@@ -44,6 +45,7 @@ def steel_values(case):
 class ShearTest:
     def __init__(self, case, out_dir):
         self.case, self.out = case, Path(out_dir).resolve()
+        self.ledger = None   # the energy balance's tally (loading energy_interval > 0)
         self.spec = load_specimen(case["specimen"], "case specimen")
         self.loading = validate_loading(case["loading"], "case loading")
         self.numerics = numerics.check(case["numerics"], "case numerics")
@@ -203,6 +205,13 @@ class ShearTest:
         return {"wall_s": wall, "law_python": law / wall, "recording": record_s / wall,
                 "engines": {k: v / wall for k, v in engines.items()}}
 
+    def write_energy(self):
+        rows = self.ledger.rows + [self.ledger.balance()]
+        with open(self.out / "energy.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, list(rows[-1]))
+            w.writeheader()
+            w.writerows(rows)
+
     def write_events(self):
         with open(self.out / "events.csv", "w", newline="") as f:
             w = csv.DictWriter(f, EVENT_FIELDS)
@@ -221,6 +230,9 @@ class ShearTest:
             (self.out / "vtk").mkdir(exist_ok=True)
         O.timingEnabled = True   # per-engine wall time, for the law's share of the case (run.json: time_shares)
         self.P0, self.preload_info = self.preload()
+        if self.loading.get("energy_interval", 0):   # from the start of loading: the edge forces are constant from here
+            self.ledger = EnergyLedger.of(self, self.loading["energy_interval"])
+            self.ledger.start()
         with open(self.out / "history.csv", "w", newline="") as hf:
             try:
                 self.load(csv.DictWriter(hf, HISTORY_FIELDS), hf, progress)
@@ -228,6 +240,8 @@ class ShearTest:
                 if not self.peak_written:
                     self.write_snapshot("peak", self.peak_snap)
                 self.write_events()
+                if self.ledger:
+                    self.write_energy()
         return self.finish()
 
     def concrete_events(self, counts):
