@@ -26,7 +26,7 @@ def read_rows(path):
 def markdown(summary):
     tol = summary["tolerance"]
     lines = [f"Work in against what the specimen holds and lost, from the start of loading to the end of the run "
-             f"({summary['material_set']}, seed {summary['seed']}, full size unless the config says otherwise); "
+             f"({summary['material_set']}, seed {summary['seed']}, disks of {summary['radius_mm']:g} mm radius); "
              f"the balance closes when |residual| <= {tol:.0%} of the work in.", "",
              "| variant | work in (J) | " + " | ".join(LABELS[k] for k in TERMS[2:]) + " | residual | largest residual after the first tenth | closes |",
              "|---" * (len(TERMS) + 3) + "|"]

@@ -44,7 +44,7 @@ def test_the_summary_is_the_last_rows_shares_of_the_work_in():
     s = summary([first] + [last] * 9)
     assert s["work_in_J"] == 10.0 and s["shares"]["damping"] == 0.3 and s["shares"]["cracks"] == 0.25
     assert s["largest_residual_after_first_tenth"] == 0.02   # the first row (of ten) left out
-    page = markdown({"tolerance": 0.02, "material_set": "m", "seed": 1,
+    page = markdown({"tolerance": 0.02, "material_set": "m", "seed": 1, "radius_mm": 2.5,
                      "variants": {"v": {**s, "closes": True}}})
     assert "| v | 10.000 | 3.0% | 40.0% | 30.0% |" in page and "+2.00%" in page
 
@@ -59,7 +59,7 @@ def test_the_report_shows_the_balance_from_its_files(tmp_path, monkeypatch):
              "elastic": 0.05 * k, "damping": 0.049 * k, "residual": 0.01} for k in range(1, 11)]
     (root / "energy-balance").mkdir()
     figure({"v": rows}, root / "energy-balance" / "energy.png")
-    s = {"tolerance": 0.02, "material_set": "wc0.6-test", "seed": 1, "variants": {"v": {**summary(rows), "closes": True}}}
+    s = {"tolerance": 0.02, "material_set": "wc0.6-test", "seed": 1, "radius_mm": 2.5, "variants": {"v": {**summary(rows), "closes": True}}}
     (root / "energy-balance" / "summary.json").write_text(json.dumps(s))
     monkeypatch.setenv("DEFA_RESULTS", str(root))
     md = (rep.build("tiny") / "index.md").read_text()

@@ -70,6 +70,7 @@ def main(argv=None):
         variants[name] = {**s, "case_id": cases[name]["case_id"], "change": cfg["variants"][name],
                           "closes": bool(abs(s["residual"]) <= cfg["tolerance"])}
     summary = {"name": cfg["name"], "material_set": cfg["material_set"], "seed": cfg["seed"],
+               "radius_mm": next(iter(cases.values()))["specimen"]["radius"],
                "tolerance": cfg["tolerance"], "variants": variants}
     figure(rows, out / "energy.png")
     write_result(out / "summary.json", summary)
