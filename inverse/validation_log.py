@@ -12,6 +12,7 @@ from materials.errors import ConfigError
 from postprocess.results_io import ROOT, write_atomic
 
 LOG = ROOT / "validation" / "log.csv"
+PAGE = "scores.md"   # beside the log: its rows pooled, the validation's result
 COLUMNS = ("date", "command", "method_version", "commit", "seed", "split", "records", "revealable",
            "top1_k", "top1_n", "null_attributed_k", "null_n", "parameter_only_attributed_k", "parameter_only_n",
            "blamed_on_another_k", "effect_records", "factor_coverage_k", "factor_coverage_n",
@@ -77,10 +78,66 @@ def row_of(counts, seed, version, commit, split, command, date, records, reveala
 
 
 def append(row, path=LOG):
-    """The log with one more row (written whole, atomically)."""
+    """The log with one more row (written whole, atomically), and its page of scores beside it."""
     import io
+    path = Path(path)
+    rows = read(path, check_history=False) + [row]
     buf = io.StringIO()
     w = csv.DictWriter(buf, COLUMNS, lineterminator="\n")
     w.writeheader()
-    w.writerows(read(path, check_history=False) + [row])
+    w.writerows(rows)
     write_atomic(path, buf.getvalue())
+    write_page(rows, path.with_name(PAGE))
+
+
+def pooled_rows(rows):
+    """The log's rows summed by (method version, split): seeds, records, revealable records and
+    each score's k and n."""
+    groups = {}
+    for r in rows:
+        g = groups.setdefault((r["method_version"], r["split"]),
+                              {"seeds": [], "records": 0, "revealable": 0, **{q: [0, 0] for q in COUNTS}})
+        g["seeds"].append(int(r["seed"]))
+        g["records"] += int(r["records"])
+        g["revealable"] += int(r["revealable"])
+        for q, (a, b) in COUNTS.items():
+            g[q][0] += int(r[a])
+            g[q][1] += int(r[b])
+    return groups
+
+
+SCORE_LABELS = {"top1": "top-1 (revealable effect records)", "null_attributed": "null records attributed",
+                "parameter_only_attributed": "parameter-only records attributed",
+                "effect_misattributed": "effect records blamed on another effect",
+                "parameter_coverage": "true factors inside their intervals",
+                "magnitude_coverage": "true magnitudes inside their intervals"}
+
+
+def page(rows, current):
+    """The log's scores by method version and split, each k of n with its Clopper-Pearson 95 %
+    interval; `current` is the method version of the tree that writes it."""
+    from inverse.numbers.blind_scores import binomial_interval
+    groups = pooled_rows(rows)
+    mine = [g for (v, sp), g in groups.items() if v == current and sp == "test"]
+    lines = ["# The confounded validation's scores", "",
+             f"Pooled from `log.csv` by `make validate-confounded-pooled` (and by every finished `make validate-confounded`). "
+             f"The method version of the tree that wrote it: `{current}`; the scores of its test seeds are the validation's "
+             "result" + (f" (test seeds: {', '.join(map(str, mine[0]['seeds']))}; revealable effect records: "
+                         f"{mine[0]['revealable']})." if mine else
+                         ": none yet (draw one: `make validate-confounded SEED=<int >= 100> N=6`)."), ""]
+    for (v, sp), g in sorted(groups.items(), key=lambda kv: (kv[0][0] != current, kv[0][0], kv[0][1] != "test")):
+        lines += [f"## Method version `{v}`, {sp} seeds {', '.join(map(str, g['seeds']))}"
+                  + (" (this tree's)" if v == current else ""), "",
+                  f"Records: {g['records']}; revealable effect records: {g['revealable']}.", "",
+                  "| score | k of n | rate | 95 % interval |", "|---|---|---|---|"]
+        for q, label in SCORE_LABELS.items():
+            k, n = g[q]
+            lo, hi = binomial_interval(k, n)
+            lines.append(f"| {label} | {k} of {n} | {k / n:.2f} | {lo:.2f} - {hi:.2f} |" if n else
+                         f"| {label} | 0 of 0 | - | - |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_page(rows, path=LOG.with_name(PAGE)):
+    write_atomic(path, page(rows, mv.method_version()))

@@ -47,7 +47,7 @@ from postprocess.report_tables import (
     table2,
     table2_markdown,
 )
-from postprocess.results_io import results_root, write_atomic
+from postprocess.results_io import ROOT, results_root, write_atomic
 from postprocess.stresses import principal_difference
 
 MPA = params.MPA
@@ -281,6 +281,12 @@ def build(study):
         md += ["", "## Where the work went: the energy balance", "",
                "![energy-balance](figures/energy-balance.png)", ""] + \
             energy_markdown(json.loads((energy / "summary.json").read_text())).splitlines()
+    # the confounded validation's scores by method version and split (validation/scores.md, pooled from its log)
+    scores = ROOT / "validation" / "scores.md"
+    if scores.exists():
+        body = scores.read_text().split("\n", 1)[1]
+        md += ["", "## The gap diagnosis, scored on seeds it was not tuned on", ""] + \
+            [line.replace("## ", "### ", 1) if line.startswith("## ") else line for line in body.splitlines()]
     for title, imgs, notes in sections:
         md += ["", f"## {title}", ""] + [" ".join(f"![{Path(p).stem}]({p})" for p in imgs)] + ([""] + notes if notes else [])
     write_atomic(out / "index.md", "\n".join(md) + "\n")

@@ -750,3 +750,30 @@ def test_a_seed_read_before_the_log_or_under_another_version_is_never_a_test_see
     assert vl.split_for(120, "old", True, rows) == "test"           # more records of the same version
     assert vl.split_for(vl.SEEDS_READ_BEFORE_THE_LOG - 1, "new", True, []) == "development"
     assert vl.split_for(121, "new", False, rows) == "development"   # a working tree that is not HEAD's
+
+
+def test_the_committed_scores_page_is_what_the_log_gives():
+    """validation/scores.md: the log pooled by method version and split; stale when the log or the
+    method changed without `make validate-confounded-pooled`."""
+    from inverse import method_version as mv
+    from inverse import validation_log as vl
+    want = vl.page(vl.read(), mv.method_version())
+    assert (ROOT / "validation" / vl.PAGE).read_text() == want, "run make validate-confounded-pooled"
+
+
+def test_the_scores_page_pools_a_versions_seeds_and_keeps_versions_apart(tmp_path):
+    from inverse import validation_log as vl
+    base = {c: "0" for c in vl.COLUMNS}
+    rows = [{**base, "method_version": "v1", "split": "test", "seed": "100", "records": "6", "revealable": "2",
+             "top1_k": "2", "top1_n": "2", "factor_coverage_k": "9", "factor_coverage_n": "10"},
+            {**base, "method_version": "v1", "split": "test", "seed": "101", "records": "6", "revealable": "1",
+             "top1_k": "0", "top1_n": "1", "factor_coverage_k": "10", "factor_coverage_n": "10"},
+            {**base, "method_version": "v0", "split": "test", "seed": "99", "records": "6", "top1_n": "3", "top1_k": "3"}]
+    g = vl.pooled_rows(rows)
+    assert g[("v1", "test")]["top1"] == [2, 3] and g[("v1", "test")]["parameter_coverage"] == [19, 20]
+    assert g[("v1", "test")]["seeds"] == [100, 101] and g[("v0", "test")]["top1"] == [3, 3]
+    text = vl.page(rows, "v1")
+    assert "(test seeds: 100, 101; revealable effect records: 3)" in text
+    assert "| top-1 (revealable effect records) | 2 of 3 | 0.67 | 0.09 - 0.99 |" in text
+    assert text.index("`v1`, test") < text.index("`v0`, test")   # this tree's version first
+    assert "none yet" in vl.page(rows, "v2")

@@ -128,3 +128,12 @@ def test_table2_opens_the_report_with_the_shipped_determination(tmp_path, monkey
     assert det.simulation == pytest.approx(shipped["simulated"]["peak_tau"]["mean"]) and det.experiment == 5.4
     assert set(cmp[cmp.case == "det-paper-wc0.6"].quantity) >= {"peak_tau", "mu", "ft", "E", "nu"}
     assert "materials/determined/determine/paper-wc0.6.json" in md and "make ship-determinations" in md
+
+
+def test_the_validation_scores_from_the_log_are_in_the_report(report):
+    out, _ = report
+    md = (out / "index.md").read_text()
+    page = (Path(__file__).resolve().parent.parent / "validation" / "scores.md").read_text()
+    assert "## The gap diagnosis, scored on seeds it was not tuned on" in md
+    table = [line for line in page.splitlines() if line.startswith("| top-1")]
+    assert table and all(line in md for line in table)

@@ -18,12 +18,15 @@ def pooled(root=None, log=None):
     of different methods are never pooled. -> {seeds, groups} (also written beside the seed
     folders as pooled.json and pooled.md). log: the log's rows (validation/log.csv if None)."""
     from inverse import validation_log
-    log = validation_log.read() if log is None else log   # each row's method version checked against its commit
+    if log is None:   # the package's own log: each row's method version checked against its commit; its page rewritten
+        log = validation_log.read()
+        validation_log.write_page(log)
     split_of = {(int(r["seed"]), r["method_version"]): r["split"] for r in log}
     root = Path(root or results_root() / "confounded-validation")
     done = sorted(int(p.name) for p in root.glob("*") if p.name.isdigit() and (p / "scores.json").exists())
     if not done:
-        raise ConfigError(root, "<SEED>/scores.json", "written by a finished make validate-confounded SEED=<int> N=<int>")
+        raise ConfigError(root, "<SEED>/scores.json", "written by a finished make validate-confounded SEED=<int> N=<int> "
+                          "(validation/scores.md, the log's scores, is rewritten all the same)")
     groups, seeds = {}, []
     for seed in done:
         d = root / str(seed)
