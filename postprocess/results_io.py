@@ -69,6 +69,14 @@ def _comparable(text, is_text, volatile):
     return {k: v for k, v in d.items() if k not in volatile} if isinstance(d, dict) else d
 
 
+def write_summary(folder, summary, page):
+    """A command's result: summary.json and its page summary.md in `folder` (write_result's rules).
+    -> the page."""
+    write_result(Path(folder) / "summary.json", summary)
+    write_result(Path(folder) / "summary.md", page)
+    return page
+
+
 def move_aside(path, why=""):
     """Keep an existing result: rename it with a timestamp instead of overwriting it, and say so."""
     path = Path(path)

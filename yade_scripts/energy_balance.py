@@ -12,10 +12,11 @@ import sys
 
 from materials import params
 from materials.errors import ConfigError
-from materials.schema import anything, check_fields, integer, map_of, nullable, number, optional, safe_name, text
+from materials.schema import anything, integer, map_of, nullable, number, optional, safe_name, text
 from postprocess.energy_balance import figure, markdown, read_rows, summary as energy_summary
-from postprocess.results_io import results_root, write_result
-from yade_scripts.cases import OVERRIDES, make_case, read_base, read_config
+from postprocess.results_io import results_root, write_summary
+from yade_scripts.cases import OVERRIDES, make_case
+from yade_scripts.material_effect import read_with_base
 from yade_scripts.study import sweep_command
 
 SCHEMA = {
@@ -28,15 +29,12 @@ SCHEMA = {
     "tolerance": number(0.0, 0.5, lo_open=True),   # |residual| / work in that closes the balance
     "workers": integer(1, 64), "scheduler": optional(nullable(text())),
 }
+
+
 def load_config(path):
     """The config and one case per variant: every field checked before any run."""
     src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
-    spec, loading = read_base(cfg, src)
-    try:
-        base = params.material_set(cfg["material_set"]).to_dict()
-    except ConfigError as e:
-        raise ConfigError(src, "material_set", f"a usable material set ({e})", cfg["material_set"]) from None
+    cfg, spec, loading, base = read_with_base(path, SCHEMA)
     if spec.get("plate_friction") is not None:
         raise ConfigError(src, "specimen_overrides.plate_friction", "null: the balance covers glued plates only",
                           spec["plate_friction"])
@@ -73,9 +71,7 @@ def main(argv=None):
                "radius_mm": next(iter(cases.values()))["specimen"]["radius"],
                "tolerance": cfg["tolerance"], "variants": variants}
     figure(rows, out / "energy.png")
-    write_result(out / "summary.json", summary)
-    write_result(out / "summary.md", markdown(summary))
-    print(markdown(summary))
+    print(write_summary(out, summary, markdown(summary)))
     return 0
 
 

@@ -14,7 +14,7 @@ from materials.errors import ConfigError
 from materials.schema import anything, check_fields, integer, list_of, map_of, nullable, number, optional, safe_name, text
 from postprocess.features import case_features
 from postprocess.resolution_summary import effect_markdown, set_ups_against
-from postprocess.results_io import results_root, write_result
+from postprocess.results_io import results_root, write_summary
 from yade_scripts.cases import OVERRIDES, at_rate, make_case, read_base, read_config
 from yade_scripts.study import sweep_command
 
@@ -31,16 +31,24 @@ SCHEMA = {
 }
 
 
-def load_config(path):
-    """The config, its specimen and loading, and both material sets (without and with the change):
-    every field checked before any run."""
+def read_with_base(path, schema):
+    """A config of a specimen, a loading and a material set (`schema` checks its fields): the config,
+    its specimen and loading, and the set as a dict; any bad field named with the file."""
     src = str(path)
-    cfg = check_fields(read_config(path, src), SCHEMA, src)
+    cfg = check_fields(read_config(path, src), schema, src)
     spec, loading = read_base(cfg, src)
     try:
         base = params.material_set(cfg["material_set"]).to_dict()
     except ConfigError as e:
         raise ConfigError(src, "material_set", f"a usable material set ({e})", cfg["material_set"]) from None
+    return cfg, spec, loading, base
+
+
+def load_config(path):
+    """The config, its specimen and loading, and both material sets (without and with the change):
+    every field checked before any run."""
+    src = str(path)
+    cfg, spec, loading, base = read_with_base(path, SCHEMA)
     changed = {**base, **cfg["change"], "name": f"{base['name']}-{cfg['name']}"}
     mat = params.MaterialSet.from_dict(changed, f"{src} (change)")
     if not mat.mechanisms:
@@ -85,9 +93,7 @@ def main(argv=None):
                "radius_mm": spec["radius"], "tolerance_rel": cfg["tolerance_rel"], "by_speed": by_speed,
                "first_speed_that_differs": differs[0] if differs else None,
                "first_speed_that_matters": matters[0] if matters else None}
-    write_result(out / "summary.json", summary)
-    write_result(out / "summary.md", effect_markdown(summary))
-    print(effect_markdown(summary))
+    print(write_summary(out, summary, effect_markdown(summary)))
     return 0
 
 
