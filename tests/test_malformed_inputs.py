@@ -118,7 +118,7 @@ def test_bad_material_file_names_file_and_field(tmp_path, label, over, field):
 def test_material_whose_separation_is_inside_the_cut_off_stops_before_the_run(tmp_path):
     p = tmp_path / "mine.json"
     p.write_text(json.dumps({**MATERIAL, "name": "mine", "tensile_strain": 1e-6}))
-    d = {**STUDY, "material_sets": [str(p)], "friction_series": None, "rate_check": None}
+    d = {**STUDY, "material_sets": [str(p)], "friction_series": None, "rate_check": None, "setup_series": None}
     s = tmp_path / "study.json"
     s.write_text(json.dumps(d))
     with pytest.raises(ConfigError) as e:
@@ -248,7 +248,7 @@ def test_aggregates_the_specimen_cannot_hold_stop_before_the_run(tmp_path):
     p = tmp_path / "coarse.json"
     p.write_text(json.dumps({**MATERIAL, "name": "coarse", "aggregates": {
         "volume_fraction": 0.55, "diameter": [90.0, 100.0], "stiffness_ratio": 2.0, "strength_ratio": 1.0, "itz_factor": 0.5}}))
-    d = {**json.loads(json.dumps(STUDY)), "material_sets": [str(p)], "determined_sets": []}
+    d = {**json.loads(json.dumps(STUDY)), "material_sets": [str(p)], "determined_sets": [], "setup_series": None}
     q = tmp_path / "study.json"
     q.write_text(json.dumps(d))
     with pytest.raises(ConfigError) as e:
