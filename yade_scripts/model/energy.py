@@ -8,12 +8,13 @@ own reading, so the balance can fail: a force the bodies felt that no spring hol
 energy that no work paid for, leaves a residual.
 
 Losses in the springs are read from each interaction's trial state: the elastic force it would
-carry had nothing slid or broken (Fn = kn D while bonded or closed; Fs = last step's Fs minus ks
-times this step's shear increment) against the force it carries; their energies differ by what
-slid or broke. An intact link below its caps is elastic, so only cracked links, contacts that are
-not links and links with an event this step are read (the rest are skipped). A link that cracks
-loses the energy it held at the previous step (JCFpm's strainEnergy) less what it keeps; the one
-step's work on it is left out (a link stretches by about 1e-3 of its elastic range per step)."""
+carry had nothing slid or broken (Fn = kn D while bonded or closed, at the stiffness it had; Fs =
+last step's Fs minus ks times this step's shear increment) against the force it carries. A normal
+spring loses the difference of their energies (a bridging crack's bond softening onto its next
+secant); a shear spring the plastic work of its slip at the force it kept; a link that cracks the
+energy of the trial forces Table 1 judged less what it keeps. An intact link below its caps is
+elastic, so only cracked links, contacts that are not links and links with an event this step
+are read (the rest are skipped)."""
 import math
 
 from yade_scripts.model import yadeenv
