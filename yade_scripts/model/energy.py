@@ -26,7 +26,6 @@ from materials.table1 import INTACT, SEPARATED  # noqa: E402
 from postprocess.energy_balance import TERMS  # noqa: E402
 
 
-
 def spring_energy(fn, fs, kn, ks):
     """Elastic energy of a normal and a shear spring carrying fn and fs (a shear spring of ks = 0 holds none)."""
     return 0.5 * (fn * fn / kn + (fs * fs / ks if ks > 0 else 0.0))
@@ -48,7 +47,8 @@ class EnergyLedger:
         self.free_ids, self.load_ids, self.edge_forces = free_ids, load_ids, edge_forces
         self.damping, self.sample_interval = damping, sample_interval
         self.link_index = {ab: k for k, ab in enumerate(law.links)}
-        self.tracked = {}      # interaction key -> (interaction, Fs last step, energy last step)
+        self.tracked = {}      # interaction key -> (interaction, Fs, energy, kn at the last step; Fs None: cracked this step)
+        self.others = 0        # real interactions that are not links, or are the new contacts of separated ones
         self.plastic = [s.plastic for s in law.steel]
         self.broken = [s.broken for s in law.steel]
         self.total = dict.fromkeys(TERMS, 0.0)
@@ -118,7 +118,7 @@ class EnergyLedger:
     def _rescan(self, initial=False):
         """Track every real interaction that can lose energy: all but the intact links. Found at the
         start: what it holds now; later, a fresh contact holds nothing, a link that just cracked what
-        it held at the last step."""
+        its trial forces held at the break."""
         state = self.law.state
         cracks_now = {(e["id1"], e["id2"]): e for e in reversed(self.law.events) if e["step"] == O.iter}
         seen, others = set(), 0
