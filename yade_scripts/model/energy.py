@@ -42,13 +42,14 @@ def forces_along(i):
 class EnergyLedger:
     """The running tally of one run's energy terms (J), from the step `start` is called on."""
 
-    def __init__(self, law, dashpots, free_ids, load_ids, edge_forces, damping, sample_interval):
-        self.law, self.dashpots = law, dashpots
+    def __init__(self, law, dashpots, springs, free_ids, load_ids, edge_forces, damping, sample_interval):
+        """springs: a callable giving every interaction's elastic energy now (ShearTest.elastic_energy)."""
+        self.law, self.dashpots, self.springs = law, dashpots, springs
         self.free_ids, self.load_ids, self.edge_forces = free_ids, load_ids, edge_forces
         self.damping, self.sample_interval = damping, sample_interval
         self.link_index = {ab: k for k, ab in enumerate(law.links)}
         self.tracked = {}      # interaction key -> (interaction, Fs, energy, kn at the last step; Fs None: cracked this step)
-        self.others = 0        # real interactions that are not links, or are the new contacts of separated ones
+        self.real = 0          # real interactions at the last rescan: the count moves with a new contact or an erased link
         self.plastic = [s.plastic for s in law.steel]
         self.broken = [s.broken for s in law.steel]
         self.total = dict.fromkeys(TERMS, 0.0)
@@ -63,7 +64,7 @@ class EnergyLedger:
                              "a sliding plate's friction is work the ledger does not read")
         ids, g = test.a.ids, test.geo
         held = {ids[k] for k in list(g.load) + list(g.support)}
-        return cls(test.a.law, test.a.dashpots, [i for i in ids if i not in held], [ids[k] for k in g.load],
+        return cls(test.a.law, test.a.dashpots, test.elastic_energy, [i for i in ids if i not in held], [ids[k] for k in g.load],
                    dict(test.edge_forces), float(test.a.newton.damping), int(sample_interval))
 
     # -- the state terms, read whole -------------------------------------------------------
@@ -77,12 +78,7 @@ class EnergyLedger:
 
     def elastic(self):
         """Every interaction's springs and every unbroken bar."""
-        e = 0.0
-        for i in O.interactions:
-            p = i.phys
-            _, fn, fs, _ = forces_along(i)
-            e += spring_energy(fn, fs, p.kn, p.ks)
-        return e + sum(0.5 * s.last_force ** 2 / s.k for s in self.law.steel if not s.broken)
+        return self.springs() + sum(0.5 * s.last_force ** 2 / s.k for s in self.law.steel if not s.broken)
 
     def plate_y(self):
         return O.bodies[self.load_ids[0]].state.pos[1] if self.load_ids else 0.0
@@ -107,8 +103,7 @@ class EnergyLedger:
             f, v = O.forces.f(i), O.bodies[i].state.vel
             self.total["work_plate"] -= (f[0] * v[0] + f[1] * v[1]) * dt
             self.blocked_damping += self.damping * (abs(f[0] * v[0]) + abs(f[1] * v[1])) * dt
-        expected = sum(1 for s in self.law.state if s != SEPARATED) + self.others
-        if O.interactions.countReal() != expected or self.law.events and self.law.events[-1]["step"] == O.iter:
+        if O.interactions.countReal() != self.real or self.law.events and self.law.events[-1]["step"] == O.iter:
             self._rescan()
         self._springs()
         self._steel()
@@ -121,11 +116,11 @@ class EnergyLedger:
         its trial forces held at the break."""
         state = self.law.state
         cracks_now = {(e["id1"], e["id2"]): e for e in reversed(self.law.events) if e["step"] == O.iter}
-        seen, others = set(), 0
+        seen, real = set(), 0
         for i in O.interactions:
             key = (i.id1, i.id2) if i.id1 < i.id2 else (i.id2, i.id1)
             k = self.link_index.get(key)
-            others += k is None or state[k] == SEPARATED
+            real += 1
             if k is not None and state[k] == INTACT:
                 continue
             seen.add(key)
@@ -140,7 +135,7 @@ class EnergyLedger:
                 self.tracked[key] = (i, 0.0, 0.0, i.phys.kn)
         for key in [key for key in self.tracked if key not in seen]:   # erased (a separation): what it held is lost
             self.total["cracks"] += self.tracked.pop(key)[2]
-        self.others = others
+        self.real = real
 
     def _held_at_crack(self, k, i, event):
         """What link k held when it cracked this step: the energy of the trial forces Table 1 judged
