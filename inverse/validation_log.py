@@ -106,17 +106,11 @@ def pooled_rows(rows):
     return groups
 
 
-SCORE_LABELS = {"top1": "top-1 (revealable effect records)", "null_attributed": "null records attributed",
-                "parameter_only_attributed": "parameter-only records attributed",
-                "effect_misattributed": "effect records blamed on another effect",
-                "parameter_coverage": "true factors inside their intervals",
-                "magnitude_coverage": "true magnitudes inside their intervals"}
-
-
 def page(rows, current):
     """The log's scores by method version and split, each k of n with its Clopper-Pearson 95 %
     interval; `current` is the method version of the tree that writes it."""
     from inverse.numbers.blind_scores import binomial_interval
+    from inverse.pages.confounded_tables import SCORE_LABELS
     groups = pooled_rows(rows)
     mine = [g for (v, sp), g in groups.items() if v == current and sp == "test"]
     lines = ["# The confounded validation's scores", "",
@@ -129,12 +123,12 @@ def page(rows, current):
         lines += [f"## Method version `{v}`, {sp} seeds {', '.join(map(str, g['seeds']))}"
                   + (" (this tree's)" if v == current else ""), "",
                   f"Records: {g['records']}; revealable effect records: {g['revealable']}.", "",
-                  "| score | k of n | rate | 95 % interval |", "|---|---|---|---|"]
-        for q, label in SCORE_LABELS.items():
-            k, n = g[q]
+                  "| score | k of n | rate | 95 % interval | target |", "|---|---|---|---|---|"]
+        for q in (q for q in SCORE_LABELS if q in COUNTS):   # the pooled table's order: a "..." row follows its own
+            (label, target), (k, n) = SCORE_LABELS[q], g[q]
             lo, hi = binomial_interval(k, n)
-            lines.append(f"| {label} | {k} of {n} | {k / n:.2f} | {lo:.2f} - {hi:.2f} |" if n else
-                         f"| {label} | 0 of 0 | - | - |")
+            lines.append(f"| {label} | {k} of {n} | {k / n:.2f} | {lo:.2f} - {hi:.2f} | {target} |" if n else
+                         f"| {label} | 0 of 0 | - | - | {target} |")
         lines.append("")
     return "\n".join(lines)
 

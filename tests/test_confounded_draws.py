@@ -774,6 +774,6 @@ def test_the_scores_page_pools_a_versions_seeds_and_keeps_versions_apart(tmp_pat
     assert g[("v1", "test")]["seeds"] == [100, 101] and g[("v0", "test")]["top1"] == [3, 3]
     text = vl.page(rows, "v1")
     assert "(test seeds: 100, 101; revealable effect records: 3)" in text
-    assert "| top-1 (revealable effect records) | 2 of 3 | 0.67 | 0.09 - 0.99 |" in text
+    assert "| revealable effect records attributed to their effect (top-1) | 2 of 3 | 0.67 | 0.09 - 0.99 | >= 0.9 |" in text
     assert text.index("`v1`, test") < text.index("`v0`, test")   # this tree's version first
     assert "none yet" in vl.page(rows, "v2")

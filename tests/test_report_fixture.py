@@ -135,5 +135,5 @@ def test_the_validation_scores_from_the_log_are_in_the_report(report):
     md = (out / "index.md").read_text()
     page = (Path(__file__).resolve().parent.parent / "validation" / "scores.md").read_text()
     assert "## The gap diagnosis, scored on seeds it was not tuned on" in md
-    table = [line for line in page.splitlines() if line.startswith("| top-1")]
+    table = [line for line in page.splitlines() if line.startswith("| revealable effect records")]
     assert table and all(line in md for line in table)

@@ -6,14 +6,18 @@ from inverse.numbers import determination as det
 from inverse.numbers.confounded_scores import share
 
 
+# each pooled score: what it counts, and the target it is read against (issue 47's, the nominal coverage)
+SCORE_LABELS = {"parameter_coverage": ("true factors inside their intervals", ">= 0.9"),
+                "parameter_coverage_with_unrevealed": ("... inside the intervals widened by unrevealed effects", ">= 0.9"),
+                "top1": ("revealable effect records attributed to their effect (top-1)", ">= 0.9"),
+                "magnitude_coverage": ("... their true magnitude inside its 95 % interval", "0.95 (nominal)"),
+                "null_attributed": ("null records attributed", "0"),
+                "parameter_only_attributed": ("parameter-only records attributed", "0"),
+                "effect_misattributed": ("effect records (revealable or not) attributed to another effect", "0")}
+
+
 def pooled_markdown(p):
-    label = {"parameter_coverage": ("true factors inside their intervals", ">= 0.9"),
-             "parameter_coverage_with_unrevealed": ("... inside the intervals widened by unrevealed effects", ">= 0.9"),
-             "top1": ("revealable effect records attributed to their effect (top-1)", ">= 0.9"),
-             "magnitude_coverage": ("... their true magnitude inside its 95 % interval", "0.95 (nominal)"),
-             "null_attributed": ("null records attributed", "0"),
-             "parameter_only_attributed": ("parameter-only records attributed", "0"),
-             "effect_misattributed": ("effect records (revealable or not) attributed to another effect", "0")}
+    label = SCORE_LABELS
     fmt = lambda v: "-" if v["rate"] is None else (f"{v['k']} of {v['n']} = {v['rate']:.2f} "   # noqa: E731
                                                    f"({v['interval_95'][0]:.2f}-{v['interval_95'][1]:.2f})")
     lines = [f"# Confounded validation, seeds {', '.join(str(s['seed']) for s in p['seeds'])}", "",
