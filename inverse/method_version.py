@@ -22,6 +22,8 @@ METHOD_FILES = (
     "postprocess/features.py", "postprocess/experiments.py", "yade_scripts/cases.py",
     "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/confounded-validation.json",
     "configs/determine.json", "materials/effects.json",
+    # the simulated specimen, its loading and the assumed steel: every run a verdict reads is made with them
+    "configs/specimen.json", "configs/loading.json", "materials/assumed.json",
 )
 
 
@@ -40,10 +42,10 @@ def canonical(path, text):
     return ast.dump(tree)
 
 
-def version_of(read):
-    """The hash (12 hex digits) of METHOD_FILES as read(path) gives their text."""
+def version_of(read, files=METHOD_FILES):
+    """The hash (12 hex digits) of the method files as read(path) gives their text."""
     h = hashlib.sha256()
-    for path in METHOD_FILES:
+    for path in files:
         h.update(path.encode() + b"\0" + canonical(path, read(path)).encode() + b"\0")
     return h.hexdigest()[:12]
 
@@ -62,6 +64,15 @@ def at_commit(commit):
             raise LookupError(path)
         return p.stdout
     try:
-        return version_of(read)
-    except (LookupError, OSError, SyntaxError, json.JSONDecodeError):
+        return version_of(read, files_of(read(__name__.replace(".", "/") + ".py")))
+    except (LookupError, OSError, SyntaxError, ValueError):   # JSONDecodeError is a ValueError
         return None
+
+
+def files_of(source):
+    """The METHOD_FILES a version of this module lists: a commit's method version is read with
+    that commit's own list, so adding a file to it leaves the earlier versions as they were."""
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "METHOD_FILES" for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise LookupError("METHOD_FILES")

@@ -777,3 +777,14 @@ def test_the_scores_page_pools_a_versions_seeds_and_keeps_versions_apart(tmp_pat
     assert "| revealable effect records attributed to their effect (top-1) | 2 of 3 | 0.67 | 0.09 - 0.99 | >= 0.9 |" in text
     assert text.index("`v1`, test") < text.index("`v0`, test")   # this tree's version first
     assert "none yet" in vl.page(rows, "v2")
+
+
+def test_a_commit_is_read_with_its_own_list_of_method_files():
+    """Adding a file to METHOD_FILES makes a new version without moving an earlier commit's: the
+    frozen version of the log's first test seeds is what its commit's own list gives."""
+    from inverse import method_version as mv
+    assert mv.files_of((ROOT / "inverse/method_version.py").read_text()) == mv.METHOD_FILES
+    assert "configs/specimen.json" in mv.METHOD_FILES
+    assert mv.at_commit("919bb31") == "b311bd17d8d5"   # its list lacked the specimen
+    with pytest.raises(LookupError):
+        mv.files_of("X = 1\n")
