@@ -72,13 +72,38 @@ def set_ups_against(rows, set_up_rows, set_ups):
             cells = {}
             for f in feats:
                 a, b = feature_stats(rows[r], f), feature_stats(srows, f)
-                se = np.sqrt((a["sd"] or 0.0) ** 2 / max(a["n"], 1) + (b["sd"] or 0.0) ** 2 / max(b["n"], 1))
-                d = None if a["mean"] is None or b["mean"] is None else b["mean"] - a["mean"]
-                z = None if d is None else (float(d / se) if se > 0 else (0.0 if d == 0 else float(np.copysign(np.inf, d))))
+                z = z_apart(a, b)
                 cells[f] = {"mean": b["mean"], "sd": b["sd"], "n": b["n"], "own_mean": a["mean"], "own_sd": a["sd"], "z": z,
                             "differs": z is not None and abs(z) >= SET_UP_Z}
             out[name]["radii"][f"{r:g}"] = {"features": cells, "differ": [f for f in feats if cells[f]["differs"]]}
     return out
+
+
+def z_apart(a, b):
+    """The difference of two seed means (b - a) in standard errors of that difference; None where a
+    mean is missing, +-inf where neither has scatter but they differ."""
+    if a["mean"] is None or b["mean"] is None:
+        return None
+    se = np.sqrt((a["sd"] or 0.0) ** 2 / max(a["n"], 1) + (b["sd"] or 0.0) ** 2 / max(b["n"], 1))
+    d = b["mean"] - a["mean"]
+    return float(d / se) if se > 0 else (0.0 if d == 0 else float(np.copysign(np.inf, d)))
+
+
+def set_up_pairs(set_ups):
+    """Every two changed set-ups at a radius both ran at: the regimes whose seed means lie SET_UP_Z
+    or more standard errors apart (each against the specimen's own set-up is set_ups_against's)."""
+    rows = []
+    names = list(set_ups)
+    for i, p in enumerate(names):
+        for q in names[i + 1:]:
+            for r in set_ups[p]["radii"]:
+                if r not in set_ups[q]["radii"]:
+                    continue
+                fp, fq = set_ups[p]["radii"][r]["features"], set_ups[q]["radii"][r]["features"]
+                zs = {f: z_apart(fp[f], fq[f]) for f in fp if f in fq}
+                rows.append({"pair": (p, q), "radius": r,
+                             "differ": {f: z for f, z in zs.items() if z is not None and abs(z) >= SET_UP_Z}})
+    return rows
 
 
 def compared_cells(c, z_digits):
@@ -106,6 +131,13 @@ def set_ups_markdown(summary):
                 own, this, z = compared_cells(c, 1)
                 lines.append(f"| {f} ({FEATURES[f][0]}) | {own} | {this} | {z} |")
             lines.append("")
+    pairs = set_up_pairs(s)
+    if pairs:
+        lines += ["The changed set-ups against each other (z of the second against the first, only the regimes with "
+                  f"|z| >= {SET_UP_Z:g}):", "", "| set-ups | R (mm) | regimes that tell them apart |", "|---|---|---|"]
+        lines += [f"| {p} / {q} | {r['radius']} | " + (", ".join(f"{f} {z:+.1f}" for f, z in r["differ"].items()) or "none")
+                  + " |" for r in pairs for p, q in [r["pair"]]]
+        lines.append("")
     return lines
 
 

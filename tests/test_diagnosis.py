@@ -992,6 +992,22 @@ def test_a_set_up_differs_in_a_regime_by_standard_errors_of_seed_means():
     assert any("**+34.6**" in line for line in set_ups_markdown({"set_ups": s}))
 
 
+def test_two_changed_set_ups_are_told_apart_by_the_regimes_whose_means_differ():
+    """Without prestress failure_outside 0, 0, 0, 1 (mean 0.25, sd 0.5); without bars either
+    1, 1, 1, 1: 0.75 / (0.5 / 2) = 3 standard errors, told apart; their plate_share 0.20 in
+    both, alike. A set-up run at a radius the other lacks is not paired."""
+    from postprocess.resolution_summary import set_up_pairs, set_ups_against, set_ups_markdown
+    own = [{"failure_outside": 0.0, "plate_share": 0.0}] * 4
+    a = [{"failure_outside": f, "plate_share": 0.2} for f in (0.0, 0.0, 0.0, 1.0)]
+    b = [{"failure_outside": 1.0, "plate_share": 0.2}] * 4
+    s = set_ups_against({2.5: own, 5.0: own}, {"no_prestress": {2.5: a, 5.0: a}, "neither": {2.5: b}},
+                        {"no_prestress": {"prestress": 0.0}, "neither": {"prestress": 0.0, "bar_rows": []}})
+    pairs = set_up_pairs(s)
+    assert [(r["pair"], r["radius"]) for r in pairs] == [(("no_prestress", "neither"), "2.5")]
+    assert pairs[0]["differ"] == {"failure_outside": pytest.approx(3.0)}
+    assert "| no_prestress / neither | 2.5 | failure_outside +3.0 |" in set_ups_markdown({"set_ups": s})
+
+
 @pytest.mark.parametrize("bad, field", [({"set_ups": {"x": {"pre_stress": 0}}}, "set_ups.x.pre_stress"),
                                         ({"set_up_radii": [3.0]}, "set_up_radii"),
                                         ({"set_ups": {"x": {"prestress": -2.0}}}, "prestress")])
