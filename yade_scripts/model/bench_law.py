@@ -19,7 +19,9 @@ from yade_scripts.cases import DEFAULT_BASE, read_config, resolve_study
 from yade_scripts.model.shear_test import ShearTest
 
 yade = yadeenv.load()
-from yade import O  # noqa: E402
+from yade import O, NewtonIntegrator, PyRunner  # noqa: E402
+
+from yade_scripts.model import law  # noqa: E402
 
 FULL_SIZE_DISKS = 2686   # the default specimen (configs/specimen.json) has this many disks
 SCHEMA = {
@@ -52,21 +54,45 @@ def measure(packing, cfg, material=None, until_events=0, tag=""):
         O.run(500, True)
     full = list(O.engines)
     plain = [e for e in full if not e.label.startswith("table1")]
-    t1, t0 = [], []
+    lists = [(full, []), (plain, [])]
+    if st.a.dashpots:   # the least any per-step Python pass over the disks costs: read a velocity, add a force
+        law.RUNNERS["floor"] = python_floor([O.bodies[i].state for i in st.a.ids], st.a.ids)
+        k = next(j for j, e in enumerate(plain) if isinstance(e, NewtonIntegrator))
+        lists.append((plain[:k] + [PyRunner(command=law.runner_command("floor"), iterPeriod=1, label="floor")] + plain[k:], []))
     for _ in range(cfg["blocks"]):
-        for engines, acc in ((full, t1), (plain, t0)):
+        for engines, acc in lists:
             O.engines = engines
             s = time.perf_counter()
             O.run(cfg["steps_per_block"], True)
             acc.append((time.perf_counter() - s) / cfg["steps_per_block"] * 1e3)
     O.engines = full
+    (_, t1), (_, t0) = lists[:2]
     m1, m0 = statistics.median(t1), statistics.median(t0)
     r = {"disks": len(st.geo.xy), "packing_disorder": disorder, "links": len(st.a.links),
          "ms_per_step_table1": m1, "ms_per_step_plain": m0, "ratio": m1 / m0, "blocks_table1": t1, "blocks_plain": t0,
          "events_when_timed": len(st.a.law.events), "step_when_timed": O.iter, "law_diagnostics": st.a.law.diagnostics()}
     print(f"bench-law {r['disks']:6d} disks (disorder {disorder:g}{', ' + tag if tag else ''}): table1 {m1:.3f} ms/step, plain JCFpm "
           f"{m0:.3f} ms/step, ratio {r['ratio']:.3f}", flush=True)
+    if len(lists) > 2:
+        r["ms_per_step_python_floor"] = statistics.median(lists[2][1])
+        r["python_floor_ratio"] = r["ms_per_step_python_floor"] / m0
+        print(f"bench-law   the same disks, plain JCFpm + a bare Python pass (3 reads, 2 writes per disk): "
+              f"{r['ms_per_step_python_floor']:.3f} ms/step, ratio {r['python_floor_ratio']:.3f}", flush=True)
     return r
+
+
+def python_floor(states, ids):
+    """A pass with only the per-disk calls a dashpot pass cannot do without (velocity and spin in,
+    force and torque out, here zero): no numpy, no link terms."""
+    add_f, add_t = O.forces.addF, O.forces.addT
+
+    def run():
+        for s, i in zip(states, ids):
+            v, w = s.vel, s.angVel
+            v[0], v[1], w[2]
+            add_f(i, (0.0, 0.0, 0.0))
+            add_t(i, (0.0, 0.0, 0.0))
+    return run
 
 
 def whole_case(study_path):

@@ -65,6 +65,11 @@ EVENT_FIELDS = ["step", "time", "id1", "id2", "x", "y", "Fn", "Fs", "opening", "
 RUNNERS = {}
 
 
+def runner_command(name):
+    """The PyRunner command that calls RUNNERS[name]."""
+    return f"__import__('yade_scripts.model.law').model.law.RUNNERS['{name}']()"
+
+
 def concrete_material(lp, label="concrete"):
     """A JCFpm material whose Ip2 gives new (unbonded) contacts the link's kn, ks and mu.
 

@@ -101,9 +101,8 @@ class Assembly:
         table1.RUNNERS.update(step=self.law.step, after=self.law.after_integration)
         # two per-step runners, before and after the integrator: a Python call costs ~10 us, the
         # law itself visits few links
-        run = "__import__('yade_scripts.model.law').model.law.RUNNERS['{}']()"
-        O.engines = O.engines[:3] + [PyRunner(command=run.format("step"), iterPeriod=1, label="table1"), self.newton,
-                                     PyRunner(command=run.format("after"), iterPeriod=1, label="table1_after")]
+        O.engines = O.engines[:3] + [PyRunner(command=table1.runner_command("step"), iterPeriod=1, label="table1"), self.newton,
+                                     PyRunner(command=table1.runner_command("after"), iterPeriod=1, label="table1_after")]
 
     def positions(self):
         return np.array([[O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]] for i in self.ids])
