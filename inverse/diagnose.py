@@ -29,7 +29,8 @@ from inverse.runs import pooled as pool
 from inverse.runs.blind import validate
 from inverse.runs.determination import set_file_name
 from inverse.runs.diagnosis_config import PAPER_SCHEMA, compared_features, full_size_specimen, load_config
-from inverse.runs.library import Library, diagnose_record, full_size_check, runs_root, study_peak
+from inverse.runs.library import (Library, diagnose_record, full_size_check, runs_root, study_peak,
+                                  with_full_size)
 from materials.errors import ConfigError
 from postprocess.experiments import load_record, withheld_of
 from postprocess.results_io import results_root, write_result
@@ -45,13 +46,22 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
                                        ({"records": records}, "RECORDS of the command line") if records else None)
     out = results_root() / "diagnosis"
     full_spec = full_size_specimen(cfg, cfg_path) if cfg.full_size else None
+    for j, given in enumerate(cfg.records):   # a record must have a regime some specimen compares, before any run
+        measured = load_record(given)["values"]
+        if not any(f in compared_features(cfg) for f in measured) and not (cfg.full_size and cfg.full_size["effects"]):
+            raise ConfigError(cfg_path, f"records[{j}]", "a record with a regime the config compares "
+                              f"({compared_features(cfg)}), or full_size.effects to compare the others at full size",
+                              sorted(measured))
     results = []
     for given in cfg.records:
         rec = load_record(given)
         name = rec["name"]
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
         det_file = determined_set(name, spec["radius"])
-        if det_file.exists():   # the determined model: its parameters absorb what they can; the rest is model form
+        if not any(f in compared_features(cfg) for f in rec["values"]):
+            r = {"record": name, "features": [], "verdict": "no gap", "gaps": [], "not_compared": list(rec["values"]),
+                 "absorbed": None, "material_set": rec["material_set"]}   # all at full size (below)
+        elif det_file.exists():   # the determined model: its parameters absorb what they can; the rest is model form
             lib = Library(cfg, spec_r, loading, str(det_file), runs_root()).build()
             r = diagnose_record(lib, rec)
             r["absorbed"] = absorbed_by_parameters(cfg, spec_r, loading, rec, lib, r)
@@ -59,19 +69,21 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
             lib = Library(cfg, spec_r, loading, rec["material_set"], runs_root()).build()
             r = diagnose_record(lib, rec)
             r["absorbed"] = None
-        r["material_set"] = lib.mat["name"]
-        # the study's full-size case runs the record's own set: a like-for-like check of the reduced
-        # specimen only when that is the baseline here (a determined set's peak differs by its parameters)
-        r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"]) if r["material_set"] == rec["material_set"] else None
+        if r["features"]:
+            r["material_set"] = lib.mat["name"]
+            # the study's full-size case runs the record's own set: a like-for-like check of the reduced
+            # specimen only when that is the baseline here (a determined set's peak differs by its parameters)
+            r["study_peak_tau"] = study_peak(rec["material_set"], rec["sigma_n"]) if r["material_set"] == rec["material_set"] else None
         if full_spec:   # what this specimen cannot compare, at full size
             full_det = determined_set(name, full_spec["radius"])
             full = full_size_check(cfg, {**full_spec, "lateral_stress": rec["sigma_n"]}, loading, rec,
-                                   str(full_det) if full_det.exists() else rec["material_set"], runs_root())
-            r["full_size"] = full
-            if full:
-                r["not_compared"] = [f for f in r["not_compared"] if f not in full["features"]]
-                if full["gaps"] and r["verdict"] == "no gap":   # a gap the library cannot be asked about
-                    r["verdict"], r["gaps"] = "unexplained", full["gaps"]
+                                   str(full_det) if full_det.exists() else rec["material_set"], runs_root(),
+                                   diagnose=not r["features"])
+            if full and full["diagnosis"] and not r["features"]:   # nothing compared here: the full-size verdict is the record's
+                r = {**full["diagnosis"], "absorbed": None, "material_set": full["material_set"], "study_peak_tau": None,
+                     "verdict_at_full_size": True, "full_size": full}
+            else:
+                r = with_full_size(r, full)
         results.append(r)
     version = method_version.method_version()
     for r in results:   # every verdict names the method that made it

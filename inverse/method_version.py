@@ -13,6 +13,7 @@ METHOD_FILES = (
     "inverse/numbers/gaps.py", "inverse/numbers/signatures.py", "inverse/numbers/attribution.py",
     "inverse/numbers/verdicts.py", "inverse/numbers/emulation.py", "inverse/numbers/confounding.py",
     "inverse/numbers/determination.py", "inverse/numbers/blind_scores.py", "inverse/numbers/confounded_scores.py",
+    "inverse/numbers/joined.py",
     "inverse/runs/effects.py", "inverse/runs/library.py", "inverse/runs/blind.py", "inverse/runs/pipeline.py",
     "inverse/runs/truths.py", "inverse/runs/confounded.py", "inverse/runs/determination_config.py",
     "inverse/runs/simulated_tests.py", "inverse/runs/determination.py", "inverse/runs/prediction.py",

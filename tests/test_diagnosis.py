@@ -481,7 +481,8 @@ def test_combined_z_is_stouffers_over_the_features_all_records_have():
 def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, full_size_runs, verdict):
     """The paper record's crack sequence (bending first, noise 0.3) is not a feature of the reduced
     diagnosis; at full size 4 runs that all bend first leave no gap, 4 that never do leave one
-    (|z| 3.3 over the Sidak limit for one regime), named and unexplained: no library runs there."""
+    (|z| 3.3 over the Sidak limit for one regime), named; the set-up effects, simulated there for
+    it, leave the crack sequence as it is (here), so it stays unexplained."""
     cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis.json", dcf.PAPER_SCHEMA)
     assert "bending_first" not in cfg.features
     ran = []
@@ -491,8 +492,95 @@ def test_full_size_check_compares_what_the_reduced_specimen_cannot(monkeypatch, 
     out = dl.full_size_check(cfg, full_spec, loading, load_record("paper-wc0.6"), "wc0.6-test", ROOT / "nowhere")
     assert out["features"] == ["bending_first"] and out["verdict"] == verdict
     assert out["gaps"] == ([] if verdict == "no gap" else ["bending_first"])
-    assert [c["specimen"]["radius"] for c in ran] == [2.5] * 4
-    assert [c["specimen"]["seed"] for c in ran] == cfg.full_size["seeds"]
+    assert [c["specimen"]["radius"] for c in ran[:4]] == [2.5] * 4
+    assert [c["specimen"]["seed"] for c in ran[:4]] == cfg.full_size["seeds"]
+    assert {c["effect"]["name"] for c in ran if c.get("effect")} == (set() if verdict == "no gap" else set(cfg.full_size["effects"]))
+
+
+def test_the_preliminary_records_are_diagnosed_at_full_size_against_the_set_up_effects(monkeypatch):
+    """A hand-made model of the set-ups at full size: cracks under the plates without the
+    post-tension (prestress below 1.5 N/mm2), and the failure in the parts only without the bars'
+    stiffness too (below half). The record of cracks under the plates is explained by the missing
+    post-tension alone and by both missing; the record of a failure in the parts only by both,
+    and so attributed to them, which is the set-up it withheld."""
+    cfg, (spec, loading) = dcf.load_config(ROOT / "configs/diagnosis.json", dcf.PAPER_SCHEMA)
+    assert "plate_cracking" not in cfg.features and "prestress+reinforcement" in cfg.full_size["effects"]
+    ran = []
+
+    def regimes(runs, case):
+        sp = case["specimen"]
+        no_prestress, weak_bars = sp["prestress"] < 1.5, sp["steel_stiffness_factor"] < 0.5
+        return {"plate_cracking": float(no_prestress), "failure_outside": float(no_prestress and weak_bars)}
+    monkeypatch.setattr(dl, "run_all", lambda cfg, cases, runs, label: ran.extend(cases))
+    monkeypatch.setattr(dl, "features_of", regimes)
+    full_spec = dcf.full_size_specimen(cfg, "diagnosis.json")
+    lib = effects.library()["effects"]
+    out = {}
+    for name in ("paper-prelim-no-prestress", "paper-prelim-no-reinforcement"):
+        out[name] = dl.full_size_check(cfg, full_spec, loading, load_record(name), "wc0.6-test", ROOT / "nowhere", diagnose=True)
+        out[name]["diagnosis"]["withheld"] = dsc.withheld_score(
+            out[name]["diagnosis"], dsc.withheld_effects(__import__("postprocess.experiments").experiments.withheld_of(name), lib))
+    plate, fail = out["paper-prelim-no-prestress"], out["paper-prelim-no-reinforcement"]
+    assert plate["gaps"] == ["plate_cracking"] and fail["gaps"] == ["failure_outside"]
+    assert fail["verdict"] == "attributed" and fail["diagnosis"]["effect"] == "prestress+reinforcement"
+    assert fail["diagnosis"]["withheld"] == "right"
+    d = plate["diagnosis"]
+    assert d["verdict"] == "attributed" and {d["effect"], *(d.get("alike") or [])} == {"prestress", "prestress+reinforcement"}
+    assert d["withheld"] == ("right" if d["effect"] == "prestress" else "among alike")
+    assert {c["specimen"]["radius"] for c in ran} == {2.5}
+    # the set-up effects only, at the config's magnitudes over its seeds, and the reruns on held-out seeds
+    assert {c["effect"]["name"] for c in ran if c.get("effect")} <= set(cfg.full_size["effects"])
+    assert {c["specimen"]["seed"] for c in ran} == set(cfg.full_size["seeds"] + cfg.full_size["heldout_seeds"])
+
+
+def test_a_joined_effect_applies_each_of_its_effects_at_one_magnitude():
+    from yade_scripts.cases import DEFAULT_BASE, read_base
+    sp, loading = read_base(DEFAULT_BASE, "test")
+    case = {"case_id": "c", "specimen": sp, "loading": loading, "material": {}}
+    both = effects.apply(case, "prestress+reinforcement", 1.0)["specimen"]
+    assert both["prestress"] == 0.0 and both["steel_stiffness_factor"] == pytest.approx(0.01)
+    half = effects.apply(case, "prestress+reinforcement", 0.5)["specimen"]
+    assert half["prestress"] == pytest.approx(0.5 * sp["prestress"]) and half["steel_stiffness_factor"] == pytest.approx(0.1)
+    assert effects.check_joined("prestress+reinforcement", "x", "f") == "prestress+reinforcement"
+    for bad in ("prestress+prestress", "prestress+bond", "prestress+eccentricity"):   # repeated, unknown, lattice-realized
+        with pytest.raises(ConfigError) as e:
+            effects.check_joined(bad, "x", "full_size.effects[0]")
+        assert e.value.field == "full_size.effects[0]"
+
+
+def test_a_joined_verdict_is_right_only_when_the_set_up_lacked_each_of_its_effects():
+    both = {"verdict": "attributed", "effect": "prestress+reinforcement"}
+    assert dsc.withheld_score(both, ["prestress", "reinforcement"]) == "right"
+    assert dsc.withheld_score(both, ["prestress"]) == "wrong"
+    assert dsc.withheld_score({**both, "alike": ["prestress"]}, ["prestress"]) == "among alike"
+    assert dsc.withheld_score({"verdict": "attributed", "effect": "prestress"}, ["prestress", "reinforcement"]) == "right"
+
+
+@pytest.mark.parametrize("full_size, field", [
+    ({"effects": ["prestress", "bond"]}, "full_size.effects[1]"),
+    ({"effects": ["prestress"], "heldout_seeds": []}, "full_size.heldout_seeds"),
+    ({"effects": ["prestress"], "heldout_seeds": [11]}, "full_size.heldout_seeds"),
+    ({"baseline_seeds": [12]}, "full_size.baseline_seeds")])
+def test_full_size_effects_need_library_names_and_seeds_of_their_own(tmp_path, full_size, field):
+    d = json.loads((ROOT / "configs/diagnosis.json").read_text())
+    d["full_size"] = {**d["full_size"], **full_size}
+    p = tmp_path / "diag.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ConfigError) as e:
+        dcf.load_config(p, dcf.PAPER_SCHEMA)
+    assert e.value.field == field
+
+
+def test_a_record_no_specimen_compares_is_refused_before_any_run(tmp_path, monkeypatch):
+    from inverse import diagnose
+    d = json.loads((ROOT / "configs/diagnosis.json").read_text())
+    d["full_size"]["effects"] = []
+    p = tmp_path / "diag.json"
+    p.write_text(json.dumps(d))
+    monkeypatch.setattr(dl, "run_all", lambda *a: pytest.fail("a run started"))
+    with pytest.raises(ConfigError) as e:
+        diagnose.paper(p, ["paper-prelim-no-prestress"])
+    assert e.value.field == "records[0]" and "full_size.effects" in str(e.value)
 
 
 def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_cannot():

@@ -9,6 +9,8 @@ from collections import Counter
 import numpy as np
 from scipy import stats
 
+from inverse.numbers.joined import components
+
 
 def binomial_interval(k, n, level=0.95):
     """Clopper-Pearson interval of a rate k of n ([0, 1] for n = 0): exact, never narrower than the data allow."""
@@ -121,12 +123,12 @@ def withheld_effects(set_up, library):
 
 def withheld_score(verdict, truth):
     """A real record's verdict against the set-up it withheld (truth: its library effects):
-    'right' (the attributed effect is one of them), 'among alike' (it is not, but one of them is named
-    beside it), 'wrong', 'unexplained' or 'missed' (no gap)."""
+    'right' (the attributed effect is one of them, or joined ones all of them), 'among alike' (it is
+    not, but one that is is named beside it), 'wrong', 'unexplained' or 'missed' (no gap)."""
     if verdict["verdict"] == "no gap":
         return "missed"
     if verdict["verdict"] != "attributed":
         return "unexplained"
-    if verdict["effect"] in truth:
+    if set(components(verdict["effect"])) <= set(truth):
         return "right"
-    return "among alike" if set(verdict.get("alike") or []) & set(truth) else "wrong"
+    return "among alike" if any(set(components(a)) <= set(truth) for a in verdict.get("alike") or []) else "wrong"

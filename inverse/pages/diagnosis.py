@@ -68,10 +68,12 @@ def write_paper_report(out, summary):
         if r.get("gaps"):
             verdict += f"; regimes with a gap: <b>{', '.join(r['gaps'])}</b>"
         full = r.get("full_size")
-        if full and full["gaps"] and r["verdict"] == "unexplained":
-            verdict += (f" at full size ({full['radius_mm']:g} mm disks), where the effect library is not run: a gap "
-                        "named, no effect asked")
-        elif r.get("rerun_confirms") is False:
+        if r.get("verdict_at_full_size"):
+            verdict += (f" at full size ({full['radius_mm']:g} mm disks), where only the set-up effects are simulated "
+                        f"({', '.join(full['effects']) or 'none'}): "
+                        + ("a gap no set-up effect explains, no other effect asked" if r["verdict"] == "unexplained"
+                           else "the verdict is among them"))
+        if r.get("rerun_confirms") is False:
             worst = max(r["after"], key=lambda a: abs(a["z"]) + a["se_z"])
             verdict += (f" by its own rerun: {r['attributed_before_rerun']}, fitted on the signatures, rerun on held-out seeds "
                         f"leaves {worst['feature']} at z = {worst['z']:+.2f} (rerun's own error {worst['se_z']:.2f}) against "

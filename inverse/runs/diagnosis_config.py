@@ -1,6 +1,7 @@
 """The diagnosis' configs (configs/diagnosis.json, configs/diagnosis-validation.json): their
 schemas, read and checked once into a DiagnosisConfig before any run, and the regimes and
 specimens they name."""
+from inverse.runs import effects
 from materials import params
 from materials.errors import ConfigError
 from materials.schema import check_fields, integer, list_of, nullable, number, obj, optional, safe_name, text, typed
@@ -31,8 +32,13 @@ COMMON_SCHEMA = {   # both diagnosis configs
 }
 PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(text(), 1, 20, distinct=True),   # names or .json paths
                 # a record's regimes that the reduced specimen does not reproduce, compared on this one
-                "full_size": optional(nullable(obj({"specimen_overrides": OVERRIDES,
-                                                    "seeds": list_of(SEED, 2, 50, distinct=True)})), None)}
+                "full_size": optional(nullable(obj({
+                    "specimen_overrides": OVERRIDES, "seeds": list_of(SEED, 2, 50, distinct=True),
+                    "baseline_seeds": optional(list_of(SEED, 0, 50, distinct=True), []),
+                    # the effects simulated there for a record with a gap there (library names, or joined: a+b)
+                    "effects": optional(list_of(text(), 0, 10, distinct=True), []),
+                    "magnitudes": optional(list_of(number(0.0, 1.0, lo_open=True), 1, 10, distinct=True), [1.0]),
+                    "heldout_seeds": optional(list_of(SEED, 0, 50, distinct=True), [])})), None)}
 VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
                      "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
                      "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
@@ -76,6 +82,7 @@ def load_config(path, fields, overrides=None):
         seen += named
     if cfg.full_size:
         full_size_specimen(cfg, src)   # named before any run
+        check_full_size_effects(cfg.full_size, src)
     return cfg, base
 
 
@@ -100,3 +107,16 @@ def compared_features(cfg):
 def full_size_specimen(cfg, src):
     """The specimen of the full-size check: the config's specimen with full_size's overrides."""
     return read_base({**cfg.as_dict(), "specimen_overrides": cfg.full_size["specimen_overrides"]}, f"{src} (full_size)")[0]
+
+
+def check_full_size_effects(fs, src):
+    """full_size's effects are the library's (or joined ones), and their runs have seeds of their own
+    for the baseline and for the rerun of an attributed one."""
+    for j, name in enumerate(fs["effects"]):
+        effects.check_joined(name, src, f"full_size.effects[{j}]")
+    if set(fs["baseline_seeds"]) & set(fs["seeds"]):
+        raise ConfigError(src, "full_size.baseline_seeds", "further seeds for the baseline only, none of 'seeds'",
+                          fs["baseline_seeds"])
+    if fs["effects"] and (not fs["heldout_seeds"] or set(fs["heldout_seeds"]) & set(fs["seeds"] + fs["baseline_seeds"])):
+        raise ConfigError(src, "full_size.heldout_seeds", "seeds for the rerun of an attributed effect that neither "
+                          "'seeds' nor 'baseline_seeds' use (needed with 'effects')", fs["heldout_seeds"])

@@ -13,6 +13,7 @@ import json
 
 import numpy as np
 
+from inverse.numbers.joined import JOINED, components
 from materials import numerics, params, schema
 from materials.errors import ConfigError, require_number
 from materials.schema import map_of, number, obj, optional, safe_name, text
@@ -115,8 +116,27 @@ def target_value(e, baseline, u):
     return baseline + u * (end - baseline)
 
 
+def check_joined(name, src, field, lib=None):
+    """A name of the library's effects, or of two or more of them joined by '+', none realized on
+    the lattice (their staircases would not combine into one)."""
+    lib = lib or library()
+    parts = components(name)
+    known = names(lib, "effects")
+    bad = [p for p in parts if p not in known or lib["effects"][p].get("realized_as")] if len(parts) > 1 else \
+        [p for p in parts if p not in known]
+    if bad or len(set(parts)) < len(parts):
+        raise ConfigError(src, field, f"a library effect ({known}) or distinct ones joined by '{JOINED}', none with "
+                          "'realized_as'", name)
+    return name
+
+
 def apply(case, name, u, lib=None):
-    """A copy of case with effect `name` at magnitude u (0 = baseline)."""
+    """A copy of case with effect `name` at magnitude u (0 = baseline); a joined name applies each
+    of its components at u."""
+    if JOINED in name:
+        for part in components(name):
+            case = apply(case, part, u, lib)
+        return case
     require_number("effect magnitude", name, u, 0.0, 1.0)
     e = effect_spec(name, lib)
     c = copy.deepcopy(case)
@@ -177,6 +197,8 @@ def realized_magnitude(name, spec, lib=None):
     where the edge passes a disk centre, so on 5 mm disks u 0.875 and 1 give one geometry and u 0.77
     that of u 0.75. The measure ('realized_as') is read from the geometry, over its change from u 0
     to 1, at every step: a staircase in u."""
+    if JOINED in name:   # its components are read as given (check_joined)
+        return AS_GIVEN
     e = effect_spec(name, lib)
     if not e.get("realized_as"):
         return AS_GIVEN

@@ -31,10 +31,10 @@ class Library:
     """Baseline and sensitivity runs of one material set, and the signatures they give."""
     specimens = ()   # (specimen, its regimes, its tension block or None) per specimen, set up in __init__
 
-    def __init__(self, cfg, spec, loading, material_set, runs_dir):
+    def __init__(self, cfg, spec, loading, material_set, runs_dir, effect_names=None):
         self.cfg, self.runs = cfg, runs_dir
         self.lib = effects.library()
-        self.names = effects.names(self.lib, "effects")
+        self.names = effects.names(self.lib, "effects") if effect_names is None else list(effect_names)
         self.mat = params.material_set(material_set).to_dict()
         self.loading = loading
         # (specimen, its regimes, its tension block or None): the main one as the caller set it up, then
@@ -218,11 +218,17 @@ def run_all(cfg, cases, runs, label):
         raise SystemExit(f"{len(failed)} run(s) failed, see their log.txt under {runs}: {failed}")
 
 
+def compared_regimes(lib, rec):
+    """The record's regimes that this library compares and has: its specimen's, then a labelled
+    specimen's."""
+    return lib.known([f for f in FEATURES if f in rec["values"]] +
+                     [f for f in lib.features if f not in FEATURES and f in rec["values"]])
+
+
 def diagnose_record(lib, rec, rerun=True):
     """Gap table, verdict (limits calibrated on the library's own runs with this record's noise),
     and the gap once the chosen effect is added (rerun over the seeds, unless rerun is False)."""
-    feats = lib.known([f for f in FEATURES if f in rec["values"]] +   # then a labelled specimen's regimes
-                      [f for f in lib.features if f not in FEATURES and f in rec["values"]])
+    feats = compared_regimes(lib, rec)
     mean, sd, sigs = lib.model(feats)
     x = np.array([rec["values"][f] for f in feats])
     noise = [rec["noise"].get(f, 0.0) for f in feats]
@@ -252,27 +258,56 @@ def diagnose_record(lib, rec, rerun=True):
     return out
 
 
-def full_size_check(cfg, spec, loading, rec, material_set, runs):
-    """The record's regimes that the reduced specimen does not reproduce (the resolution study), on
-    the full-size specimen `spec` with `material_set` over cfg.full_size['seeds']: a gap table
-    with the family-wise normal limit for that many regimes. The effect library is not run at full
-    size, so a gap there is named and left unexplained, never attributed. None when nothing is left."""
+def full_size_check(cfg, spec, loading, rec, material_set, runs, diagnose=False):
+    """The record's regimes that the reduced specimen does not compare, on the full-size specimen
+    `spec` with `material_set`: a gap table over the full_size seeds (and baseline_seeds) with the
+    family-wise normal limit for that many regimes. Where it shows a gap and full_size names
+    `effects` (the set-up effects, which the regimes of where a specimen cracks and fails tell
+    apart), those are simulated at full size and the record diagnosed against them; any other
+    gap there is named and left unexplained, never attributed. diagnose: simulate the effects even
+    without a gap here (a record with nothing else compared needs a verdict from them). None when
+    nothing is left."""
     feats = [f for f in FEATURES if f in rec["values"] and f not in compared_features(cfg)]
     if not feats:
         return None
-    mat = params.material_set(material_set).to_dict()
-    cases = [make_case(cfg.name, "full-size", mat, {**spec, "seed": int(seed), "lateral_stress": rec["sigma_n"]}, loading)
-             for seed in cfg.full_size["seeds"]]
-    run_all(cfg, cases, runs, f"{rec['name']}: full size")
-    mean, sd = gp.mean_sd([features_of(runs, c) for c in cases], feats)
+    fs = cfg.full_size
+    full_cfg = cfg.replace(features=feats, further_specimens=[], seeds=fs["seeds"], baseline_seeds=fs["baseline_seeds"],
+                           heldout_seeds=fs["heldout_seeds"], sensitivity={"magnitudes": fs["magnitudes"]})
+    base = Library(full_cfg, spec, loading, material_set, runs, effect_names=()).build()
+    mean, sd, _ = base.model(feats)
     z_limit = vd.sidak_z(len(feats))
-    table = gp.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(cases))
+    table = gp.gap_table(rec["values"], rec["noise"], mean, sd, feats, specimens_of(rec, feats), len(base.base_seeds))
     for g in table:
         g["verdict"] = "gap" if abs(g["z"]) > z_limit else "no gap"
     gaps = [g["feature"] for g in table if g["verdict"] == "gap"]
-    return {"radius_mm": spec["radius"], "seeds": cfg.full_size["seeds"], "material_set": mat["name"],
-            "features": feats, "gap_table": table, "z_limit": z_limit, "gaps": gaps,
-            "verdict": "unexplained" if gaps else "no gap"}
+    out = {"radius_mm": spec["radius"], "seeds": base.base_seeds, "material_set": base.mat["name"],
+           "features": feats, "gap_table": table, "z_limit": z_limit, "gaps": gaps,
+           "verdict": "unexplained" if gaps else "no gap", "effects": list(fs["effects"]), "diagnosis": None}
+    if fs["effects"] and (gaps or diagnose):
+        lib = Library(full_cfg, spec, loading, material_set, runs, effect_names=fs["effects"]).build()
+        d = diagnose_record(lib, rec)
+        out["diagnosis"] = d
+        out["verdict"], out["gaps"] = d["verdict"], d["gaps"]
+    return out
+
+
+VERDICT_FIELDS = ("verdict", "gaps", "effect", "magnitude", "magnitude_interval", "confidence", "alike", "shrink",
+                  "shrink_squared", "shrink_raw", "candidates")
+
+
+def with_full_size(r, full):
+    """A reduced specimen's verdict r with what full size found: a gap there turns its "no gap" into
+    the full-size verdict (the set-up effects' attribution where they were simulated, else
+    unexplained)."""
+    r["full_size"] = full
+    if not full:
+        return r
+    r["not_compared"] = [f for f in r["not_compared"] if f not in full["features"]]
+    if full["gaps"] and r["verdict"] == "no gap":   # a gap only the full-size specimen shows
+        d = full["diagnosis"] or {"verdict": full["verdict"], "gaps": full["gaps"]}
+        r.update({k: d[k] for k in VERDICT_FIELDS if k in d})
+        r["verdict_at_full_size"] = True
+    return r
 
 
 def study_peak(material_set, sigma_n, study="default"):
