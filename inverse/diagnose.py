@@ -33,6 +33,7 @@ from inverse.runs.library import (Library, diagnose_record, full_size_check, run
                                   with_full_size)
 from materials.errors import ConfigError
 from postprocess.experiments import load_record, withheld_of
+from postprocess.features import FEATURES
 from postprocess.results_io import results_root, write_result
 from yade_scripts.cases import ROOT, full_size_radius
 from yade_scripts.study import FolderBusy, WorkersNotReady
@@ -48,7 +49,8 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
     full_spec = full_size_specimen(cfg, cfg_path) if cfg.full_size else None
     for j, given in enumerate(cfg.records):   # a record must have a regime some specimen compares, before any run
         measured = load_record(given)["values"]
-        if not any(f in compared_features(cfg) for f in measured) and not (cfg.full_size and cfg.full_size["effects"]):
+        at_full_size = cfg.full_size and cfg.full_size["effects"] and any(f in FEATURES for f in measured)
+        if not any(f in compared_features(cfg) for f in measured) and not at_full_size:
             raise ConfigError(cfg_path, f"records[{j}]", "a record with a regime the config compares "
                               f"({compared_features(cfg)}), or full_size.effects to compare the others at full size",
                               sorted(measured))

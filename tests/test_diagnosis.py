@@ -581,6 +581,12 @@ def test_a_record_no_specimen_compares_is_refused_before_any_run(tmp_path, monke
     with pytest.raises(ConfigError) as e:
         diagnose.paper(p, ["paper-prelim-no-prestress"])
     assert e.value.field == "records[0]" and "full_size.effects" in str(e.value)
+    rec = json.loads((ROOT / "materials/experiments/paper-prelim-no-prestress.json").read_text())
+    rec["measured"] = {"fc": {"ref": "concrete/0.6/fc"}}   # a value kept for the record, not a regime
+    (tmp_path / "only-fc.json").write_text(json.dumps(rec))
+    with pytest.raises(ConfigError) as e:
+        diagnose.paper(ROOT / "configs/diagnosis.json", [str(tmp_path / "only-fc.json")])
+    assert e.value.field == "records[0]" and "full_size.effects" in str(e.value)
 
 
 def test_a_record_of_n_specimens_scatters_by_sd_over_root_n_and_shows_what_one_cannot():

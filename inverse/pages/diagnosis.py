@@ -68,7 +68,7 @@ def write_paper_report(out, summary):
         if r.get("gaps"):
             verdict += f"; regimes with a gap: <b>{', '.join(r['gaps'])}</b>"
         full = r.get("full_size")
-        if r.get("verdict_at_full_size"):
+        if r.get("verdict_at_full_size") and r["verdict"] != "no gap":
             verdict += (f" at full size ({full['radius_mm']:g} mm disks), where only the set-up effects are simulated "
                         f"({', '.join(full['effects']) or 'none'}): "
                         + ("a gap no set-up effect explains, no other effect asked" if r["verdict"] == "unexplained"
