@@ -47,20 +47,20 @@ def paper(cfg_path="configs/diagnosis.json", records=None):
                                        ({"records": records}, "RECORDS of the command line") if records else None)
     out = results_root() / "diagnosis"
     full_spec = full_size_specimen(cfg, cfg_path) if cfg.full_size else None
-    for j, given in enumerate(cfg.records):   # a record must have a regime some specimen compares, before any run
-        measured = load_record(given)["values"]
-        at_full_size = cfg.full_size and cfg.full_size["effects"] and any(f in FEATURES for f in measured)
-        if not any(f in compared_features(cfg) for f in measured) and not at_full_size:
+    recs = [load_record(given) for given in cfg.records]
+    reduced = [any(f in compared_features(cfg) for f in rec["values"]) for rec in recs]   # compared on this specimen
+    for j, (rec, here) in enumerate(zip(recs, reduced)):   # a regime some specimen compares, before any run
+        at_full_size = cfg.full_size and cfg.full_size["effects"] and any(f in FEATURES for f in rec["values"])
+        if not here and not at_full_size:
             raise ConfigError(cfg_path, f"records[{j}]", "a record with a regime the config compares "
                               f"({compared_features(cfg)}), or full_size.effects to compare the others at full size",
-                              sorted(measured))
+                              sorted(rec["values"]))
     results = []
-    for given in cfg.records:
-        rec = load_record(given)
+    for rec, here in zip(recs, reduced):
         name = rec["name"]
         spec_r = {**spec, "lateral_stress": rec["sigma_n"]}
         det_file = determined_set(name, spec["radius"])
-        if not any(f in compared_features(cfg) for f in rec["values"]):
+        if not here:
             r = {"record": name, "features": [], "verdict": "no gap", "gaps": [], "not_compared": list(rec["values"]),
                  "absorbed": None, "material_set": rec["material_set"]}   # all at full size (below)
         elif det_file.exists():   # the determined model: its parameters absorb what they can; the rest is model form

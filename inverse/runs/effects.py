@@ -122,8 +122,7 @@ def check_joined(name, src, field, lib=None):
     lib = lib or library()
     parts = components(name)
     known = names(lib, "effects")
-    bad = [p for p in parts if p not in known or lib["effects"][p].get("realized_as")] if len(parts) > 1 else \
-        [p for p in parts if p not in known]
+    bad = [p for p in parts if p not in known or (len(parts) > 1 and lib["effects"][p].get("realized_as"))]
     if bad or len(set(parts)) < len(parts):
         raise ConfigError(src, field, f"a library effect ({known}) or distinct ones joined by '{JOINED}', none with "
                           "'realized_as'", name)
