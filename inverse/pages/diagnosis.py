@@ -19,6 +19,24 @@ def explains_text(best, lim):
     return f"{best['nll']:.1f} (an effect explains up to {lim['nll_explains']:.1f})"
 
 
+def wholly_full_size(r):
+    """Whether every regime of the record was compared at full size (none on the reduced specimen)."""
+    full = r.get("full_size")
+    return bool(r.get("verdict_at_full_size") and full and set(r["features"]) <= set(full["features"]))
+
+
+def compared_on(r, specimen):
+    """Which specimen each of the record's regimes was compared on."""
+    full = r.get("full_size")
+    if wholly_full_size(r):
+        where = [f"on the full-size specimen ({full['radius_mm']:g} mm disks, seeds {', '.join(map(str, full['seeds']))}): {', '.join(r['features'])}"]
+    else:
+        where = [f"on the reduced specimen ({specimen['radius_mm']:g} mm disks): {', '.join(r['features']) or 'none'}"]
+        if full:
+            where.append(f"on the full-size specimen ({full['radius_mm']:g} mm disks): {', '.join(full['features'])}")
+    return "Compared " + "; ".join(where) + "."
+
+
 def fig_gaps(r, path):
     feats = r["features"]
     z = [g["z"] for g in r["gap_table"]]
@@ -49,10 +67,11 @@ def write_paper_report(out, summary):
              "passes the family-wise limit z_feature calibrated on the library's own runs, or when the joint misfit "
              "does; an effect is attributed only if it brings every regime back inside its limit, otherwise the "
              "answer is unexplained. Only the regimes the resolution study finds at full size on this specimen are "
-             f"compared: {', '.join(summary.get('features', []))}.</p>"]
+             f"compared on it: {', '.join(summary.get('features', []))}. A record's other regimes are compared on the "
+             "full-size specimen, against the set-up effects simulated there; each record says where it was compared.</p>"]
     for r in summary["records"]:
         fig_gaps(r, figs / f"gaps_{r['record']}.png")
-        parts.append(f"<h2>{html.escape(r['record'])}</h2>")
+        parts.append(f"<h2>{html.escape(r['record'])}</h2><p>{compared_on(r, summary['specimen'])}</p>")
         verdict = r["verdict"]
         if verdict == "attributed":
             mi = r.get("magnitude_interval")   # absent from a record diagnosed before it was computed
@@ -116,7 +135,7 @@ def write_paper_report(out, summary):
                          f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{g['verdict']}</td>"
                          f"<td>{with_effect}</td></tr>")
         parts.append("</table>")
-        if full:
+        if full and not wholly_full_size(r):   # a wholly full-size record's table above is the full-size one
             parts.append(f"<p>Regimes this specimen does not reproduce, compared on the full-size specimen "
                          f"({full['radius_mm']:g} mm disks, seeds {full['seeds']}, set {html.escape(full['material_set'])}; "
                          f"limit |z| &le; {full['z_limit']:.2f}, family-wise for {len(full['features'])}):</p>"
