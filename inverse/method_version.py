@@ -21,7 +21,8 @@ METHOD_FILES = (
     "inverse/runs/shipped_runs.py",
     "inverse/diagnose.py", "inverse/determine.py",
     "postprocess/features.py", "postprocess/experiments.py", "yade_scripts/cases.py",
-    "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/confounded-validation.json",
+    "configs/diagnosis.json", "configs/diagnosis-validation.json", "configs/diagnosis-validation-setup.json",
+    "configs/confounded-validation.json",
     "configs/determine.json", "materials/effects.json",
     # the simulated specimen, its loading and the assumed steel: every run a verdict reads is made with them
     "configs/specimen.json", "configs/loading.json", "materials/assumed.json",

@@ -455,14 +455,14 @@ def test_blind_crack_sequence_is_misread_at_its_stated_noise(tmp_path):
     assert flips / 400 == pytest.approx(CRACK_SEQUENCE_NOISE ** 2, abs=0.04)   # rms error = the stated 0.3
 
 
-@pytest.mark.parametrize("cfg_name", ["diagnosis.json", "diagnosis-validation.json"])
+@pytest.mark.parametrize("cfg_name", ["diagnosis.json", "diagnosis-validation.json", "diagnosis-validation-setup.json"])
 def test_every_effect_over_its_range_is_a_valid_case(cfg_name):
     """What make diagnose / validate-diagnosis will run passes the specimen and loading checks
     (a range beyond a field's limits once failed 8 runs after the library had started)."""
     from yade_scripts.cases import check_case
     fields = dcf.PAPER_SCHEMA if cfg_name == "diagnosis.json" else dcf.VALIDATION_SCHEMA
     cfg, (spec, loading) = dcf.load_config(ROOT / "configs" / cfg_name, fields)
-    lib = dl.Library(cfg, spec, loading, "wc0.6-test", None)
+    lib = dl.Library(cfg, spec, loading, "wc0.6-test", None, effect_names=cfg.effects)
     for name in lib.names + effects.names(lib.lib, "out_of_library"):
         for u in (0.0, 0.01, 0.5, 1.0):
             for c in lib.with_effect(name, u, 11, "check"):   # a case per specimen of the run

@@ -191,6 +191,8 @@ VALID = json.loads((ROOT / "configs/diagnosis-validation.json").read_text())
     (VALID, {"fractions": {"out_of_library": 0.7, "null": 0.6}}, "fractions"),
     (VALID, {"fractions": {"out_of_library": 0.1}}, "fractions.null"),
     (VALID, {"material_set": "wc0.5-eq"}, "material_set"),
+    (VALID, {"effects": ["prestress", "prestres"]}, "effects[1]"), (VALID, {"effects": []}, "effects"),
+    (VALID, {"effects": ["prestress+prestress"]}, "effects[0]"),
     (DIAG, {"features": ["peak_tau", "peak_strength"]}, "features[1]"), (DIAG, {"features": []}, "features"),
     (DIAG, {"heldout_seeds": [11, 99]}, "heldout_seeds"), (DIAG, {"heldout_seeds": []}, "heldout_seeds"),
     (VALID, {"heldout_seeds": [15]}, "heldout_seeds"),

@@ -44,6 +44,7 @@ LOADERS = {
     "configs/confounded-validation.json": _plain(conf.load_config),
     "configs/diagnosis.json": _plain(lambda p: dcf.load_config(p, dcf.PAPER_SCHEMA)),
     "configs/diagnosis-validation.json": _plain(lambda p: dcf.load_config(p, dcf.VALIDATION_SCHEMA)),
+    "configs/diagnosis-validation-setup.json": _plain(lambda p: dcf.load_config(p, dcf.VALIDATION_SCHEMA)),
     "configs/resolution.json": _plain(resolution.load_config), "configs/resolution-sn2.json": _plain(resolution.load_config),
     "configs/resolution-tension.json": _plain(resolution.load_config),
     "configs/signature-check.json": _plain(signature_check.load_config),

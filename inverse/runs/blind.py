@@ -107,13 +107,13 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
     cfg, (spec, loading) = load_config(ROOT / cfg_path, VALIDATION_SCHEMA)
     if n < 1:
         raise ConfigError("make validate-diagnosis", "N", "an integer >= 1", n)
-    top = results_root() / "diagnosis-validation"
+    top = results_root() / cfg.name   # each validation config its own folder
     out = top / str(seed)
     if (out / "scores.json").exists():
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten "
                          f"(move it aside to redo it)")
     runs = runs_root()
-    lib = Library(cfg, spec, loading, cfg.material_set, runs).build()
+    lib = Library(cfg, spec, loading, cfg.material_set, runs, effect_names=cfg.effects).build()
     out.mkdir(parents=True, exist_ok=True)
     drawn = draw_experiments(cfg, lib, seed, n)
     lib.run([c for c, _ in drawn], "synthetic experiments")

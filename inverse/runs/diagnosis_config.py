@@ -41,7 +41,9 @@ PAPER_SCHEMA = {**COMMON_SCHEMA, "records": list_of(text(), 1, 20, distinct=True
                     "heldout_seeds": optional(list_of(SEED, 0, 50, distinct=True), [])})), None)}
 VALIDATION_SCHEMA = {**COMMON_SCHEMA, "material_set": text(),
                      "fractions": obj({"out_of_library": number(0.0, 1.0), "null": number(0.0, 1.0)}),
-                     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2)}
+                     "noise_rel": list_of(number(0.0, 0.5, lo_open=True), 2, 2),
+                     # the library effects drawn and simulated (names, or joined: a+b); absent: the whole library
+                     "effects": optional(nullable(list_of(text(), 1, 10, distinct=True)), None)}
 DiagnosisConfig = typed("DiagnosisConfig", {**PAPER_SCHEMA, **VALIDATION_SCHEMA})   # either kind; the other's fields None
 
 
@@ -80,6 +82,8 @@ def load_config(path, fields, overrides=None):
             raise ConfigError(src, f"{field}.features", f"regimes no other specimen compares (already: {seen}; "
                               "a 'label' names a specimen's own)", more["features"])
         seen += named
+    for j, name in enumerate(cfg.effects or []):
+        effects.check_joined(name, src, f"effects[{j}]")
     if cfg.full_size:
         full_size_specimen(cfg, src)   # named before any run
         check_full_size_effects(cfg.full_size, src)
