@@ -298,3 +298,21 @@ def fig_quasi_static(qs, cases, out):
     a2.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     a2.set_title("Kinetic against elastic energy (each peak a dot)")
     return savefig(fig, out, "quasi_static")
+
+
+def fig_reinforced_tie(hist, plateau, events, out):
+    """The reinforced tie's stress against the plate's travel, with its bars' closed-form yield
+    plateau and the steps its bars yielded and broke (events: [(step, mode)])."""
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    d = hist["displacement"].to_numpy() / 1e-3
+    ax.plot(d, hist["stress"] / MPA, color="0.2", lw=1.2, label="simulated")
+    ax.axhline(plateau / MPA, color="tab:green", ls="--", lw=1, label="the bars' yield force / section (closed form)")
+    for mode in ("steel_yield", "steel_rupture"):
+        at = [np.interp(s, hist["step"], d) for s, m in events if m == mode]
+        if at:
+            ax.plot(at, np.interp(at, d, hist["stress"] / MPA), "o", ms=5, color=MODE_COLORS[mode],
+                    label=mode.replace("_", " "))
+    ax.set_xlabel("plate travel (mm)")
+    ax.set_ylabel("stress on the block's section (N/mm2)")
+    ax.legend(fontsize=7)
+    return savefig(fig, out, "reinforced_tie")

@@ -111,7 +111,8 @@ def to_html(md_lines, title):
 
 def build(study):
     cases = load_cases(study)
-    tension = {c.mat["name"]: c.run["ft"] / MPA for c in cases if c.case.get("test") == "tension"}
+    ties = [c for c in cases if c.series == "reinforced_tension"]
+    tension = {c.mat["name"]: c.run["ft"] / MPA for c in cases if c.case.get("test") == "tension" and c not in ties}
     cases = [c for c in cases if c.case.get("test") != "tension"]
     out = results_root() / ("report" if study == "default" else f"report-{study}")
     figs = out / "figures"
@@ -260,6 +261,9 @@ def build(study):
                         "peak_change_vs_half_rate_pct": "{:+.2f}", "initial_stiffness": "{:.0f}",
                         "stiffness_change_vs_half_rate_pct": "{:+.1f}"})
         md += [""] + rate_remarks(rc)
+    for c in ties:   # the bars carrying the load, replayed against the reference's bar law
+        from postprocess.reinforced_tie import section as tie_section
+        md += ["", "## Bars that carry the load: a reinforced tie", ""] + tie_section(c, figs)
     # make resolution [CONFIG=...]: which disk size a reduced specimen may use, regime by regime (each config's own folder)
     for res in sorted(results_root().glob("resolution*/summary.json"), key=lambda q: (q.parent.name != "resolution", q.parent.name)):
         from postprocess import resolution_summary as resolution

@@ -27,6 +27,9 @@ def test_default_study_cases(results_dir):   # no determination of the user's ow
         assert c["loading"]["stop_fraction"] == want, c["case_id"]
 
 
+TIE = {"material_set": "wc0.6-test", "width": 100.0, "height": 200.0, "bar_columns": [0.5]}
+
+
 @pytest.mark.parametrize("over, field", [
     ({"rate_check": {"material_set": "wc0.6-test", "velocity_factor": 2.0}}, "rate_check.velocity_factor"),
     ({"rate_check": {"material_set": "wc0.6-test"}}, "rate_check.velocity_factor"),
@@ -50,6 +53,12 @@ def test_default_study_cases(results_dir):   # no determination of the user's ow
     ({"setup_series": {"material_set": "wc0.5-test", "set_ups": {}}}, "setup_series.material_set"),
     ({"material_sets": ["wc0.9-test"], "setup_series": {"material_set": "wc0.6-test", "set_ups": {}}}, "setup_series.material_set"),
     ({"setup_series": {"material_set": "wc0.6-test", "set_ups": {"../x": {}}}}, "setup_series.set_ups.../x"),
+    # the reinforced tie: bars inside the block, a set and a loading that exist
+    ({"reinforced_tension": {**TIE, "bar_columns": [1.0]}}, "reinforced_tension.bar_columns[0]"),
+    ({"reinforced_tension": {**TIE, "bar_columns": []}}, "reinforced_tension.bar_columns"),
+    ({"reinforced_tension": {**TIE, "material_set": "wc0.5-test"}}, "reinforced_tension.material_set"),
+    ({"reinforced_tension": {**TIE, "loading_overrides": {"max_displacement": -1.0}}}, "max_displacement"),
+    ({"reinforced_tension": {**TIE, "bars": 1}}, "reinforced_tension.bars"),
 ])
 def test_bad_study_fields_stop_before_any_run(tmp_path, over, field):
     d = json.loads((ROOT / "configs/study.json").read_text())
@@ -139,3 +148,15 @@ def test_diagnosis_takes_the_set_determined_on_its_own_disks(results_dir):
     assert determined_set("paper-wc0.6", 5.0).name == "material-r5.json"
     assert determined_set("paper-wc0.6", 2.5).name == "material-r2.5.json"
     assert determined_set("paper-wc0.6", 4.0).name == "material.json"
+
+
+def test_the_reinforced_tie_is_a_tension_case_with_bars_and_its_own_loading():
+    """The tie is a direct tension test of its block with bar columns and its loading overrides; the
+    sets' own tension tests keep their blocks without bars (and their case ids)."""
+    study, cases = resolve_study(ROOT / "configs/study.json")
+    tie = [c for c in cases if c["series"] == "reinforced_tension"]
+    plain = [c for c in cases if c["series"] == "tension"]
+    assert len(tie) == 1 and tie[0]["test"] == "tension"
+    assert tie[0]["tension"] == {k: study["reinforced_tension"][k] for k in ("width", "height", "bar_columns")}
+    assert tie[0]["loading"]["plate_velocity"] == study["reinforced_tension"]["loading_overrides"]["plate_velocity"]
+    assert plain and all("bar_columns" not in c["tension"] for c in plain)

@@ -88,3 +88,20 @@ def test_bad_study_stops_before_running(tmp_path, results_dir, over, field, caps
     err = capsys.readouterr().err
     assert f"'{field}'" in err and "must be" in err
     assert not (results_dir / "e2e").exists()
+
+
+def test_the_reinforced_tie_runs_and_its_bars_are_replayed_in_the_report(tmp_path, results_dir):
+    """The study's reinforced tie: a tension case with bars, not read as its set's ft, whose report
+    section states the closed-form plateau and the outside replay's verdict."""
+    from yade_scripts import study
+    p = tiny_study(tmp_path, friction_series=None,
+                   reinforced_tension={"material_set": "wc0.6-test", "width": 60.0, "height": 120.0, "bar_columns": [0.5],
+                                       "loading_overrides": {"max_displacement": 0.3}})
+    assert study.main([str(p)]) == 0
+    tie = next(d for d in (results_dir / "e2e").iterdir() if (d / "bars.npz").exists())
+    run = json.loads((tie / "run.json").read_text())
+    assert run["case"]["series"] == "reinforced_tension" and run["steel_links"] > 0
+    md = (results_dir / "report-e2e" / "index.md").read_text()
+    part = md.split("## Bars that carry the load: a reinforced tie")[1].split("\n## ")[0]
+    assert "agree with the reference on every step" in part and "![reinforced_tie]" in part
+    assert "Direct tension tests" not in md   # the tie is not a set's ft

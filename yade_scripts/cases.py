@@ -32,6 +32,12 @@ STUDY_SCHEMA = {
     # the paper's set-up taken apart: one set at sigma_n 0 with each named change of the specimen (the set-up
     # itself is its table2 case)
     "setup_series": optional(nullable(obj({"material_set": text(), "set_ups": map_of(schema.safe_name, map_of(text(), schema.anything))})), None),
+    # a reinforced tie: a block of one set in direct tension with vertical bars (fractions of its width),
+    # run until they yield and break, its bars replayed against the reference's bar law
+    "reinforced_tension": optional(nullable(obj({
+        "material_set": text(), "width": number(10.0, 1000.0), "height": number(10.0, 1000.0),
+        "bar_columns": list_of(number(0.0, 1.0, lo_open=True, hi_open=True), 1, 10, distinct=True),
+        "loading_overrides": OVERRIDES})), None),
     "workers": integer(1, 64),
     "scheduler": nullable(text()),
 }
@@ -200,6 +206,14 @@ def resolve_study(path):
         for name, over in ss["set_ups"].items():
             cases.append(make_case(study["name"], "setup", m.to_dict(),
                                    set_up_specimen(spec, over, src, f"setup_series.set_ups.{name}"), loading))
+    rt = study.get("reinforced_tension")
+    if rt:   # the bars carrying the load (with prestress they never yield in the shear test)
+        m = params.named_set(rt["material_set"], src, "reinforced_tension.material_set")
+        rt_load = {**loading, **rt["loading_overrides"]}
+        validate_loading(rt_load, f"{src} (reinforced_tension.loading_overrides)")
+        block = {k: rt[k] for k in ("width", "height", "bar_columns")}
+        cases.append(tension_case(make_case(study["name"], "reinforced_tension", m.to_dict(),
+                                            {**spec, "lateral_stress": 0.0}, rt_load), block))
     ids = [c["case_id"] for c in cases]
     if len(set(ids)) != len(ids):
         raise ConfigError(src, "material_sets", "sets that give distinct cases (two cases are the same)", ids)

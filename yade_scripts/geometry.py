@@ -31,6 +31,26 @@ def disordered_lattice(width, height, radius, disorder, rng):
     return xy, radii
 
 
+def column_bars(xy, radius, fractions, span):
+    """Index pairs along straight vertical bars, one per fraction of the block's width. A vertical
+    line meets disk centres in every other row of the lattice, so a bar runs through the rows of the
+    bottom row's parity, from the bottom row to the highest such row, an anchor every `span` rows
+    (rounded up to even); the first and last anchor of each bar are its ends."""
+    pitch = np.sqrt(3.0) * radius
+    x, y = xy[:, 0], xy[:, 1]
+    row = np.round((y - y.min()) / pitch).astype(int)   # a disordered packing moves disks < pitch / 2
+    last = int(row.max()) // 2 * 2
+    step = 2 * int(np.ceil(span / 2))
+    pairs = []
+    for frac in fractions:
+        line = x.min() + frac * (x.max() - x.min())
+        column = x[row == 0][np.argmin(np.abs(x[row == 0] - line))]   # the bottom row's disk nearest the line
+        rows = sorted(set(range(0, last + 1, step)) | {last})
+        anchors = [int(np.flatnonzero(row == r)[np.argmin(np.abs(x[row == r] - column))]) for r in rows]
+        pairs += list(zip(anchors[:-1], anchors[1:]))
+    return pairs
+
+
 def near_pairs(xy, radii, interaction_range):
     """Index pairs (i<j) whose centre distance <= range * (Ri + Rj): the pore links."""
     from scipy.spatial import cKDTree

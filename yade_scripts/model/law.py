@@ -154,6 +154,7 @@ class Table1Law:
         self.unwatch_fraction = float(numerics["unwatch_fraction"])
         self.near_rate_factor, self.near_margin = float(numerics["near_rate_factor"]), float(numerics["near_margin"])
         self.steel = steel or []       # list of SteelLink
+        self.steel_trace = None        # a list to append each step's bar ends and forces to (an outside replay's input)
         self.events = []
         self.crack_offset, self.cracks_seen, self.crack_columns = 0, 0, None
         self.cracked = []      # cracked links, not yet separated
@@ -546,6 +547,13 @@ class Table1Law:
                 fv = d * (f / L)   # f > 0 tension pulls the disks together
                 O.forces.addF(s.a, fv)
                 O.forces.addF(s.b, -fv)
+        if self.steel_trace is not None:
+            self.steel_trace.append(self.steel_row(it))
+
+    def steel_row(self, it):
+        """Step it, each bar segment's end positions (xa, ya, xb, yb), then each one's force (0 once broken)."""
+        ends = [c for s in self.steel for b in (s.a, s.b) for c in tuple(O.bodies[b].state.pos)[:2]]
+        return [it] + ends + [0.0 if s.broken else s.last_force for s in self.steel]
 
     def counts(self):
         out = {m: 0 for m in ALL_MODES}

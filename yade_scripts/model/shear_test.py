@@ -42,6 +42,19 @@ def steel_values(case):
     return {**{k: v["value"] for k, v in params.assumed_facts()["steel"].items()}, **case.get("steel", {})}
 
 
+def steel_links(pairs, xy, case, stiffness_factor):
+    """(a, b, L0, k, f_yield, strain_ult) of each bar segment joining disks a and b: a bar of the
+    case's steel (steel_values), its axial stiffness E A / L0 times stiffness_factor."""
+    s = steel_values(case)
+    As = math.pi * (s["bar_diameter"] * MM) ** 2 / 4
+    fy = s["yield_strength"] * params.MPA * As
+    out = []
+    for a, b in pairs:
+        L0 = float(np.linalg.norm(xy[b] - xy[a]))
+        out.append((a, b, L0, s["E"] * params.MPA * As / L0 * stiffness_factor, fy, s["ultimate_strain"]))
+    return out
+
+
 class ShearTest:
     def __init__(self, case, out_dir):
         self.case, self.out = case, Path(out_dir).resolve()
@@ -53,7 +66,7 @@ class ShearTest:
         self.geo = SpecimenGeometry(self.spec)
         t = self.spec.thickness * MM
         self.lp = params.link_params(self.mat, self.geo.radius, t, self.spec.assembly)
-        self.steel = self._steel_links(t)
+        self.steel = steel_links(self.geo.bars, self.geo.xy, case, self.spec.steel_stiffness_factor)
         self.v = self.loading["plate_velocity"] * MM
         self.a = None           # the Assembly, from build()
         self.peak, self.peak_step, self.peak_disp = 0.0, 0, 0.0
@@ -61,17 +74,6 @@ class ShearTest:
         self.first_crack_step, self.stop_reason, self.record_s = None, "max_steps", 0.0
         self.last = {"load": 0.0, "tau": 0.0}
         self.vtk_series, self.vtk_last = [], -10 ** 9   # ParaView files: [(time, {series: file})]
-
-    def _steel_links(self, t):
-        s = steel_values(self.case)
-        As = math.pi * (s["bar_diameter"] * MM) ** 2 / 4
-        fy = s["yield_strength"] * params.MPA * As
-        out = []
-        for a, b in self.geo.bars:
-            L0 = float(np.linalg.norm(self.geo.xy[b] - self.geo.xy[a]))
-            k = s["E"] * params.MPA * As / L0 * self.spec.steel_stiffness_factor
-            out.append((a, b, L0, k, fy, s["ultimate_strain"]))
-        return out
 
     def build(self):
         g, L = self.geo, self.loading
