@@ -6,13 +6,13 @@ Usage: /usr/bin/python3 -m yade_scripts.model.tension_test CASE.json OUT_DIR (a 
 Writes run.json (peak stress `ft` in Pa, completed) and history.csv (step, displacement m,
 stress Pa, events). A block with `bar_columns` (fractions of its width) is a reinforced tie: vertical
 bars held with the bottom and top rows carry the load once the concrete has cracked, until they yield
-and break; it runs until every bar is broken and writes bars.npz, each step's bar ends and forces
+and break; it runs until every bar has broken and writes bars.npz, each step's bar ends and forces
 (postprocess.bar_replay)."""
 import csv
 import json
-from collections import Counter
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -46,8 +46,8 @@ def run(case, out):
     xy, radii = disordered_lattice(W, H, R, spec.packing_disorder, stream(spec.seed, "packing"))
     setup, _ = mechanisms.link_setup(mat, spec.strength_cov, spec.seed, xy, W, H)
     num = numerics.check(case["numerics"], "case numerics")
-    bars = steel_links(column_bars(xy, R, case["tension"].get("bar_columns", []), spec.bar_link_span), xy, case,
-                       spec.steel_stiffness_factor)
+    columns = case["tension"].get("bar_columns", [])   # a reinforced tie's bars; none in a plain block
+    bars = steel_links(column_bars(xy, R, columns, spec.bar_link_span), xy, case, spec.steel_stiffness_factor)
     a = Assembly(xy, R, lp, spec.interaction_range, setup, num["sweep_interval"], loading["damping"],
                  loading["dt_safety"], [SteelLink(*b) for b in bars], radii=radii,
                  fracture_energy=mat.fracture_energy * 1e3,   # N/mm -> J/m2
@@ -77,7 +77,7 @@ def run(case, out):
             last_print = time.time()
             print(f"  [{case['case_id']}] step {O.iter:7d} disp {disp / MM:.4f} mm  stress {stress / 1e6:6.3f} N/mm2  "
                   f"peak {peak / 1e6:6.3f}  events {len(a.law.events)}  {time.time() - t0:5.0f} s", flush=True)
-        if a.law.events and stress < loading["stop_fraction"] * peak and not carried_by_bars(a.law, len(case["tension"].get("bar_columns", []))):
+        if a.law.events and stress < loading["stop_fraction"] * peak and not carried_by_bars(a.law, len(columns)):
             break
     with open(out / "history.csv", "w", newline="") as f:
         w = csv.DictWriter(f, list(rows[0]))
