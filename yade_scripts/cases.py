@@ -207,7 +207,7 @@ def resolve_study(path):
             cases.append(make_case(study["name"], "setup", m.to_dict(),
                                    set_up_specimen(spec, over, src, f"setup_series.set_ups.{name}"), loading))
     rt = study.get("reinforced_tension")
-    if rt:   # the bars carrying the load (with prestress they never yield in the shear test)
+    if rt:   # the bars carrying the load (in the shear test they stay elastic, with or without prestress)
         m = params.named_set(rt["material_set"], src, "reinforced_tension.material_set")
         rt_load = {**loading, **rt["loading_overrides"]}
         validate_loading(rt_load, f"{src} (reinforced_tension.loading_overrides)")
