@@ -50,8 +50,8 @@ def test_the_reference_shares_only_table1_names_with_the_engine():
 
 def test_the_model_imports_what_the_readme_says():
     """README, code layout: yade_scripts/model imports materials, YADE, yade_scripts' cases,
-    specimen, loading and geometry, postprocess' results_io, reference_law, paraview and energy_balance."""
-    allowed = {"yade_scripts.cases", "yade_scripts.specimen", "yade_scripts.loading", "yade_scripts.geometry",
+    study_cases, specimen, loading and geometry, postprocess' results_io, reference_law, paraview and energy_balance."""
+    allowed = {"yade_scripts.cases", "yade_scripts.study_cases", "yade_scripts.specimen", "yade_scripts.loading", "yade_scripts.geometry",
                "postprocess.results_io", "postprocess.reference_law", "postprocess.paraview", "postprocess.energy_balance",
                "postprocess"}
     found = set()

@@ -10,7 +10,8 @@ from inverse.runs import diagnosis_config as diagnose
 from materials import params, schema
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
-from yade_scripts.cases import ROOT, resolve_study
+from yade_scripts.cases import ROOT
+from yade_scripts.study_cases import resolve_study
 from yade_scripts.loading import SCHEMA as LOADING_SCHEMA
 from yade_scripts.specimen import SpecimenConfig
 
@@ -606,12 +607,12 @@ def test_a_listed_record_make_determine_would_refuse_stops_the_study_before_any_
     """determined_sets names a record at sigma_n 2 that has no determination yet: named now, not
     'no determination yet' and a refusal once the study's runs are done."""
     from postprocess import experiments
-    from yade_scripts import cases
+    from yade_scripts import study_cases
     recs = tmp_path / "experiments"
     recs.mkdir()
     (recs / "at-sn2.json").write_text(json.dumps({**RECORD, "name": "at-sn2", "sigma_n": 2.0}))
     monkeypatch.setattr(experiments, "RECORDS", recs)
-    monkeypatch.setattr(cases, "RECORDS", recs)
+    monkeypatch.setattr(study_cases, "RECORDS", recs)
     monkeypatch.setenv("DEFA_RESULTS", str(tmp_path / "results"))
     s = tmp_path / "study.json"
     s.write_text(json.dumps({**STUDY, "determined_sets": ["at-sn2"]}))

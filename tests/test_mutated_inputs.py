@@ -16,7 +16,8 @@ from materials import numerics, params
 from materials.errors import ConfigError
 from postprocess.experiments import load_record
 from yade_scripts import resolution
-from yade_scripts.cases import ROOT, resolve_study
+from yade_scripts.cases import ROOT
+from yade_scripts.study_cases import resolve_study
 from yade_scripts.loading import validate_loading
 from yade_scripts.specimen import load_specimen
 

@@ -4,7 +4,8 @@ import json
 import pytest
 
 from materials.errors import ConfigError
-from yade_scripts.cases import ROOT, resolve_study
+from yade_scripts.cases import ROOT
+from yade_scripts.study_cases import resolve_study
 
 
 def test_default_study_cases(results_dir):   # no determination of the user's own: the shipped ones

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from materials.errors import ConfigError
 from postprocess.results_io import results_root, move_aside, write_json
-from yade_scripts.cases import resolve_study
+from yade_scripts.study_cases import resolve_study
 
 PY = "/usr/bin/python3"
 PROGRESS_EVERY_S = 15   # how often the study terminal shows each running case's latest progress line

@@ -15,7 +15,8 @@ from materials import numerics, params, schema
 from materials.schema import integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
 from postprocess.results_io import results_root, move_aside, write_result
 from yade_scripts.model import yadeenv
-from yade_scripts.cases import DEFAULT_BASE, read_config, resolve_study
+from yade_scripts.cases import DEFAULT_BASE, read_config
+from yade_scripts.study_cases import resolve_study
 from yade_scripts.model.shear_test import ShearTest
 
 yade = yadeenv.load()
