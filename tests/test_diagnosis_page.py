@@ -41,3 +41,15 @@ def test_a_reduced_record_with_a_full_size_check_shows_both_specimens(tmp_path):
     assert ("Compared on the reduced specimen (5 mm disks): peak_tau; on the full-size specimen "
             "(2.5 mm disks): plate_cracking.") in html
     assert html.count("<th>regime</th>") == 2 and "+0.50" in html
+
+
+def test_a_regime_row_reads_against_the_limit_the_verdict_used(tmp_path):
+    """z 2.02 is beyond the rows' loose flag (2.0) but inside the record's limit 2.58: the row must not say gap."""
+    r = record("prelim", ["failure_outside"], [gap("failure_outside", 2.02)], verdict_at_full_size=True,
+               full_size=full_size("failure_outside", 2.02))
+    r["verdict"], r["gaps"] = "no gap", []
+    r["gap_table"][0]["verdict"] = "gap"
+    html = page(tmp_path, [r])
+    assert "<th>beyond 2.58</th>" in html and "<td>+2.02</td><td>no</td>" in html
+    r["gap_table"][0]["z"] = 2.79
+    assert "<td>+2.79</td><td>yes</td>" in page(tmp_path, [r])
