@@ -6,8 +6,8 @@ import pandas as pd
 
 from materials import params, schema
 from materials.errors import ConfigError, require_number
-from materials.schema import SAFE_NAME, anything, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
-from postprocess.features import FEATURES, feature_of, initial_stiffness, label_of
+from materials.schema import SAFE_NAME, anything, flag, integer, list_of, map_of, nullable, number, obj, optional, safe_name, text
+from postprocess.features import FEATURES, INDICATORS, feature_of, initial_stiffness, label_of
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDS = ROOT / "materials" / "experiments"
@@ -39,7 +39,9 @@ MEASURED_SCHEMA = {"value": optional(number()), "ref": optional(text()), "unit":
                    "how": optional(text()), "noise": optional(number(0.0, lo_open=True)),
                    "noise_rel": optional(number(0.0, 1.0, lo_open=True)),
                    # of the record's specimens, how many have this quantity (a band some did not form)
-                   "specimens": optional(integer(1, 1000))}
+                   "specimens": optional(integer(1, 1000)),
+                   # a yes or no seen in the test's specimens, not one specimen's outcome (README: a qualitative observation)
+                   "qualitative": optional(flag, False)}
 CURVE_SCHEMA = {"file": safe_name, "x": text(("gamma",)), "y": text(("tau",)), "how": optional(text()),
                 "noise_rel": number(0.0, 1.0, lo_open=True)}   # of the peak, strain at peak and stiffness it gives
 
@@ -103,7 +105,8 @@ def read_curve(csv, src, field):
 
 def load_record(name_or_path):
     """-> dict(name, material_set, sigma_n, values {q: value}, noise {q: sd}, how {q: text},
-    specimens (how many the values are the mean of), specimens_of {q: fewer, where a quantity says so})."""
+    specimens (how many the values are the mean of), specimens_of {q: fewer, where a quantity says so},
+    and where the record states any, qualitative [q, ...], its qualitative observations)."""
     path = record_path(name_or_path)
     src = str(path)
     d = schema.load(path, RECORD_SCHEMA)
@@ -139,6 +142,8 @@ def load_record(name_or_path):
         how[q] = m.get("how", "")
         if "specimens" in m and m["specimens"] > (d.get("specimens") or 1):
             raise ConfigError(src, field + ".specimens", f"at most the record's specimens ({d.get('specimens') or 1})", m["specimens"])
+        if m["qualitative"]:
+            qualitative(q, m, values[q], src, field)
     for j, c in enumerate(d["curves"]):
         df = read_curve(path.parent / c["file"], src, f"curves[{j}]")
         tau, gam = df["tau"].to_numpy(float), df["gamma"].to_numpy(float)
@@ -148,10 +153,24 @@ def load_record(name_or_path):
         for q, v in given.items():
             if q not in values and np.isfinite(v):   # a value the record states itself wins
                 values[q], noise[q], how[q] = v, c["noise_rel"] * abs(v), c.get("how", f"from {c['file']}")
-    return {"name": d["name"], "material_set": d["material_set"], "sigma_n": d["sigma_n"],
-            "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src,
-            "specimens": d.get("specimens"),
-            "specimens_of": {q: m["specimens"] for q, m in d["measured"].items() if "specimens" in m}}
+    out = {"name": d["name"], "material_set": d["material_set"], "sigma_n": d["sigma_n"],
+           "specimen": d["specimen"], "values": values, "noise": noise, "how": how, "path": src,
+           "specimens": d.get("specimens"),
+           "specimens_of": {q: m["specimens"] for q, m in d["measured"].items() if "specimens" in m}}
+    seen = [q for q, m in d["measured"].items() if m["qualitative"]]
+    if seen:   # only where stated, so that a record without them keys its determination by its values alone
+        out["qualitative"] = seen
+    return out
+
+
+def qualitative(q, m, value, src, field):
+    """A qualitative observation is a yes (1) or no (0) of an indicator feature, over all the specimens seen."""
+    if feature_of(q) not in INDICATORS:
+        raise ConfigError(src, field + ".qualitative", f"true only for a yes-or-no feature, one of {list(INDICATORS)}", q)
+    if value not in (0.0, 1.0):
+        raise ConfigError(src, field + ".value", "1 (seen) or 0 (not seen) for a qualitative observation", value)
+    if "specimens" in m:
+        raise ConfigError(src, field + ".specimens", "absent beside 'qualitative': the observation does not say how many specimens showed it", m["specimens"])
 
 
 def withheld_set_up(d, src):

@@ -70,6 +70,12 @@ def _record(tmp_path, **over):
     ({"measured": {"cracks_under_plates": {"value": 1.0, "noise": 0.3}}}, "measured.cracks_under_plates"),
     ({"measured": {"failure_outside": {"value": 2.0, "noise": 0.3}}}, "measured.failure_outside.value"),
     ({"measured": {"plate_cracking": {"value": -1.0, "noise": 0.3}}}, "measured.plate_cracking.value"),
+    # a qualitative observation is a yes or no of an indicator, over specimens it does not count
+    ({"measured": {"peak_tau": {"value": 5.0, "noise": 0.2, "qualitative": True}}}, "measured.peak_tau.qualitative"),
+    ({"measured": {"failure_outside": {"value": 0.5, "noise": 0.3, "qualitative": True}}}, "measured.failure_outside.value"),
+    ({"specimens": 3, "measured": {"failure_outside": {"value": 1.0, "noise": 0.3, "qualitative": True, "specimens": 2}}},
+     "measured.failure_outside.specimens"),
+    ({"measured": {"failure_outside": {"value": 1.0, "noise": 0.3, "qualitative": "yes"}}}, "measured.failure_outside.qualitative"),
     # a withheld set-up must name fields of the record's specimen config
     ({"withheld": {"specimen": {"pre_stress": 0.0}, "source": "x"}}, "withheld.specimen.pre_stress"),
     ({"withheld": {"specimen": {"prestress": 0.0}}}, "withheld.source"),
@@ -78,6 +84,23 @@ def test_bad_records_name_the_field(tmp_path, over, field):
     with pytest.raises(ConfigError) as e:
         load_record(_record(tmp_path, **over))
     assert e.value.field == field and "mine.json" in e.value.source
+
+
+def test_a_qualitative_observation_is_compared_with_the_models_rate_not_one_run(tmp_path):
+    """A yes seen in a test's specimens against a model that shows it in no seed: its scatter is the
+    noise and the model mean's own error (sd^2 / m), not one specimen's seed sd on top (sd^2 (1 + 1 / m))."""
+    from inverse.numbers.gaps import gap_table
+    from inverse.runs.library import specimens_of
+    seen = {"failure_outside": {"value": 1.0, "noise": 0.3, "qualitative": True}}
+    rec = load_record(_record(tmp_path, measured=seen))
+    one = load_record(_record(tmp_path, measured={"failure_outside": {"value": 1.0, "noise": 0.3}}))
+    feats = ["failure_outside"]
+    z = [gap_table(r["values"], r["noise"], np.zeros(1), np.array([0.35]), feats, specimens_of(r, feats), 4)[0]["z"]
+         for r in (rec, one)]
+    assert z[0] == pytest.approx(1.0 / np.sqrt(0.35 ** 2 / 4 + 0.3 ** 2))
+    assert z[1] == pytest.approx(1.0 / np.sqrt(0.35 ** 2 * 1.25 + 0.3 ** 2))
+    assert load_record("paper-prelim-no-reinforcement")["qualitative"] == ["failure_outside"]
+    assert load_record("paper-prelim-no-prestress")["qualitative"] == ["plate_cracking"]
 
 
 @pytest.mark.parametrize("text, field", [
@@ -1028,7 +1051,7 @@ class _RerunLibrary:
                 "e2": sg.signature([0.0, 1.0], [mean, mean + [0.1, 4.0]])}
         return mean, np.array([0.1, 0.1]), sigs
 
-    def limits(self, feats, noise, n):
+    def limits(self, feats, noise, n, each=None):
         return vd.default_limits(len(feats), 2)
 
     def with_effect(self, effect, u, seed, series):

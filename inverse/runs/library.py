@@ -140,16 +140,17 @@ class Library:
             of.update({f: r for f in feats})
         return [of.get(f, own[0] if own else None) for f in features]
 
-    def limits(self, features, noise, specimens=1):
+    def limits(self, features, noise, specimens=1, each=None):
         """The verdict's limits for a record of `specimens` with this noise, on the leave-one-seed-out
-        folds. A record of several specimens: its no-effect pseudo-records are real means of that many
+        folds (each: per feature, where they differ: specimens_of). A record of several specimens: its
+        no-effect pseudo-records are real means of that many
         held-out baseline runs (mean_folds), not one run's deviation scaled by 1 / sqrt(n), which is
         right for normal scatter only (the crack sequence is 0 or 1, a fraction of cracks is bounded)."""
         folds = self.folds(features)
         if 1 < specimens <= len(self.base_seeds) - 2:   # the model of a mean fold keeps 2 seeds at least
             folds = [f[:3] + ([], f[4]) for f in folds] + self.mean_folds(features, specimens)
-        return vd.calibrate(folds, noise, np.random.default_rng(CALIBRATION_SEED), specimens=specimens,
-                            model_runs=len(self.base_seeds) - 1)
+        return vd.calibrate(folds, noise, np.random.default_rng(CALIBRATION_SEED),
+                            specimens=specimens if each is None else each, model_runs=len(self.base_seeds) - 1)
 
     def mean_folds(self, features, n):
         """No-effect pseudo-records of n specimens: per set of n baseline seeds that leaves a paired
@@ -192,11 +193,14 @@ class Library:
 
 def specimens_of(rec, features=None):
     """How many specimens a record's values are the mean of, for its scatter: one if it does not say.
-    With features: per feature, where a regime is the mean of fewer (specimens_of in load_record)."""
+    With features: per feature, where a regime is the mean of fewer (specimens_of in load_record),
+    and infinitely many for a qualitative observation, whose noise already says how far a yes over
+    the specimens seen can be from the model's rate (the model's mean is compared, not one run)."""
     n = rec.get("specimens") or 1
     if features is None:
         return n
-    return np.array([rec.get("specimens_of", {}).get(f, n) for f in features], float)
+    return np.array([np.inf if f in rec.get("qualitative", ()) else rec.get("specimens_of", {}).get(f, n)
+                     for f in features], float)
 
 
 def features_of(runs, case):
@@ -235,7 +239,7 @@ def diagnose_record(lib, rec, rerun=True):
     n, n_f = specimens_of(rec), specimens_of(rec, feats)   # the limits are calibrated on means of the record's n
     s = gp.scatter(mean, sd, noise, n_f, len(lib.base_seeds))
     sigs = sg.of_record(sigs, n_f)
-    limits = lib.limits(feats, noise, n)
+    limits = lib.limits(feats, noise, n, np.where(np.isinf(n_f), np.inf, n))   # a qualitative observation as in s
     gaps = gp.gap_table(rec["values"], rec["noise"], mean, sd, feats, n_f, len(lib.base_seeds))
     d = vd.decide(x, s, mean, sigs, limits, feats)
     out = {"record": rec["name"], "features": feats, "gap_table": gaps, **d,
