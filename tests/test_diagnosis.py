@@ -660,6 +660,33 @@ def test_emulated_verdicts_tell_distinct_signatures_apart_and_not_identical_ones
     assert p["top1"] > 0.95 and p["top1_ceiling"] > 0.95 and p["revealable"] == t["revealable"]
 
 
+def test_a_blind_validation_states_the_ceiling_of_its_regimes(monkeypatch):
+    """The blind validation's scores state what the rule and the best rule reach on its library's
+    regimes: near a coin's for twin signatures, near 1 for signatures far apart."""
+    from inverse.runs import blind as bl
+    monkeypatch.setattr(bl, "EMULATED_DRAWS", 50)
+    rng = np.random.default_rng(12)
+    feats, base, slopes, sd, mean, sdp, sigs = _synthetic_library(rng)
+
+    class Lib:
+        features, base_seeds = [f"x{j}" for j in range(4)], [1, 2, 3, 4]
+
+        def __init__(self, effects):
+            self.effects = effects
+
+        def model(self, features):
+            return mean, sdp, self.effects
+
+        def limits(self, features, noise, n):
+            return vd.default_limits(4, len(self.effects))
+    apart = bl.rule_ceiling(Lib(sigs), 0.02)
+    twins = bl.rule_ceiling(Lib({"e1": sigs["e1"], "e1_twin": sigs["e1"]}), 0.02)
+    assert apart["top1_ceiling"] > 0.9 and 0.3 < twins["top1_ceiling"] < 0.7
+    assert twins["top1"] <= twins["top1_ceiling"] + 0.1
+    rows = dsc.emulated_rows(twins, lambda x: f"{x:.2f}")
+    assert len(rows) == 2 and f"| {twins['top1_ceiling']:.2f} |" in rows[1] and dsc.emulated_rows(None, str) == []
+
+
 def test_the_most_probable_effect_errs_as_the_closed_form_for_two_known_means_and_bounds_the_rule():
     """Two effects whose signatures are fixed shifts (for every u > 0) d scatter units apart on unit
     normal scatter: the best any rule can do is to name the nearer one, wrong with probability

@@ -79,6 +79,16 @@ def score(key, verdicts):
             **{f"median_{m}": float(np.median(x)) if x else float("nan") for m, x in shrinks.items()}}
 
 
+def emulated_rows(e, f):
+    """The rule's top-1 beside its ceiling on emulated records (runs.blind.rule_ceiling), if scored."""
+    if not e:
+        return []
+    return [f"| ... the rule's top-1 on emulated records ({e['revealable']} revealable, noise {e['noise_rel']:.2f}) "
+            f"| {f(e['top1'])} | - |",
+            f"| ... the best any rule reading these regimes reaches there (Bayes ceiling) | {f(e['top1_ceiling'])} | "
+            "above the top-1 target, or the target needs other regimes |"]
+
+
 def scores_markdown(s):
     f = lambda x: "" if x is None else f"{x:.2f}"  # noqa: E731
     lines = [f"# Blind validation, SEED={s['seed']} ({s['cases']} cases, {s['specimen']['radius_mm']:g} mm disks, "
@@ -87,6 +97,7 @@ def scores_markdown(s):
              "could be revealed is judged from the data (its noise-free features against the record's limits).", "",
              "| score | value | target |", "|---|---|---|",
              f"| top-1 accuracy (revealable library cases: {s['revealable_library_cases']}) | {f(s['top1_accuracy'])} | >= 0.8 |",
+             *emulated_rows(s.get("emulated"), f),
              f"| missed gaps (revealable cases answered no gap) | {s['missed_gaps']} | <= 1 in 10 |",
              f"| false gaps (unrevealable or null cases with a gap) | {s['false_gaps']} | - |",
              f"| null cases attributed | {s['null_false_attributions']} of {s['null_cases']} | 0 |",

@@ -7,12 +7,13 @@ import time
 import numpy as np
 
 from inverse import method_version
+from inverse.numbers import emulation as em
 from inverse.numbers import gaps as gp
 from inverse.numbers import verdicts as vd
 from inverse.numbers.blind_scores import score, scores_markdown
 from inverse.runs import effects
 from inverse.runs.diagnosis_config import VALIDATION_SCHEMA, load_config
-from inverse.runs.library import Library, diagnose_record, runs_root
+from inverse.runs.library import CALIBRATION_SEED, Library, diagnose_record, runs_root
 from materials.errors import ConfigError
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import INDICATORS, feature_of
@@ -20,6 +21,7 @@ from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, full_size_radius
 
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed yes or no (a crack sequence, where a specimen failed): the paper records' stated noise
+EMULATED_DRAWS = 200         # emulated records per effect for the rule's ceiling (no simulation)
 
 
 def stated_noise(feature, value, noise_rel):
@@ -67,6 +69,20 @@ def revealable(answer, verdict, lib, true_features):
         m = np.array([true_features.get(f, np.nan) for f in feats], float)
         m = gp.missing_as(m, mean)
     return bool(vd.revealable(m, s, mean, verdict["limits"]))
+
+
+def rule_ceiling(lib, noise_rel):
+    """What the verdict rule, and the best any rule reading these regimes, name right on emulated
+    one-specimen records at this noise (emulation: normal scatter about the library's signatures).
+    A top-1 target above the ceiling can be met only by regimes or records that tell the effects
+    apart, not by a rule."""
+    mean, sd, sigs = lib.model(lib.features)
+    noise = np.array([stated_noise(f, m, noise_rel) for f, m in zip(lib.features, mean)])
+    s = gp.scatter(mean, sd, noise, 1, len(lib.base_seeds))
+    limits = lib.limits(lib.features, noise.tolist(), 1)
+    e = em.emulated_verdicts(sigs, mean, s, noise, limits, lib.features, np.random.default_rng(CALIBRATION_SEED),
+                             EMULATED_DRAWS)
+    return {"noise_rel": noise_rel, **{k: e[k] for k in ("revealable", "top1", "top1_ceiling", "null_cases", "null_attributed")}}
 
 
 def write_blind_record(folder, features, answer, material_set, sigma_n, measured_extra=None, specimens=None, specimens_of=None):
@@ -132,6 +148,7 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
         k["revealable"] = revealable(k, verdicts[k["name"]], lib, lib.features_of(cases[k["name"]]))
     write_json(out / "answers" / "key.json", key)
     scores = {**score(key, verdicts), "seed": seed, "method_version": method_version.method_version(),
+              "emulated": rule_ceiling(lib, float(np.mean(cfg.noise_rel))),
               "wall_time_s": time.time() - t0,
               "features": lib.features, "specimen": {"radius_mm": spec["radius"], "reduced": spec["radius"] > full_size_radius()},
               "limits": {k: verdicts[key[0]["name"]]["limits"].get(k) for k in ("z_feature", "nll_baseline", "lr",
