@@ -331,7 +331,7 @@ def test_score_counts_every_way_to_be_wrong():
            {"name": "e", "kind": "out_of_library", "effect": "y", "magnitude": 0.9, "revealable": True},
            {"name": "f", "kind": "library", "effect": "e1", "magnitude": 0.9, "revealable": True}]
     v = {"a": {"verdict": "attributed", "effect": "e1", "magnitude": 0.6, "magnitude_interval": [0.55, 0.7], "shrink": 0.8},
-         "b": {"verdict": "attributed", "effect": "e3", "magnitude": 0.2, "shrink": 0.1},
+         "b": {"verdict": "attributed", "effect": "e3", "magnitude": 0.2, "shrink": 0.1, "alike": ["e2"]},   # named beside it
          "b2": {"verdict": "unexplained", "effect": None, "magnitude": None},      # a false gap
          "c": {"verdict": "no gap", "effect": None, "magnitude": None},
          "d": {"verdict": "attributed", "effect": "e1", "magnitude": 0.9, "shrink": 0.3},
@@ -339,6 +339,8 @@ def test_score_counts_every_way_to_be_wrong():
          "f": {"verdict": "no gap", "effect": None, "magnitude": None}}            # a missed gap
     s = score(key, v)
     assert s["top1_accuracy"] == pytest.approx(1 / 3) and s["magnitude_rel_error_median"] == pytest.approx(0.2)
+    assert s["top1_hits"] == 1 and s["attributed_or_alike"] == 2   # d's e1 is out of library: not counted there
+    assert dsc.of_n(1, 3) == " (1 of 3, 95 % 0.01 - 0.91)" and dsc.of_n(None, 3) == ""
     assert s["magnitude_coverage"] == 0.0   # the one right attribution's interval misses its u 0.5
     assert s["null_false_attributions"] == 0 and s["out_of_library_false_attributions"] == 1
     assert s["missed_gaps"] == 2 and s["false_gaps"] == 1 and s["out_of_library_unexplained_fraction"] == 0.0

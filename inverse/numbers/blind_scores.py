@@ -46,6 +46,7 @@ def score(key, verdicts):
     ool_rev = [k for k in ool if k["revealable"]]
     revealable = [k for k in key if k["revealable"]]
     hits = [k for k in lib_rev if v(k)["verdict"] == "attributed" and v(k)["effect"] == k["effect"]]
+    alike = [k for k in lib_rev if v(k)["verdict"] == "attributed" and k["effect"] in [v(k)["effect"], *(v(k).get("alike") or [])]]
     mag_err = [abs(v(k)["magnitude"] - k["magnitude"]) / k["magnitude"] for k in hits if k["magnitude"] > 0]
     mag_in = [v(k)["magnitude_interval"][0] <= k["magnitude"] <= v(k)["magnitude_interval"][1]
               for k in hits if v(k).get("magnitude_interval")]
@@ -62,7 +63,8 @@ def score(key, verdicts):
     return {"cases": len(key), "library_cases": sum(k["kind"] == "library" for k in key),
             "revealable_library_cases": len(lib_rev), "null_cases": sum(k["kind"] == "null" for k in key),
             "out_of_library_cases": len(ool), "revealable_out_of_library_cases": len(ool_rev),
-            "top1_accuracy": len(hits) / len(lib_rev) if lib_rev else float("nan"),
+            "top1_accuracy": len(hits) / len(lib_rev) if lib_rev else float("nan"), "top1_hits": len(hits),
+            "attributed_or_alike": len(alike),   # the truth attributed, or named beside it as one the data cannot tell apart
             "missed_gaps": sum(v(k)["verdict"] == "no gap" for k in revealable),
             "missed_gap_rate": (sum(v(k)["verdict"] == "no gap" for k in revealable) / len(revealable)
                                 if revealable else float("nan")),
@@ -77,6 +79,14 @@ def score(key, verdicts):
             "confusion": [{"truth": t, "verdict": w, "cases": c} for (t, w), c in sorted(confusion.items())],
             "detection_power": power,
             **{f"median_{m}": float(np.median(x)) if x else float("nan") for m, x in shrinks.items()}}
+
+
+def of_n(k, n):
+    """' (k of n, 95 % interval lo - hi)', or '' where k is not scored."""
+    if k is None or not n:
+        return ""
+    lo, hi = binomial_interval(k, n)
+    return f" ({k} of {n}, 95 % {lo:.2f} - {hi:.2f})"
 
 
 def emulated_rows(e, f):
@@ -96,7 +106,10 @@ def scores_markdown(s):
              f"Compared regimes: {', '.join(s['features'])}. Every effect drawn over its whole range; whether a case "
              "could be revealed is judged from the data (its noise-free features against the record's limits).", "",
              "| score | value | target |", "|---|---|---|",
-             f"| top-1 accuracy (revealable library cases: {s['revealable_library_cases']}) | {f(s['top1_accuracy'])} | >= 0.8 |",
+             f"| top-1 accuracy (revealable library cases: {s['revealable_library_cases']}) | {f(s['top1_accuracy'])}"
+             f"{of_n(s.get('top1_hits'), s['revealable_library_cases'])} | >= 0.8 |",
+             *([f"| ... the truth attributed or named among alike | {s['attributed_or_alike']}"
+                f"{of_n(s['attributed_or_alike'], s['revealable_library_cases'])} | - |"] if "attributed_or_alike" in s else []),
              *emulated_rows(s.get("emulated"), f),
              f"| missed gaps (revealable cases answered no gap) | {s['missed_gaps']} | <= 1 in 10 |",
              f"| false gaps (unrevealable or null cases with a gap) | {s['false_gaps']} | - |",

@@ -103,8 +103,11 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     # what the regimes can reveal after determination at all, before any record: one specimen and the config's
     noise_mid = float(np.mean(cfg.noise_rel))
-    power_base = {"noise_rel": noise_mid, "specimens": {str(k): base_set_power.at_base_set(pl, noise_mid, k)
-                                                        for k in sorted({1, cfg.specimens})}}
+    power_base = {"noise_rel": noise_mid, "specimens": {}}
+    for k in sorted({1, cfg.specimens}):   # minutes of emulation with no run to report: say what it is doing
+        print(f"emulating records of {k} specimen(s) at the base set ({base_set_power.EMULATED_DRAWS} per effect, "
+              f"no simulation) ...", flush=True)
+        power_base["specimens"][str(k)] = base_set_power.at_base_set(pl, noise_mid, k)
     write_json(out / "power_at_base_set.json", power_base)
     for k, v in power_base["specimens"].items():
         print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
