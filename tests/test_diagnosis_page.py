@@ -53,3 +53,12 @@ def test_a_regime_row_reads_against_the_limit_the_verdict_used(tmp_path):
     assert "<th>beyond 2.58</th>" in html and "<td>+2.02</td><td>no</td>" in html
     r["gap_table"][0]["z"] = 2.79
     assert "<td>+2.79</td><td>yes</td>" in page(tmp_path, [r])
+
+
+def test_a_regime_row_shows_the_scatter_its_z_is_in(tmp_path):
+    """A qualitative observation's z is in the noise and the model mean's error, not the seed sd beside it."""
+    g = {**gap("failure_outside", 2.88), "seed_sd": 0.35, "scatter": 0.347}
+    r = record("prelim", ["failure_outside"], [g], verdict_at_full_size=True, full_size=full_size("failure_outside", 2.88))
+    html = page(tmp_path, [r])
+    assert ">scatter</span></th>" in html and "<td>0.35</td><td>0.3</td><td>0.35</td><td>+nan</td><td>+2.88</td>" in html
+    assert "<td>0.1</td><td>0.3</td><td></td>" in page(tmp_path, [record("x", ["peak_tau"], [gap("peak_tau", 1.0)])])

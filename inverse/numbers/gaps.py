@@ -59,7 +59,7 @@ def gap_table(exp_values, exp_noise, base_mean, sd, features, specimens=1, model
         gap = x - base_mean[j]
         z = gap / s[j]
         rows.append({"feature": f, "experiment": x, "simulation": base_mean[j], "seed_sd": sd[j],
-                     "noise": exp_noise.get(f, 0.0), "gap": gap, "gap_pct": 100 * gap / base_mean[j] if base_mean[j] else np.nan,
+                     "noise": exp_noise.get(f, 0.0), "scatter": s[j], "gap": gap, "gap_pct": 100 * gap / base_mean[j] if base_mean[j] else np.nan,
                      "z": z, "verdict": "gap" if abs(z) >= Z_GAP else "no gap"})
     return rows
 

@@ -19,6 +19,16 @@ def explains_text(best, lim):
     return f"{best['nll']:.1f} (an effect explains up to {lim['nll_explains']:.1f})"
 
 
+SCATTER_HEAD = '<span title="the record\'s scatter about the model, z = gap / scatter: one specimen\'s seed sd over ' \
+               'the record\'s specimens (none for a qualitative observation, compared with the model\'s rate), the ' \
+               'error of the model\'s mean and the noise">scatter</span>'
+
+
+def scatter_of(g):
+    """The scatter a gap row's z is in (blank for a row that does not carry it)."""
+    return f"{g['scatter']:.2g}" if "scatter" in g else ""
+
+
 def beyond(g, limit):
     """A regime's row against the limit the verdict used (the rows' own flag is the looser Z_GAP)."""
     return "yes" if abs(g["z"]) > limit else "no"
@@ -130,14 +140,14 @@ def write_paper_report(out, summary):
                          f"{red['simulation']:.2f} N/mm2 (mean over the seeds, {rel:+.0f} %), the experiment at "
                          f"{red['experiment']:.2f} N/mm2. The diagnosis here is of the reduced model's gap.</p>")
         parts.append("<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
-                     f"<th>gap %</th><th>z</th><th>beyond {lim['z_feature']:.2f}</th><th>with effect</th></tr>")
+                     f"<th>{SCATTER_HEAD}</th><th>gap %</th><th>z</th><th>beyond {lim['z_feature']:.2f}</th><th>with effect</th></tr>")
         after = {a["feature"]: a for a in r.get("after", [])}
         for g in r["gap_table"]:
             a = after.get(g["feature"])
             with_effect = "" if a is None else f"{a['simulation']:.3g} (z {a['z']:+.2f})"
             parts.append(f"<tr><td>{g['feature']} ({FEATURES[feature_of(g['feature'])][0]})</td><td>{g['experiment']:.3g}</td>"
                          f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
-                         f"<td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{beyond(g, lim['z_feature'])}</td>"
+                         f"<td>{scatter_of(g)}</td><td>{g['gap_pct']:+.1f}</td><td>{g['z']:+.2f}</td><td>{beyond(g, lim['z_feature'])}</td>"
                          f"<td>{with_effect}</td></tr>")
         parts.append("</table>")
         if full and not wholly_full_size(r):   # a wholly full-size record's table above is the full-size one
@@ -145,11 +155,11 @@ def write_paper_report(out, summary):
                          f"({full['radius_mm']:g} mm disks, seeds {full['seeds']}, set {html.escape(full['material_set'])}; "
                          f"limit |z| &le; {full['z_limit']:.2f}, family-wise for {len(full['features'])}):</p>"
                          "<table><tr><th>regime</th><th>experiment</th><th>simulation</th><th>seed sd</th><th>noise</th>"
-                         f"<th>z</th><th>beyond {full['z_limit']:.2f}</th></tr>")
+                         f"<th>{SCATTER_HEAD}</th><th>z</th><th>beyond {full['z_limit']:.2f}</th></tr>")
             for g in full["gap_table"]:
                 parts.append(f"<tr><td>{g['feature']} ({FEATURES[feature_of(g['feature'])][0]})</td><td>{g['experiment']:.3g}</td>"
                              f"<td>{g['simulation']:.3g}</td><td>{g['seed_sd']:.2g}</td><td>{g['noise']:.2g}</td>"
-                             f"<td>{g['z']:+.2f}</td><td>{beyond(g, full['z_limit'])}</td></tr>")
+                             f"<td>{scatter_of(g)}</td><td>{g['z']:+.2f}</td><td>{beyond(g, full['z_limit'])}</td></tr>")
             parts.append("</table>")
         if r.get("absorbed"):
             parts.append(f"<p>Baseline: the determined set <b>{html.escape(r['material_set'])}</b> (make determine). What its "
