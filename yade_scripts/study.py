@@ -14,6 +14,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -192,15 +193,45 @@ def sweep_command(cases, runs, workers, scheduler, label):
     return 0
 
 
+_SHARED = {}   # while shared_sweeps runs: its cluster and client, and the folders whose locks it holds
+
+
+@contextlib.contextmanager
+def shared_sweeps(workers, scheduler=None):
+    """One cluster for the sweeps that threads of this process run side by side (a validation's
+    records: their cases differ, and while one record fits, another's cases keep the cores busy).
+    Each folder's lock is taken at its first sweep and held to the end: another process is still
+    refused it."""
+    from distributed import Client, LocalCluster
+    with contextlib.ExitStack() as stack:
+        cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                      processes=True, dashboard_address=":0")
+        client = Client(scheduler or cluster)
+        stack.callback(cluster.close if cluster else (lambda: None))
+        stack.callback(client.close)
+        check_workers(client)
+        _SHARED.update(cluster=cluster, client=client, workers=workers, stack=stack, folders=set(), guard=threading.Lock())
+        try:
+            yield
+        finally:
+            _SHARED.clear()
+
+
 def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", runner=run_case):
     """Run every case not finished yet on a Dask cluster; print progress; return (results, todo).
 
     A case whose worker dies is retried (retries=2) on another worker; the others are kept."""
+    if _SHARED:
+        with _SHARED["guard"]:
+            if Path(out).resolve() not in _SHARED["folders"]:
+                _SHARED["stack"].enter_context(folder_lock(out / ".sweep.lock"))
+                _SHARED["folders"].add(Path(out).resolve())
+        return _run_sweep(cases, out, _SHARED["workers"], None, rerun, label, runner, _SHARED)
     with folder_lock(out / ".sweep.lock"):   # no second sweep on this folder while this one runs
         return _run_sweep(cases, out, workers, scheduler, rerun, label, runner)
 
 
-def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
+def _run_sweep(cases, out, workers, scheduler, rerun, label, runner, shared=None):
     todo = []
     for c in cases:
         f = out / c["case_id"]
@@ -214,11 +245,15 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
     results = []
     if todo:
         from distributed import Client, LocalCluster, wait
-        cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                      processes=True, dashboard_address=":0")   # any free port: no clash warning
-        client = Client(scheduler or cluster)
+        if shared:
+            cluster, client = shared["cluster"], shared["client"]
+        else:
+            cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                          processes=True, dashboard_address=":0")   # any free port: no clash warning
+            client = Client(scheduler or cluster)
         try:
-            check_workers(client)
+            if not shared:
+                check_workers(client)
             order = longest_first(todo)   # the last cases of a sweep are short ones: no core idles long at its end
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False,
                                   priority=len(order) - i) for i, c in enumerate(order)]
@@ -254,13 +289,15 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner):
                     if lost != announced:   # said once per loss, not on every pass while the new one starts
                         print(f"{label}: {lost} worker(s) lost; starting new ones", flush=True)
                     announced = lost
-                    cluster.scale(workers)
+                    with shared["guard"] if shared else contextlib.nullcontext():   # one scale call at a time
+                        cluster.scale(workers)
                 elif cluster:
                     announced = 0
         finally:
-            client.close()
-            if cluster:
-                cluster.close()
+            if not shared:   # a shared cluster is closed by shared_sweeps
+                client.close()
+                if cluster:
+                    cluster.close()
     return results, todo
 
 

@@ -14,11 +14,13 @@ from inverse.numbers.blind_scores import score, scores_markdown
 from inverse.runs import effects
 from inverse.runs.diagnosis_config import VALIDATION_SCHEMA, load_config
 from inverse.runs.library import CALIBRATION_SEED, Library, diagnose_record, runs_root
+from inverse.runs.side_by_side import side_by_side
 from materials.errors import ConfigError
 from postprocess.experiments import VALUE_RANGES, load_record
 from postprocess.features import INDICATORS, feature_of
 from postprocess.results_io import results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, full_size_radius
+from yade_scripts.study import shared_sweeps
 
 CRACK_SEQUENCE_NOISE = 0.3   # rms error of an observed yes or no (a crack sequence, where a specimen failed): the paper records' stated noise
 EMULATED_DRAWS = 200         # emulated records per effect for the rule's ceiling (no simulation)
@@ -137,10 +139,9 @@ def validate(seed, n, cfg_path="configs/diagnosis-validation.json"):
         measured = {f: v for f, v in lib.features_of(case).items() if f in lib.features}   # what the diagnosis compares
         write_blind_record(out / "experiments", measured, ans, lib.mat["name"], spec["lateral_stress"])
     write_json(out / "answers" / "key.json", [a for _, a in drawn])   # written after, read only by the scorer
-    verdicts = {}
-    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
-        rec = load_record(p)
-        verdicts[rec["name"]] = diagnose_record(lib, rec)
+    recs = [load_record(p) for p in sorted((out / "experiments").glob("*.json"))]   # blind: records only
+    with shared_sweeps(cfg.workers, cfg.scheduler):   # the records' reruns side by side: no core idles at a batch's end
+        verdicts = dict(zip([r["name"] for r in recs], side_by_side(lambda rec: diagnose_record(lib, rec), recs)))
     write_json(out / "diagnosis.json", verdicts)
     key = json.loads((out / "answers" / "key.json").read_text())
     cases = {a["name"]: c for c, a in drawn}

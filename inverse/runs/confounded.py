@@ -4,7 +4,9 @@ hidden library effect (or none), run through the blind pipeline (inverse.runs.pi
   /usr/bin/python3 -m inverse.diagnose confounded SEED N [configs/confounded-validation.json]
 writes results/confounded-validation/<SEED>/ (records, answer key, verdicts, scores.json, scores.md)."""
 import json
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -20,12 +22,14 @@ from inverse.runs.diagnosis_config import load_config as load_diagnosis_config
 from inverse.runs.library import diagnose_record
 from inverse.runs.pipeline import Pipeline, compared_after_determination
 from inverse.runs.pooled import pooled
+from inverse.runs.side_by_side import side_by_side
 from inverse.runs.truths import draw_cases, truth_record
 from materials.errors import ConfigError
 from materials.schema import anything, check_fields, integer, list_of, map_of, number, obj, optional, text, typed
 from postprocess.experiments import load_record
 from postprocess.results_io import git_commit, results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, read_config
+from yade_scripts.study import shared_sweeps
 
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
@@ -89,6 +93,36 @@ def claim_folder(out, cfg_path, configs):
     write_json(p, configs)
 
 
+def power_at_base_set(pl, cfg):
+    """What the regimes can reveal after determination at the base set, before any record (emulated,
+    no run): for one specimen and for the config's."""
+    noise_mid = float(np.mean(cfg.noise_rel))
+    power_base = {"noise_rel": noise_mid, "specimens": {}}
+    for k in sorted({1, cfg.specimens}):   # minutes of emulation with no run to report: say what it is doing
+        print(f"emulating records of {k} specimen(s) at the base set ({base_set_power.EMULATED_DRAWS} per effect, "
+              f"no simulation) ...", flush=True)
+        power_base["specimens"][str(k)] = base_set_power.at_base_set(pl, noise_mid, k)
+    for k, v in power_base["specimens"].items():
+        print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
+              f"{json.dumps({e: None if u is None else round(u, 2) for e, u in v['from_magnitude'].items()})}; "
+              f"emulated records: top-1 {share(v['emulated']['top1'])} (ceiling {share(v['emulated']['top1_ceiling'])}) over "
+              f"{v['emulated']['revealable']} revealable, "
+              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
+              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}, "
+              f"true magnitude inside its interval {share(v['emulated']['magnitude_coverage'])}", flush=True)
+    return power_base
+
+
+def not_determined(rec, e):
+    """The result of a record the determination cannot take (e: why)."""
+    nan = float("nan")
+    return {"record": rec["name"], "verdict": f"{NOT_DETERMINED}: {e}", "effect": None,
+            "magnitude": None, "confidence": 0.0, "gaps": [],
+            "factors": {q: nan for q in det.PARAMETERS},
+            "interval": {q: [nan, nan] for q in det.PARAMETERS},
+            "interval_with_unrevealed": {q: [nan, nan] for q in det.PARAMETERS}}
+
+
 def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     t0 = time.time()
     version = method_version.method_version()   # the method that runs: a test of it only where committed
@@ -101,40 +135,28 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
         raise SystemExit(f"{out / 'scores.json'} exists: a finished validation is never overwritten (move it aside to redo it)")
     claim_folder(out, cfg_path, {k: c.as_dict() for k, c in (("confounded", cfg), ("determine", det_cfg), ("diagnosis", diag_cfg))})
     pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
-    # what the regimes can reveal after determination at all, before any record: one specimen and the config's
-    noise_mid = float(np.mean(cfg.noise_rel))
-    power_base = {"noise_rel": noise_mid, "specimens": {}}
-    for k in sorted({1, cfg.specimens}):   # minutes of emulation with no run to report: say what it is doing
-        print(f"emulating records of {k} specimen(s) at the base set ({base_set_power.EMULATED_DRAWS} per effect, "
-              f"no simulation) ...", flush=True)
-        power_base["specimens"][str(k)] = base_set_power.at_base_set(pl, noise_mid, k)
-    write_json(out / "power_at_base_set.json", power_base)
-    for k, v in power_base["specimens"].items():
-        print(f"after determination at the base set, {k} specimen(s): shows from magnitude "
-              f"{json.dumps({e: None if u is None else round(u, 2) for e, u in v['from_magnitude'].items()})}; "
-              f"emulated records: top-1 {share(v['emulated']['top1'])} (ceiling {share(v['emulated']['top1_ceiling'])}) over "
-              f"{v['emulated']['revealable']} revealable, "
-              f"{v['emulated']['null_attributed']} of {v['emulated']['null_cases']} null attributed, "
-              f"withheld effects 'unexplained' {share(v['emulated']['withheld_unexplained'])}, "
-              f"true magnitude inside its interval {share(v['emulated']['magnitude_coverage'])}", flush=True)
     key = draw_cases(cfg, pl.lib.names, seed, n)
-    for a in key:
-        truth_record(pl, a, out / "experiments", cfg.specimens)
-    write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
-    results, sigs_of = {}, {}
-    for p in sorted((out / "experiments").glob("*.json")):   # blind: records only
-        rec = load_record(p)
-        try:
-            results[rec["name"]], sigs_of[rec["name"]] = pl.run_record(rec)
-        except ConfigError as e:   # a record the determination cannot take: its verdict, not the end of the run
-            nan = float("nan")
-            results[rec["name"]] = {"record": rec["name"], "verdict": f"{NOT_DETERMINED}: {e}", "effect": None,
-                                    "magnitude": None, "confidence": 0.0, "gaps": [],
-                                    "factors": {q: nan for q in det.PARAMETERS},
-                                    "interval": {q: [nan, nan] for q in det.PARAMETERS},
-                                    "interval_with_unrevealed": {q: [nan, nan] for q in det.PARAMETERS}}
-            sigs_of[rec["name"]] = None
-        write_json(out / "results.json", results)
+    # the records side by side on one cluster: each one's runs come in small batches with fitting between
+    with shared_sweeps(pl.lib.cfg.workers, pl.lib.cfg.scheduler):
+        with ThreadPoolExecutor(max_workers=1) as emulation:   # no run: beside the truths' runs
+            power = emulation.submit(power_at_base_set, pl, cfg)
+            side_by_side(lambda a: truth_record(pl, a, out / "experiments", cfg.specimens), key)
+            power_base = power.result()
+        write_json(out / "power_at_base_set.json", power_base)
+        write_json(out / "answers" / "key.json", key)   # read only by the scorer, after the verdicts
+        recs = [load_record(p) for p in sorted((out / "experiments").glob("*.json"))]   # blind: records only
+        results, sigs_of, written = {}, {}, threading.Lock()
+
+        def one(rec):
+            try:
+                res, sigs = pl.run_record(rec)
+            except ConfigError as e:   # a record the determination cannot take: its verdict, not the end of the run
+                res, sigs = not_determined(rec, e), None
+            with written:
+                results[rec["name"]], sigs_of[rec["name"]] = res, sigs
+                write_json(out / "results.json", dict(sorted(results.items())))
+        side_by_side(one, recs)
+        results = dict(sorted(results.items()))
     without = 0   # contrast: the same records diagnosed on the base set, no determination
     for a in key:
         r = results[a["name"]]
