@@ -275,7 +275,8 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner, shared=None
                         extra = f"{what} {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
                         finished.append((by_id[r["case_id"]], info["wall_time_s"]))
                     eta = eta_text(eta_s(finished, [by_id[f.key] for f in pending], workers))
-                    print(f"[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s, {eta})",
+                    side = f"{label}: " if shared else ""   # sweeps side by side: say whose case this is
+                    print(f"{side}[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s, {eta})",
                           flush=True)
                 if not done:
                     for line in running_progress(out, [f.key for f in pending]):
