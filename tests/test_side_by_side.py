@@ -24,7 +24,7 @@ def runner(case, folder):
 def test_threads_sweep_one_folder_on_one_cluster_each_case_once(tmp_path):
     out = tmp_path / "runs"
     batches = [[{"case_id": f"r{j}-c{i}"} for i in range(4)] + [{"case_id": "common"}] for j in range(4)]
-    with shared_sweeps(workers=2):
+    with shared_sweeps(workers=2) as usage:
         got = side_by_side(lambda b: run_sweep(b, out, workers=1, label="side", runner=runner)[0], batches)
         with pytest.raises(FolderBusy):   # held for the validation: another opener is refused
             with folder_lock(out / ".sweep.lock"):
@@ -34,6 +34,7 @@ def test_threads_sweep_one_folder_on_one_cluster_each_case_once(tmp_path):
     assert len(every) == 17 and ran == every   # all finished
     assert all((out / cid / "attempts.txt").read_text() == "x" for cid in ran)   # none run twice
     assert all(r["status"] == "ran" for rs in got for r in rs)
+    assert usage["runs"] == 17 and usage["run_s"] == pytest.approx(17 * 0.05)   # each run counted once, by its run.json
     with folder_lock(out / ".sweep.lock"):   # released at the end
         pass
 

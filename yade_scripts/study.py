@@ -201,7 +201,7 @@ def shared_sweeps(workers, scheduler=None):
     """One cluster for the sweeps that threads of this process run side by side (a validation's
     records: their cases differ, and while one record fits, another's cases keep the cores busy).
     Each folder's lock is taken at its first sweep and held to the end: another process is still
-    refused it."""
+    refused it. Yields {runs, run_s: their summed wall time, workers}, counted as runs finish."""
     from distributed import Client, LocalCluster
     with contextlib.ExitStack() as stack:
         cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
@@ -210,9 +210,11 @@ def shared_sweeps(workers, scheduler=None):
         stack.callback(cluster.close if cluster else (lambda: None))
         stack.callback(client.close)
         check_workers(client)
-        _SHARED.update(cluster=cluster, client=client, workers=workers, stack=stack, folders=set(), guard=threading.Lock())
+        usage = {"runs": 0, "run_s": 0.0, "workers": workers}   # what ran: its cores' share of the wall time
+        _SHARED.update(cluster=cluster, client=client, workers=workers, stack=stack, folders=set(), guard=threading.Lock(),
+                       usage=usage, counted=set())
         try:
-            yield
+            yield usage
         finally:
             _SHARED.clear()
 
@@ -274,6 +276,12 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner, shared=None
                         what = "ft" if info.get("test") == "tension" else "peak tau"
                         extra = f"{what} {info['peak_tau'] / 1e6:.3f} N/mm2, {info['wall_time_s']:.0f} s"
                         finished.append((by_id[r["case_id"]], info["wall_time_s"]))
+                        if shared:
+                            with shared["guard"]:
+                                if r["case_id"] not in shared["counted"]:   # a case two sweeps share ran once
+                                    shared["counted"].add(r["case_id"])
+                                    shared["usage"]["runs"] += 1
+                                    shared["usage"]["run_s"] += info["wall_time_s"]
                     eta = eta_text(eta_s(finished, [by_id[f.key] for f in pending], workers))
                     side = f"{label}: " if shared else ""   # sweeps side by side: say whose case this is
                     print(f"{side}[{n}/{len(todo)}] {r['status']:6s} {r['case_id']}  {extra}  ({time.time() - t0:.0f} s, {eta})",

@@ -29,7 +29,7 @@ from materials.schema import anything, check_fields, integer, list_of, map_of, n
 from postprocess.experiments import load_record
 from postprocess.results_io import git_commit, results_root, write_atomic, write_json
 from yade_scripts.cases import ROOT, read_config
-from yade_scripts.study import shared_sweeps
+from yade_scripts.study import machine, shared_sweeps
 
 FACTOR_RANGE = list_of(number(0.05, 20.0), 2, 2)
 SCHEMA = {
@@ -137,7 +137,8 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
     pl = Pipeline.of_configs(cfg, det_cfg, det_base, diag_cfg, diag_base).sensitivities()
     key = draw_cases(cfg, pl.lib.names, seed, n)
     # the records side by side on one cluster: each one's runs come in small batches with fitting between
-    with shared_sweeps(pl.lib.cfg.workers, pl.lib.cfg.scheduler):
+    t_records = time.time()
+    with shared_sweeps(pl.lib.cfg.workers, pl.lib.cfg.scheduler) as usage:
         with ThreadPoolExecutor(max_workers=1) as emulation:   # no run: beside the truths' runs
             power = emulation.submit(power_at_base_set, pl, cfg)
             side_by_side(lambda a: truth_record(pl, a, out / "experiments", cfg.specimens), key)
@@ -157,6 +158,9 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
                 write_json(out / "results.json", dict(sorted(results.items())))
         side_by_side(one, recs)
         results = dict(sorted(results.items()))
+    usage["wall_s"] = time.time() - t_records
+    print(f"truths and records: {usage['runs']} runs, {usage['run_s'] / 60:.0f} core-min in {usage['wall_s'] / 60:.0f} min on "
+          f"{usage['workers']} workers ({usage['run_s'] / max(usage['wall_s'] * usage['workers'], 1e-9):.0%} busy)", flush=True)
     without = 0   # contrast: the same records diagnosed on the base set, no determination
     for a in key:
         r = results[a["name"]]
@@ -171,7 +175,7 @@ def validate(seed, n, cfg_path="configs/confounded-validation.json"):
             without += d["verdict"] == "attributed"
     write_json(out / "answers" / "key.json", key)
     s = {**score(key, results), "seed": seed, "code": git_commit(), "method_version": version, "method_committed": committed,
-         "wall_time_s": time.time() - t0, "features": pl.feats,
+         "wall_time_s": time.time() - t0, "records_usage": usage, "machine": machine(), "features": pl.feats,
          "specimens": cfg.specimens, "power_at_base_set": power_base,
          "without_determination_false": without, "offsets": cfg.offsets,
          "specimen": {"radius_mm": diag_base[0]["radius"], "radii_mm": [sp["radius"] for sp, _, _ in pl.lib.specimens]},
