@@ -193,6 +193,23 @@ def sweep_command(cases, runs, workers, scheduler, label):
     return 0
 
 
+@contextlib.contextmanager
+def cluster_client(workers, scheduler=None):
+    """(cluster, client): a local cluster of `workers` single-threaded processes, or the running
+    scheduler's (cluster None), its workers checked before any case; closed at the end."""
+    from distributed import Client, LocalCluster
+    cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                  processes=True, dashboard_address=":0")   # any free port: no clash warning
+    client = Client(scheduler or cluster)
+    try:
+        check_workers(client)
+        yield cluster, client
+    finally:
+        client.close()
+        if cluster:
+            cluster.close()
+
+
 _SHARED = {}   # while shared_sweeps runs: its cluster and client, and the folders whose locks it holds
 
 
@@ -202,16 +219,10 @@ def shared_sweeps(workers, scheduler=None):
     records: their cases differ, and while one record fits, another's cases keep the cores busy).
     Each folder's lock is taken at its first sweep and held to the end: another process is still
     refused it. Yields {runs, run_s: their summed wall time, workers}, counted as runs finish."""
-    from distributed import Client, LocalCluster
     with contextlib.ExitStack() as stack:
-        cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                      processes=True, dashboard_address=":0")
-        client = Client(scheduler or cluster)
-        stack.callback(cluster.close if cluster else (lambda: None))
-        stack.callback(client.close)
-        check_workers(client)
+        cluster, client = stack.enter_context(cluster_client(workers, scheduler))
         usage = {"runs": 0, "run_s": 0.0, "workers": workers}   # what ran: its cores' share of the wall time
-        _SHARED.update(cluster=cluster, client=client, workers=workers, stack=stack, folders=set(), guard=threading.Lock(),
+        _SHARED.update(cluster=cluster, client=client, stack=stack, folders=set(), guard=threading.Lock(),
                        usage=usage, counted=set())
         try:
             yield usage
@@ -224,11 +235,12 @@ def run_sweep(cases, out, workers, scheduler=None, rerun=False, label="sweep", r
 
     A case whose worker dies is retried (retries=2) on another worker; the others are kept."""
     if _SHARED:
+        folder = Path(out).resolve()
         with _SHARED["guard"]:
-            if Path(out).resolve() not in _SHARED["folders"]:
+            if folder not in _SHARED["folders"]:
                 _SHARED["stack"].enter_context(folder_lock(out / ".sweep.lock"))
-                _SHARED["folders"].add(Path(out).resolve())
-        return _run_sweep(cases, out, _SHARED["workers"], None, rerun, label, runner, _SHARED)
+                _SHARED["folders"].add(folder)
+        return _run_sweep(cases, out, _SHARED["usage"]["workers"], None, rerun, label, runner, _SHARED)
     with folder_lock(out / ".sweep.lock"):   # no second sweep on this folder while this one runs
         return _run_sweep(cases, out, workers, scheduler, rerun, label, runner)
 
@@ -246,16 +258,10 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner, shared=None
         print(f"{label}: {len(cases)} cases, {len(todo)} to run ({len(cases) - len(todo)} finished before, reused)", flush=True)
     results = []
     if todo:
-        from distributed import Client, LocalCluster, wait
-        if shared:
-            cluster, client = shared["cluster"], shared["client"]
-        else:
-            cluster = None if scheduler else LocalCluster(n_workers=workers, threads_per_worker=1,
-                                                          processes=True, dashboard_address=":0")   # any free port: no clash warning
-            client = Client(scheduler or cluster)
-        try:
-            if not shared:
-                check_workers(client)
+        from distributed import wait
+        # a shared cluster is closed by shared_sweeps
+        with contextlib.nullcontext((shared["cluster"], shared["client"])) if shared else \
+                cluster_client(workers, scheduler) as (cluster, client):
             order = longest_first(todo)   # the last cases of a sweep are short ones: no core idles long at its end
             futs = [client.submit(runner, c, str(out / c["case_id"]), key=c["case_id"], retries=2, pure=False,
                                   priority=len(order) - i) for i, c in enumerate(order)]
@@ -302,11 +308,6 @@ def _run_sweep(cases, out, workers, scheduler, rerun, label, runner, shared=None
                         cluster.scale(workers)
                 elif cluster:
                     announced = 0
-        finally:
-            if not shared:   # a shared cluster is closed by shared_sweeps
-                client.close()
-                if cluster:
-                    cluster.close()
     return results, todo
 
 
